@@ -1,1 +1,19 @@
-//! placeholder
+//! # pursuit-vision — what the station sees
+//!
+//! The vision methods of Pursuit GCS, restated from the source thesis in
+//! `shared/spec/vision.md`: colour models (`colour`: CCE, AMT, HPB), training-free
+//! human detection (`ghd`), tiered-template tracking (`ttt`, behind the
+//! `tracker::Tracker` trait together with OpenCV's trackers) and depth from a
+//! calibrated focal length (`depth`).
+//!
+//! Key design decision: every function is pure, synchronous and deterministic
+//! over OpenCV `Mat`s (BGR 8-bit in, RGB maths in [0, 1]); no I/O, no async, no
+//! global state, so the pursuit loop can run it on a blocking thread and the
+//! evaluation tools can run it on files.
+#![deny(missing_docs)]
+
+pub mod colour;
+pub mod depth;
+pub mod ghd;
+pub mod tracker;
+pub mod ttt;

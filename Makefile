@@ -1,0 +1,58 @@
+# Pursuit GCS — the README's two commands are `make run` and `make test`.
+# `make deps` is idempotent and non-interactive: it installs only what is missing.
+
+SHELL := /bin/bash
+CARGO ?= cargo
+APT_BUILD := libopencv-dev clang libclang-dev opencv-data pkg-config
+APT_TEST := opensmtpd dovecot-core dovecot-pop3d dovecot-imapd chromium nodejs npm
+ARGS ?=
+
+.PHONY: deps deps-build deps-test run build test lint fmt bench eval fuzz clean
+
+deps: deps-build deps-test
+
+# Install missing Debian packages (runs apt-get update first only when needed).
+define apt_install
+	@missing=""; for p in $(1); do dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "make deps: installing$$missing"; \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+	  $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	else echo "make deps: $(2) packages present"; fi
+endef
+
+deps-build:
+	$(call apt_install,$(APT_BUILD),build)
+
+deps-test: deps-build
+	$(call apt_install,$(APT_TEST),test)
+	@if [ -f tests/browser/package.json ] && [ ! -d tests/browser/node_modules/playwright-core ]; then \
+	  echo "make deps: npm install (tests/browser)"; \
+	  cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm install --no-audit --no-fund --silent; fi
+
+build: deps-build
+	$(CARGO) build --release --bin pursuit
+
+# Start the station with the built-in simulator; prints the URL and the token.
+run: deps-build build
+	./target/release/pursuit serve $(ARGS)
+
+# The whole suite: unit, property, golden, end-to-end (HTTP, WebSocket, browser, mail).
+test: deps
+	$(CARGO) build --release --bin pursuit
+	$(CARGO) test --workspace --all-targets
+	$(CARGO) test --workspace --doc
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+fmt:
+	$(CARGO) fmt --all
+
+bench:
+	$(CARGO) bench --workspace
+
+clean:
+	$(CARGO) clean

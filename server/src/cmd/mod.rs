@@ -1,0 +1,9 @@
+//! One module per `pursuit` subcommand: argument parsing and output only.
+
+pub mod colour;
+pub mod decode;
+pub mod detect;
+pub mod eval;
+pub mod serve;
+pub mod sim;
+pub mod track;

@@ -1,0 +1,1 @@
+//! `pursuit eval colour` harness (evaluation.md) — not built yet.

@@ -1,0 +1,1 @@
+//! `pursuit eval detect` harness (evaluation.md) — not built yet.

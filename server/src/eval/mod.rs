@@ -1,0 +1,7 @@
+//! Evaluation harnesses behind `pursuit eval` (evaluation.md): each computes the
+//! metrics and JSON of one area; `report` has what they share (progress, JSON, plots).
+
+pub mod colour;
+pub mod detect;
+pub mod report;
+pub mod track;

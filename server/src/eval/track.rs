@@ -1,0 +1,1 @@
+//! `pursuit eval track` harness (evaluation.md) — not built yet.

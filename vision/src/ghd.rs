@@ -1,0 +1,1 @@
+//! GHD — gradient-based, training-free human detection (vision.md §2).

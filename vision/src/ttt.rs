@@ -1,0 +1,1 @@
+//! TTT — tiered-template tracking (vision.md §3).
