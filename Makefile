@@ -4,7 +4,10 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 APT_BUILD := libopencv-dev clang libclang-dev opencv-data pkg-config
-APT_TEST := opensmtpd dovecot-core dovecot-pop3d dovecot-imapd chromium nodejs npm
+APT_TEST := opensmtpd dovecot-core dovecot-pop3d dovecot-imapd chromium
+# Node.js and npm: only when no `npm` is on PATH (a NodeSource nodejs ships its own npm and
+# conflicts with Debian's npm package).
+APT_NODE := $(if $(shell command -v npm),,nodejs npm)
 ARGS ?=
 
 .PHONY: deps deps-build deps-test run build test lint fmt bench eval fuzz clean
@@ -26,7 +29,7 @@ deps-build:
 	$(call apt_install,$(APT_BUILD),build)
 
 deps-test: deps-build
-	$(call apt_install,$(APT_TEST),test)
+	$(call apt_install,$(APT_TEST) $(APT_NODE),test)
 	@if [ -f tests/browser/package.json ] && [ ! -d tests/browser/node_modules/playwright-core ]; then \
 	  echo "make deps: npm install (tests/browser)"; \
 	  cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm install --no-audit --no-fund --silent; fi
