@@ -12,7 +12,14 @@
 //! and OpenCV. Spec: `shared/spec/drone.md`.
 #![deny(missing_docs)]
 
+pub mod autopilot;
+pub mod command;
+pub mod control;
+pub mod failsafe;
+pub mod manual;
+pub mod mapping;
 pub mod protocol;
+pub mod text;
 
 #[cfg(feature = "runtime")]
 pub mod sim;
