@@ -103,7 +103,14 @@ impl Mission {
                 if self.flown_to.last() != Some(&self.state.waypoint) {
                     self.flown_to.push(self.state.waypoint);
                 }
-                pursuit_drone::control::navigate(pose.point(), pose.psi_deg, to, radius_m).motion
+                pursuit_drone::control::navigate(
+                    &self.control,
+                    pose.point(),
+                    pose.psi_deg,
+                    to,
+                    radius_m,
+                )
+                .motion
             }
             // Pursuit itself is tested in flight_pursuit.rs; here the target stands still.
             Guidance::Pursue | Guidance::Hold | Guidance::Ground | Guidance::Manual => Motion::ZERO,

@@ -81,7 +81,7 @@ fn reckon(legs: &[Leg]) -> (MapPoint, MapPoint, f64) {
             };
             dr.step(&cfg, &s);
             k += 1;
-            next_sample = t + if k % 3 == 0 { 67 } else { 66 };
+            next_sample = t + if k.is_multiple_of(3) { 67 } else { 66 };
         }
     }
     let flown: f64 = truth

@@ -347,7 +347,7 @@ impl Pilot {
                 nav.motion
             }
             Guidance::FlyTo { to, radius_m } => {
-                control::navigate(pose.point(), pose.psi_deg, to, radius_m).motion
+                control::navigate(c, pose.point(), pose.psi_deg, to, radius_m).motion
             }
             Guidance::Pursue => {
                 let Some(t) = seen.target else {

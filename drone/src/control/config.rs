@@ -32,6 +32,10 @@ pub struct ControlConfig {
     pub height_update_period_ms: u64,
     /// A map-click / MOV destination is reached within this radius, m (§4.3: 0.3).
     pub arrival_radius_m: f64,
+    /// Navigation surge is scaled by min(1, d / this) near the destination, m; 0 disables
+    /// (an addition to §4.3 that removes the orbit around the arrival radius, see
+    /// [`super::navigate()`]).
+    pub approach_slowdown_m: f64,
 }
 
 impl Default for ControlConfig {
@@ -49,6 +53,7 @@ impl Default for ControlConfig {
             target_height_max_m: 2.2,
             height_update_period_ms: 1000,
             arrival_radius_m: 0.3,
+            approach_slowdown_m: 1.0,
         }
     }
 }

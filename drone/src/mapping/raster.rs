@@ -53,15 +53,16 @@ fn px((u, v): (f64, f64)) -> Point {
 }
 
 fn paint(img: &mut Mat, p: &Primitive) -> opencv::Result<()> {
-    let aa = imgproc::LINE_AA;
+    // 8-connected, not anti-aliased: the markers keep their exact colours at any size.
+    let line_type = imgproc::LINE_8;
     match p {
         Primitive::Line { from, to, colour } => {
-            imgproc::line(img, px(*from), px(*to), bgr(*colour), 1, aa, 0)
+            imgproc::line(img, px(*from), px(*to), bgr(*colour), 1, line_type, 0)
         }
         Primitive::Polyline { points, colour } => {
             let path: Vector<Point> = points.iter().map(|&q| px(q)).collect();
             let paths = Vector::<Vector<Point>>::from_iter([path]);
-            imgproc::polylines(img, &paths, false, bgr(*colour), 1, aa, 0)
+            imgproc::polylines(img, &paths, false, bgr(*colour), 1, line_type, 0)
         }
         Primitive::Circle {
             centre,
@@ -71,7 +72,7 @@ fn paint(img: &mut Mat, p: &Primitive) -> opencv::Result<()> {
         } => {
             let thickness = if *filled { imgproc::FILLED } else { 1 };
             let r = radius.round().clamp(1.0, 1e6) as i32;
-            imgproc::circle(img, px(*centre), r, bgr(*colour), thickness, aa, 0)
+            imgproc::circle(img, px(*centre), r, bgr(*colour), thickness, line_type, 0)
         }
     }
 }
