@@ -153,8 +153,20 @@ fn land_now_wins_over_everything_in_the_same_tick() {
 fn map_click_flies_there_and_stops_within_the_radius() {
     let mut p = Pilot::new(FlightConfig::default());
     p.commands(vec![Command::Goto { x: 0.0, y: 2.0 }], 0);
-    let pcmd = moving(p.tick(&nav(30), &none()).order);
-    assert!(pcmd.yaw > 0.0, "east of a north heading: clockwise");
+    let out = p.tick(&nav(30), &none());
+    assert!(
+        moving(out.order).yaw > 0.0,
+        "east of a north heading: clockwise"
+    );
+    assert_eq!(out.intended, Some(MapPoint::new(0.0, 2.0)));
+    let path = p.trajectory().decimated(100);
+    let scene = p.map_scene(&path, 640.0);
+    assert_eq!(
+        scene.intended,
+        Some(MapPoint::new(0.0, 2.0)),
+        "the map shows the goal"
+    );
+    assert!((scene.fov_deg - 59.49).abs() < 0.01);
     // MOV is relative to the current (dead-reckoned) position.
     let t = drift_north(&mut p, 30, 990);
     let x = p.pose().x;

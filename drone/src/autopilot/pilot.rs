@@ -21,7 +21,7 @@ use crate::control::{
 };
 use crate::failsafe::{self, Alert, FailsafeConfig, Override};
 use crate::manual::{HeldKeys, KeyEffect, ManualConfig};
-use crate::mapping::{self, DeadReckoning, MapConfig, MapPoint, Pose, Trajectory};
+use crate::mapping::{self, DeadReckoning, MapConfig, MapPoint, MapScene, Pose, Trajectory};
 
 /// Every flight-logic setting, one section each (gcs.md §1.2: `PURSUIT_CONTROL__SURGE_CAP_MPS`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -110,6 +110,9 @@ pub struct TickOutput {
     pub alerts: Vec<Alert>,
     /// The target's estimate, when seen.
     pub target: Option<TargetEstimate>,
+    /// Where the drone is being sent (map click / MOV goal, waypoint, home), if anywhere —
+    /// the map's intended position.
+    pub intended: Option<MapPoint>,
 }
 
 /// The mission's flight state.
@@ -126,6 +129,7 @@ pub struct Pilot {
     pending: Option<FlightAction>,
     last: FlightInputs,
     seen: Perception,
+    drawn: (Option<MapPoint>, Option<MapPoint>),
 }
 
 impl Pilot {
@@ -142,6 +146,7 @@ impl Pilot {
             pending: None,
             last: FlightInputs::default(),
             seen: Perception::default(),
+            drawn: (None, None),
             cfg,
         }
     }
@@ -174,6 +179,19 @@ impl Pilot {
     pub fn target_height_m(&self) -> f64 {
         self.height.height_m()
     }
+    /// The map of drone.md §4.3 as of the last tick, drawing `path` (e.g.
+    /// `self.trajectory().decimated(500)`), for `mapping::render_png` or a canvas.
+    pub fn map_scene<'a>(&'a self, path: &'a [MapPoint], frame_w: f64) -> MapScene<'a> {
+        MapScene {
+            path,
+            drone: Some(self.dr.pose()),
+            intended: self.drawn.0,
+            target: self.drawn.1,
+            waypoints: &self.route,
+            fov_deg: mapping::horizontal_fov_deg(frame_w, self.cfg.control.focal_px),
+        }
+    }
+
     /// Sets the focal length after a calibration (§4.2).
     pub fn set_focal_px(&mut self, focal_px: f64) {
         self.cfg.control.focal_px = focal_px;
@@ -287,6 +305,7 @@ impl Pilot {
             motion: Motion::ZERO,
             alerts: Vec::new(),
             target: self.estimate(&pose, seen),
+            intended: None,
         };
         out.order = match self.pending.take() {
             Some(FlightAction::Emergency) => Order::Emergency,
@@ -294,7 +313,7 @@ impl Pilot {
             Some(FlightAction::Hover) => Order::Hover,
             Some(FlightAction::Takeoff) => self.take_off(&mut out.alerts),
             None if actions.flight == Some(FlightAction::Takeoff) => self.take_off(&mut out.alerts),
-            None => self.steer(actions.guidance, &pose, seen, &mut out.motion),
+            None => self.steer(actions.guidance, &pose, seen, &mut out),
         };
         if !matches!(out.order, Order::Emergency | Order::Land) {
             self.failsafes(&pose, &mut out);
@@ -308,6 +327,7 @@ impl Pilot {
                 out.alerts.push(alert);
             }
         }
+        self.drawn = (out.intended, out.target.map(|t| t.position));
         out
     }
 
@@ -326,10 +346,10 @@ impl Pilot {
         guidance: Guidance,
         pose: &Pose,
         seen: &Perception,
-        motion: &mut Motion,
+        out: &mut TickOutput,
     ) -> Order {
         let c = &self.cfg.control;
-        *motion = match guidance {
+        out.motion = match guidance {
             Guidance::Ground | Guidance::Hold => return Order::Hover,
             Guidance::Manual => {
                 let keys = self.keys.pcmd(&self.cfg.manual, self.last.t_ms);
@@ -344,9 +364,11 @@ impl Pilot {
                     self.goal = None;
                     return Order::Hover;
                 }
+                out.intended = Some(goal);
                 nav.motion
             }
             Guidance::FlyTo { to, radius_m } => {
+                out.intended = Some(to);
                 control::navigate(c, pose.point(), pose.psi_deg, to, radius_m).motion
             }
             Guidance::Pursue => {
@@ -358,7 +380,7 @@ impl Pilot {
                 control::pursue(c, &t, pose.z, self.height.height_m()).motion
             }
         };
-        Order::Move(motion.to_pcmd(c))
+        Order::Move(out.motion.to_pcmd(c))
     }
 
     fn failsafes(&mut self, pose: &Pose, out: &mut TickOutput) {
@@ -371,10 +393,13 @@ impl Pilot {
         ) else {
             return;
         };
+        out.motion = Motion::ZERO;
+        out.intended = None;
         let (order, alert) = match ov {
             Override::Hover(a) => (Order::Hover, a),
             Override::FlyHome(a) => {
                 let nav = c.navigate(pose.point(), pose.psi_deg, MapPoint::ORIGIN);
+                (out.motion, out.intended) = (nav.motion, Some(MapPoint::ORIGIN));
                 (Order::Move(nav.motion.to_pcmd(c)), a)
             }
             Override::Land(a) | Override::LandNow(a) => (Order::Land, a),
@@ -384,7 +409,6 @@ impl Pilot {
             self.goal = None;
             self.autopilot_event(Event::Disarm);
         }
-        out.motion = Motion::ZERO;
         out.order = order;
         out.alerts.push(alert);
     }
