@@ -1,1 +1,0 @@
-//! Depth calibration (drone.md §4.2): template detection, focal-length recovery, depth from size.
