@@ -22,4 +22,8 @@ pub mod protocol;
 pub mod text;
 
 #[cfg(feature = "runtime")]
+pub mod link;
+#[cfg(feature = "runtime")]
 pub mod sim;
+#[cfg(feature = "runtime")]
+pub mod video;
