@@ -18,9 +18,10 @@ const WATCHDOG_S: f64 = 0.050;
 const LOST_COM_S: f64 = 2.0;
 /// Battery-low state bit below this level, % (firmware: ~20 %).
 const BATTERY_LOW_PCT: f64 = 20.0;
-/// Bits always on: altitude control (4), camera ready (7), PIC version OK (23)
-/// and the four threads (24-27), as in both real captures (drone.md §1.2).
-const BASE_BITS: u32 = 1 << 4 | 1 << 7 | 1 << 23 | 0xF << 24;
+/// Bits always on: altitude control (4), PIC version OK (23) and the four
+/// threads (24-27), as in both real captures (drone.md §1.2). Camera ready (7)
+/// is on in the full capture only, so it is set once out of bootstrap.
+const BASE_BITS: u32 = 1 << 4 | 1 << 23 | 0xF << 24;
 
 /// Navdata mode (drone.md §1.2 "Modes").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -221,6 +222,7 @@ impl SimDrone {
         DroneState(BASE_BITS)
             .with(StateBit::Flying, f.flying())
             .with(StateBit::VideoOn, self.video_clients > 0)
+            .with(StateBit::CameraReady, self.mode != NavdataMode::Bootstrap)
             .with(StateBit::CommandAck, self.ack)
             .with(StateBit::NavdataDemo, self.mode != NavdataMode::Full)
             .with(StateBit::NavdataBootstrap, self.mode == NavdataMode::Bootstrap)
@@ -300,7 +302,7 @@ mod tests {
     fn bootstrap_then_demo_with_ack_handshake() {
         let mut d = drone();
         let boot = navdata::parse(&d.navdata_packet(0.0)).unwrap();
-        assert_eq!(boot.state.0 & !(1 << 30), 0x4F80_0C10 & !(1 << 30));
+        assert_eq!(boot.state.0, 0x4F80_0C10); // the bootstrap capture, watchdog bit included
         assert!(boot.options.is_empty());
         at(&mut d, "AT*CONFIG=1,\"general:navdata_demo\",\"TRUE\"\r", 0.1);
         let p = navdata::parse(&d.navdata_packet(0.1)).unwrap();

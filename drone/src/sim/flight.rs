@@ -6,6 +6,9 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// Take-off ends this close to the hover height, m.
+const TAKEOFF_TOLERANCE_M: f64 = 0.03;
+
 /// Flight tunables; the `control:*` ones start at the firmware defaults and are
 /// changed at run time by AT*CONFIG (drone.md §1.1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -190,7 +193,11 @@ impl Flight {
         let tilt = self.cfg.euler_angle_max;
         let vz_max = self.cfg.control_vz_max / 1000.0;
         match self.phase {
-            Phase::TakingOff => Setpoint { vz: self.cfg.takeoff_speed, hold: true, ..Setpoint::default() },
+            Phase::TakingOff => {
+                // Slow down on approach so the climb does not overshoot the hover height.
+                let left = self.floor + self.cfg.takeoff_altitude_m - self.body.z;
+                Setpoint { vz: (left * 3.0).clamp(0.1, self.cfg.takeoff_speed), hold: true, ..Setpoint::default() }
+            }
             Phase::Landing => Setpoint { vz: -self.cfg.landing_speed, hold: true, ..Setpoint::default() },
             _ => match self.pcmd.filter(|_| !self.lost_com) {
                 Some(p) => Setpoint {
@@ -220,7 +227,9 @@ impl Flight {
 
     fn advance_phase(&mut self) {
         match self.phase {
-            Phase::TakingOff if self.body.z >= self.floor + self.cfg.takeoff_altitude_m => self.phase = Phase::Airborne,
+            Phase::TakingOff if self.body.z >= self.floor + self.cfg.takeoff_altitude_m - TAKEOFF_TOLERANCE_M => {
+                self.phase = Phase::Airborne;
+            }
             Phase::Landing if self.body.z <= self.floor + 1e-3 => {
                 self.phase = Phase::Landed;
                 self.body.rest(self.floor);

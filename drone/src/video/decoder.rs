@@ -3,7 +3,7 @@
 
 use super::nal::{nal_units, NalType};
 use super::{VideoError, DISPLAY_HEIGHT, DISPLAY_WIDTH};
-use opencv::core::{Mat, MatTrait, MatTraitConst, MatTraitConstManual, MatTraitManual, Scalar, CV_8UC1};
+use opencv::core::{Mat, MatTraitManual, Scalar, CV_8UC1};
 use opencv::imgproc;
 use openh264::decoder::{DecodedYUV, Decoder, DecoderConfig};
 use openh264::formats::YUVSource;
