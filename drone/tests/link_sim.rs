@@ -12,7 +12,10 @@ use pursuit_drone::link::{Link, LinkCommand};
 async fn takeoff_forward_hover_land() {
     let sim = start_sim().await;
     let link = Link::connect(link_config(&sim)).await.unwrap();
-    let nav = wait_navdata(&sim, &link, 10.0, |n| n.demo().is_some() && n.state.navdata_demo()).await;
+    let nav = wait_navdata(&sim, &link, 10.0, |n| {
+        n.demo().is_some() && n.state.navdata_demo()
+    })
+    .await;
     assert!(!nav.state.navdata_bootstrap());
     link.send(LinkCommand::Takeoff);
     let nav = wait_navdata(&sim, &link, 10.0, |n| major(n) == Some(4)).await;
@@ -21,8 +24,16 @@ async fn takeoff_forward_hover_land() {
     assert!(nav.state.flying());
 
     let x0 = sim.snapshot().body.x;
-    link.send(LinkCommand::Move { roll: 0.0, pitch: -0.5, gaz: 0.0, yaw: 0.0 });
-    let nav = wait_navdata(&sim, &link, 10.0, |n| n.demo().is_some_and(|d| d.vx > 300.0)).await;
+    link.send(LinkCommand::Move {
+        roll: 0.0,
+        pitch: -0.5,
+        gaz: 0.0,
+        yaw: 0.0,
+    });
+    let nav = wait_navdata(&sim, &link, 10.0, |n| {
+        n.demo().is_some_and(|d| d.vx > 300.0)
+    })
+    .await;
     assert_eq!(major(&nav), Some(3));
     assert!(nav.demo().unwrap().vy.abs() < 100.0);
     wait_sim(&sim, 1.0).await;
@@ -84,7 +95,9 @@ async fn sixty_decoded_frames_of_the_scene() {
     let mut numbers = Vec::new();
     while numbers.len() < 60 {
         within(&sim, 20.0, rx.changed()).await.unwrap();
-        let Some(frame) = rx.borrow_and_update().clone() else { continue };
+        let Some(frame) = rx.borrow_and_update().clone() else {
+            continue;
+        };
         assert_eq!((frame.bgr.cols(), frame.bgr.rows()), (640, 360));
         assert!(!is_blank(&frame.bgr), "frame {} is blank", frame.number);
         numbers.push(frame.number);

@@ -23,8 +23,15 @@ impl RawClient {
     async fn new(sim: &SimHandle) -> RawClient {
         let at = UdpSocket::bind((LOOPBACK, 0)).await.unwrap();
         let nav = UdpSocket::bind((LOOPBACK, 0)).await.unwrap();
-        nav.send_to(&[1, 0, 0, 0], (sim.addr(), sim.ports().navdata)).await.unwrap();
-        RawClient { at, nav, sim_at: SocketAddr::new(sim.addr(), sim.ports().at), seq: 0 }
+        nav.send_to(&[1, 0, 0, 0], (sim.addr(), sim.ports().navdata))
+            .await
+            .unwrap();
+        RawClient {
+            at,
+            nav,
+            sim_at: SocketAddr::new(sim.addr(), sim.ports().at),
+            seq: 0,
+        }
     }
 
     async fn send(&mut self, cmds: &[AtCommand]) {
@@ -47,11 +54,17 @@ impl RawClient {
     }
 
     /// Keep sending `cmds` every ~30 ms until a packet satisfies `pred`.
-    async fn drive_until(&mut self, sim: &SimHandle, cmds: &[AtCommand], pred: impl Fn(&Navdata) -> bool) -> Navdata {
+    async fn drive_until(
+        &mut self,
+        sim: &SimHandle,
+        cmds: &[AtCommand],
+        pred: impl Fn(&Navdata) -> bool,
+    ) -> Navdata {
         within(sim, 15.0, async {
             loop {
                 self.send(cmds).await;
-                let p = tokio::time::timeout(std::time::Duration::from_millis(30), self.navdata()).await;
+                let p = tokio::time::timeout(std::time::Duration::from_millis(30), self.navdata())
+                    .await;
                 if let Ok(p) = p {
                     if pred(&p) {
                         return p;
@@ -68,10 +81,15 @@ async fn reply(lines: &mut tokio::io::Lines<BufReader<tokio::net::tcp::OwnedRead
 }
 
 fn config(key: &str, value: &str) -> AtCommand {
-    AtCommand::Config { key: key.into(), value: value.into() }
+    AtCommand::Config {
+        key: key.into(),
+        value: value.into(),
+    }
 }
 
-const TAKEOFF: AtCommand = AtCommand::Ref { bits: AtCommand::REF_TAKEOFF };
+const TAKEOFF: AtCommand = AtCommand::Ref {
+    bits: AtCommand::REF_TAKEOFF,
+};
 
 #[tokio::test]
 async fn bootstrap_then_demo_with_ack_handshake() {
@@ -81,10 +99,17 @@ async fn bootstrap_then_demo_with_ack_handshake() {
     assert!(first.state.navdata_bootstrap() && first.options.is_empty());
     assert!(first.sequence >= 1);
     c.send(&[config("general:navdata_demo", "TRUE")]).await;
-    let acked = c.drive_until(&sim, &[AtCommand::Comwdg], |p| p.state.command_ack()).await;
+    let acked = c
+        .drive_until(&sim, &[AtCommand::Comwdg], |p| p.state.command_ack())
+        .await;
     assert!(acked.demo().is_some() && !acked.state.navdata_bootstrap());
-    let ctrl5 = AtCommand::Ctrl { mode: AtCommand::CTRL_ACK, arg: 0 };
-    let cleared = c.drive_until(&sim, &[ctrl5], |p| !p.state.command_ack()).await;
+    let ctrl5 = AtCommand::Ctrl {
+        mode: AtCommand::CTRL_ACK,
+        arg: 0,
+    };
+    let cleared = c
+        .drive_until(&sim, &[ctrl5], |p| !p.state.command_ack())
+        .await;
     assert!(cleared.state.navdata_demo());
     assert_eq!(cleared.option(0).map(|o| o.payload.len() + 4), Some(148));
     sim.shutdown().await;
@@ -94,8 +119,10 @@ async fn bootstrap_then_demo_with_ack_handshake() {
 async fn full_mode_sends_every_block_with_increasing_sequence() {
     let sim = start_sim().await;
     let mut c = RawClient::new(&sim).await;
-    c.drive_until(&sim, &[config("general:navdata_demo", "FALSE")], |p| !p.state.navdata_demo() && !p.state.navdata_bootstrap())
-        .await;
+    c.drive_until(&sim, &[config("general:navdata_demo", "FALSE")], |p| {
+        !p.state.navdata_demo() && !p.state.navdata_bootstrap()
+    })
+    .await;
     let mut last = 0;
     for _ in 0..50 {
         let p = within(&sim, 5.0, c.navdata()).await;
@@ -110,10 +137,21 @@ async fn full_mode_sends_every_block_with_increasing_sequence() {
 async fn command_silence_hovers_with_lost_com_then_recovers() {
     let sim = start_sim().await;
     let mut c = RawClient::new(&sim).await;
-    c.drive_until(&sim, &[config("general:navdata_demo", "TRUE")], |p| p.demo().is_some()).await;
-    let pcmd = AtCommand::Pcmd { flag: 1, roll: 0.0, pitch: -0.3, gaz: 0.0, yaw: 0.0 };
-    c.drive_until(&sim, &[TAKEOFF], |p| major(p) == Some(4)).await;
-    c.drive_until(&sim, &[TAKEOFF, pcmd.clone()], |p| major(p) == Some(3)).await;
+    c.drive_until(&sim, &[config("general:navdata_demo", "TRUE")], |p| {
+        p.demo().is_some()
+    })
+    .await;
+    let pcmd = AtCommand::Pcmd {
+        flag: 1,
+        roll: 0.0,
+        pitch: -0.3,
+        gaz: 0.0,
+        yaw: 0.0,
+    };
+    c.drive_until(&sim, &[TAKEOFF], |p| major(p) == Some(4))
+        .await;
+    c.drive_until(&sim, &[TAKEOFF, pcmd.clone()], |p| major(p) == Some(3))
+        .await;
     // Silence: 2.5 simulated seconds without any command.
     wait_sim(&sim, 2.5).await;
     // Skip the packets queued during the silence: take one sent after it.
@@ -129,13 +167,19 @@ async fn command_silence_hovers_with_lost_com_then_recovers() {
     .await;
     let demo = lost.demo().unwrap();
     assert_eq!((demo.ctrl_state.major, demo.ctrl_state.minor), (4, 8));
-    assert!(lost.state.communication_lost() && lost.state.communication_watchdog() && lost.state.flying());
+    assert!(
+        lost.state.communication_lost()
+            && lost.state.communication_watchdog()
+            && lost.state.flying()
+    );
     let snap = sim.snapshot();
     assert!(snap.lost_com);
     let (vn, ve) = (snap.body.vn, snap.body.ve);
     assert!(vn.hypot(ve) < 0.3, "still moving at {vn},{ve} m/s");
     // Commands again: counter reset after the silence, control is back.
-    let back = c.drive_until(&sim, &[TAKEOFF, pcmd], |p| major(p) == Some(3)).await;
+    let back = c
+        .drive_until(&sim, &[TAKEOFF, pcmd], |p| major(p) == Some(3))
+        .await;
     assert!(!back.state.communication_lost());
     sim.shutdown().await;
 }
@@ -144,9 +188,15 @@ async fn command_silence_hovers_with_lost_com_then_recovers() {
 async fn config_dump_on_ctrl_4_ends_with_nul() {
     let sim = start_sim().await;
     let mut c = RawClient::new(&sim).await;
-    let mut control = TcpStream::connect((sim.addr(), sim.ports().control)).await.unwrap();
+    let mut control = TcpStream::connect((sim.addr(), sim.ports().control))
+        .await
+        .unwrap();
     c.send(&[config("control:altitude_max", "2500")]).await;
-    c.send(&[AtCommand::Ctrl { mode: AtCommand::CTRL_GET_CONFIG, arg: 0 }]).await;
+    c.send(&[AtCommand::Ctrl {
+        mode: AtCommand::CTRL_GET_CONFIG,
+        arg: 0,
+    }])
+    .await;
     let mut dump = Vec::new();
     within(&sim, 5.0, async {
         let mut buf = [0u8; 4096];
@@ -167,7 +217,9 @@ async fn config_dump_on_ctrl_4_ends_with_nul() {
 #[tokio::test]
 async fn ftp_serves_version_txt_with_the_busybox_pasv_reply() {
     let sim = start_sim().await;
-    let stream = TcpStream::connect((sim.addr(), sim.ports().ftp)).await.unwrap();
+    let stream = TcpStream::connect((sim.addr(), sim.ports().ftp))
+        .await
+        .unwrap();
     let (rd, mut wr) = stream.into_split();
     let mut lines = BufReader::new(rd).lines();
     assert!(reply(&mut lines).await.starts_with("220"));
@@ -177,10 +229,15 @@ async fn ftp_serves_version_txt_with_the_busybox_pasv_reply() {
     assert!(reply(&mut lines).await.starts_with("230"));
     wr.write_all(b"PASV\r\n").await.unwrap();
     let pasv = reply(&mut lines).await;
-    let inner = pasv.strip_prefix("227 PASV ok (").and_then(|s| s.strip_suffix(')')).expect(&pasv);
+    let inner = pasv
+        .strip_prefix("227 PASV ok (")
+        .and_then(|s| s.strip_suffix(')'))
+        .expect(&pasv);
     let n: Vec<u16> = inner.split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(&n[..4], &[127, 0, 0, 1]);
-    let mut data = TcpStream::connect((LOOPBACK, n[4] * 256 + n[5])).await.unwrap();
+    let mut data = TcpStream::connect((LOOPBACK, n[4] * 256 + n[5]))
+        .await
+        .unwrap();
     wr.write_all(b"RETR version.txt\r\n").await.unwrap();
     assert!(reply(&mut lines).await.starts_with("150"));
     let mut body = String::new();
@@ -196,11 +253,20 @@ async fn ftp_serves_version_txt_with_the_busybox_pasv_reply() {
 async fn garbage_on_every_port_is_counted_and_dropped() {
     let sim = start_sim().await;
     let mut c = RawClient::new(&sim).await;
-    let junk: [&[u8]; 5] = [b"\xff\xfe\x00garbage", &[b'A'; 1500], b"AT*REF=abc,1\r", b"AT*PCMD=5,1,2\r", b""];
+    let junk: [&[u8]; 5] = [
+        b"\xff\xfe\x00garbage",
+        &[b'A'; 1500],
+        b"AT*REF=abc,1\r",
+        b"AT*PCMD=5,1,2\r",
+        b"",
+    ];
     for j in junk {
         c.at.send_to(j, c.sim_at).await.unwrap();
     }
-    c.nav.send_to(&[7u8; 500], (sim.addr(), sim.ports().navdata)).await.unwrap();
+    c.nav
+        .send_to(&[7u8; 500], (sim.addr(), sim.ports().navdata))
+        .await
+        .unwrap();
     for port in [sim.ports().video, sim.ports().control, sim.ports().ftp] {
         let mut s = TcpStream::connect((sim.addr(), port)).await.unwrap();
         let _ = s.write_all(&[0xAB; 3000]).await;
@@ -208,7 +274,8 @@ async fn garbage_on_every_port_is_counted_and_dropped() {
     }
     // Still a working drone afterwards.
     c.send(&[config("general:navdata_demo", "TRUE")]).await;
-    c.drive_until(&sim, &[TAKEOFF], |p| major(p) == Some(4)).await;
+    c.drive_until(&sim, &[TAKEOFF], |p| major(p) == Some(4))
+        .await;
     let counters = sim.snapshot().counters;
     assert!(counters.malformed_at >= 3, "{counters:?}");
     assert!(counters.bad_wakeups >= 1, "{counters:?}");

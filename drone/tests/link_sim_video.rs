@@ -16,7 +16,10 @@ fn shared_dir() -> PathBuf {
 fn capture(name: &str) -> Option<Vec<PaveFrame>> {
     let path = shared_dir().join("data/ardrone").join(name);
     let Ok(bytes) = std::fs::read(&path) else {
-        eprintln!("skipping: {} not found (set PURSUIT_SHARED)", path.display());
+        eprintln!(
+            "skipping: {} not found (set PURSUIT_SHARED)",
+            path.display()
+        );
         return None;
     };
     let mut d = Deframer::default();
@@ -26,7 +29,9 @@ fn capture(name: &str) -> Option<Vec<PaveFrame>> {
 
 #[test]
 fn decodes_the_64_byte_capture_from_its_first_idr() {
-    let Some(frames) = capture("video_pave64.bin") else { return };
+    let Some(frames) = capture("video_pave64.bin") else {
+        return;
+    };
     assert_eq!(frames.len(), 20);
     let mut dec = H264Decoder::new().unwrap();
     let mut shown = Vec::new();
@@ -44,17 +49,31 @@ fn decodes_the_64_byte_capture_from_its_first_idr() {
 
 #[test]
 fn decodes_the_68_byte_capture() {
-    let Some(frames) = capture("video_pave68.bin") else { return };
+    let Some(frames) = capture("video_pave68.bin") else {
+        return;
+    };
     let mut dec = H264Decoder::new().unwrap();
-    let n = frames.iter().filter(|f| matches!(dec.decode(&f.payload), Ok(Some(_)))).count();
+    let n = frames
+        .iter()
+        .filter(|f| matches!(dec.decode(&f.payload), Ok(Some(_))))
+        .count();
     assert_eq!(n, 5);
 }
 
 fn test_frame(k: i32) -> Mat {
-    let mut m = Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::new(30.0, 90.0, 200.0, 0.0)).unwrap();
+    let mut m =
+        Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::new(30.0, 90.0, 200.0, 0.0))
+            .unwrap();
     let r = opencv::core::Rect::new(40 + 8 * k, 100, 120, 160);
-    opencv::imgproc::rectangle(&mut m, r, Scalar::new(250.0, 250.0, 250.0, 0.0), -1, opencv::imgproc::LINE_8, 0)
-        .unwrap();
+    opencv::imgproc::rectangle(
+        &mut m,
+        r,
+        Scalar::new(250.0, 250.0, 250.0, 0.0),
+        -1,
+        opencv::imgproc::LINE_8,
+        0,
+    )
+    .unwrap();
     m
 }
 
@@ -80,7 +99,10 @@ fn encoder_round_trip_idr_every_15_and_on_demand() {
         let inside = *bgr.at_2d::<opencv::core::Vec3b>(180, 100 + 8 * k).unwrap();
         let outside = *bgr.at_2d::<opencv::core::Vec3b>(20, 600).unwrap();
         assert!(inside.0.iter().all(|&c| c > 200), "frame {k}: {inside:?}");
-        assert!(outside.0[0] < 80 && outside.0[2] > 150, "frame {k}: {outside:?}");
+        assert!(
+            outside.0[0] < 80 && outside.0[2] > 150,
+            "frame {k}: {outside:?}"
+        );
     }
     assert_eq!(idr_at, vec![0, 15, 20, 35]);
 }

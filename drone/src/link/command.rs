@@ -107,11 +107,25 @@ impl Commander {
                 self.fly = false;
                 self.pcmd = None;
                 let before = self.last_state.map(DroneState::emergency);
-                self.toggle = Some(Toggle { before, until: now + EMERGENCY_HOLD });
+                self.toggle = Some(Toggle {
+                    before,
+                    until: now + EMERGENCY_HOLD,
+                });
             }
             LinkCommand::Hover => self.pcmd = None,
-            LinkCommand::Move { roll, pitch, gaz, yaw } => {
-                self.pcmd = Some([roll, pitch, gaz, yaw].map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 }));
+            LinkCommand::Move {
+                roll,
+                pitch,
+                gaz,
+                yaw,
+            } => {
+                self.pcmd = Some([roll, pitch, gaz, yaw].map(|v| {
+                    if v.is_finite() {
+                        v.clamp(-1.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                }));
             }
             LinkCommand::Camera(c) => self.queue_config("video:video_channel", &c.to_string()),
             LinkCommand::FlatTrim => self.ftrim = true,
@@ -167,14 +181,28 @@ impl Commander {
         };
         out.push(AtCommand::Ref { bits });
         out.push(match self.pcmd {
-            Some([roll, pitch, gaz, yaw]) => AtCommand::Pcmd { flag: AtCommand::PCMD_PROGRESSIVE, roll, pitch, gaz, yaw },
-            None => AtCommand::Pcmd { flag: 0, roll: 0.0, pitch: 0.0, gaz: 0.0, yaw: 0.0 },
+            Some([roll, pitch, gaz, yaw]) => AtCommand::Pcmd {
+                flag: AtCommand::PCMD_PROGRESSIVE,
+                roll,
+                pitch,
+                gaz,
+                yaw,
+            },
+            None => AtCommand::Pcmd {
+                flag: 0,
+                roll: 0.0,
+                pitch: 0.0,
+                gaz: 0.0,
+                yaw: 0.0,
+            },
         });
         out
     }
 
     fn config_step(&mut self, now: Instant, out: &mut Vec<AtCommand>) {
-        let Some((key, value)) = self.configs.front().cloned() else { return };
+        let Some((key, value)) = self.configs.front().cloned() else {
+            return;
+        };
         match self.handshake {
             Handshake::Idle => {
                 out.push(AtCommand::Config { key, value });
@@ -185,7 +213,10 @@ impl Commander {
                 self.handshake = Handshake::WaitAck(now);
             }
             Handshake::WaitAck(_) => {}
-            Handshake::Acked => out.push(AtCommand::Ctrl { mode: AtCommand::CTRL_ACK, arg: 0 }),
+            Handshake::Acked => out.push(AtCommand::Ctrl {
+                mode: AtCommand::CTRL_ACK,
+                arg: 0,
+            }),
         }
     }
 
@@ -219,12 +250,19 @@ mod tests {
         let mut c = cmdr();
         let t0 = Instant::now();
         let first = c.tick(t0);
-        assert!(matches!(&first[0], AtCommand::Config { key, value } if key == "general:navdata_demo" && value == "TRUE"));
-        assert!(!c.tick(t0).iter().any(|x| matches!(x, AtCommand::Config { .. })));
+        assert!(
+            matches!(&first[0], AtCommand::Config { key, value } if key == "general:navdata_demo" && value == "TRUE")
+        );
+        assert!(!c
+            .tick(t0)
+            .iter()
+            .any(|x| matches!(x, AtCommand::Config { .. })));
         c.on_state(ack(true));
         assert!(matches!(c.tick(t0)[0], AtCommand::Ctrl { mode: 5, .. }));
         c.on_state(ack(false));
-        assert!(matches!(&c.tick(t0)[0], AtCommand::Config { key, .. } if key == "general:navdata_options"));
+        assert!(
+            matches!(&c.tick(t0)[0], AtCommand::Config { key, .. } if key == "general:navdata_options")
+        );
         assert_eq!(c.pending_configs(), 7);
     }
 
@@ -242,12 +280,34 @@ mod tests {
         let mut c = cmdr();
         let t = Instant::now();
         c.apply(LinkCommand::Takeoff, t);
-        c.apply(LinkCommand::Move { roll: 0.0, pitch: -2.0, gaz: f32::NAN, yaw: 0.5 }, t);
+        c.apply(
+            LinkCommand::Move {
+                roll: 0.0,
+                pitch: -2.0,
+                gaz: f32::NAN,
+                yaw: 0.5,
+            },
+            t,
+        );
         let cmds = c.tick(t);
-        assert!(cmds.contains(&AtCommand::Ref { bits: AtCommand::REF_TAKEOFF }));
-        assert!(cmds.contains(&AtCommand::Pcmd { flag: 1, roll: 0.0, pitch: -1.0, gaz: 0.0, yaw: 0.5 }));
+        assert!(cmds.contains(&AtCommand::Ref {
+            bits: AtCommand::REF_TAKEOFF
+        }));
+        assert!(cmds.contains(&AtCommand::Pcmd {
+            flag: 1,
+            roll: 0.0,
+            pitch: -1.0,
+            gaz: 0.0,
+            yaw: 0.5
+        }));
         c.apply(LinkCommand::Hover, t);
-        assert!(c.tick(t).contains(&AtCommand::Pcmd { flag: 0, roll: 0.0, pitch: 0.0, gaz: 0.0, yaw: 0.0 }));
+        assert!(c.tick(t).contains(&AtCommand::Pcmd {
+            flag: 0,
+            roll: 0.0,
+            pitch: 0.0,
+            gaz: 0.0,
+            yaw: 0.0
+        }));
     }
 
     #[test]
@@ -256,10 +316,16 @@ mod tests {
         let t = Instant::now();
         c.on_state(DroneState(0));
         c.apply(LinkCommand::Emergency, t);
-        assert!(c.tick(t).contains(&AtCommand::Ref { bits: AtCommand::REF_EMERGENCY }));
-        assert!(c.tick(t).contains(&AtCommand::Ref { bits: AtCommand::REF_EMERGENCY }));
+        assert!(c.tick(t).contains(&AtCommand::Ref {
+            bits: AtCommand::REF_EMERGENCY
+        }));
+        assert!(c.tick(t).contains(&AtCommand::Ref {
+            bits: AtCommand::REF_EMERGENCY
+        }));
         c.on_state(DroneState(0).with(StateBit::Emergency, true));
-        assert!(c.tick(t).contains(&AtCommand::Ref { bits: AtCommand::REF_LAND }));
+        assert!(c.tick(t).contains(&AtCommand::Ref {
+            bits: AtCommand::REF_LAND
+        }));
     }
 
     #[test]

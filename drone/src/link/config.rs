@@ -55,7 +55,14 @@ impl Default for LinkConfig {
 impl LinkConfig {
     /// A config for a drone (or simulator) at `addr` with the given ports.
     pub fn local(addr: IpAddr, at: u16, navdata: u16, video: u16, control: u16) -> Self {
-        LinkConfig { addr, at_port: at, navdata_port: navdata, video_port: video, control_port: control, ..Self::default() }
+        LinkConfig {
+            addr,
+            at_port: at,
+            navdata_port: navdata,
+            video_port: video,
+            control_port: control,
+            ..Self::default()
+        }
     }
 }
 
@@ -98,12 +105,24 @@ impl DroneSetup {
         vec![
             ("general:navdata_demo".into(), "TRUE".into()),
             ("general:navdata_options".into(), "1".into()),
-            ("control:altitude_max".into(), self.altitude_max_mm.to_string()),
-            ("control:control_vz_max".into(), self.control_vz_max.to_string()),
+            (
+                "control:altitude_max".into(),
+                self.altitude_max_mm.to_string(),
+            ),
+            (
+                "control:control_vz_max".into(),
+                self.control_vz_max.to_string(),
+            ),
             ("control:control_yaw".into(), self.control_yaw.to_string()),
-            ("control:euler_angle_max".into(), self.euler_angle_max.to_string()),
+            (
+                "control:euler_angle_max".into(),
+                self.euler_angle_max.to_string(),
+            ),
             ("control:outdoor".into(), b(self.outdoor)),
-            ("control:flight_without_shell".into(), b(self.flight_without_shell)),
+            (
+                "control:flight_without_shell".into(),
+                b(self.flight_without_shell),
+            ),
         ]
     }
 }

@@ -67,7 +67,11 @@ impl Stats {
         *lock(&self.navdata_at) = Some(now);
         let mut l = lock(&self.loss);
         if l.first.is_none() || sequence < l.last {
-            *l = Loss { first: Some(sequence), last: sequence, received: 0 };
+            *l = Loss {
+                first: Some(sequence),
+                last: sequence,
+                received: 0,
+            };
         }
         l.last = sequence;
         l.received += 1;
@@ -89,7 +93,10 @@ impl Stats {
         self.frames_decoded.fetch_add(1, Ordering::Relaxed);
         let mut q = lock(&self.video_at);
         q.push_back(now);
-        while q.front().is_some_and(|t| now.duration_since(*t) > FPS_WINDOW) {
+        while q
+            .front()
+            .is_some_and(|t| now.duration_since(*t) > FPS_WINDOW)
+        {
             q.pop_front();
         }
     }
@@ -101,16 +108,27 @@ impl Stats {
 
     /// The health snapshot at `now`.
     pub fn health(&self, now: Instant) -> LinkHealth {
-        let age = |t: Option<Instant>| t.map(|t| now.saturating_duration_since(t).as_millis() as u64);
+        let age =
+            |t: Option<Instant>| t.map(|t| now.saturating_duration_since(t).as_millis() as u64);
         let (video_age_ms, video_fps) = {
             let q = lock(&self.video_at);
-            let recent = q.iter().filter(|t| now.saturating_duration_since(**t) <= FPS_WINDOW).count();
-            (age(q.back().copied()), recent as f64 / FPS_WINDOW.as_secs_f64())
+            let recent = q
+                .iter()
+                .filter(|t| now.saturating_duration_since(**t) <= FPS_WINDOW)
+                .count();
+            (
+                age(q.back().copied()),
+                recent as f64 / FPS_WINDOW.as_secs_f64(),
+            )
         };
         let (navdata_loss_pct, navdata_received) = {
             let l = lock(&self.loss);
             let expected = l.first.map_or(0, |f| u64::from(l.last.wrapping_sub(f)) + 1);
-            let loss = if expected == 0 { 0.0 } else { 100.0 * (1.0 - l.received as f64 / expected as f64).max(0.0) };
+            let loss = if expected == 0 {
+                0.0
+            } else {
+                100.0 * (1.0 - l.received as f64 / expected as f64).max(0.0)
+            };
             (loss, l.received)
         };
         LinkHealth {

@@ -102,14 +102,31 @@ impl Link {
             shutdown: watch::channel(false).0,
             cfg,
         });
-        let (to_decoder, decoder) = video::spawn_decoder(inner.clone()).map_err(LinkError::Decoder)?;
+        let (to_decoder, decoder) =
+            video::spawn_decoder(inner.clone()).map_err(LinkError::Decoder)?;
         let c = &inner.cfg;
         let tasks = vec![
-            tokio::spawn(command_loop(at, SocketAddr::new(c.addr, c.at_port), inner.clone())),
-            tokio::spawn(navdata::run(nav, SocketAddr::new(c.addr, c.navdata_port), inner.clone())),
-            tokio::spawn(video::run(SocketAddr::new(c.addr, c.video_port), inner.clone(), to_decoder)),
+            tokio::spawn(command_loop(
+                at,
+                SocketAddr::new(c.addr, c.at_port),
+                inner.clone(),
+            )),
+            tokio::spawn(navdata::run(
+                nav,
+                SocketAddr::new(c.addr, c.navdata_port),
+                inner.clone(),
+            )),
+            tokio::spawn(video::run(
+                SocketAddr::new(c.addr, c.video_port),
+                inner.clone(),
+                to_decoder,
+            )),
         ];
-        Ok(Link { inner, tasks, decoder: Some(decoder) })
+        Ok(Link {
+            inner,
+            tasks,
+            decoder: Some(decoder),
+        })
     }
 
     /// Latest navdata packet.
@@ -175,7 +192,9 @@ fn unspecified(peer: IpAddr) -> IpAddr {
 }
 
 async fn udp(local: IpAddr, what: &'static str) -> Result<UdpSocket, LinkError> {
-    UdpSocket::bind(SocketAddr::new(local, 0)).await.map_err(|source| LinkError::Socket { what, source })
+    UdpSocket::bind(SocketAddr::new(local, 0))
+        .await
+        .map_err(|source| LinkError::Socket { what, source })
 }
 
 /// Send the current commands every `command_period_ms` (drone.md §1.1).

@@ -48,6 +48,13 @@ fn accept(inner: &Inner, datagram: &[u8]) {
 }
 
 fn is_stale(inner: &Inner, packet: &Navdata, now: Instant) -> bool {
-    let recent = inner.stats.navdata_time().is_some_and(|t| now.duration_since(t) < RESTART_AFTER);
-    recent && inner.stats.last_sequence().is_some_and(|last| packet.sequence <= last)
+    let recent = inner
+        .stats
+        .navdata_time()
+        .is_some_and(|t| now.duration_since(t) < RESTART_AFTER);
+    recent
+        && inner
+            .stats
+            .last_sequence()
+            .is_some_and(|last| packet.sequence <= last)
 }

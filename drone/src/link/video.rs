@@ -26,9 +26,13 @@ pub enum ToDecoder {
 }
 
 /// Start the decoder thread.
-pub fn spawn_decoder(inner: Arc<Inner>) -> std::io::Result<(SyncSender<ToDecoder>, std::thread::JoinHandle<()>)> {
+pub fn spawn_decoder(
+    inner: Arc<Inner>,
+) -> std::io::Result<(SyncSender<ToDecoder>, std::thread::JoinHandle<()>)> {
     let (tx, rx) = sync_channel(DECODE_QUEUE);
-    let handle = std::thread::Builder::new().name("link-h264".into()).spawn(move || decode_loop(rx, &inner))?;
+    let handle = std::thread::Builder::new()
+        .name("link-h264".into())
+        .spawn(move || decode_loop(rx, &inner))?;
     Ok((tx, handle))
 }
 
@@ -44,7 +48,10 @@ fn decode_loop(rx: Receiver<ToDecoder>, inner: &Inner) {
             ToDecoder::Frame(f) => show(&mut decoder, f, inner),
         }
         let now_dropped = decoder.dropped();
-        inner.stats.frames_dropped.fetch_add(now_dropped - dropped, Ordering::Relaxed);
+        inner
+            .stats
+            .frames_dropped
+            .fetch_add(now_dropped - dropped, Ordering::Relaxed);
         dropped = now_dropped;
     }
 }
@@ -54,7 +61,12 @@ fn show(decoder: &mut H264Decoder, f: PaveFrame, inner: &Inner) {
         Ok(Some(bgr)) => {
             let received = Instant::now();
             inner.stats.frame(received);
-            let frame = Frame { number: f.header.frame_number, timestamp_ms: f.header.timestamp_ms, bgr, received };
+            let frame = Frame {
+                number: f.header.frame_number,
+                timestamp_ms: f.header.timestamp_ms,
+                bgr,
+                received,
+            };
             inner.frames.send_replace(Some(Arc::new(frame)));
         }
         Ok(None) => {}
@@ -73,7 +85,8 @@ pub async fn run(drone: SocketAddr, inner: Arc<Inner>, decoder: SyncSender<ToDec
     tokio::pin!(stop);
     loop {
         let session = async {
-            let stream = tokio::time::timeout(Duration::from_secs(2), TcpStream::connect(drone)).await;
+            let stream =
+                tokio::time::timeout(Duration::from_secs(2), TcpStream::connect(drone)).await;
             let Ok(Ok(stream)) = stream else { return false };
             if std::mem::replace(&mut connected_before, true) {
                 inner.stats.video_reconnects.fetch_add(1, Ordering::Relaxed);
@@ -97,7 +110,11 @@ pub async fn run(drone: SocketAddr, inner: Arc<Inner>, decoder: SyncSender<ToDec
 }
 
 /// Read one connection until it fails or stays silent; true if it gave frames.
-async fn read_stream(mut stream: TcpStream, inner: &Inner, decoder: &SyncSender<ToDecoder>) -> bool {
+async fn read_stream(
+    mut stream: TcpStream,
+    inner: &Inner,
+    decoder: &SyncSender<ToDecoder>,
+) -> bool {
     let silence = Duration::from_millis(inner.cfg.video_timeout_ms.max(50));
     let mut deframer = Deframer::default();
     let mut buf = vec![0u8; 64 * 1024];

@@ -65,7 +65,9 @@ impl SimClock {
     /// scaled clock) and wake everything waiting on it.
     pub fn advance(&self, dt: f64) {
         if self.inner.mode == ClockMode::Manual && dt > 0.0 {
-            self.inner.manual_ns.fetch_add((dt * 1e9) as u64, Ordering::SeqCst);
+            self.inner
+                .manual_ns
+                .fetch_add((dt * 1e9) as u64, Ordering::SeqCst);
             self.inner.advanced.notify_waiters();
         }
     }
@@ -117,8 +119,14 @@ mod tests {
 
     #[test]
     fn bad_scale_falls_back_to_real_time() {
-        assert_eq!(SimClock::new(ClockMode::Scaled(-3.0)).mode(), ClockMode::Scaled(1.0));
-        assert_eq!(SimClock::new(ClockMode::Scaled(f64::NAN)).mode(), ClockMode::Scaled(1.0));
+        assert_eq!(
+            SimClock::new(ClockMode::Scaled(-3.0)).mode(),
+            ClockMode::Scaled(1.0)
+        );
+        assert_eq!(
+            SimClock::new(ClockMode::Scaled(f64::NAN)).mode(),
+            ClockMode::Scaled(1.0)
+        );
     }
 
     #[tokio::test]
@@ -130,6 +138,9 @@ mod tests {
         c.advance(0.4);
         assert!(!waiter.is_finished());
         c.advance(0.7);
-        tokio::time::timeout(Duration::from_secs(5), waiter).await.unwrap().unwrap();
+        tokio::time::timeout(Duration::from_secs(5), waiter)
+            .await
+            .unwrap()
+            .unwrap();
     }
 }

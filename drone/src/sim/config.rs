@@ -24,9 +24,21 @@ pub struct SimPorts {
 
 impl SimPorts {
     /// The standard AR.Drone ports, for `pursuit sim`.
-    pub const STANDARD: SimPorts = SimPorts { at: 5556, navdata: 5554, video: 5555, control: 5559, ftp: 5551 };
+    pub const STANDARD: SimPorts = SimPorts {
+        at: 5556,
+        navdata: 5554,
+        video: 5555,
+        control: 5559,
+        ftp: 5551,
+    };
     /// All OS-assigned, for in-process simulators (tests, `pursuit serve`).
-    pub const ANY: SimPorts = SimPorts { at: 0, navdata: 0, video: 0, control: 0, ftp: 0 };
+    pub const ANY: SimPorts = SimPorts {
+        at: 0,
+        navdata: 0,
+        video: 0,
+        control: 0,
+        ftp: 0,
+    };
 }
 
 impl Default for SimPorts {

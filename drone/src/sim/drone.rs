@@ -163,17 +163,37 @@ impl SimDrone {
     fn apply(&mut self, cmd: AtCommand, effects: &mut AtEffects) {
         match cmd {
             AtCommand::Ref { bits } => self.flight.apply_ref(bits),
-            AtCommand::Pcmd { flag, roll, pitch, gaz, yaw }
-            | AtCommand::PcmdMag { flag, roll, pitch, gaz, yaw, .. } => {
+            AtCommand::Pcmd {
+                flag,
+                roll,
+                pitch,
+                gaz,
+                yaw,
+            }
+            | AtCommand::PcmdMag {
+                flag,
+                roll,
+                pitch,
+                gaz,
+                yaw,
+                ..
+            } => {
                 let progressive = flag & AtCommand::PCMD_PROGRESSIVE != 0;
-                self.flight.apply_pcmd(progressive.then_some(Pcmd { roll, pitch, gaz, yaw }));
+                self.flight.apply_pcmd(progressive.then_some(Pcmd {
+                    roll,
+                    pitch,
+                    gaz,
+                    yaw,
+                }));
             }
             AtCommand::Config { key, value } => {
                 self.apply_config(&key, &value);
                 self.ack = true;
             }
             AtCommand::Ctrl { mode, .. } if mode == AtCommand::CTRL_ACK => self.ack = false,
-            AtCommand::Ctrl { mode, .. } if mode == AtCommand::CTRL_GET_CONFIG => effects.send_config_dump = true,
+            AtCommand::Ctrl { mode, .. } if mode == AtCommand::CTRL_GET_CONFIG => {
+                effects.send_config_dump = true
+            }
             // FTRIM, COMWDG (any accepted command resets the watchdog), CALIB,
             // CONFIG_IDS (single configuration), unknown commands: nothing more.
             _ => {}
@@ -190,17 +210,31 @@ impl SimDrone {
 
     /// Apply a key the simulator acts on; false if its value is invalid.
     fn apply_known(&mut self, key: &str, value: &str) -> bool {
-        let num = || value.trim().parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0);
+        let num = || {
+            value
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && *v > 0.0)
+        };
         let cfg = &mut self.flight.cfg;
         match key {
             "general:navdata_demo" => match parse_bool(value) {
                 Some(demo) => {
-                    self.mode = if demo { NavdataMode::Demo } else { NavdataMode::Full };
+                    self.mode = if demo {
+                        NavdataMode::Demo
+                    } else {
+                        NavdataMode::Full
+                    };
                     true
                 }
                 None => false,
             },
-            "general:navdata_options" => value.trim().parse::<u32>().map(|m| self.options_mask = m).is_ok(),
+            "general:navdata_options" => value
+                .trim()
+                .parse::<u32>()
+                .map(|m| self.options_mask = m)
+                .is_ok(),
             "video:video_channel" => match value.trim().parse::<u8>() {
                 Ok(c @ 0..=3) => {
                     self.video_channel = c;
@@ -225,10 +259,16 @@ impl SimDrone {
             .with(StateBit::CameraReady, self.mode != NavdataMode::Bootstrap)
             .with(StateBit::CommandAck, self.ack)
             .with(StateBit::NavdataDemo, self.mode != NavdataMode::Full)
-            .with(StateBit::NavdataBootstrap, self.mode == NavdataMode::Bootstrap)
+            .with(
+                StateBit::NavdataBootstrap,
+                self.mode == NavdataMode::Bootstrap,
+            )
             .with(StateBit::CommunicationLost, f.lost_com)
             .with(StateBit::BatteryLow, f.battery_pct < BATTERY_LOW_PCT)
-            .with(StateBit::CommunicationWatchdog, self.silent_for(now) > WATCHDOG_S)
+            .with(
+                StateBit::CommunicationWatchdog,
+                self.silent_for(now) > WATCHDOG_S,
+            )
             .with(StateBit::Emergency, f.emergency)
     }
 
@@ -263,7 +303,11 @@ impl SimDrone {
         let builder = match self.mode {
             NavdataMode::Bootstrap => builder,
             NavdataMode::Demo => builder.demo(&self.demo()).options_mask(self.options_mask),
-            NavdataMode::Full => builder.vision_flag(1).demo(&self.demo()).block(&nav_time(now)).full(),
+            NavdataMode::Full => builder
+                .vision_flag(1)
+                .demo(&self.demo())
+                .block(&nav_time(now))
+                .full(),
         };
         // The builder only fails on inconsistent sizes, which official blocks never have.
         builder.encode().unwrap_or_default()
@@ -291,7 +335,10 @@ mod tests {
 
     fn drone() -> SimDrone {
         let rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        SimDrone::new(Flight::new(FlightConfig::default(), Body::default(), rng), 0.0)
+        SimDrone::new(
+            Flight::new(FlightConfig::default(), Body::default(), rng),
+            0.0,
+        )
     }
 
     fn at(d: &mut SimDrone, text: &str, t: f64) -> AtEffects {
@@ -304,19 +351,30 @@ mod tests {
         let boot = navdata::parse(&d.navdata_packet(0.0)).unwrap();
         assert_eq!(boot.state.0, 0x4F80_0C10); // the bootstrap capture, watchdog bit included
         assert!(boot.options.is_empty());
-        at(&mut d, "AT*CONFIG=1,\"general:navdata_demo\",\"TRUE\"\r", 0.1);
+        at(
+            &mut d,
+            "AT*CONFIG=1,\"general:navdata_demo\",\"TRUE\"\r",
+            0.1,
+        );
         let p = navdata::parse(&d.navdata_packet(0.1)).unwrap();
         assert!(p.state.command_ack() && p.state.navdata_demo() && !p.state.navdata_bootstrap());
         assert!(p.demo().is_some());
         at(&mut d, "AT*CTRL=2,5,0\r", 0.12);
         assert!(!d.state(0.12).command_ack());
-        assert_eq!(p.sequence + 1, navdata::parse(&d.navdata_packet(0.2)).unwrap().sequence);
+        assert_eq!(
+            p.sequence + 1,
+            navdata::parse(&d.navdata_packet(0.2)).unwrap().sequence
+        );
     }
 
     #[test]
     fn full_mode_has_every_block() {
         let mut d = drone();
-        at(&mut d, "AT*CONFIG=1,\"general:navdata_demo\",\"FALSE\"\r", 0.0);
+        at(
+            &mut d,
+            "AT*CONFIG=1,\"general:navdata_demo\",\"FALSE\"\r",
+            0.0,
+        );
         let p = navdata::parse(&d.navdata_packet(0.0)).unwrap();
         assert_eq!(p.options.len(), 28);
         assert!(!p.state.navdata_demo());
@@ -350,13 +408,24 @@ mod tests {
     #[test]
     fn garbage_is_counted_and_changes_nothing() {
         let mut d = drone();
-        for junk in [&b"\xff\xfe garbage"[..], &[b'A'; 2000][..], &b"AT*REF=x,1\r"[..]] {
+        for junk in [
+            &b"\xff\xfe garbage"[..],
+            &[b'A'; 2000][..],
+            &b"AT*REF=x,1\r"[..],
+        ] {
             d.handle_at(junk, 0.1);
         }
         assert!(d.counters.malformed_at >= 2);
         assert_eq!(d.counters.accepted, 0);
-        at(&mut d, "AT*CONFIG=1,\"control:euler_angle_max\",\"abc\"\r", 0.2);
+        at(
+            &mut d,
+            "AT*CONFIG=1,\"control:euler_angle_max\",\"abc\"\r",
+            0.2,
+        );
         assert_eq!(d.counters.bad_config, 1);
-        assert_eq!(d.flight.cfg.euler_angle_max, FlightConfig::default().euler_angle_max);
+        assert_eq!(
+            d.flight.cfg.euler_angle_max,
+            FlightConfig::default().euler_angle_max
+        );
     }
 }

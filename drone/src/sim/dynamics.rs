@@ -91,9 +91,20 @@ impl Body {
     /// Advance one fixed step. `max_tilt` bounds the hover brake; `floor` is the
     /// height the drone rests on; `drift` is a random horizontal acceleration
     /// (north, east) applied while holding.
-    pub fn step(&mut self, sp: &Setpoint, cfg: &DynamicsConfig, max_tilt: f64, floor: f64, drift: (f64, f64)) {
+    pub fn step(
+        &mut self,
+        sp: &Setpoint,
+        cfg: &DynamicsConfig,
+        max_tilt: f64,
+        floor: f64,
+        drift: (f64, f64),
+    ) {
         let dt = STEP_S;
-        let (pitch_sp, roll_sp) = if sp.hold { self.brake_attitude(cfg, max_tilt) } else { (sp.pitch, sp.roll) };
+        let (pitch_sp, roll_sp) = if sp.hold {
+            self.brake_attitude(cfg, max_tilt)
+        } else {
+            (sp.pitch, sp.roll)
+        };
         let a = (dt / cfg.attitude_tau_s.max(dt)).min(1.0);
         self.pitch += (pitch_sp - self.pitch) * a;
         self.roll += (roll_sp - self.roll) * a;
@@ -132,7 +143,13 @@ impl Body {
 
     /// Sit on the floor with motors off: no motion, level.
     pub fn rest(&mut self, floor: f64) {
-        *self = Body { x: self.x, y: self.y, z: floor, yaw: self.yaw, ..Body::default() };
+        *self = Body {
+            x: self.x,
+            y: self.y,
+            z: floor,
+            yaw: self.yaw,
+            ..Body::default()
+        };
     }
 }
 
@@ -151,7 +168,10 @@ mod tests {
     use super::*;
 
     fn fly(sp: Setpoint, seconds: f64) -> Body {
-        let mut b = Body { z: 1.0, ..Body::default() };
+        let mut b = Body {
+            z: 1.0,
+            ..Body::default()
+        };
         for _ in 0..(seconds / STEP_S) as usize {
             b.step(&sp, &DynamicsConfig::default(), 0.25, 0.0, (0.0, 0.0));
         }
@@ -160,7 +180,13 @@ mod tests {
 
     #[test]
     fn full_forward_tilt_reaches_about_three_metres_per_second() {
-        let b = fly(Setpoint { pitch: -0.25, ..Setpoint::default() }, 10.0);
+        let b = fly(
+            Setpoint {
+                pitch: -0.25,
+                ..Setpoint::default()
+            },
+            10.0,
+        );
         let (fwd, right) = b.body_velocity();
         assert!((fwd - 3.0).abs() < 0.15, "top speed {fwd}");
         assert!(right.abs() < 1e-9);
@@ -169,31 +195,71 @@ mod tests {
 
     #[test]
     fn roll_right_moves_east_when_heading_north() {
-        let b = fly(Setpoint { roll: 0.1, ..Setpoint::default() }, 2.0);
+        let b = fly(
+            Setpoint {
+                roll: 0.1,
+                ..Setpoint::default()
+            },
+            2.0,
+        );
         assert!(b.y > 0.5 && b.body_velocity().1 > 0.0);
     }
 
     #[test]
     fn heading_east_forward_moves_east() {
-        let mut b = Body { z: 1.0, yaw: std::f64::consts::FRAC_PI_2, ..Body::default() };
+        let mut b = Body {
+            z: 1.0,
+            yaw: std::f64::consts::FRAC_PI_2,
+            ..Body::default()
+        };
         for _ in 0..400 {
-            b.step(&Setpoint { pitch: -0.2, ..Setpoint::default() }, &DynamicsConfig::default(), 0.25, 0.0, (0.0, 0.0));
+            b.step(
+                &Setpoint {
+                    pitch: -0.2,
+                    ..Setpoint::default()
+                },
+                &DynamicsConfig::default(),
+                0.25,
+                0.0,
+                (0.0, 0.0),
+            );
         }
         assert!(b.y > 1.0 && b.x.abs() < 1e-6);
     }
 
     #[test]
     fn hold_brakes_to_a_stop() {
-        let mut b = Body { z: 1.0, vn: 2.0, ve: -1.0, ..Body::default() };
+        let mut b = Body {
+            z: 1.0,
+            vn: 2.0,
+            ve: -1.0,
+            ..Body::default()
+        };
         for _ in 0..1000 {
-            b.step(&Setpoint { hold: true, ..Setpoint::default() }, &DynamicsConfig::default(), 0.25, 0.0, (0.0, 0.0));
+            b.step(
+                &Setpoint {
+                    hold: true,
+                    ..Setpoint::default()
+                },
+                &DynamicsConfig::default(),
+                0.25,
+                0.0,
+                (0.0, 0.0),
+            );
         }
         assert!(b.vn.abs() < 0.05 && b.ve.abs() < 0.05, "{b:?}");
     }
 
     #[test]
     fn floor_stops_descent_and_yaw_wraps() {
-        let b = fly(Setpoint { vz: -1.0, yaw_rate: 1.0, ..Setpoint::default() }, 4.0);
+        let b = fly(
+            Setpoint {
+                vz: -1.0,
+                yaw_rate: 1.0,
+                ..Setpoint::default()
+            },
+            4.0,
+        );
         assert_eq!(b.z, 0.0);
         assert!(b.yaw > -std::f64::consts::PI && b.yaw <= std::f64::consts::PI);
         assert!((wrap_pi(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);

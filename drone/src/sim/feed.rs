@@ -16,12 +16,24 @@ const FRAME_S: f64 = 1.0 / 30.0;
 const STREAM_ID: u16 = 5;
 
 /// Start the thread.
-pub fn spawn(shared: Arc<Shared>, cfg: EncoderConfig) -> Result<std::thread::JoinHandle<()>, super::SimError> {
+pub fn spawn(
+    shared: Arc<Shared>,
+    cfg: EncoderConfig,
+) -> Result<std::thread::JoinHandle<()>, super::SimError> {
     let encoder = H264Encoder::drone(&cfg)?;
     let renderer = Renderer::new().map_err(|e| super::SimError::Scene(e.to_string()))?;
     let thread = std::thread::Builder::new()
         .name("sim-video".into())
-        .spawn(move || Feed { shared, encoder, renderer, number: 0, position: 0 }.run())
+        .spawn(move || {
+            Feed {
+                shared,
+                encoder,
+                renderer,
+                number: 0,
+                position: 0,
+            }
+            .run()
+        })
         .map_err(|e| super::SimError::Config(format!("cannot start the video thread: {e}")))?;
     Ok(thread)
 }
@@ -70,7 +82,11 @@ impl Feed {
         let header = PaveHeader {
             frame_number: self.number,
             timestamp_ms: (t * 1000.0) as u32,
-            frame_type: if enc.is_idr { PaveHeader::FRAME_IDR } else { PaveHeader::FRAME_P },
+            frame_type: if enc.is_idr {
+                PaveHeader::FRAME_IDR
+            } else {
+                PaveHeader::FRAME_P
+            },
             header1_size: enc.sps_len,
             header2_size: enc.pps_len,
             stream_byte_position_lw: self.position as u32,
@@ -79,7 +95,10 @@ impl Feed {
         };
         self.position += enc.annexb.len() as u64;
         let bytes = PaveFrame::new(header, enc.annexb).encode()?;
-        let _ = self.shared.video.send(Arc::new(VideoPacket { bytes, is_idr: enc.is_idr }));
+        let _ = self.shared.video.send(Arc::new(VideoPacket {
+            bytes,
+            is_idr: enc.is_idr,
+        }));
         Ok(())
     }
 }

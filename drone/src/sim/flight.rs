@@ -133,7 +133,9 @@ impl Flight {
         self.last_ref_bit8 = bit8;
         let fly = bits & (1 << 9) != 0;
         match (fly, self.phase) {
-            (true, Phase::Landed) if !self.emergency && self.battery_pct > 0.0 => self.phase = Phase::TakingOff,
+            (true, Phase::Landed) if !self.emergency && self.battery_pct > 0.0 => {
+                self.phase = Phase::TakingOff
+            }
             (false, Phase::TakingOff | Phase::Airborne) => self.phase = Phase::Landing,
             _ => {}
         }
@@ -175,7 +177,8 @@ impl Flight {
         let sp = self.setpoint();
         self.update_drift();
         let tilt = self.cfg.euler_angle_max;
-        self.body.step(&sp, &self.cfg.dynamics, tilt, self.floor, self.drift);
+        self.body
+            .step(&sp, &self.cfg.dynamics, tilt, self.floor, self.drift);
         self.advance_phase();
     }
 
@@ -196,9 +199,17 @@ impl Flight {
             Phase::TakingOff => {
                 // Slow down on approach so the climb does not overshoot the hover height.
                 let left = self.floor + self.cfg.takeoff_altitude_m - self.body.z;
-                Setpoint { vz: (left * 3.0).clamp(0.1, self.cfg.takeoff_speed), hold: true, ..Setpoint::default() }
+                Setpoint {
+                    vz: (left * 3.0).clamp(0.1, self.cfg.takeoff_speed),
+                    hold: true,
+                    ..Setpoint::default()
+                }
             }
-            Phase::Landing => Setpoint { vz: -self.cfg.landing_speed, hold: true, ..Setpoint::default() },
+            Phase::Landing => Setpoint {
+                vz: -self.cfg.landing_speed,
+                hold: true,
+                ..Setpoint::default()
+            },
             _ => match self.pcmd.filter(|_| !self.lost_com) {
                 Some(p) => Setpoint {
                     pitch: f64::from(p.pitch) * tilt,
@@ -207,7 +218,11 @@ impl Flight {
                     yaw_rate: f64::from(p.yaw) * self.cfg.control_yaw,
                     hold: false,
                 },
-                None => Setpoint { vz: self.limit_climb(0.0), hold: true, ..Setpoint::default() },
+                None => Setpoint {
+                    vz: self.limit_climb(0.0),
+                    hold: true,
+                    ..Setpoint::default()
+                },
             },
         }
     }
@@ -227,7 +242,10 @@ impl Flight {
 
     fn advance_phase(&mut self) {
         match self.phase {
-            Phase::TakingOff if self.body.z >= self.floor + self.cfg.takeoff_altitude_m - TAKEOFF_TOLERANCE_M => {
+            Phase::TakingOff
+                if self.body.z
+                    >= self.floor + self.cfg.takeoff_altitude_m - TAKEOFF_TOLERANCE_M =>
+            {
                 self.phase = Phase::Airborne;
             }
             Phase::Landing if self.body.z <= self.floor + 1e-3 => {
@@ -253,14 +271,25 @@ impl Flight {
     fn drain_battery(&mut self) {
         let flying = !self.emergency && self.phase != Phase::Landed;
         let rate = 100.0 / self.cfg.battery_flight_s.max(1.0);
-        let rate = if flying { rate } else { rate * self.cfg.battery_idle_fraction };
+        let rate = if flying {
+            rate
+        } else {
+            rate * self.cfg.battery_idle_fraction
+        };
         self.battery_pct = (self.battery_pct - rate * STEP_S).max(0.0);
     }
 
     /// Navdata ctrl_state (major, minor) (drone.md §1.2).
     pub fn ctrl_state(&self) -> (u16, u16) {
         match self.phase {
-            _ if self.emergency => (if self.body.z > self.floor + 1e-3 { 0 } else { 2 }, 0),
+            _ if self.emergency => (
+                if self.body.z > self.floor + 1e-3 {
+                    0
+                } else {
+                    2
+                },
+                0,
+            ),
             Phase::Landed => (2, 0),
             Phase::TakingOff => (6, 0),
             Phase::Landing => (8, 0),
@@ -299,7 +328,11 @@ mod tests {
     const EMERGENCY: u32 = 290_717_952;
 
     fn flight() -> Flight {
-        Flight::new(FlightConfig::default(), Body::default(), ChaCha8Rng::seed_from_u64(1))
+        Flight::new(
+            FlightConfig::default(),
+            Body::default(),
+            ChaCha8Rng::seed_from_u64(1),
+        )
     }
 
     fn run(f: &mut Flight, seconds: f64) {
@@ -342,7 +375,10 @@ mod tests {
         let mut f = flight();
         f.apply_ref(TAKEOFF);
         run(&mut f, 3.0);
-        f.apply_pcmd(Some(Pcmd { pitch: -1.0, ..Pcmd::default() }));
+        f.apply_pcmd(Some(Pcmd {
+            pitch: -1.0,
+            ..Pcmd::default()
+        }));
         run(&mut f, 1.0);
         assert_eq!(f.ctrl_state(), (3, 0));
         f.set_lost_com(true);
@@ -358,7 +394,20 @@ mod tests {
         f.apply_ref(TAKEOFF);
         run(&mut f, 7.2);
         assert!((f.battery_pct - 99.0).abs() < 0.05, "{}", f.battery_pct);
-        f.apply_pcmd(Some(Pcmd { roll: 5.0, pitch: f32::NAN, gaz: -3.0, yaw: 0.5 }));
-        assert_eq!(f.pcmd, Some(Pcmd { roll: 1.0, pitch: 0.0, gaz: -1.0, yaw: 0.5 }));
+        f.apply_pcmd(Some(Pcmd {
+            roll: 5.0,
+            pitch: f32::NAN,
+            gaz: -3.0,
+            yaw: 0.5,
+        }));
+        assert_eq!(
+            f.pcmd,
+            Some(Pcmd {
+                roll: 1.0,
+                pitch: 0.0,
+                gaz: -1.0,
+                yaw: 0.5
+            })
+        );
     }
 }

@@ -90,7 +90,10 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         control: port_of(control.local_addr()),
         ftp: port_of(ftp.local_addr()),
     };
-    let shared = Shared::new(clock.clone(), SimDrone::new(initial_flight(&cfg), clock.now()));
+    let shared = Shared::new(
+        clock.clone(),
+        SimDrone::new(initial_flight(&cfg), clock.now()),
+    );
     let feed = feed::spawn(shared.clone(), cfg.video)?;
     let tasks = vec![
         tokio::spawn(net::at::serve(at, shared.clone())),
@@ -100,21 +103,39 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         tokio::spawn(net::ftp::serve(ftp, shared.clone())),
     ];
     tracing::info!(%ip, ?ports, "simulated AR.Drone 2.0 up");
-    Ok(SimHandle { shared, addr: ip, ports, tasks, feed: Some(feed) })
+    Ok(SimHandle {
+        shared,
+        addr: ip,
+        ports,
+        tasks,
+        feed: Some(feed),
+    })
 }
 
 fn checked_scale(s: f64) -> Result<f64, SimError> {
     if s.is_finite() && s > 0.0 && s <= 1000.0 {
         Ok(s)
     } else {
-        Err(SimError::Config(format!("time_scale must be in (0, 1000], got {s}")))
+        Err(SimError::Config(format!(
+            "time_scale must be in (0, 1000], got {s}"
+        )))
     }
 }
 
 fn initial_flight(cfg: &SimConfig) -> Flight {
     let s = cfg.start;
-    let body = Body { x: s.x, y: s.y, z: s.z.max(0.0), yaw: dynamics::wrap_pi(s.yaw_deg.to_radians()), ..Body::default() };
-    Flight::new(cfg.flight, body, rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed))
+    let body = Body {
+        x: s.x,
+        y: s.y,
+        z: s.z.max(0.0),
+        yaw: dynamics::wrap_pi(s.yaw_deg.to_radians()),
+        ..Body::default()
+    };
+    Flight::new(
+        cfg.flight,
+        body,
+        rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed),
+    )
 }
 
 impl SimHandle {

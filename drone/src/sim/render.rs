@@ -48,16 +48,25 @@ pub struct Renderer {
 impl Renderer {
     /// A renderer for the default scene.
     pub fn new() -> Result<Self, opencv::Error> {
-        let frame = Mat::new_rows_cols_with_default(DISPLAY_HEIGHT, DISPLAY_WIDTH, CV_8UC3, Scalar::all(0.0))?;
+        let frame = Mat::new_rows_cols_with_default(
+            DISPLAY_HEIGHT,
+            DISPLAY_WIDTH,
+            CV_8UC3,
+            Scalar::all(0.0),
+        )?;
         Ok(Renderer { frame })
     }
 
     /// The 640x360 frame at simulated time `t` for `channel` (0 front, 1 bottom).
     pub fn render(&mut self, _t: f64, pose: &Pose, channel: u8) -> Result<&Mat, opencv::Error> {
         if channel == 1 {
-            self.frame.set_to(&Scalar::all(0.0), &opencv::core::no_array())?;
+            self.frame
+                .set_to(&Scalar::all(0.0), &opencv::core::no_array())?;
             let mut roi = Mat::roi_mut(&mut self.frame, Rect::new(0, 0, 320, 240))?;
-            roi.set_to(&Scalar::new(60.0, 110.0, 90.0, 0.0), &opencv::core::no_array())?;
+            roi.set_to(
+                &Scalar::new(60.0, 110.0, 90.0, 0.0),
+                &opencv::core::no_array(),
+            )?;
         } else {
             test_scene(&mut self.frame, pose)?;
         }
@@ -69,7 +78,10 @@ impl Renderer {
 /// move with the heading: a stand-in until the world renderer is wired in.
 fn test_scene(frame: &mut Mat, pose: &Pose) -> Result<(), opencv::Error> {
     let f = 560.0;
-    frame.set_to(&Scalar::new(200.0, 160.0, 110.0, 0.0), &opencv::core::no_array())?;
+    frame.set_to(
+        &Scalar::new(200.0, 160.0, 110.0, 0.0),
+        &opencv::core::no_array(),
+    )?;
     let cy = f64::from(DISPLAY_HEIGHT) / 2.0 - f * pose.pitch_deg.to_radians().tan();
     let tilt = f64::from(DISPLAY_WIDTH) / 2.0 * pose.roll_deg.to_radians().tan();
     let pts = [
@@ -79,7 +91,13 @@ fn test_scene(frame: &mut Mat, pose: &Pose) -> Result<(), opencv::Error> {
         Point::new(0, DISPLAY_HEIGHT),
     ];
     let poly = opencv::core::Vector::<Point>::from_slice(&pts);
-    imgproc::fill_convex_poly(frame, &poly, Scalar::new(70.0, 120.0, 90.0, 0.0), imgproc::LINE_8, 0)?;
+    imgproc::fill_convex_poly(
+        frame,
+        &poly,
+        Scalar::new(70.0, 120.0, 90.0, 0.0),
+        imgproc::LINE_8,
+        0,
+    )?;
     let offset = (pose.yaw_deg * 10.0).rem_euclid(80.0) as i32;
     for k in -1..9 {
         let x = k * 80 - offset;

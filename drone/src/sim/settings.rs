@@ -72,7 +72,10 @@ const DEFAULTS: &[(&str, &str)] = &[
     ("gps:longitude", "5.0000000000000000e+02"),
     ("gps:altitude", "0.0000000000000000e+00"),
     ("custom:application_id", "00000000"),
-    ("custom:application_desc", "Default application configuration"),
+    (
+        "custom:application_desc",
+        "Default application configuration",
+    ),
     ("custom:profile_id", "00000000"),
     ("custom:profile_desc", "Default profile configuration"),
     ("custom:session_id", "00000000"),
@@ -88,7 +91,10 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        let mut s = Settings { values: BTreeMap::new(), order: Vec::new() };
+        let mut s = Settings {
+            values: BTreeMap::new(),
+            order: Vec::new(),
+        };
         for (k, v) in DEFAULTS {
             s.set(k, v);
         }
@@ -99,7 +105,11 @@ impl Default for Settings {
 impl Settings {
     /// Set a key (a new key is appended to the dump).
     pub fn set(&mut self, key: &str, value: &str) {
-        if self.values.insert(key.to_string(), value.to_string()).is_none() {
+        if self
+            .values
+            .insert(key.to_string(), value.to_string())
+            .is_none()
+        {
             self.order.push(key.to_string());
         }
     }
@@ -129,7 +139,9 @@ impl Settings {
 /// Whether a key is `section:key` with printable, non-space ASCII.
 pub fn valid_key(key: &str) -> bool {
     let mut parts = key.splitn(2, ':');
-    let ok = |p: Option<&str>| p.is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_graphic() && b != b':'));
+    let ok = |p: Option<&str>| {
+        p.is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_graphic() && b != b':'))
+    };
     ok(parts.next()) && ok(parts.next())
 }
 

@@ -129,7 +129,10 @@ mod tests {
         s.wake(addr("127.0.0.1:4000"), 0.0);
         s.wake(addr("127.0.0.2:4000"), 0.0);
         s.wake(addr("127.0.0.1:5000"), 1.0);
-        assert_eq!(s.live(1.0), vec![addr("127.0.0.1:5000"), addr("127.0.0.2:4000")]);
+        assert_eq!(
+            s.live(1.0),
+            vec![addr("127.0.0.1:5000"), addr("127.0.0.2:4000")]
+        );
         s.touch("127.0.0.2".parse().unwrap(), 9.0);
         assert_eq!(s.live(12.0), vec![addr("127.0.0.2:4000")]);
     }

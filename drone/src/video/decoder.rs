@@ -28,7 +28,12 @@ impl H264Decoder {
             CV_8UC1,
             Scalar::all(0.0),
         )?;
-        Ok(H264Decoder { decoder, synced: false, dropped: 0, i420 })
+        Ok(H264Decoder {
+            decoder,
+            synced: false,
+            dropped: 0,
+            i420,
+        })
     }
 
     /// Access units dropped so far: before the first IDR, after a decode error
@@ -65,7 +70,9 @@ impl H264Decoder {
         let (w, h) = yuv.dimensions();
         if w < DISPLAY_WIDTH as usize || h < DISPLAY_HEIGHT as usize {
             self.dropped += 1;
-            return Err(VideoError::BadFrame(format!("decoded {w}x{h}, need 640x360")));
+            return Err(VideoError::BadFrame(format!(
+                "decoded {w}x{h}, need 640x360"
+            )));
         }
         copy_cropped(&yuv, self.i420.data_bytes_mut()?);
         let mut bgr = Mat::default();
@@ -110,7 +117,11 @@ mod tests {
     #[test]
     fn garbage_is_dropped_not_a_panic() {
         let mut d = H264Decoder::new().unwrap();
-        for junk in [&b""[..], &b"PaVE garbage"[..], &[0, 0, 1, 0x65, 0xff, 0xff][..]] {
+        for junk in [
+            &b""[..],
+            &b"PaVE garbage"[..],
+            &[0, 0, 1, 0x65, 0xff, 0xff][..],
+        ] {
             let _ = d.decode(junk);
         }
         assert!(d.dropped() >= 2);

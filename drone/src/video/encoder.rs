@@ -26,7 +26,11 @@ pub struct EncoderConfig {
 
 impl Default for EncoderConfig {
     fn default() -> Self {
-        EncoderConfig { bitrate_bps: 1_500_000, idr_interval: 15, fps: 30.0 }
+        EncoderConfig {
+            bitrate_bps: 1_500_000,
+            idr_interval: 15,
+            fps: 30.0,
+        }
     }
 }
 
@@ -58,15 +62,26 @@ pub struct H264Encoder {
 impl H264Encoder {
     /// An encoder for `width` x `height` BGR frames (coded height rounded up to
     /// a multiple of 16 by replicating the last row, like the drone's 368 rows).
-    pub fn new(width: i32, height: i32, bitrate: u32, idr_interval: u32) -> Result<Self, VideoError> {
-        let config = EncoderConfig { bitrate_bps: bitrate, idr_interval, ..EncoderConfig::default() };
+    pub fn new(
+        width: i32,
+        height: i32,
+        bitrate: u32,
+        idr_interval: u32,
+    ) -> Result<Self, VideoError> {
+        let config = EncoderConfig {
+            bitrate_bps: bitrate,
+            idr_interval,
+            ..EncoderConfig::default()
+        };
         Self::with_config(width, height, &config)
     }
 
     /// An encoder for `width` x `height` frames with the given tunables.
     pub fn with_config(width: i32, height: i32, cfg: &EncoderConfig) -> Result<Self, VideoError> {
         if width <= 0 || height <= 0 || width % 16 != 0 {
-            return Err(VideoError::BadFrame(format!("unsupported size {width}x{height}")));
+            return Err(VideoError::BadFrame(format!(
+                "unsupported size {width}x{height}"
+            )));
         }
         // Baseline is openh264's default profile; single-threaded (the machine is shared);
         // no frame skipping so every rendered frame becomes one PaVE frame.
@@ -136,7 +151,11 @@ impl H264Encoder {
             self.encoder.encode(&src)?.to_vec()
         };
         let frame = describe(annexb);
-        self.since_idr = if frame.is_idr { Some(0) } else { self.since_idr.map(|n| n + 1) };
+        self.since_idr = if frame.is_idr {
+            Some(0)
+        } else {
+            self.since_idr.map(|n| n + 1)
+        };
         Ok(frame)
     }
 
@@ -159,11 +178,19 @@ impl H264Encoder {
 fn describe(annexb: Vec<u8>) -> EncodedFrame {
     let units = nal_units(&annexb);
     let len_of = |t: NalType| {
-        units.iter().find(|u| u.0 == t).map_or(0, |u| u8::try_from(u.1.len()).unwrap_or(u8::MAX))
+        units
+            .iter()
+            .find(|u| u.0 == t)
+            .map_or(0, |u| u8::try_from(u.1.len()).unwrap_or(u8::MAX))
     };
     let is_idr = units.iter().any(|u| u.0 == NalType::Idr);
     let (sps_len, pps_len) = (len_of(NalType::Sps), len_of(NalType::Pps));
-    EncodedFrame { annexb, is_idr, sps_len, pps_len }
+    EncodedFrame {
+        annexb,
+        is_idr,
+        sps_len,
+        pps_len,
+    }
 }
 
 /// The coded height the drone uses for a displayed height (drone.md §1.3: 360 → 368).

@@ -72,7 +72,9 @@ mod tests {
 
     #[test]
     fn splits_four_and_three_byte_start_codes() {
-        let data = [0, 0, 0, 1, 0x67, 1, 2, 0, 0, 1, 0x68, 3, 0, 0, 0, 1, 0x65, 9];
+        let data = [
+            0, 0, 0, 1, 0x67, 1, 2, 0, 0, 1, 0x68, 3, 0, 0, 0, 1, 0x65, 9,
+        ];
         let units = nal_units(&data);
         let types: Vec<_> = units.iter().map(|u| u.0).collect();
         assert_eq!(types, vec![NalType::Sps, NalType::Pps, NalType::Idr]);

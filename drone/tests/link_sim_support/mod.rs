@@ -16,7 +16,9 @@ pub const LOOPBACK: IpAddr = IpAddr::V4(Ipv4Addr::LOCALHOST);
 
 /// A simulator on 127.0.0.1 with OS-assigned ports.
 pub async fn start_sim() -> SimHandle {
-    sim::spawn(SimConfig::default()).await.expect("simulator starts")
+    sim::spawn(SimConfig::default())
+        .await
+        .expect("simulator starts")
 }
 
 /// A link configured for `sim`.
@@ -41,7 +43,12 @@ pub async fn wait_sim(sim: &SimHandle, sim_s: f64) {
 }
 
 /// Wait for a navdata packet satisfying `pred`, at most `sim_s` simulated seconds.
-pub async fn wait_navdata(sim: &SimHandle, link: &Link, sim_s: f64, pred: impl Fn(&Navdata) -> bool) -> Arc<Navdata> {
+pub async fn wait_navdata(
+    sim: &SimHandle,
+    link: &Link,
+    sim_s: f64,
+    pred: impl Fn(&Navdata) -> bool,
+) -> Arc<Navdata> {
     let mut rx = link.navdata();
     within(sim, sim_s, async {
         loop {

@@ -69,10 +69,21 @@ async fn session(stream: TcpStream) -> std::io::Result<()> {
             },
             "RETR" if is_version(&arg) => {
                 let body = version_file();
-                let head = format!("150 Opening BINARY connection for version.txt ({} bytes)\r\n", body.len());
+                let head = format!(
+                    "150 Opening BINARY connection for version.txt ({} bytes)\r\n",
+                    body.len()
+                );
                 transfer(&mut wr, passive.take(), &head, &body).await?
             }
-            "LIST" | "NLST" => transfer(&mut wr, passive.take(), "150 Directory listing\r\n", listing(&verb).as_bytes()).await?,
+            "LIST" | "NLST" => {
+                transfer(
+                    &mut wr,
+                    passive.take(),
+                    "150 Directory listing\r\n",
+                    listing(&verb).as_bytes(),
+                )
+                .await?
+            }
             "RETR" | "SIZE" => "550 No such file\r\n".to_string(),
             "QUIT" => {
                 wr.write_all(b"221 Goodbye\r\n").await?;
@@ -98,7 +109,10 @@ fn listing(verb: &str) -> String {
     if verb == "NLST" {
         "version.txt\r\n".to_string()
     } else {
-        format!("-rw-r--r--    1 0        0        {:>8} Jan  1 00:00 version.txt\r\n", version_file().len())
+        format!(
+            "-rw-r--r--    1 0        0        {:>8} Jan  1 00:00 version.txt\r\n",
+            version_file().len()
+        )
     }
 }
 
@@ -113,7 +127,15 @@ fn pasv_reply(verb: &str, ip: IpAddr, port: u16) -> String {
     match (verb, ip) {
         ("PASV", IpAddr::V4(v4)) => {
             let o = v4.octets();
-            format!("227 PASV ok ({},{},{},{},{},{})\r\n", o[0], o[1], o[2], o[3], port >> 8, port & 0xFF)
+            format!(
+                "227 PASV ok ({},{},{},{},{},{})\r\n",
+                o[0],
+                o[1],
+                o[2],
+                o[3],
+                port >> 8,
+                port & 0xFF
+            )
         }
         _ => format!("229 EPSV ok (|||{port}|)\r\n"),
     }
@@ -148,12 +170,18 @@ mod tests {
     fn pasv_reply_has_the_busybox_form() {
         let r = pasv_reply("PASV", "127.0.0.1".parse().unwrap(), 0x1234);
         assert_eq!(r, "227 PASV ok (127,0,0,1,18,52)\r\n");
-        assert_eq!(pasv_reply("EPSV", "127.0.0.1".parse().unwrap(), 99), "229 EPSV ok (|||99|)\r\n");
+        assert_eq!(
+            pasv_reply("EPSV", "127.0.0.1".parse().unwrap(), 99),
+            "229 EPSV ok (|||99|)\r\n"
+        );
     }
 
     #[test]
     fn commands_split_case_insensitively() {
-        assert_eq!(split_command("retr /version.txt\r\n"), ("RETR".into(), "/version.txt".into()));
+        assert_eq!(
+            split_command("retr /version.txt\r\n"),
+            ("RETR".into(), "/version.txt".into())
+        );
         assert!(is_version("/version.txt") && !is_version("../etc/passwd"));
     }
 }

@@ -14,13 +14,17 @@ use tokio::sync::watch;
 /// Bind a UDP port (0 = OS-assigned).
 pub async fn bind_udp(ip: IpAddr, port: u16, what: &'static str) -> Result<UdpSocket, SimError> {
     let addr = SocketAddr::new(ip, port);
-    UdpSocket::bind(addr).await.map_err(|source| SimError::Bind { what, addr, source })
+    UdpSocket::bind(addr)
+        .await
+        .map_err(|source| SimError::Bind { what, addr, source })
 }
 
 /// Bind a TCP port (0 = OS-assigned).
 pub async fn bind_tcp(ip: IpAddr, port: u16, what: &'static str) -> Result<TcpListener, SimError> {
     let addr = SocketAddr::new(ip, port);
-    TcpListener::bind(addr).await.map_err(|source| SimError::Bind { what, addr, source })
+    TcpListener::bind(addr)
+        .await
+        .map_err(|source| SimError::Bind { what, addr, source })
 }
 
 /// Resolves when shutdown is signalled.

@@ -55,7 +55,11 @@ async fn client(stream: TcpStream, shared: Arc<Shared>) {
 }
 
 /// Write a frame once the client is synced on an IDR; false = client gone.
-async fn send(wr: &mut tokio::net::tcp::OwnedWriteHalf, packet: &VideoPacket, synced: &mut bool) -> bool {
+async fn send(
+    wr: &mut tokio::net::tcp::OwnedWriteHalf,
+    packet: &VideoPacket,
+    synced: &mut bool,
+) -> bool {
     *synced |= packet.is_idr;
     !*synced || wr.write_all(&packet.bytes).await.is_ok()
 }
