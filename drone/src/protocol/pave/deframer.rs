@@ -87,7 +87,7 @@ impl Deframer {
             }
         };
         let header_size = usize::from(header.header_size);
-        let total = header_size + header.payload_size as usize;
+        let total = header_size.saturating_add(header.payload_size as usize);
         if self.buf.len() < total {
             return None;
         }
