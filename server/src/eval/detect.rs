@@ -1,1 +1,434 @@
-//! `pursuit eval detect` harness (evaluation.md) — not built yet.
+//! `pursuit eval detect` harness (evaluation.md): GHD (the faithful `ghd` and
+//! the `ghd-...` variants) against OpenCV's HOG people detector and the Haar
+//! upper-body cascade, on any folder laid out like `persons/ccp`
+//! (`photos/`, `labels/`, `labels.json`, `index.json`).
+//!
+//! Boxes in `index.json` are 0-based with inclusive extent; they are
+//! converted to half-open pixel boxes before any IoU. Template purity uses the
+//! part rules in `index.json` → `conventions`: a label listed for both the
+//! upper and the lower body (a one-piece garment) counts as upper body only on
+//! rows above `mid_height_y`.
+
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use opencv::core::{Mat, Rect, Size, Vector};
+use opencv::imgcodecs;
+use opencv::objdetect::{CascadeClassifier, HOGDescriptor};
+use opencv::prelude::*;
+use pursuit_vision::ghd::{Ghd, GhdConfig, Region};
+use serde::{Deserialize, Serialize};
+
+use super::report::{bar_chart, progress, BarGroup};
+
+/// Names of the two OpenCV baselines.
+pub const BASELINES: [&str; 2] = ["hog", "haar"];
+
+/// Every detector name the harness knows: the GHD variants, then the baselines.
+pub fn known_detectors() -> Vec<String> {
+    let mut v: Vec<String> = GhdConfig::variants().into_iter().map(|c| c.name).collect();
+    v.extend(BASELINES.iter().map(|s| s.to_string()));
+    v
+}
+
+/// Ground truth of one image.
+#[derive(Debug, Clone)]
+pub struct Truth {
+    /// Image id (file stem).
+    pub image: String,
+    /// Photo path.
+    pub photo: PathBuf,
+    /// Label map path.
+    pub labels: PathBuf,
+    /// Person box (half-open pixels).
+    pub person: Option<Region>,
+    /// Head box.
+    pub head: Option<Region>,
+    /// Upper-body box.
+    pub upper: Option<Region>,
+    /// Rows below this split one-piece garments into lower body.
+    pub mid_height_y: f64,
+}
+
+/// A labelled data set: its images and the label ids that count as upper body.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    /// Images in id order.
+    pub images: Vec<Truth>,
+    /// Label ids that are always upper body.
+    pub upper_ids: HashSet<u8>,
+    /// Label ids that are upper body only above mid-height (one-piece garments).
+    pub split_ids: HashSet<u8>,
+}
+
+#[derive(Deserialize)]
+struct IndexFile {
+    conventions: Conventions,
+    images: BTreeMap<String, IndexImage>,
+}
+
+#[derive(Deserialize)]
+struct Conventions {
+    upper_body_labels: Vec<String>,
+    lower_body_labels: Vec<String>,
+}
+
+#[derive(Deserialize)]
+struct IndexImage {
+    person_bbox: Option<[f64; 4]>,
+    head_bbox: Option<[f64; 4]>,
+    upper_body_bbox: Option<[f64; 4]>,
+    mid_height_y: Option<f64>,
+}
+
+/// An inclusive 0-based `[x, y, w, h]` box (w = x_max − x_min + 1) as a half-open region.
+fn inclusive_box(b: Option<[f64; 4]>) -> Option<Region> {
+    b.map(|[x, y, w, h]| Region::new(x, y, w, h))
+}
+
+fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<T> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("cannot parse {}", path.display()))
+}
+
+impl Dataset {
+    /// Load `dir` (laid out like `persons/ccp`).
+    pub fn load(dir: &Path) -> anyhow::Result<Self> {
+        let index: IndexFile = read_json(&dir.join("index.json"))?;
+        let names: BTreeMap<String, String> = read_json(&dir.join("labels.json"))?;
+        let id_of = |name: &String| -> Vec<u8> {
+            names.iter().filter(|(_, n)| *n == name).filter_map(|(id, _)| id.parse().ok()).collect()
+        };
+        let lower: HashSet<&String> = index.conventions.lower_body_labels.iter().collect();
+        let (mut upper_ids, mut split_ids) = (HashSet::new(), HashSet::new());
+        for name in &index.conventions.upper_body_labels {
+            let target = if lower.contains(name) { &mut split_ids } else { &mut upper_ids };
+            target.extend(id_of(name));
+        }
+        let images = index
+            .images
+            .into_iter()
+            .map(|(id, im)| {
+                let person = inclusive_box(im.person_bbox);
+                Truth {
+                    photo: dir.join("photos").join(format!("{id}.jpg")),
+                    labels: dir.join("labels").join(format!("{id}.png")),
+                    mid_height_y: im.mid_height_y.or(person.map(|p| p.y + p.h / 2.0)).unwrap_or(f64::MAX),
+                    image: id,
+                    person,
+                    head: inclusive_box(im.head_bbox),
+                    upper: inclusive_box(im.upper_body_bbox),
+                }
+            })
+            .collect();
+        Ok(Self { images, upper_ids, split_ids })
+    }
+
+    /// Share of the pixels of `square` (clipped to the label map) that carry an upper-body label.
+    pub fn purity(&self, truth: &Truth, labels: &Mat, square: &Region) -> anyhow::Result<f64> {
+        let (w, h) = (labels.cols().max(0) as usize, labels.rows().max(0) as usize);
+        let (x0, y0, x1, y1) = square.pixel_bounds(w, h);
+        let (mut upper, mut total) = (0usize, 0usize);
+        for y in y0..y1 {
+            let row = labels.at_row::<u8>(y as i32)?;
+            for &v in &row[x0..x1] {
+                total += 1;
+                let split_ok = self.split_ids.contains(&v) && (y as f64) < truth.mid_height_y;
+                if self.upper_ids.contains(&v) || split_ok {
+                    upper += 1;
+                }
+            }
+        }
+        Ok(if total > 0 { upper as f64 / total as f64 } else { 0.0 })
+    }
+}
+
+/// One detector's boxes for one image (input pixels).
+#[derive(Debug, Clone, Default)]
+struct Found {
+    person: Option<Region>,
+    upper: Option<Region>,
+    head: Option<Region>,
+    template: Option<Region>,
+}
+
+/// Which boxes a detector reports at all (a missing kind is not scored).
+#[derive(Debug, Clone, Copy)]
+struct Reports {
+    person: bool,
+    upper: bool,
+    head: bool,
+    template: bool,
+}
+
+enum Detector {
+    Ghd(Box<Ghd>),
+    Hog(Box<HOGDescriptor>),
+    Haar(Box<CascadeClassifier>),
+}
+
+fn rect_region(r: Rect) -> Region {
+    Region::new(r.x as f64, r.y as f64, r.width as f64, r.height as f64)
+}
+
+impl Detector {
+    fn new(name: &str) -> anyhow::Result<Self> {
+        if let Some(cfg) = GhdConfig::by_name(name) {
+            return Ok(Self::Ghd(Box::new(Ghd::new(cfg)?)));
+        }
+        match name {
+            "hog" => {
+                let mut hog = HOGDescriptor::default()?;
+                hog.set_svm_detector(HOGDescriptor::get_default_people_detector()?)?;
+                Ok(Self::Hog(Box::new(hog)))
+            }
+            "haar" => {
+                let path = Path::new("/usr/share/opencv4/haarcascades/haarcascade_upperbody.xml");
+                Ok(Self::Haar(Box::new(pursuit_vision::ghd::face::load_cascade(path)?)))
+            }
+            other => Err(anyhow!("unknown detector {other:?}; known: {}", known_detectors().join(","))),
+        }
+    }
+
+    fn reports(&self) -> Reports {
+        match self {
+            Self::Ghd(_) => Reports { person: true, upper: true, head: true, template: true },
+            Self::Hog(_) => Reports { person: true, upper: false, head: false, template: false },
+            Self::Haar(_) => Reports { person: false, upper: true, head: false, template: false },
+        }
+    }
+
+    fn run(&mut self, img: &Mat) -> anyhow::Result<Found> {
+        Ok(match self {
+            Self::Ghd(g) => {
+                let d = g.detect(img)?;
+                let p = d.best.map(|c| c.parts);
+                Found {
+                    person: p.map(|p| p.person),
+                    upper: p.map(|p| p.upper_body),
+                    head: p.map(|p| p.head),
+                    template: p.map(|p| p.template),
+                }
+            }
+            Self::Hog(hog) => {
+                let (mut rects, mut weights) = (Vector::<Rect>::new(), Vector::<f64>::new());
+                hog.detect_multi_scale_weights_def(img, &mut rects, &mut weights)?;
+                let best = rects.iter().zip(weights.iter()).max_by(|a, b| a.1.total_cmp(&b.1));
+                Found { person: best.map(|(r, _)| rect_region(r)), ..Found::default() }
+            }
+            Self::Haar(c) => {
+                let (mut rects, mut counts) = (Vector::<Rect>::new(), Vector::<i32>::new());
+                c.detect_multi_scale2(img, &mut rects, &mut counts, 1.1, 3, 0, Size::new(0, 0), Size::new(0, 0))?;
+                let best = rects.iter().zip(counts.iter()).max_by_key(|(_, n)| *n);
+                Found { upper: best.map(|(r, _)| rect_region(r)), ..Found::default() }
+            }
+        })
+    }
+}
+
+/// Per-image result (evaluation.md field names).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ImageResult {
+    /// Detector name.
+    pub detector: String,
+    /// Image id.
+    pub image: String,
+    /// Whether the detector reported anything.
+    pub found: bool,
+    /// IoU with the person box (None when the detector gives none or the truth is null).
+    pub person_iou: Option<f64>,
+    /// IoU with the upper-body box.
+    pub upper_iou: Option<f64>,
+    /// IoU with the head box.
+    pub head_iou: Option<f64>,
+    /// Share of template pixels with an upper-body label (GHD only).
+    pub template_purity: Option<f64>,
+    /// Milliseconds spent in the detector.
+    pub ms: f64,
+}
+
+/// Per-detector summary (evaluation.md field names).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Summary {
+    /// Detector name.
+    pub detector: String,
+    /// Images evaluated.
+    pub images: usize,
+    /// Share of images with a detection.
+    pub found_rate: f64,
+    /// Share of scored images with person IoU ≥ 0.5.
+    pub person_hit_50: Option<f64>,
+    /// Share of scored images with upper-body IoU ≥ 0.5.
+    pub upper_hit_50: Option<f64>,
+    /// Mean template purity.
+    pub template_purity_mean: Option<f64>,
+    /// Median milliseconds per image.
+    pub ms_median: f64,
+}
+
+/// The whole `pursuit eval detect` output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Report {
+    /// Per image and detector.
+    pub results: Vec<ImageResult>,
+    /// Per detector.
+    pub summary: Vec<Summary>,
+}
+
+/// IoU of a reported box with the truth, None when either side is not scored.
+fn score(reported: bool, found: Option<Region>, truth: Option<Region>) -> Option<f64> {
+    match (reported, truth) {
+        (true, Some(t)) => Some(found.map(|f| f.iou(&t)).unwrap_or(0.0)),
+        _ => None,
+    }
+}
+
+fn read_image(path: &Path, flags: i32) -> anyhow::Result<Mat> {
+    let name = path.to_str().ok_or_else(|| anyhow!("non-UTF-8 path {}", path.display()))?;
+    let m = imgcodecs::imread(name, flags)?;
+    if m.empty() {
+        return Err(anyhow!("cannot read image {}", path.display()));
+    }
+    Ok(m)
+}
+
+fn evaluate_image(name: &str, det: &mut Detector, data: &Dataset, t: &Truth) -> anyhow::Result<ImageResult> {
+    let img = read_image(&t.photo, imgcodecs::IMREAD_COLOR)?;
+    let start = Instant::now();
+    let found = det.run(&img)?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    let rep = det.reports();
+    let template_purity = match (rep.template, found.template) {
+        (true, Some(sq)) => Some(data.purity(t, &read_image(&t.labels, imgcodecs::IMREAD_GRAYSCALE)?, &sq)?),
+        (true, None) => Some(0.0),
+        _ => None,
+    };
+    Ok(ImageResult {
+        detector: name.to_string(),
+        image: t.image.clone(),
+        found: found.person.is_some() || found.upper.is_some(),
+        person_iou: score(rep.person, found.person, t.person),
+        upper_iou: score(rep.upper, found.upper, t.upper),
+        head_iou: score(rep.head, found.head, t.head),
+        template_purity,
+        ms,
+    })
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn hit_rate(v: &[Option<f64>]) -> Option<f64> {
+    let scored: Vec<f64> = v.iter().flatten().map(|&x| if x >= 0.5 { 1.0 } else { 0.0 }).collect();
+    mean(&scored)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// Summarise one detector's per-image results.
+pub fn summarise(detector: &str, rs: &[ImageResult]) -> Summary {
+    let purities: Vec<f64> = rs.iter().filter_map(|r| r.template_purity).collect();
+    Summary {
+        detector: detector.to_string(),
+        images: rs.len(),
+        found_rate: mean(&rs.iter().map(|r| f64::from(u8::from(r.found))).collect::<Vec<_>>()).unwrap_or(0.0),
+        person_hit_50: hit_rate(&rs.iter().map(|r| r.person_iou).collect::<Vec<_>>()),
+        upper_hit_50: hit_rate(&rs.iter().map(|r| r.upper_iou).collect::<Vec<_>>()),
+        template_purity_mean: mean(&purities),
+        ms_median: median(rs.iter().map(|r| r.ms).collect()),
+    }
+}
+
+/// Run `detectors` (all known when empty) over the data set in `dir`.
+pub fn evaluate(dir: &Path, detectors: &[String]) -> anyhow::Result<Report> {
+    let data = Dataset::load(dir)?;
+    let names = if detectors.is_empty() { known_detectors() } else { detectors.to_vec() };
+    let mut results = Vec::new();
+    let mut summary = Vec::new();
+    for name in &names {
+        let mut det = Detector::new(name)?;
+        let bar = progress(data.images.len() as u64, name);
+        let mut mine = Vec::with_capacity(data.images.len());
+        for t in &data.images {
+            mine.push(evaluate_image(name, &mut det, &data, t).with_context(|| format!("{name} on {}", t.image))?);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        summary.push(summarise(name, &mine));
+        results.extend(mine);
+    }
+    Ok(Report { results, summary })
+}
+
+/// Per-detector bars of found rate, hit rates and template purity.
+pub fn plot(report: &Report, path: &Path) -> anyhow::Result<()> {
+    let groups: Vec<BarGroup> = report
+        .summary
+        .iter()
+        .map(|s| BarGroup {
+            name: s.detector.clone(),
+            bars: vec![
+                ("found".into(), s.found_rate),
+                ("person ≥ 0.5".into(), s.person_hit_50.unwrap_or(0.0)),
+                ("upper ≥ 0.5".into(), s.upper_hit_50.unwrap_or(0.0)),
+                ("template purity".into(), s.template_purity_mean.unwrap_or(0.0)),
+            ],
+        })
+        .collect();
+    bar_chart(path, "pursuit eval detect", &groups)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(detector: &str, found: bool, upper: Option<f64>, ms: f64) -> ImageResult {
+        ImageResult {
+            detector: detector.into(),
+            image: "x".into(),
+            found,
+            person_iou: None,
+            upper_iou: upper,
+            head_iou: None,
+            template_purity: None,
+            ms,
+        }
+    }
+
+    #[test]
+    fn summary_counts_hits_only_over_scored_images() {
+        let rs = vec![r("a", true, Some(0.6), 3.0), r("a", false, Some(0.0), 1.0), r("a", true, None, 2.0)];
+        let s = summarise("a", &rs);
+        assert_eq!(s.images, 3);
+        assert!((s.found_rate - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(s.upper_hit_50, Some(0.5));
+        assert_eq!(s.person_hit_50, None);
+        assert_eq!(s.ms_median, 2.0);
+    }
+
+    #[test]
+    fn inclusive_boxes_keep_their_pixel_count() {
+        // [x, y, w, h] with w = x_max − x_min + 1 covers exactly w columns.
+        let b = inclusive_box(Some([3.0, 4.0, 10.0, 5.0])).unwrap_or_default();
+        assert_eq!(b.pixel_bounds(100, 100), (3, 4, 13, 9));
+    }
+
+    #[test]
+    fn unknown_detector_is_an_error() {
+        assert!(Detector::new("nope").is_err());
+    }
+}

@@ -1,1 +1,0 @@
-//! GHD — gradient-based, training-free human detection (vision.md §2).

@@ -1,0 +1,194 @@
+//! Stage 2b of GHD: the Haar frontal-face detector and its size-based
+//! confidence cut-offs (vision.md §2.2).
+//!
+//! The cascade is OpenCV's `haarcascade_frontalface_default.xml` (opencv-data),
+//! loaded from a configurable directory. Its confidence is `f` = the number of
+//! overlapping raw detections at a cluster (`detectMultiScale2`'s
+//! `numDetections`). A whole 640×360 frame costs 35–110 ms here, so by default
+//! it only runs on small regions around head-blob candidates.
+
+use std::path::{Path, PathBuf};
+
+use opencv::core::{Mat, Rect, Size, Vector};
+use opencv::objdetect::CascadeClassifier;
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::geom::Region;
+use super::GhdError;
+
+/// Tunables of the face detector (vision.md §2.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FaceConfig {
+    /// Directory holding the cascade (spec default: `/usr/share/opencv4/haarcascades/`).
+    pub cascade_dir: PathBuf,
+    /// Cascade file name inside `cascade_dir`.
+    pub cascade_file: String,
+    /// Pyramid scale step of `detectMultiScale2`.
+    pub scale_factor: f64,
+    /// Neighbours a cluster needs (higher = more precise; "tuned for precision").
+    pub min_neighbors: i32,
+    /// Smallest face searched, working pixels (the cascade's window is 24).
+    pub min_face: i32,
+    /// Search only around head-blob candidates (fast) instead of the whole image.
+    pub around_heads: bool,
+    /// At most this many head candidates get a face search.
+    pub max_head_regions: usize,
+    /// Size of the searched square around a head blob, in blob widths.
+    pub head_region_scale: f64,
+}
+
+impl Default for FaceConfig {
+    fn default() -> Self {
+        Self {
+            cascade_dir: PathBuf::from("/usr/share/opencv4/haarcascades/"),
+            cascade_file: "haarcascade_frontalface_default.xml".into(),
+            scale_factor: 1.1,
+            min_neighbors: 3,
+            min_face: 24,
+            around_heads: true,
+            max_head_regions: 6,
+            head_region_scale: 2.5,
+        }
+    }
+}
+
+/// One detected face in working pixels with its confidence `f`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Face {
+    /// Face box.
+    pub region: Region,
+    /// Number of overlapping raw detections (`numDetections`).
+    pub confidence: f64,
+}
+
+/// The two cut-offs of the face confidence for an image of `w × h` pixels (§2.2):
+/// t = max(1, min(W,H)/500), f_l = 4(t² + t), f_h = 8(2t² + t). Returns (f_l, f_h).
+pub fn cutoffs(w: usize, h: usize) -> (f64, f64) {
+    let t = (w.min(h) as f64 / 500.0).max(1.0);
+    (4.0 * (t * t + t), 8.0 * (2.0 * t * t + t))
+}
+
+/// A loaded frontal-face cascade.
+pub struct FaceDetector {
+    cascade: CascadeClassifier,
+    cfg: FaceConfig,
+}
+
+impl std::fmt::Debug for FaceDetector {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FaceDetector").field("cfg", &self.cfg).finish()
+    }
+}
+
+/// Load a cascade file, with a typed error when it is missing or unreadable.
+pub fn load_cascade(path: &Path) -> Result<CascadeClassifier, GhdError> {
+    let missing = || GhdError::CascadeMissing { path: path.to_path_buf() };
+    if !path.is_file() {
+        return Err(missing());
+    }
+    let name = path.to_str().ok_or_else(missing)?;
+    let cascade = CascadeClassifier::new(name).map_err(|_| missing())?;
+    if cascade.empty().unwrap_or(true) {
+        return Err(missing());
+    }
+    Ok(cascade)
+}
+
+impl FaceDetector {
+    /// Load the cascade named by `cfg`.
+    pub fn new(cfg: &FaceConfig) -> Result<Self, GhdError> {
+        let cascade = load_cascade(&cfg.cascade_dir.join(&cfg.cascade_file))?;
+        Ok(Self { cascade, cfg: cfg.clone() })
+    }
+
+    /// Faces in `grey` (8-bit, working size) inside `roi` (the whole image when None),
+    /// between `min` and `max` pixels wide.
+    pub fn detect(&mut self, grey: &Mat, roi: Option<Region>, min: i32, max: i32) -> Result<Vec<Face>, GhdError> {
+        let (w, h) = (grey.cols(), grey.rows());
+        let area = roi.unwrap_or(Region::new(0.0, 0.0, w as f64, h as f64));
+        let (x0, y0, x1, y1) = area.pixel_bounds(w.max(0) as usize, h.max(0) as usize);
+        let rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
+        let min = min.max(self.cfg.min_face);
+        if rect.width < min || rect.height < min {
+            return Ok(Vec::new());
+        }
+        let max = max.max(min).min(rect.width.min(rect.height));
+        let view = Mat::roi(grey, rect)?;
+        let mut objects = Vector::<Rect>::new();
+        let mut counts = Vector::<i32>::new();
+        self.cascade.detect_multi_scale2(
+            &view,
+            &mut objects,
+            &mut counts,
+            self.cfg.scale_factor.max(1.01),
+            self.cfg.min_neighbors,
+            0,
+            Size::new(min, min),
+            Size::new(max, max),
+        )?;
+        Ok(objects
+            .iter()
+            .zip(counts.iter())
+            .map(|(r, n)| Face {
+                region: Region::new((r.x + rect.x) as f64, (r.y + rect.y) as f64, r.width as f64, r.height as f64),
+                confidence: n as f64,
+            })
+            .collect())
+    }
+
+    /// The configuration it was built with.
+    pub fn config(&self) -> &FaceConfig {
+        &self.cfg
+    }
+}
+
+/// Keep the most confident of faces that overlap (IoU > 0.3), most confident first.
+pub fn dedupe(mut faces: Vec<Face>) -> Vec<Face> {
+    faces.sort_by(|a, b| b.confidence.total_cmp(&a.confidence));
+    let mut kept: Vec<Face> = Vec::new();
+    for f in faces {
+        if kept.iter().all(|k| k.region.iou(&f.region) <= 0.3) {
+            kept.push(f);
+        }
+    }
+    kept
+}
+
+/// The square searched for a face around a head blob: `scale` blob widths a side,
+/// centred half a width below the blob's centre (the blob sits on the top of the head).
+pub fn head_search_region(head: &Region, scale: f64) -> Region {
+    let side = head.w.max(head.h) * scale;
+    Region::centred(head.cx(), head.cy() + head.w / 2.0, side, side)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cutoffs_follow_the_image_size() {
+        assert_eq!(cutoffs(640, 360), (8.0, 24.0));
+        let (fl, fh) = cutoffs(1000, 2000);
+        assert_eq!((fl, fh), (24.0, 80.0));
+    }
+
+    #[test]
+    fn missing_cascade_is_a_typed_error() {
+        let cfg = FaceConfig { cascade_dir: PathBuf::from("/nonexistent/cascades"), ..FaceConfig::default() };
+        match FaceDetector::new(&cfg) {
+            Err(GhdError::CascadeMissing { path }) => assert!(path.ends_with("haarcascade_frontalface_default.xml")),
+            other => panic!("expected CascadeMissing, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn dedupe_keeps_the_most_confident_of_overlapping_faces() {
+        let a = Face { region: Region::new(0.0, 0.0, 10.0, 10.0), confidence: 3.0 };
+        let b = Face { region: Region::new(1.0, 1.0, 10.0, 10.0), confidence: 9.0 };
+        let c = Face { region: Region::new(50.0, 0.0, 10.0, 10.0), confidence: 1.0 };
+        let kept = dedupe(vec![a, b, c]);
+        assert_eq!(kept, vec![b, c]);
+    }
+}

@@ -1,0 +1,358 @@
+//! GHD — gradient-based, training-free human detection (vision.md §2).
+//!
+//! From one image (a photo of the target or a live frame) GHD finds people as
+//! a head over a pair of shoulders, lays out the body from proportions,
+//! segments head / upper body / lower body and cuts the target template (the
+//! largest square centred in the upper body) that acquisition and the tracker
+//! use (§4). Four stages, one module each:
+//!
+//! 1. [`gradients`] — eight max-pooled gradient maps with folded orientation;
+//! 2. [`blobs`], [`face`], [`cases`] — curve-template blobs, Haar faces and the
+//!    four-case probability model;
+//! 3. [`body`] — gap template and the eleven blocks;
+//! 4. [`figure`], [`template`] — outlines, filling, segmentation, template.
+//!
+//! Work happens at a working size (long side ≤ 640 px); boxes are mapped back
+//! to the input's pixels, masks stay at the working size ([`Detection::scale`]).
+
+pub mod blobs;
+pub mod body;
+pub mod cases;
+pub mod face;
+pub mod figure;
+pub mod geom;
+pub mod gradients;
+pub mod person;
+pub mod template;
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use opencv::core::{Mat, Size, CV_8U};
+use opencv::imgproc;
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub use cases::Case;
+pub use geom::{Mask, Plane, Region};
+pub use person::Parts;
+
+use blobs::{BlobConfig, BlobResult};
+use body::BodyConfig;
+use cases::{face_cases, head_shoulder, Hypothesis, PairTable, Scene};
+use face::{FaceConfig, FaceDetector};
+use figure::FigureConfig;
+use gradients::{Gradients, ScaledMap};
+use person::Person;
+
+/// Why GHD could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum GhdError {
+    /// The Haar cascade file is missing or not a cascade.
+    #[error("Haar cascade not found or unreadable: {path} (install opencv-data or set the cascade directory)")]
+    CascadeMissing {
+        /// The path that was tried.
+        path: PathBuf,
+    },
+    /// The input is not an 8-bit 1-, 3- or 4-channel image.
+    #[error("unsupported image: {0}")]
+    InvalidImage(String),
+    /// OpenCV failed.
+    #[error("OpenCV: {0}")]
+    OpenCv(#[from] opencv::Error),
+}
+
+/// Every tunable of GHD (vision.md §2), one typed config. `Default` is the best
+/// measured variant; [`GhdConfig::faithful`] is the pipeline exactly as specified.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GhdConfig {
+    /// Variant name shown by the evaluation (`ghd` = the faithful pipeline).
+    pub name: String,
+    /// Long side of the working image in pixels (spec: ≤ 640).
+    pub working_long_side: u32,
+    /// Candidates at or above this probability are reported (spec default 0.3).
+    pub min_probability: f64,
+    /// At most this many candidates get a body and a figure.
+    pub max_candidates: usize,
+    /// Pair hypotheses below this probability are dropped early (speed only).
+    pub hypothesis_floor: f64,
+    /// Blob filtering (§2.2).
+    pub blobs: BlobConfig,
+    /// Face detector (§2.2).
+    pub face: FaceConfig,
+    /// The pair table of the four-case model (§2.2, reconstructed).
+    pub pairs: PairTable,
+    /// Body estimation (§2.3).
+    pub body: BodyConfig,
+    /// Figure extraction (§2.4).
+    pub figure: FigureConfig,
+}
+
+impl GhdConfig {
+    /// The pipeline exactly as vision.md §2 specifies it (the reference, `ghd`).
+    pub fn faithful() -> Self {
+        Self {
+            name: "ghd".into(),
+            working_long_side: 640,
+            min_probability: 0.3,
+            max_candidates: 8,
+            hypothesis_floor: 1e-4,
+            blobs: BlobConfig::default(),
+            face: FaceConfig::default(),
+            pairs: PairTable::default(),
+            body: BodyConfig::default(),
+            figure: FigureConfig::default(),
+        }
+    }
+
+    /// Every named variant the evaluation knows, the faithful one first.
+    pub fn variants() -> Vec<GhdConfig> {
+        vec![Self::faithful()]
+    }
+
+    /// The variant called `name`, if any.
+    pub fn by_name(name: &str) -> Option<GhdConfig> {
+        Self::variants().into_iter().find(|v| v.name == name)
+    }
+}
+
+impl Default for GhdConfig {
+    fn default() -> Self {
+        Self::faithful()
+    }
+}
+
+/// One detected person.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Probability of the winning explanation.
+    pub probability: f64,
+    /// Which of the four cases won.
+    pub case: Case,
+    /// Part boxes in the input image's pixels.
+    pub parts: Parts,
+    /// Segmentation at the working size: 0 none, 1 head, 2 upper body, 3 lower body.
+    pub mask: Mask,
+    /// The hypothesis it came from (working pixels).
+    pub hypothesis: Hypothesis,
+    /// Body and figure layers (working pixels).
+    pub person: Person,
+}
+
+/// Wall time per stage of one `detect` call, milliseconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageTimes {
+    /// Scaling and grey conversion.
+    pub prepare_ms: f64,
+    /// Gradients and the eight scaled maps.
+    pub gradients_ms: f64,
+    /// Curve templates, filling, ω retry.
+    pub blobs_ms: f64,
+    /// Face cascade.
+    pub faces_ms: f64,
+    /// Four-case model and candidate selection.
+    pub cases_ms: f64,
+    /// Body estimation, figure extraction, parts.
+    pub body_ms: f64,
+}
+
+/// Intermediate layers of one `detect` call (working pixels).
+#[derive(Debug, Clone, Default)]
+pub struct DebugLayers {
+    /// Full-resolution gradients of the working image.
+    pub gradients: Gradients,
+    /// The eight scaled maps.
+    pub maps: Vec<ScaledMap>,
+    /// Blobs, curve hits and the final ω.
+    pub blobs: BlobResult,
+    /// Regions the face cascade searched.
+    pub face_regions: Vec<Region>,
+    /// Faces found.
+    pub faces: Vec<face::Face>,
+}
+
+/// The result of GHD on one image.
+#[derive(Debug, Clone)]
+pub struct Detection {
+    /// The most probable person (the default for a photo), if any hypothesis formed.
+    pub best: Option<Candidate>,
+    /// Every person at or above `min_probability`, most probable first.
+    pub candidates: Vec<Candidate>,
+    /// Input pixels per working pixel (≥ 1).
+    pub scale: f64,
+    /// Working image size (w, h).
+    pub working_size: (usize, usize),
+    /// Stage timings.
+    pub times: StageTimes,
+    /// Intermediate layers.
+    pub debug: DebugLayers,
+}
+
+/// A ready-to-run detector: the config and the loaded face cascade.
+#[derive(Debug)]
+pub struct Ghd {
+    cfg: GhdConfig,
+    faces: Mutex<FaceDetector>,
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// The working-size grey image (8-bit Mat) and the scale factor, or an error for
+/// unsupported input.
+fn prepare(image: &Mat, long_side: u32) -> Result<(Mat, f64), GhdError> {
+    let (w, h) = (image.cols(), image.rows());
+    if w <= 0 || h <= 0 {
+        return Err(GhdError::InvalidImage("empty image".into()));
+    }
+    if image.depth() != CV_8U {
+        return Err(GhdError::InvalidImage(format!("depth {} (need 8-bit)", image.depth())));
+    }
+    let mut grey = Mat::default();
+    match image.channels() {
+        1 => grey = image.try_clone()?,
+        3 => imgproc::cvt_color_def(image, &mut grey, imgproc::COLOR_BGR2GRAY)?,
+        4 => imgproc::cvt_color_def(image, &mut grey, imgproc::COLOR_BGRA2GRAY)?,
+        c => return Err(GhdError::InvalidImage(format!("{c} channels (need 1, 3 or 4)"))),
+    }
+    let long = w.max(h) as f64;
+    let target = long_side.max(16) as f64;
+    if long <= target {
+        return Ok((grey, 1.0));
+    }
+    let s = target / long;
+    let size = Size::new(((w as f64 * s).round() as i32).max(1), ((h as f64 * s).round() as i32).max(1));
+    let mut small = Mat::default();
+    imgproc::resize(&grey, &mut small, size, 0.0, 0.0, imgproc::INTER_AREA)?;
+    Ok((small, long / target))
+}
+
+fn to_plane(grey: &Mat) -> Result<Plane, GhdError> {
+    let (w, h) = (grey.cols() as usize, grey.rows() as usize);
+    let grey = if grey.is_continuous() { grey.try_clone()? } else { grey.clone() };
+    let data = grey.data_bytes()?.iter().map(|&v| v as f32).collect();
+    Ok(Plane { w, h, data })
+}
+
+/// Non-maximum suppression of hypotheses (sorted, most probable first): one
+/// person per head, so a hypothesis whose head overlaps a kept one is dropped.
+fn suppress(mut hs: Vec<Hypothesis>, max: usize) -> Vec<Hypothesis> {
+    hs.sort_by(|a, b| b.probability.total_cmp(&a.probability));
+    let mut kept: Vec<Hypothesis> = Vec::new();
+    for h in hs {
+        let (cx, cy) = h.head.centroid;
+        let clash = kept.iter().any(|k| {
+            let r = &k.head.region;
+            k.head.region.iou(&h.head.region) > 0.3 || (cx >= r.x && cx < r.right() && cy >= r.y && cy < r.bottom())
+        });
+        if !clash {
+            kept.push(h);
+            if kept.len() >= max {
+                break;
+            }
+        }
+    }
+    kept
+}
+
+impl Ghd {
+    /// A detector with `cfg`; fails with [`GhdError::CascadeMissing`] when the face cascade is absent.
+    pub fn new(cfg: GhdConfig) -> Result<Self, GhdError> {
+        let faces = Mutex::new(FaceDetector::new(&cfg.face)?);
+        Ok(Self { cfg, faces })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &GhdConfig {
+        &self.cfg
+    }
+
+    /// Detect people in `image` (8-bit BGR, BGRA or grey, any size).
+    pub fn detect(&self, image: &Mat) -> Result<Detection, GhdError> {
+        let cfg = &self.cfg;
+        let mut times = StageTimes::default();
+        let t = Instant::now();
+        let (grey_mat, scale) = prepare(image, cfg.working_long_side)?;
+        let grey = to_plane(&grey_mat)?;
+        times.prepare_ms = ms_since(t);
+
+        let t = Instant::now();
+        let g = gradients::gradients(&grey);
+        let maps = gradients::scaled_maps(&g);
+        times.gradients_ms = ms_since(t);
+
+        let t = Instant::now();
+        let blobs = blobs::find_blobs(&maps, &cfg.blobs);
+        times.blobs_ms = ms_since(t);
+
+        let image_h = grey.h as f64;
+        let scene0 = Scene { blobs: &blobs.blobs, faces: &[], image_h, cutoffs: face::cutoffs(grey.w, grey.h) };
+        let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
+
+        let t = Instant::now();
+        let (face_regions, faces) = self.find_faces(&grey_mat, &pairs)?;
+        times.faces_ms = ms_since(t);
+
+        let t = Instant::now();
+        let scene = Scene { faces: &faces, ..scene0 };
+        let mut all = pairs;
+        all.extend(face_cases(&scene, &cfg.pairs, cfg.hypothesis_floor));
+        let chosen = suppress(all, cfg.max_candidates.max(1));
+        times.cases_ms = ms_since(t);
+
+        let t = Instant::now();
+        let people: Vec<Candidate> = chosen
+            .iter()
+            .map(|h| {
+                let p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);
+                Candidate {
+                    probability: h.probability,
+                    case: h.case,
+                    parts: p.parts.scaled(scale),
+                    mask: p.figure.labels.clone(),
+                    hypothesis: *h,
+                    person: p,
+                }
+            })
+            .collect();
+        times.body_ms = ms_since(t);
+
+        let best = people.first().cloned();
+        let candidates = people.into_iter().filter(|c| c.probability >= cfg.min_probability).collect();
+        Ok(Detection {
+            best,
+            candidates,
+            scale,
+            working_size: (grey.w, grey.h),
+            times,
+            debug: DebugLayers { gradients: g, maps, blobs, face_regions, faces },
+        })
+    }
+
+    /// Run the face cascade around the heads of the best pair hypotheses (or on
+    /// the whole image when configured so or when no head candidate exists).
+    fn find_faces(&self, grey: &Mat, pairs: &[Hypothesis]) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
+        let fc = &self.cfg.face;
+        let mut det = self.faces.lock().map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
+        let heads: Vec<Region> =
+            suppress(pairs.to_vec(), fc.max_head_regions.max(1)).iter().map(|h| h.head.region).collect();
+        let mut regions = Vec::new();
+        let mut faces = Vec::new();
+        if !fc.around_heads || heads.is_empty() {
+            let whole = Region::new(0.0, 0.0, grey.cols() as f64, grey.rows() as f64);
+            faces = det.detect(grey, None, fc.min_face, i32::MAX)?;
+            regions.push(whole);
+        } else {
+            for head in heads {
+                let r = face::head_search_region(&head, fc.head_region_scale);
+                let w = head.w.max(head.h);
+                faces.extend(det.detect(grey, Some(r), (w * 0.35) as i32, (w * 1.5) as i32)?);
+                regions.push(r);
+            }
+        }
+        Ok((regions, face::dedupe(faces)))
+    }
+}
