@@ -21,24 +21,50 @@ fn shared() -> std::path::PathBuf {
 
 fn frame() -> Mat {
     let path = shared().join("data/video/vtest_every10th/0400.jpg");
-    let img = imgcodecs::imread(path.to_str().unwrap_or_default(), imgcodecs::IMREAD_COLOR).unwrap_or_default();
+    let img = imgcodecs::imread(path.to_str().unwrap_or_default(), imgcodecs::IMREAD_COLOR)
+        .unwrap_or_default();
     let src = if img.empty() {
-        let mut m = Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(90.0)).unwrap_or_default();
-        imgproc::circle(&mut m, (320, 120).into(), 30, Scalar::all(220.0), -1, imgproc::LINE_8, 0).ok();
+        let mut m = Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(90.0))
+            .unwrap_or_default();
+        imgproc::circle(
+            &mut m,
+            (320, 120).into(),
+            30,
+            Scalar::all(220.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .ok();
         m
     } else {
         img
     };
     let mut out = Mat::default();
-    imgproc::resize(&src, &mut out, Size::new(640, 360), 0.0, 0.0, imgproc::INTER_AREA).ok();
+    imgproc::resize(
+        &src,
+        &mut out,
+        Size::new(640, 360),
+        0.0,
+        0.0,
+        imgproc::INTER_AREA,
+    )
+    .ok();
     out
 }
 
 fn grey_plane(m: &Mat) -> Plane {
     let mut g = Mat::default();
     imgproc::cvt_color_def(m, &mut g, imgproc::COLOR_BGR2GRAY).ok();
-    let data = g.data_bytes().map(|b| b.iter().map(|&v| v as f32).collect()).unwrap_or_default();
-    Plane { w: g.cols() as usize, h: g.rows() as usize, data }
+    let data = g
+        .data_bytes()
+        .map(|b| b.iter().map(|&v| v as f32).collect())
+        .unwrap_or_default();
+    Plane {
+        w: g.cols() as usize,
+        h: g.rows() as usize,
+        data,
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -57,15 +83,23 @@ fn bench(c: &mut Criterion) {
     group.bench_function("gradients+maps", |b| {
         b.iter(|| gradients::scaled_maps(&gradients::gradients(black_box(&grey))))
     });
-    group.bench_function("blobs", |b| b.iter(|| blobs::find_blobs(black_box(&maps), &Default::default())));
+    group.bench_function("blobs", |b| {
+        b.iter(|| blobs::find_blobs(black_box(&maps), &Default::default()))
+    });
     for cfg in GhdConfig::variants() {
         let Ok(ghd) = Ghd::new(cfg.clone()) else {
             eprintln!("no face cascade; skipping the full pipeline");
             continue;
         };
-        group.bench_function(format!("full/{}", cfg.name), |b| b.iter(|| ghd.detect(black_box(&img)).ok()));
-        let runs: Vec<_> = (0..30).filter_map(|_| ghd.detect(&img).ok()).map(|d| d.times).collect();
-        let stage = |f: fn(&pursuit_vision::ghd::StageTimes) -> f64| median(runs.iter().map(f).collect());
+        group.bench_function(format!("full/{}", cfg.name), |b| {
+            b.iter(|| ghd.detect(black_box(&img)).ok())
+        });
+        let runs: Vec<_> = (0..30)
+            .filter_map(|_| ghd.detect(&img).ok())
+            .map(|d| d.times)
+            .collect();
+        let stage =
+            |f: fn(&pursuit_vision::ghd::StageTimes) -> f64| median(runs.iter().map(f).collect());
         println!(
             "{} per-stage median ms: prepare {:.2} gradients {:.2} blobs {:.2} faces {:.2} cases {:.2} body {:.2}",
             cfg.name,

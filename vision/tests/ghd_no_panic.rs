@@ -51,10 +51,18 @@ fn odd_images_give_results_not_panics() {
             Ok(d) => d,
             Err(e) => panic!("{name}: {e}"),
         };
-        assert!(d.working_size.0.max(d.working_size.1) <= 640, "{name}: working size {:?}", d.working_size);
+        assert!(
+            d.working_size.0.max(d.working_size.1) <= 640,
+            "{name}: working size {:?}",
+            d.working_size
+        );
         assert!(d.scale >= 1.0, "{name}");
         for c in &d.candidates {
-            assert!(c.probability >= 0.3 && c.probability <= 1.0, "{name}: p = {}", c.probability);
+            assert!(
+                c.probability >= 0.3 && c.probability <= 1.0,
+                "{name}: p = {}",
+                c.probability
+            );
         }
         if name.starts_with("all black") || name.starts_with("grey") || name == "1x1" {
             assert!(d.best.is_none(), "{name}: a flat image has no person");
@@ -76,6 +84,12 @@ fn huge_images_are_mapped_back_to_input_pixels() {
 #[test]
 fn unsupported_images_are_typed_errors() {
     let g = ghd();
-    assert!(matches!(g.detect(&Mat::default()), Err(GhdError::InvalidImage(_))));
-    assert!(matches!(g.detect(&mat(10, 10, CV_32FC1, 0.5)), Err(GhdError::InvalidImage(_))));
+    assert!(matches!(
+        g.detect(&Mat::default()),
+        Err(GhdError::InvalidImage(_))
+    ));
+    assert!(matches!(
+        g.detect(&mat(10, 10, CV_32FC1, 0.5)),
+        Err(GhdError::InvalidImage(_))
+    ));
 }

@@ -34,13 +34,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => GhdConfig::default(),
     };
     let ghd = Ghd::new(cfg)?;
-    let name = args.photo.to_str().ok_or_else(|| anyhow!("non-UTF-8 path"))?;
+    let name = args
+        .photo
+        .to_str()
+        .ok_or_else(|| anyhow!("non-UTF-8 path"))?;
     let img = imgcodecs::imread(name, imgcodecs::IMREAD_COLOR)?;
     if img.empty() {
         return Err(anyhow!("cannot read image {}", args.photo.display()));
     }
     let det = ghd.detect(&img)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
     let panel = panel(&img, &det)?;
     let path = args.out.join("panel.png");
     write_png(&path, &panel)?;
@@ -71,21 +75,37 @@ fn colour(b: f64, g: f64, r: f64) -> Scalar {
 }
 
 fn rect(r: &Region) -> Rect {
-    Rect::new(r.x.round() as i32, r.y.round() as i32, r.w.round().max(1.0) as i32, r.h.round().max(1.0) as i32)
+    Rect::new(
+        r.x.round() as i32,
+        r.y.round() as i32,
+        r.w.round().max(1.0) as i32,
+        r.h.round().max(1.0) as i32,
+    )
 }
 
 fn draw(m: &mut Mat, r: &Region, c: Scalar, label: &str) -> anyhow::Result<()> {
     imgproc::rectangle(m, rect(r), c, 2, imgproc::LINE_8, 0)?;
     if !label.is_empty() {
         let p = Point::new(r.x.round() as i32 + 2, (r.y.round() as i32 + 12).max(12));
-        imgproc::put_text(m, label, p, imgproc::FONT_HERSHEY_SIMPLEX, 0.4, c, 1, imgproc::LINE_AA, false)?;
+        imgproc::put_text(
+            m,
+            label,
+            p,
+            imgproc::FONT_HERSHEY_SIMPLEX,
+            0.4,
+            c,
+            1,
+            imgproc::LINE_AA,
+            false,
+        )?;
     }
     Ok(())
 }
 
 /// The orientation map as colour (hue = θ, value = magnitude).
 fn orientation_image(mag: &Plane, ori: &Plane) -> anyhow::Result<Mat> {
-    let mut hsv = Mat::new_rows_cols_with_default(ori.h as i32, ori.w as i32, CV_8UC3, Scalar::all(0.0))?;
+    let mut hsv =
+        Mat::new_rows_cols_with_default(ori.h as i32, ori.w as i32, CV_8UC3, Scalar::all(0.0))?;
     let max = mag.max().max(1e-6);
     for y in 0..ori.h {
         let row = hsv.at_row_mut::<Vec3b>(y as i32)?;
@@ -101,7 +121,8 @@ fn orientation_image(mag: &Plane, ori: &Plane) -> anyhow::Result<Mat> {
 
 /// A mask as an image: each value gets a colour from `palette` (index = value, 0 black).
 fn mask_image(m: &Mask, palette: &[[u8; 3]]) -> anyhow::Result<Mat> {
-    let mut out = Mat::new_rows_cols_with_default(m.h as i32, m.w as i32, CV_8UC3, Scalar::all(0.0))?;
+    let mut out =
+        Mat::new_rows_cols_with_default(m.h as i32, m.w as i32, CV_8UC3, Scalar::all(0.0))?;
     for y in 0..m.h {
         let row = out.at_row_mut::<Vec3b>(y as i32)?;
         for (x, px) in row.iter_mut().enumerate() {
@@ -117,14 +138,36 @@ fn mask_image(m: &Mask, palette: &[[u8; 3]]) -> anyhow::Result<Mat> {
 fn boxes_tile(base: &Mat, det: &Detection) -> anyhow::Result<Mat> {
     let mut m = base.try_clone()?;
     for b in &det.debug.blobs.blobs {
-        imgproc::rectangle(&mut m, rect(&b.region), colour(120.0, 120.0, 120.0), 1, imgproc::LINE_8, 0)?;
+        imgproc::rectangle(
+            &mut m,
+            rect(&b.region),
+            colour(120.0, 120.0, 120.0),
+            1,
+            imgproc::LINE_8,
+            0,
+        )?;
     }
     for f in &det.debug.faces {
-        draw(&mut m, &f.region, colour(0.0, 255.0, 255.0), &format!("face {}", f.confidence))?;
+        draw(
+            &mut m,
+            &f.region,
+            colour(0.0, 255.0, 255.0),
+            &format!("face {}", f.confidence),
+        )?;
     }
     if let Some(c) = &det.best {
-        draw(&mut m, &c.hypothesis.head.region, colour(0.0, 0.0, 255.0), "head")?;
-        draw(&mut m, &c.hypothesis.shoulder.region, colour(255.0, 0.0, 0.0), "shoulder")?;
+        draw(
+            &mut m,
+            &c.hypothesis.head.region,
+            colour(0.0, 0.0, 255.0),
+            "head",
+        )?;
+        draw(
+            &mut m,
+            &c.hypothesis.shoulder.region,
+            colour(255.0, 0.0, 0.0),
+            "shoulder",
+        )?;
     }
     Ok(m)
 }
@@ -133,11 +176,22 @@ fn regions_tile(base: &Mat, c: Option<&Candidate>) -> anyhow::Result<Mat> {
     let mut m = base.try_clone()?;
     if let Some(c) = c {
         for (i, b) in c.person.layout.blocks.iter().enumerate() {
-            let col = colour(((i * 70) % 256) as f64, ((i * 140 + 80) % 256) as f64, ((i * 40 + 160) % 256) as f64);
+            let col = colour(
+                ((i * 70) % 256) as f64,
+                ((i * 140 + 80) % 256) as f64,
+                ((i * 40 + 160) % 256) as f64,
+            );
             draw(&mut m, b, col, &(i + 1).to_string())?;
         }
         for g in &c.person.gaps.regions {
-            imgproc::rectangle(&mut m, rect(g), colour(255.0, 0.0, 255.0), 1, imgproc::LINE_8, 0)?;
+            imgproc::rectangle(
+                &mut m,
+                rect(g),
+                colour(255.0, 0.0, 255.0),
+                1,
+                imgproc::LINE_8,
+                0,
+            )?;
         }
     }
     Ok(m)
@@ -151,7 +205,12 @@ fn template_tile(base: &Mat, c: Option<&Candidate>, scale: f64) -> anyhow::Resul
         draw(&mut m, &p.upper_body, colour(0.0, 200.0, 0.0), "upper")?;
         draw(&mut m, &p.lower_body, colour(255.0, 0.0, 0.0), "lower")?;
         draw(&mut m, &p.person, colour(255.0, 255.0, 255.0), "")?;
-        draw(&mut m, &p.template, colour(0.0, 255.0, 255.0), &format!("template p={:.2}", c.probability))?;
+        draw(
+            &mut m,
+            &p.template,
+            colour(0.0, 255.0, 255.0),
+            &format!("template p={:.2}", c.probability),
+        )?;
     }
     Ok(m)
 }
@@ -159,10 +218,19 @@ fn template_tile(base: &Mat, c: Option<&Candidate>, scale: f64) -> anyhow::Resul
 fn panel(img: &Mat, det: &Detection) -> anyhow::Result<Mat> {
     let (w, h) = det.working_size;
     let mut base = Mat::default();
-    imgproc::resize(img, &mut base, Size::new(w as i32, h as i32), 0.0, 0.0, imgproc::INTER_AREA)?;
+    imgproc::resize(
+        img,
+        &mut base,
+        Size::new(w as i32, h as i32),
+        0.0,
+        0.0,
+        imgproc::INTER_AREA,
+    )?;
     let best = det.best.as_ref();
     let empty = Mask::new(w, h);
-    let (outline, labels) = best.map(|c| (&c.person.figure.outline, &c.mask)).unwrap_or((&empty, &empty));
+    let (outline, labels) = best
+        .map(|c| (&c.person.figure.outline, &c.mask))
+        .unwrap_or((&empty, &empty));
     let g = &det.debug.gradients;
     let tiles = [
         base.try_clone()?,
@@ -170,13 +238,19 @@ fn panel(img: &Mat, det: &Detection) -> anyhow::Result<Mat> {
         boxes_tile(&base, det)?,
         regions_tile(&base, best)?,
         mask_image(outline, &[[0, 0, 0], [255, 255, 255]])?,
-        mask_image(labels, &[[0, 0, 0], [60, 60, 230], [60, 200, 60], [230, 120, 40]])?,
+        mask_image(
+            labels,
+            &[[0, 0, 0], [60, 60, 230], [60, 200, 60], [230, 120, 40]],
+        )?,
         template_tile(&base, best, det.scale)?,
     ];
     let mut row1 = Mat::default();
     let mut row2 = Mat::default();
     let blank = Mat::new_rows_cols_with_default(h as i32, w as i32, CV_8UC3, Scalar::all(0.0))?;
-    core::hconcat(&Vector::<Mat>::from_iter(tiles[..4].iter().cloned()), &mut row1)?;
+    core::hconcat(
+        &Vector::<Mat>::from_iter(tiles[..4].iter().cloned()),
+        &mut row1,
+    )?;
     let mut second: Vec<Mat> = tiles[4..].to_vec();
     second.push(blank);
     core::hconcat(&Vector::<Mat>::from_iter(second), &mut row2)?;

@@ -89,7 +89,8 @@ fn inclusive_box(b: Option<[f64; 4]>) -> Option<Region> {
 }
 
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<T> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("cannot parse {}", path.display()))
 }
 
@@ -99,12 +100,20 @@ impl Dataset {
         let index: IndexFile = read_json(&dir.join("index.json"))?;
         let names: BTreeMap<String, String> = read_json(&dir.join("labels.json"))?;
         let id_of = |name: &String| -> Vec<u8> {
-            names.iter().filter(|(_, n)| *n == name).filter_map(|(id, _)| id.parse().ok()).collect()
+            names
+                .iter()
+                .filter(|(_, n)| *n == name)
+                .filter_map(|(id, _)| id.parse().ok())
+                .collect()
         };
         let lower: HashSet<&String> = index.conventions.lower_body_labels.iter().collect();
         let (mut upper_ids, mut split_ids) = (HashSet::new(), HashSet::new());
         for name in &index.conventions.upper_body_labels {
-            let target = if lower.contains(name) { &mut split_ids } else { &mut upper_ids };
+            let target = if lower.contains(name) {
+                &mut split_ids
+            } else {
+                &mut upper_ids
+            };
             target.extend(id_of(name));
         }
         let images = index
@@ -115,7 +124,10 @@ impl Dataset {
                 Truth {
                     photo: dir.join("photos").join(format!("{id}.jpg")),
                     labels: dir.join("labels").join(format!("{id}.png")),
-                    mid_height_y: im.mid_height_y.or(person.map(|p| p.y + p.h / 2.0)).unwrap_or(f64::MAX),
+                    mid_height_y: im
+                        .mid_height_y
+                        .or(person.map(|p| p.y + p.h / 2.0))
+                        .unwrap_or(f64::MAX),
                     image: id,
                     person,
                     head: inclusive_box(im.head_bbox),
@@ -123,7 +135,11 @@ impl Dataset {
                 }
             })
             .collect();
-        Ok(Self { images, upper_ids, split_ids })
+        Ok(Self {
+            images,
+            upper_ids,
+            split_ids,
+        })
     }
 
     /// Share of the pixels of `square` (clipped to the label map) that carry an upper-body label.
@@ -141,7 +157,11 @@ impl Dataset {
                 }
             }
         }
-        Ok(if total > 0 { upper as f64 / total as f64 } else { 0.0 })
+        Ok(if total > 0 {
+            upper as f64 / total as f64
+        } else {
+            0.0
+        })
     }
 }
 
@@ -181,22 +201,42 @@ impl Detector {
         match name {
             "hog" => {
                 let mut hog = HOGDescriptor::default()?;
-                hog.set_svm_detector(HOGDescriptor::get_default_people_detector()?)?;
+                hog.set_svm_detector(HOGDescriptor::get_default_people_detector()?);
                 Ok(Self::Hog(Box::new(hog)))
             }
             "haar" => {
                 let path = Path::new("/usr/share/opencv4/haarcascades/haarcascade_upperbody.xml");
-                Ok(Self::Haar(Box::new(pursuit_vision::ghd::face::load_cascade(path)?)))
+                Ok(Self::Haar(Box::new(
+                    pursuit_vision::ghd::face::load_cascade(path)?,
+                )))
             }
-            other => Err(anyhow!("unknown detector {other:?}; known: {}", known_detectors().join(","))),
+            other => Err(anyhow!(
+                "unknown detector {other:?}; known: {}",
+                known_detectors().join(",")
+            )),
         }
     }
 
     fn reports(&self) -> Reports {
         match self {
-            Self::Ghd(_) => Reports { person: true, upper: true, head: true, template: true },
-            Self::Hog(_) => Reports { person: true, upper: false, head: false, template: false },
-            Self::Haar(_) => Reports { person: false, upper: true, head: false, template: false },
+            Self::Ghd(_) => Reports {
+                person: true,
+                upper: true,
+                head: true,
+                template: true,
+            },
+            Self::Hog(_) => Reports {
+                person: true,
+                upper: false,
+                head: false,
+                template: false,
+            },
+            Self::Haar(_) => Reports {
+                person: false,
+                upper: true,
+                head: false,
+                template: false,
+            },
         }
     }
 
@@ -215,14 +255,32 @@ impl Detector {
             Self::Hog(hog) => {
                 let (mut rects, mut weights) = (Vector::<Rect>::new(), Vector::<f64>::new());
                 hog.detect_multi_scale_weights_def(img, &mut rects, &mut weights)?;
-                let best = rects.iter().zip(weights.iter()).max_by(|a, b| a.1.total_cmp(&b.1));
-                Found { person: best.map(|(r, _)| rect_region(r)), ..Found::default() }
+                let best = rects
+                    .iter()
+                    .zip(weights.iter())
+                    .max_by(|a, b| a.1.total_cmp(&b.1));
+                Found {
+                    person: best.map(|(r, _)| rect_region(r)),
+                    ..Found::default()
+                }
             }
             Self::Haar(c) => {
                 let (mut rects, mut counts) = (Vector::<Rect>::new(), Vector::<i32>::new());
-                c.detect_multi_scale2(img, &mut rects, &mut counts, 1.1, 3, 0, Size::new(0, 0), Size::new(0, 0))?;
+                c.detect_multi_scale2(
+                    img,
+                    &mut rects,
+                    &mut counts,
+                    1.1,
+                    3,
+                    0,
+                    Size::new(0, 0),
+                    Size::new(0, 0),
+                )?;
                 let best = rects.iter().zip(counts.iter()).max_by_key(|(_, n)| *n);
-                Found { upper: best.map(|(r, _)| rect_region(r)), ..Found::default() }
+                Found {
+                    upper: best.map(|(r, _)| rect_region(r)),
+                    ..Found::default()
+                }
             }
         })
     }
@@ -286,7 +344,9 @@ fn score(reported: bool, found: Option<Region>, truth: Option<Region>) -> Option
 }
 
 fn read_image(path: &Path, flags: i32) -> anyhow::Result<Mat> {
-    let name = path.to_str().ok_or_else(|| anyhow!("non-UTF-8 path {}", path.display()))?;
+    let name = path
+        .to_str()
+        .ok_or_else(|| anyhow!("non-UTF-8 path {}", path.display()))?;
     let m = imgcodecs::imread(name, flags)?;
     if m.empty() {
         return Err(anyhow!("cannot read image {}", path.display()));
@@ -294,14 +354,21 @@ fn read_image(path: &Path, flags: i32) -> anyhow::Result<Mat> {
     Ok(m)
 }
 
-fn evaluate_image(name: &str, det: &mut Detector, data: &Dataset, t: &Truth) -> anyhow::Result<ImageResult> {
+fn evaluate_image(
+    name: &str,
+    det: &mut Detector,
+    data: &Dataset,
+    t: &Truth,
+) -> anyhow::Result<ImageResult> {
     let img = read_image(&t.photo, imgcodecs::IMREAD_COLOR)?;
     let start = Instant::now();
     let found = det.run(&img)?;
     let ms = start.elapsed().as_secs_f64() * 1e3;
     let rep = det.reports();
     let template_purity = match (rep.template, found.template) {
-        (true, Some(sq)) => Some(data.purity(t, &read_image(&t.labels, imgcodecs::IMREAD_GRAYSCALE)?, &sq)?),
+        (true, Some(sq)) => {
+            Some(data.purity(t, &read_image(&t.labels, imgcodecs::IMREAD_GRAYSCALE)?, &sq)?)
+        }
         (true, None) => Some(0.0),
         _ => None,
     };
@@ -322,7 +389,11 @@ fn mean(v: &[f64]) -> Option<f64> {
 }
 
 fn hit_rate(v: &[Option<f64>]) -> Option<f64> {
-    let scored: Vec<f64> = v.iter().flatten().map(|&x| if x >= 0.5 { 1.0 } else { 0.0 }).collect();
+    let scored: Vec<f64> = v
+        .iter()
+        .flatten()
+        .map(|&x| if x >= 0.5 { 1.0 } else { 0.0 })
+        .collect();
     mean(&scored)
 }
 
@@ -345,7 +416,12 @@ pub fn summarise(detector: &str, rs: &[ImageResult]) -> Summary {
     Summary {
         detector: detector.to_string(),
         images: rs.len(),
-        found_rate: mean(&rs.iter().map(|r| f64::from(u8::from(r.found))).collect::<Vec<_>>()).unwrap_or(0.0),
+        found_rate: mean(
+            &rs.iter()
+                .map(|r| f64::from(u8::from(r.found)))
+                .collect::<Vec<_>>(),
+        )
+        .unwrap_or(0.0),
         person_hit_50: hit_rate(&rs.iter().map(|r| r.person_iou).collect::<Vec<_>>()),
         upper_hit_50: hit_rate(&rs.iter().map(|r| r.upper_iou).collect::<Vec<_>>()),
         template_purity_mean: mean(&purities),
@@ -356,7 +432,11 @@ pub fn summarise(detector: &str, rs: &[ImageResult]) -> Summary {
 /// Run `detectors` (all known when empty) over the data set in `dir`.
 pub fn evaluate(dir: &Path, detectors: &[String]) -> anyhow::Result<Report> {
     let data = Dataset::load(dir)?;
-    let names = if detectors.is_empty() { known_detectors() } else { detectors.to_vec() };
+    let names = if detectors.is_empty() {
+        known_detectors()
+    } else {
+        detectors.to_vec()
+    };
     let mut results = Vec::new();
     let mut summary = Vec::new();
     for name in &names {
@@ -364,7 +444,10 @@ pub fn evaluate(dir: &Path, detectors: &[String]) -> anyhow::Result<Report> {
         let bar = progress(data.images.len() as u64, name);
         let mut mine = Vec::with_capacity(data.images.len());
         for t in &data.images {
-            mine.push(evaluate_image(name, &mut det, &data, t).with_context(|| format!("{name} on {}", t.image))?);
+            mine.push(
+                evaluate_image(name, &mut det, &data, t)
+                    .with_context(|| format!("{name} on {}", t.image))?,
+            );
             bar.inc(1);
         }
         bar.finish_and_clear();
@@ -385,7 +468,10 @@ pub fn plot(report: &Report, path: &Path) -> anyhow::Result<()> {
                 ("found".into(), s.found_rate),
                 ("person ≥ 0.5".into(), s.person_hit_50.unwrap_or(0.0)),
                 ("upper ≥ 0.5".into(), s.upper_hit_50.unwrap_or(0.0)),
-                ("template purity".into(), s.template_purity_mean.unwrap_or(0.0)),
+                (
+                    "template purity".into(),
+                    s.template_purity_mean.unwrap_or(0.0),
+                ),
             ],
         })
         .collect();
@@ -411,7 +497,11 @@ mod tests {
 
     #[test]
     fn summary_counts_hits_only_over_scored_images() {
-        let rs = vec![r("a", true, Some(0.6), 3.0), r("a", false, Some(0.0), 1.0), r("a", true, None, 2.0)];
+        let rs = vec![
+            r("a", true, Some(0.6), 3.0),
+            r("a", false, Some(0.0), 1.0),
+            r("a", true, None, 2.0),
+        ];
         let s = summarise("a", &rs);
         assert_eq!(s.images, 3);
         assert!((s.found_rate - 2.0 / 3.0).abs() < 1e-12);

@@ -41,7 +41,13 @@ pub struct BlobConfig {
 
 impl Default for BlobConfig {
     fn default() -> Self {
-        Self { curve_threshold_deg: 30.0, omega_start: 1.0, omega_step: 0.5, omega_max: 2.0, min_blobs: 2 }
+        Self {
+            curve_threshold_deg: 30.0,
+            omega_start: 1.0,
+            omega_step: 0.5,
+            omega_max: 2.0,
+            min_blobs: 2,
+        }
     }
 }
 
@@ -185,7 +191,12 @@ fn components(filled: &[bool], w: usize, h: usize, step: usize) -> Vec<Blob> {
         }
         let s = step as f64;
         blobs.push(Blob {
-            region: Region::new(x0 as f64 * s, y0 as f64 * s, (x1 - x0 + 1) as f64 * s, (y1 - y0 + 1) as f64 * s),
+            region: Region::new(
+                x0 as f64 * s,
+                y0 as f64 * s,
+                (x1 - x0 + 1) as f64 * s,
+                (y1 - y0 + 1) as f64 * s,
+            ),
             centroid: (sx / n * s, sy / n * s),
             step,
         });
@@ -201,9 +212,20 @@ fn blobs_at(maps: &[ScaledMap], threshold: f32) -> (Vec<Blob>, Vec<CurveHit>) {
         let c1 = match_template(map, C1, threshold);
         let c2 = match_template(map, C2, threshold);
         let filled = fill_rows(map, &c1, &c2);
-        blobs.extend(components(&filled, map.orientation.w, map.orientation.h, map.step));
+        blobs.extend(components(
+            &filled,
+            map.orientation.w,
+            map.orientation.h,
+            map.step,
+        ));
         for (curve, list) in [(Curve::C1, &c1), (Curve::C2, &c2)] {
-            hits.extend(list.iter().map(|&(row, col, psi)| CurveHit { curve, step: map.step, row, col, psi }));
+            hits.extend(list.iter().map(|&(row, col, psi)| CurveHit {
+                curve,
+                step: map.step,
+                row,
+                col,
+                psi,
+            }));
         }
     }
     (blobs, hits)
@@ -230,7 +252,10 @@ mod tests {
 
     /// A map whose every cell has magnitude 1 and orientation `f(x, y)`.
     fn map_from(w: usize, h: usize, f: impl Fn(usize, usize) -> f32) -> ScaledMap {
-        let data = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect();
+        let data = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect();
         ScaledMap {
             step: 1,
             magnitude: Plane::filled(w, h, 1.0),
@@ -261,7 +286,7 @@ mod tests {
         let mut m = map_from(3, 3, |_, _| 0.0);
         stamp(&mut m, C1, 0, 0);
         m.orientation.data[2] = 60.0; // cell (0, 2): 30° off
-        // ψ = R · ΣΔθ / Σr = 1 · 30 / 4.
+                                      // ψ = R · ΣΔθ / Σr = 1 · 30 / 4.
         assert!((weighted_difference(&m, C1, 0, 0) - 7.5).abs() < 1e-4);
         m.magnitude = Plane::filled(3, 3, 0.5);
         // Half-strength edges under the same R double ψ.
@@ -275,7 +300,7 @@ mod tests {
         // 9..14 from row 2; shoulder arch at columns 3..20 from row 9.
         let mut m = map_from(24, 48, |_, _| 45.0);
         m.magnitude = Plane::filled(24, 48, 0.05);
-        let mut put = |m: &mut ScaledMap, t: Template, row: usize, col: usize| {
+        let put = |m: &mut ScaledMap, t: Template, row: usize, col: usize| {
             stamp(m, t, row, col);
             for &(r, c, _) in t {
                 m.magnitude.data[(row + r) * 24 + col + c] = 1.0;
@@ -291,8 +316,14 @@ mod tests {
     #[test]
     fn drawn_head_and_shoulders_give_c1_c2_hits_at_the_corners() {
         let m = head_and_shoulders();
-        let c1: Vec<_> = match_template(&m, C1, 30.0).into_iter().map(|(r, c, _)| (r, c)).collect();
-        let c2: Vec<_> = match_template(&m, C2, 30.0).into_iter().map(|(r, c, _)| (r, c)).collect();
+        let c1: Vec<_> = match_template(&m, C1, 30.0)
+            .into_iter()
+            .map(|(r, c, _)| (r, c))
+            .collect();
+        let c2: Vec<_> = match_template(&m, C2, 30.0)
+            .into_iter()
+            .map(|(r, c, _)| (r, c))
+            .collect();
         assert_eq!(c1, vec![(2, 9), (9, 3)]);
         assert_eq!(c2, vec![(2, 12), (9, 18)]);
     }

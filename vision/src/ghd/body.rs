@@ -30,7 +30,11 @@ pub struct BodyConfig {
 
 impl Default for BodyConfig {
     fn default() -> Self {
-        Self { gap_threshold_deg: 120.0, gap_threshold_per_omega: 60.0, gap_cell_per_head_width: 0.25 }
+        Self {
+            gap_threshold_deg: 120.0,
+            gap_threshold_per_omega: 60.0,
+            gap_cell_per_head_width: 0.25,
+        }
     }
 }
 
@@ -65,20 +69,40 @@ impl Gaps {
     /// edges X_h ∓ W_hφ²/2 (the centres of blocks 1 and 2) and X_h.
     pub fn defaults(a: &Anchor) -> Self {
         let half = a.wh * PHI * PHI / 2.0;
-        Self { g1: a.xh - half, g2: a.xh + half, g3: a.xh }
+        Self {
+            g1: a.xh - half,
+            g2: a.xh + half,
+            g3: a.xh,
+        }
     }
 }
 
 /// Blocks 1–5 of the table (§2.3): they need no gaps.
 pub fn gap_and_neck_blocks(a: &Anchor) -> [Region; 5] {
     let s = a.wh * PHI * PHI; // shoulder width W_hφ²
-    let arm = Region::centred(0.0, a.ys + (3.0 * s - a.hs) / 4.0, a.wh * PHI * (PHI - 1.0), (3.0 * s - a.hs) / 2.0);
+    let arm = Region::centred(
+        0.0,
+        a.ys + (3.0 * s - a.hs) / 4.0,
+        a.wh * PHI * (PHI - 1.0),
+        (3.0 * s - a.hs) / 2.0,
+    );
     let neck_y = (a.yh + a.ys) / 2.0;
     let neck_h = a.ys - a.yh;
     [
-        Region { x: a.xh - s / 2.0 - arm.w / 2.0, ..arm },
-        Region { x: a.xh + s / 2.0 - arm.w / 2.0, ..arm },
-        Region::centred(a.xh, a.ys + (7.0 * s - 2.0 * a.hs) / 4.0, a.wh * PHI, s / 2.0),
+        Region {
+            x: a.xh - s / 2.0 - arm.w / 2.0,
+            ..arm
+        },
+        Region {
+            x: a.xh + s / 2.0 - arm.w / 2.0,
+            ..arm
+        },
+        Region::centred(
+            a.xh,
+            a.ys + (7.0 * s - 2.0 * a.hs) / 4.0,
+            a.wh * PHI,
+            s / 2.0,
+        ),
         Region::centred(a.xh - a.wh / 4.0, neck_y, a.wh / 2.0, neck_h),
         Region::centred(a.xh + a.wh / 4.0, neck_y, a.wh / 2.0, neck_h),
     ]
@@ -96,8 +120,18 @@ pub fn body_blocks(a: &Anchor, g: &Gaps) -> [Region; 6] {
     [
         Region::centred((3.0 * g1 + g2) / 4.0, upper_y, upper_w, upper_h),
         Region::centred((g1 + 3.0 * g2) / 4.0, upper_y, upper_w, upper_h),
-        Region::centred((3.0 * g1 + g2 + 4.0 * g3 - s) / 8.0, between_y, between_w, s),
-        Region::centred((g1 + 3.0 * g2 + 4.0 * g3 + s) / 8.0, between_y, between_w, s),
+        Region::centred(
+            (3.0 * g1 + g2 + 4.0 * g3 - s) / 8.0,
+            between_y,
+            between_w,
+            s,
+        ),
+        Region::centred(
+            (g1 + 3.0 * g2 + 4.0 * g3 + s) / 8.0,
+            between_y,
+            between_w,
+            s,
+        ),
         Region::centred(g3 - s / 4.0, lower_y, s / 2.0, s),
         Region::centred(g3 + s / 4.0, lower_y, s / 2.0, s),
     ]
@@ -117,6 +151,9 @@ pub struct GapResult {
     pub gaps: Option<Gaps>,
     /// Vertically filled gap regions (working pixels).
     pub regions: Vec<Region>,
+    /// The gap regions that fixed G₁, G₂ and G₃, clipped to their blocks:
+    /// these are the gaps removed from the figure (§2.4).
+    pub used: Vec<Region>,
 }
 
 /// The scaled map used for gaps: the one whose cell is closest to `share · W_h`.
@@ -124,7 +161,11 @@ fn gap_map<'a>(maps: &'a [ScaledMap], wh: f64, share: f64) -> Option<&'a ScaledM
     let want = (wh * share).max(1.0);
     maps.iter()
         .filter(|m| m.orientation.w >= 3 && m.orientation.h >= 3)
-        .min_by(|a, b| (a.step as f64 - want).abs().total_cmp(&(b.step as f64 - want).abs()))
+        .min_by(|a, b| {
+            (a.step as f64 - want)
+                .abs()
+                .total_cmp(&(b.step as f64 - want).abs())
+        })
 }
 
 /// Vertical filling: hits in one column whose windows touch or overlap are
@@ -139,7 +180,12 @@ fn vertical_fill(mut hits: Vec<(usize, usize)>, step: usize) -> Vec<Region> {
             (Some((c, r)), Some(reg)) if c == col && row <= r + 3 => {
                 reg.h = (row + 3) as f64 * s - reg.y;
             }
-            _ => out.push(Region::new(col as f64 * s, row as f64 * s, 3.0 * s, 3.0 * s)),
+            _ => out.push(Region::new(
+                col as f64 * s,
+                row as f64 * s,
+                3.0 * s,
+                3.0 * s,
+            )),
         }
         last = Some((col, row));
     }
@@ -152,7 +198,10 @@ fn vertical_fill(mut hits: Vec<(usize, usize)>, step: usize) -> Vec<Region> {
 pub fn find_gaps(maps: &[ScaledMap], a: &Anchor, omega: f32, cfg: &BodyConfig) -> GapResult {
     let defaults = Gaps::defaults(a);
     let Some(map) = gap_map(maps, a.wh, cfg.gap_cell_per_head_width) else {
-        return GapResult { gaps: Some(defaults), regions: Vec::new() };
+        return GapResult {
+            gaps: Some(defaults),
+            ..GapResult::default()
+        };
     };
     let threshold = cfg.gap_threshold_deg - cfg.gap_threshold_per_omega * (omega - 1.0);
     let blocks = gap_and_neck_blocks(a);
@@ -161,17 +210,44 @@ pub fn find_gaps(maps: &[ScaledMap], a: &Anchor, omega: f32, cfg: &BodyConfig) -
     let hits: Vec<(usize, usize)> = match_template(map, GAP, threshold)
         .into_iter()
         .map(|(r, c, _)| (r, c))
-        .filter(|&(r, c)| search.intersect(&Region::new(c as f64 * s, r as f64 * s, 3.0 * s, 3.0 * s)).area() > 0.0)
+        .filter(|&(r, c)| {
+            search
+                .intersect(&Region::new(c as f64 * s, r as f64 * s, 3.0 * s, 3.0 * s))
+                .area()
+                > 0.0
+        })
         .collect();
     let regions = vertical_fill(hits, map.step);
-    let xs_in = |b: &Region| -> Vec<f64> {
-        regions.iter().filter(|g| g.intersect(b).area() > 0.0).map(|g| g.cx()).collect()
+    let inside = |b: &Region| -> Vec<Region> {
+        regions
+            .iter()
+            .map(|g| g.intersect(b))
+            .filter(|g| g.area() > 0.0)
+            .collect()
     };
-    let g1 = xs_in(&blocks[0]).into_iter().reduce(f64::min).unwrap_or(defaults.g1);
-    let g2 = xs_in(&blocks[1]).into_iter().reduce(f64::max).unwrap_or(defaults.g2);
-    let legs = xs_in(&blocks[2]);
-    let g3 = if legs.is_empty() { defaults.g3 } else { legs.iter().sum::<f64>() / legs.len() as f64 };
-    GapResult { gaps: Some(Gaps { g1, g2, g3 }), regions }
+    let (left, right, legs) = (inside(&blocks[0]), inside(&blocks[1]), inside(&blocks[2]));
+    let g1 = left
+        .iter()
+        .min_by(|a, b| a.cx().total_cmp(&b.cx()))
+        .copied();
+    let g2 = right
+        .iter()
+        .max_by(|a, b| a.cx().total_cmp(&b.cx()))
+        .copied();
+    let g3 =
+        (!legs.is_empty()).then(|| legs.iter().map(Region::cx).sum::<f64>() / legs.len() as f64);
+    let mut used: Vec<Region> = g1.into_iter().chain(g2).collect();
+    used.extend(legs.iter().copied());
+    let gaps = Gaps {
+        g1: g1.map(|g| g.cx()).unwrap_or(defaults.g1),
+        g2: g2.map(|g| g.cx()).unwrap_or(defaults.g2),
+        g3: g3.unwrap_or(defaults.g3),
+    };
+    GapResult {
+        gaps: Some(gaps),
+        regions,
+        used,
+    }
 }
 
 #[cfg(test)]
@@ -188,28 +264,85 @@ mod tests {
     #[test]
     fn block_table_gives_the_listed_geometry() {
         // W_h = 20 → shoulder width S = 20φ² = 52.36; H_s = 10.
-        let a = Anchor { xh: 100.0, yh: 50.0, wh: 20.0, ys: 90.0, hs: 10.0 };
+        let a = Anchor {
+            xh: 100.0,
+            yh: 50.0,
+            wh: 20.0,
+            ys: 90.0,
+            hs: 10.0,
+        };
         let s = 20.0 * PHI * PHI;
-        let g = Gaps { g1: 80.0, g2: 124.0, g3: 102.0 };
+        let g = Gaps {
+            g1: 80.0,
+            g2: 124.0,
+            g3: 102.0,
+        };
         let b = blocks(&a, &g);
         let arm_h = (3.0 * s - 10.0) / 2.0;
-        close(&b[0], (100.0 - s / 2.0, 90.0 + arm_h / 2.0, 20.0 * PHI * (PHI - 1.0), arm_h));
-        close(&b[1], (100.0 + s / 2.0, 90.0 + arm_h / 2.0, 20.0 * PHI * (PHI - 1.0), arm_h));
-        close(&b[2], (100.0, 90.0 + (7.0 * s - 20.0) / 4.0, 20.0 * PHI, s / 2.0));
+        close(
+            &b[0],
+            (
+                100.0 - s / 2.0,
+                90.0 + arm_h / 2.0,
+                20.0 * PHI * (PHI - 1.0),
+                arm_h,
+            ),
+        );
+        close(
+            &b[1],
+            (
+                100.0 + s / 2.0,
+                90.0 + arm_h / 2.0,
+                20.0 * PHI * (PHI - 1.0),
+                arm_h,
+            ),
+        );
+        close(
+            &b[2],
+            (100.0, 90.0 + (7.0 * s - 20.0) / 4.0, 20.0 * PHI, s / 2.0),
+        );
         close(&b[3], (95.0, 70.0, 10.0, 40.0));
         close(&b[4], (105.0, 70.0, 10.0, 40.0));
         close(&b[5], (91.0, 90.0 + (2.0 * s - 10.0) / 4.0, 22.0, s - 5.0));
         close(&b[6], (113.0, 90.0 + (2.0 * s - 10.0) / 4.0, 22.0, s - 5.0));
         let between_w = (s + 44.0) / 4.0;
-        close(&b[7], ((240.0 + 124.0 + 408.0 - s) / 8.0, 90.0 + s - 5.0, between_w, s));
-        close(&b[8], ((80.0 + 372.0 + 408.0 + s) / 8.0, 90.0 + s - 5.0, between_w, s));
-        close(&b[9], (102.0 - s / 4.0, 90.0 + (3.0 * s - 10.0) / 2.0, s / 2.0, s));
-        close(&b[10], (102.0 + s / 4.0, 90.0 + (3.0 * s - 10.0) / 2.0, s / 2.0, s));
+        close(
+            &b[7],
+            (
+                (240.0 + 124.0 + 408.0 - s) / 8.0,
+                90.0 + s - 5.0,
+                between_w,
+                s,
+            ),
+        );
+        close(
+            &b[8],
+            (
+                (80.0 + 372.0 + 408.0 + s) / 8.0,
+                90.0 + s - 5.0,
+                between_w,
+                s,
+            ),
+        );
+        close(
+            &b[9],
+            (102.0 - s / 4.0, 90.0 + (3.0 * s - 10.0) / 2.0, s / 2.0, s),
+        );
+        close(
+            &b[10],
+            (102.0 + s / 4.0, 90.0 + (3.0 * s - 10.0) / 2.0, s / 2.0, s),
+        );
     }
 
     #[test]
     fn default_gaps_make_the_upper_blocks_tile_the_shoulders() {
-        let a = Anchor { xh: 200.0, yh: 40.0, wh: 30.0, ys: 90.0, hs: 12.0 };
+        let a = Anchor {
+            xh: 200.0,
+            yh: 40.0,
+            wh: 30.0,
+            ys: 90.0,
+            hs: 12.0,
+        };
         let b = body_blocks(&a, &Gaps::defaults(&a));
         let s = 30.0 * PHI * PHI;
         assert!((b[0].x - (200.0 - s / 2.0)).abs() < 1e-9);

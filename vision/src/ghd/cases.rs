@@ -64,11 +64,26 @@ pub struct PairTable {
 impl Default for PairTable {
     fn default() -> Self {
         Self {
-            horizontal: Gauss { delta: 0.0, sigma: 0.5 },
-            vertical: Gauss { delta: PHI, sigma: PHI / 2.0 },
-            head_ratio: Gauss { delta: PHI, sigma: PHI / 2.0 },
-            width_ratio: Gauss { delta: PHI * PHI, sigma: PHI },
-            area: Some(Gauss { delta: 0.05, sigma: 0.05 }),
+            horizontal: Gauss {
+                delta: 0.0,
+                sigma: 0.5,
+            },
+            vertical: Gauss {
+                delta: PHI,
+                sigma: PHI / 2.0,
+            },
+            head_ratio: Gauss {
+                delta: PHI,
+                sigma: PHI / 2.0,
+            },
+            width_ratio: Gauss {
+                delta: PHI * PHI,
+                sigma: PHI,
+            },
+            area: Some(Gauss {
+                delta: 0.05,
+                sigma: 0.05,
+            }),
         }
     }
 }
@@ -85,13 +100,19 @@ pub struct Part {
 impl Part {
     /// A part positioned at the centre of its box.
     pub fn from_region(region: Region) -> Self {
-        Self { region, centroid: (region.cx(), region.cy()) }
+        Self {
+            region,
+            centroid: (region.cx(), region.cy()),
+        }
     }
 }
 
 impl From<&Blob> for Part {
     fn from(b: &Blob) -> Self {
-        Self { region: b.region, centroid: b.centroid }
+        Self {
+            region: b.region,
+            centroid: b.centroid,
+        }
     }
 }
 
@@ -149,7 +170,10 @@ pub fn head_from_face(face: &Region) -> Part {
 pub fn shoulder_from_head(head: &Part) -> Part {
     let w = head.region.w;
     let (x, y) = (head.centroid.0, head.centroid.1 + PHI * w);
-    Part { region: Region::centred(x, y, w * PHI * PHI, w / PHI), centroid: (x, y) }
+    Part {
+        region: Region::centred(x, y, w * PHI * PHI, w / PHI),
+        centroid: (x, y),
+    }
 }
 
 /// Inputs shared by the case evaluations of one image.
@@ -176,7 +200,13 @@ pub fn head_shoulder(scene: &Scene, t: &PairTable, floor: f64) -> Vec<Hypothesis
             let (head, shoulder) = (Part::from(a), Part::from(b));
             let probability = pair_probability(&head, &shoulder, scene.image_h, t);
             if probability > floor {
-                out.push(Hypothesis { head, shoulder, face: None, probability, case: Case::HeadShoulder });
+                out.push(Hypothesis {
+                    head,
+                    shoulder,
+                    face: None,
+                    probability,
+                    case: Case::HeadShoulder,
+                });
             }
         }
     }
@@ -200,18 +230,31 @@ pub fn face_cases(scene: &Scene, t: &PairTable, floor: f64) -> Vec<Hypothesis> {
             let b = Part::from(blob);
             let overlap = face.region.intersect(&b.region).area();
             if overlap > 0.0 && b.centroid.1 < face.region.bottom() {
-                let f = face.confidence * overlap / face.region.area().max(b.region.area()).max(1e-9);
+                let f =
+                    face.confidence * overlap / face.region.area().max(b.region.area()).max(1e-9);
                 let probability = confidence_curve(f, f_l);
                 let head = Part::from_region(b.region.union(&face.region));
                 if probability > floor {
                     let shoulder = shoulder_from_head(&head);
-                    out.push(Hypothesis { head, shoulder, face: Some(*face), probability, case: Case::FaceHead });
+                    out.push(Hypothesis {
+                        head,
+                        shoulder,
+                        face: Some(*face),
+                        probability,
+                        case: Case::FaceHead,
+                    });
                 }
             }
             if b.centroid.1 > face.region.bottom() && b.region.w > face.region.w {
                 let probability = pair_probability(&head, &b, scene.image_h, t);
                 if probability > floor {
-                    out.push(Hypothesis { head, shoulder: b, face: Some(*face), probability, case: Case::FaceShoulder });
+                    out.push(Hypothesis {
+                        head,
+                        shoulder: b,
+                        face: Some(*face),
+                        probability,
+                        case: Case::FaceShoulder,
+                    });
                 }
             }
         }
@@ -235,19 +278,27 @@ mod tests {
 
     #[test]
     fn ideal_pair_scores_one_and_offsets_lower_it() {
-        let t = PairTable { area: None, ..PairTable::default() };
+        let t = PairTable {
+            area: None,
+            ..PairTable::default()
+        };
         let w = 40.0;
         let head = Part::from_region(Region::centred(100.0, 100.0, w, w * PHI));
-        let shoulder = Part::from_region(Region::centred(100.0, 100.0 + PHI * w, w * PHI * PHI, 20.0));
+        let shoulder =
+            Part::from_region(Region::centred(100.0, 100.0 + PHI * w, w * PHI * PHI, 20.0));
         assert!((pair_probability(&head, &shoulder, 480.0, &t) - 1.0).abs() < 1e-12);
-        let shifted = Part::from_region(Region::centred(120.0, 100.0 + PHI * w, w * PHI * PHI, 20.0));
+        let shifted =
+            Part::from_region(Region::centred(120.0, 100.0 + PHI * w, w * PHI * PHI, 20.0));
         // A: η = 0.5 = σ → factor e^{-1}.
         assert!((pair_probability(&head, &shifted, 480.0, &t) - (-1.0f64).exp()).abs() < 1e-12);
     }
 
     #[test]
     fn rebuilt_shoulders_fit_the_table_exactly() {
-        let t = PairTable { area: None, ..PairTable::default() };
+        let t = PairTable {
+            area: None,
+            ..PairTable::default()
+        };
         let head = head_from_face(&Region::new(50.0, 60.0, 30.0, 30.0));
         let s = shoulder_from_head(&head);
         assert!((pair_probability(&head, &s, 480.0, &t) - 1.0).abs() < 1e-12);

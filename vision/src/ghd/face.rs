@@ -78,13 +78,17 @@ pub struct FaceDetector {
 
 impl std::fmt::Debug for FaceDetector {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FaceDetector").field("cfg", &self.cfg).finish()
+        f.debug_struct("FaceDetector")
+            .field("cfg", &self.cfg)
+            .finish()
     }
 }
 
 /// Load a cascade file, with a typed error when it is missing or unreadable.
 pub fn load_cascade(path: &Path) -> Result<CascadeClassifier, GhdError> {
-    let missing = || GhdError::CascadeMissing { path: path.to_path_buf() };
+    let missing = || GhdError::CascadeMissing {
+        path: path.to_path_buf(),
+    };
     if !path.is_file() {
         return Err(missing());
     }
@@ -100,12 +104,21 @@ impl FaceDetector {
     /// Load the cascade named by `cfg`.
     pub fn new(cfg: &FaceConfig) -> Result<Self, GhdError> {
         let cascade = load_cascade(&cfg.cascade_dir.join(&cfg.cascade_file))?;
-        Ok(Self { cascade, cfg: cfg.clone() })
+        Ok(Self {
+            cascade,
+            cfg: cfg.clone(),
+        })
     }
 
     /// Faces in `grey` (8-bit, working size) inside `roi` (the whole image when None),
     /// between `min` and `max` pixels wide.
-    pub fn detect(&mut self, grey: &Mat, roi: Option<Region>, min: i32, max: i32) -> Result<Vec<Face>, GhdError> {
+    pub fn detect(
+        &mut self,
+        grey: &Mat,
+        roi: Option<Region>,
+        min: i32,
+        max: i32,
+    ) -> Result<Vec<Face>, GhdError> {
         let (w, h) = (grey.cols(), grey.rows());
         let area = roi.unwrap_or(Region::new(0.0, 0.0, w as f64, h as f64));
         let (x0, y0, x1, y1) = area.pixel_bounds(w.max(0) as usize, h.max(0) as usize);
@@ -132,7 +145,12 @@ impl FaceDetector {
             .iter()
             .zip(counts.iter())
             .map(|(r, n)| Face {
-                region: Region::new((r.x + rect.x) as f64, (r.y + rect.y) as f64, r.width as f64, r.height as f64),
+                region: Region::new(
+                    (r.x + rect.x) as f64,
+                    (r.y + rect.y) as f64,
+                    r.width as f64,
+                    r.height as f64,
+                ),
                 confidence: n as f64,
             })
             .collect())
@@ -176,18 +194,32 @@ mod tests {
 
     #[test]
     fn missing_cascade_is_a_typed_error() {
-        let cfg = FaceConfig { cascade_dir: PathBuf::from("/nonexistent/cascades"), ..FaceConfig::default() };
+        let cfg = FaceConfig {
+            cascade_dir: PathBuf::from("/nonexistent/cascades"),
+            ..FaceConfig::default()
+        };
         match FaceDetector::new(&cfg) {
-            Err(GhdError::CascadeMissing { path }) => assert!(path.ends_with("haarcascade_frontalface_default.xml")),
+            Err(GhdError::CascadeMissing { path }) => {
+                assert!(path.ends_with("haarcascade_frontalface_default.xml"))
+            }
             other => panic!("expected CascadeMissing, got {other:?}"),
         }
     }
 
     #[test]
     fn dedupe_keeps_the_most_confident_of_overlapping_faces() {
-        let a = Face { region: Region::new(0.0, 0.0, 10.0, 10.0), confidence: 3.0 };
-        let b = Face { region: Region::new(1.0, 1.0, 10.0, 10.0), confidence: 9.0 };
-        let c = Face { region: Region::new(50.0, 0.0, 10.0, 10.0), confidence: 1.0 };
+        let a = Face {
+            region: Region::new(0.0, 0.0, 10.0, 10.0),
+            confidence: 3.0,
+        };
+        let b = Face {
+            region: Region::new(1.0, 1.0, 10.0, 10.0),
+            confidence: 9.0,
+        };
+        let c = Face {
+            region: Region::new(50.0, 0.0, 10.0, 10.0),
+            confidence: 1.0,
+        };
         let kept = dedupe(vec![a, b, c]);
         assert_eq!(kept, vec![b, c]);
     }

@@ -27,7 +27,9 @@ pub struct FigureConfig {
 
 impl Default for FigureConfig {
     fn default() -> Self {
-        Self { outline_share: 0.25 }
+        Self {
+            outline_share: 0.25,
+        }
     }
 }
 
@@ -66,7 +68,9 @@ pub struct Figure {
 /// Mark the pixels of `r` whose magnitude is in the region's top `share`.
 fn outline_block(mag: &Plane, r: &Region, share: f64, out: &mut Mask) {
     let (x0, y0, x1, y1) = r.pixel_bounds(mag.w, mag.h);
-    let mut values: Vec<f32> = (y0..y1).flat_map(|y| mag.data[y * mag.w + x0..y * mag.w + x1].iter().copied()).collect();
+    let mut values: Vec<f32> = (y0..y1)
+        .flat_map(|y| mag.data[y * mag.w + x0..y * mag.w + x1].iter().copied())
+        .collect();
     if values.is_empty() {
         return;
     }
@@ -132,7 +136,11 @@ pub fn extract(mag: &Plane, layout: &Layout, gaps: &[Region], cfg: &FigureConfig
         filled.fill_region(g, 0);
     }
     let labels = segment(&filled, layout);
-    Figure { outline, filled, labels }
+    Figure {
+        outline,
+        filled,
+        labels,
+    }
 }
 
 /// Label the filled pixels (§2.4): head = head blob + blocks 4, 5; upper body =
@@ -180,9 +188,13 @@ mod tests {
     fn flat_block_still_fills_thanks_to_the_helper_circle() {
         let mag = Plane::filled(60, 60, 0.0);
         let r = Region::new(10.0, 10.0, 40.0, 40.0);
-        let layout = Layout { head: Region::default(), shoulder: Region::default(), blocks: [r; 11] };
+        let layout = Layout {
+            head: Region::default(),
+            shoulder: Region::default(),
+            blocks: [r; 11],
+        };
         let fig = extract(&mag, &layout, &[], &FigureConfig::default());
-        assert_eq!(fig.outline.data.iter().filter(|&&v| v != 0).count() > 0, true);
+        assert!(fig.outline.data.iter().any(|&v| v != 0));
         // The circle of radius 40/(2φ) ≈ 12.4 around (30, 30) is filled.
         assert_eq!(fig.filled.data[30 * 60 + 30], 255);
         assert_eq!(fig.filled.data[30 * 60 + 12], 0);
@@ -193,7 +205,11 @@ mod tests {
     fn gap_regions_are_removed_from_the_figure() {
         let mag = Plane::filled(60, 60, 0.0);
         let r = Region::new(10.0, 10.0, 40.0, 40.0);
-        let layout = Layout { head: r, shoulder: Region::default(), blocks: [r; 11] };
+        let layout = Layout {
+            head: r,
+            shoulder: Region::default(),
+            blocks: [r; 11],
+        };
         let gap = Region::new(25.0, 25.0, 10.0, 10.0);
         let fig = extract(&mag, &layout, &[gap], &FigureConfig::default());
         assert_eq!(fig.filled.data[30 * 60 + 30], 0);

@@ -24,7 +24,12 @@ pub struct Region {
 impl Region {
     /// A box from its top-left corner and size (negative sizes become 0).
     pub fn new(x: f64, y: f64, w: f64, h: f64) -> Self {
-        Self { x, y, w: w.max(0.0), h: h.max(0.0) }
+        Self {
+            x,
+            y,
+            w: w.max(0.0),
+            h: h.max(0.0),
+        }
     }
 
     /// A box from its centre and size (the block table of vision.md §2.3 gives centres).
@@ -61,14 +66,24 @@ impl Region {
     pub fn union(&self, o: &Region) -> Region {
         let x = self.x.min(o.x);
         let y = self.y.min(o.y);
-        Region::new(x, y, self.right().max(o.right()) - x, self.bottom().max(o.bottom()) - y)
+        Region::new(
+            x,
+            y,
+            self.right().max(o.right()) - x,
+            self.bottom().max(o.bottom()) - y,
+        )
     }
 
     /// The overlap of both (zero-sized when they do not touch).
     pub fn intersect(&self, o: &Region) -> Region {
         let x = self.x.max(o.x);
         let y = self.y.max(o.y);
-        Region::new(x, y, self.right().min(o.right()) - x, self.bottom().min(o.bottom()) - y)
+        Region::new(
+            x,
+            y,
+            self.right().min(o.right()) - x,
+            self.bottom().min(o.bottom()) - y,
+        )
     }
 
     /// Intersection over union (0 when both are empty).
@@ -117,7 +132,11 @@ pub struct Plane {
 impl Plane {
     /// A plane of `w × h` copies of `v`.
     pub fn filled(w: usize, h: usize, v: f32) -> Self {
-        Self { w, h, data: vec![v; w * h] }
+        Self {
+            w,
+            h,
+            data: vec![v; w * h],
+        }
     }
 
     /// The value at column `x`, row `y` (caller keeps them in range).
@@ -146,7 +165,11 @@ pub struct Mask {
 impl Mask {
     /// An all-zero mask.
     pub fn new(w: usize, h: usize) -> Self {
-        Self { w, h, data: vec![0; w * h] }
+        Self {
+            w,
+            h,
+            data: vec![0; w * h],
+        }
     }
 
     /// Set every pixel of `r` (clipped) to `v`.
@@ -170,7 +193,8 @@ impl Mask {
                 }
             }
         }
-        (x0 != usize::MAX).then(|| Region::new(x0 as f64, y0 as f64, (x1 - x0) as f64, (y1 - y0) as f64))
+        (x0 != usize::MAX)
+            .then(|| Region::new(x0 as f64, y0 as f64, (x1 - x0) as f64, (y1 - y0) as f64))
     }
 }
 

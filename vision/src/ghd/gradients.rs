@@ -69,7 +69,12 @@ pub fn gradients(grey: &Plane) -> Gradients {
             orientation.data[i] = fold((-dy).atan2(dx).to_degrees());
         }
     }
-    Gradients { gx, gy, magnitude, orientation }
+    Gradients {
+        gx,
+        gy,
+        magnitude,
+        orientation,
+    }
 }
 
 fn full_resolution(g: &Gradients) -> Pooled {
@@ -86,7 +91,12 @@ fn full_resolution(g: &Gradients) -> Pooled {
         ch[3].push(up.max(0.0));
         ch[4].push((-up).max(0.0));
     }
-    Pooled { step: 1, w: g.gx.w, h: g.gx.h, ch }
+    Pooled {
+        step: 1,
+        w: g.gx.w,
+        h: g.gx.h,
+        ch,
+    }
 }
 
 /// Max-pool `src` by `k × k` blocks (only complete blocks are kept).
@@ -106,16 +116,40 @@ fn pool(src: &Pooled, k: usize) -> Pooled {
             }
         }
     }
-    Pooled { step: src.step * k, w, h, ch }
+    Pooled {
+        step: src.step * k,
+        w,
+        h,
+        ch,
+    }
 }
 
 fn to_map(p: &Pooled) -> ScaledMap {
-    let magnitude = Plane { w: p.w, h: p.h, data: p.ch[0].clone() };
+    let magnitude = Plane {
+        w: p.w,
+        h: p.h,
+        data: p.ch[0].clone(),
+    };
     let data = (0..p.w * p.h)
-        .map(|i| fold((p.ch[3][i] - p.ch[4][i]).atan2(p.ch[1][i] - p.ch[2][i]).to_degrees()))
+        .map(|i| {
+            fold(
+                (p.ch[3][i] - p.ch[4][i])
+                    .atan2(p.ch[1][i] - p.ch[2][i])
+                    .to_degrees(),
+            )
+        })
         .collect();
     let max_magnitude = magnitude.max();
-    ScaledMap { step: p.step, magnitude, orientation: Plane { w: p.w, h: p.h, data }, max_magnitude }
+    ScaledMap {
+        step: p.step,
+        magnitude,
+        orientation: Plane {
+            w: p.w,
+            h: p.h,
+            data,
+        },
+        max_magnitude,
+    }
 }
 
 /// The eight scaled maps in the order of [`STEPS`] (maps of an image smaller
@@ -141,7 +175,10 @@ mod tests {
     use super::*;
 
     fn plane(w: usize, h: usize, f: impl Fn(usize, usize) -> f32) -> Plane {
-        let data = (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect();
+        let data = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect();
         Plane { w, h, data }
     }
 
@@ -161,7 +198,10 @@ mod tests {
     fn chained_pooling_equals_direct_pooling() {
         let g = gradients(&plane(101, 77, |x, y| ((x * 7 + y * 13) % 29) as f32 * 8.0));
         let maps = scaled_maps(&g);
-        assert_eq!(maps.iter().map(|m| m.step).collect::<Vec<_>>(), STEPS.to_vec());
+        assert_eq!(
+            maps.iter().map(|m| m.step).collect::<Vec<_>>(),
+            STEPS.to_vec()
+        );
         let full = full_resolution(&g);
         for m in &maps {
             let direct = to_map(&pool(&full, m.step));
@@ -178,7 +218,11 @@ mod tests {
         let mut gx = Plane::filled(2, 2, 0.0);
         gx.data = vec![10.0, -3.0, -3.0, 0.0];
         let g = Gradients {
-            magnitude: Plane { w: 2, h: 2, data: vec![10.0, 3.0, 3.0, 0.0] },
+            magnitude: Plane {
+                w: 2,
+                h: 2,
+                data: vec![10.0, 3.0, 3.0, 0.0],
+            },
             orientation: Plane::filled(2, 2, 0.0),
             gy: Plane::filled(2, 2, 0.0),
             gx,

@@ -23,6 +23,7 @@ pub mod figure;
 pub mod geom;
 pub mod gradients;
 pub mod person;
+pub mod refine;
 pub mod template;
 
 use std::path::PathBuf;
@@ -45,6 +46,7 @@ use face::{FaceConfig, FaceDetector};
 use figure::FigureConfig;
 use gradients::{Gradients, ScaledMap};
 use person::Person;
+use refine::RefineConfig;
 
 /// Why GHD could not run.
 #[derive(Debug, thiserror::Error)]
@@ -88,10 +90,15 @@ pub struct GhdConfig {
     pub body: BodyConfig,
     /// Figure extraction (§2.4).
     pub figure: FigureConfig,
+    /// Upper-body refinement by garment colour (`ghd-garment`); None = faithful.
+    pub refine: Option<RefineConfig>,
 }
 
 impl GhdConfig {
     /// The pipeline exactly as vision.md §2 specifies it (the reference, `ghd`).
+    ///
+    /// Measured (`pursuit eval detect`, CCP 0001–0100, dev profile): found_rate 1.0,
+    /// person_hit_50 0.46, upper_hit_50 0.11, template_purity_mean 0.363.
     pub fn faithful() -> Self {
         Self {
             name: "ghd".into(),
@@ -104,12 +111,28 @@ impl GhdConfig {
             pairs: PairTable::default(),
             body: BodyConfig::default(),
             figure: FigureConfig::default(),
+            refine: None,
+        }
+    }
+
+    /// `ghd-garment`: the faithful pipeline plus the upper-body refinement of
+    /// [`refine`] (the upper body grown from chest seeds by garment colour).
+    ///
+    /// Measured the same way as [`GhdConfig::faithful`]: found_rate 1.0,
+    /// person_hit_50 0.51, upper_hit_50 0.16, template_purity_mean 0.399 —
+    /// better than `ghd` on every score, so it is the default; both still miss
+    /// the 0.9 targets.
+    pub fn garment() -> Self {
+        Self {
+            name: "ghd-garment".into(),
+            refine: Some(RefineConfig::default()),
+            ..Self::faithful()
         }
     }
 
     /// Every named variant the evaluation knows, the faithful one first.
     pub fn variants() -> Vec<GhdConfig> {
-        vec![Self::faithful()]
+        vec![Self::faithful(), Self::garment()]
     }
 
     /// The variant called `name`, if any.
@@ -119,8 +142,9 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
+    /// The best measured variant (`ghd-garment`).
     fn default() -> Self {
-        Self::faithful()
+        Self::garment()
     }
 }
 
@@ -201,38 +225,51 @@ fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// The working-size grey image (8-bit Mat) and the scale factor, or an error for
-/// unsupported input.
-fn prepare(image: &Mat, long_side: u32) -> Result<(Mat, f64), GhdError> {
+/// The working-size colour (BGR) and grey images and the scale factor, or an
+/// error for unsupported input.
+fn prepare(image: &Mat, long_side: u32) -> Result<(Mat, Mat, f64), GhdError> {
     let (w, h) = (image.cols(), image.rows());
     if w <= 0 || h <= 0 {
         return Err(GhdError::InvalidImage("empty image".into()));
     }
     if image.depth() != CV_8U {
-        return Err(GhdError::InvalidImage(format!("depth {} (need 8-bit)", image.depth())));
+        return Err(GhdError::InvalidImage(format!(
+            "depth {} (need 8-bit)",
+            image.depth()
+        )));
     }
-    let mut grey = Mat::default();
+    let mut bgr = Mat::default();
     match image.channels() {
-        1 => grey = image.try_clone()?,
-        3 => imgproc::cvt_color_def(image, &mut grey, imgproc::COLOR_BGR2GRAY)?,
-        4 => imgproc::cvt_color_def(image, &mut grey, imgproc::COLOR_BGRA2GRAY)?,
-        c => return Err(GhdError::InvalidImage(format!("{c} channels (need 1, 3 or 4)"))),
+        1 => imgproc::cvt_color_def(image, &mut bgr, imgproc::COLOR_GRAY2BGR)?,
+        3 => bgr = image.try_clone()?,
+        4 => imgproc::cvt_color_def(image, &mut bgr, imgproc::COLOR_BGRA2BGR)?,
+        c => {
+            return Err(GhdError::InvalidImage(format!(
+                "{c} channels (need 1, 3 or 4)"
+            )))
+        }
     }
     let long = w.max(h) as f64;
     let target = long_side.max(16) as f64;
-    if long <= target {
-        return Ok((grey, 1.0));
+    let scale = (long / target).max(1.0);
+    if scale > 1.0 {
+        let s = target / long;
+        let size = Size::new(
+            ((w as f64 * s).round() as i32).max(1),
+            ((h as f64 * s).round() as i32).max(1),
+        );
+        let mut small = Mat::default();
+        imgproc::resize(&bgr, &mut small, size, 0.0, 0.0, imgproc::INTER_AREA)?;
+        bgr = small;
     }
-    let s = target / long;
-    let size = Size::new(((w as f64 * s).round() as i32).max(1), ((h as f64 * s).round() as i32).max(1));
-    let mut small = Mat::default();
-    imgproc::resize(&grey, &mut small, size, 0.0, 0.0, imgproc::INTER_AREA)?;
-    Ok((small, long / target))
+    let mut grey = Mat::default();
+    imgproc::cvt_color_def(&bgr, &mut grey, imgproc::COLOR_BGR2GRAY)?;
+    Ok((bgr, grey, scale))
 }
 
 fn to_plane(grey: &Mat) -> Result<Plane, GhdError> {
     let (w, h) = (grey.cols() as usize, grey.rows() as usize);
-    let grey = if grey.is_continuous() { grey.try_clone()? } else { grey.clone() };
+    // `cvt_color` output is continuous, so the bytes are the rows back to back.
     let data = grey.data_bytes()?.iter().map(|&v| v as f32).collect();
     Ok(Plane { w, h, data })
 }
@@ -246,7 +283,8 @@ fn suppress(mut hs: Vec<Hypothesis>, max: usize) -> Vec<Hypothesis> {
         let (cx, cy) = h.head.centroid;
         let clash = kept.iter().any(|k| {
             let r = &k.head.region;
-            k.head.region.iou(&h.head.region) > 0.3 || (cx >= r.x && cx < r.right() && cy >= r.y && cy < r.bottom())
+            k.head.region.iou(&h.head.region) > 0.3
+                || (cx >= r.x && cx < r.right() && cy >= r.y && cy < r.bottom())
         });
         if !clash {
             kept.push(h);
@@ -275,7 +313,7 @@ impl Ghd {
         let cfg = &self.cfg;
         let mut times = StageTimes::default();
         let t = Instant::now();
-        let (grey_mat, scale) = prepare(image, cfg.working_long_side)?;
+        let (bgr, grey_mat, scale) = prepare(image, cfg.working_long_side)?;
         let grey = to_plane(&grey_mat)?;
         times.prepare_ms = ms_since(t);
 
@@ -289,7 +327,12 @@ impl Ghd {
         times.blobs_ms = ms_since(t);
 
         let image_h = grey.h as f64;
-        let scene0 = Scene { blobs: &blobs.blobs, faces: &[], image_h, cutoffs: face::cutoffs(grey.w, grey.h) };
+        let scene0 = Scene {
+            blobs: &blobs.blobs,
+            faces: &[],
+            image_h,
+            cutoffs: face::cutoffs(grey.w, grey.h),
+        };
         let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
 
         let t = Instant::now();
@@ -297,48 +340,73 @@ impl Ghd {
         times.faces_ms = ms_since(t);
 
         let t = Instant::now();
-        let scene = Scene { faces: &faces, ..scene0 };
+        let scene = Scene {
+            faces: &faces,
+            ..scene0
+        };
         let mut all = pairs;
         all.extend(face_cases(&scene, &cfg.pairs, cfg.hypothesis_floor));
         let chosen = suppress(all, cfg.max_candidates.max(1));
         times.cases_ms = ms_since(t);
 
         let t = Instant::now();
-        let people: Vec<Candidate> = chosen
-            .iter()
-            .map(|h| {
-                let p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);
-                Candidate {
-                    probability: h.probability,
-                    case: h.case,
-                    parts: p.parts.scaled(scale),
-                    mask: p.figure.labels.clone(),
-                    hypothesis: *h,
-                    person: p,
+        let mut people = Vec::with_capacity(chosen.len());
+        for h in &chosen {
+            let mut p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);
+            if let Some(rc) = &cfg.refine {
+                let a = &p.anchor;
+                if let Some(upper) = refine::garment_box(&bgr, a.xh, a.wh, a.ys, a.hs, rc)? {
+                    p.parts = p.parts.with_upper_body(upper);
                 }
-            })
-            .collect();
+            }
+            people.push(Candidate {
+                probability: h.probability,
+                case: h.case,
+                parts: p.parts.scaled(scale),
+                mask: p.figure.labels.clone(),
+                hypothesis: *h,
+                person: p,
+            });
+        }
         times.body_ms = ms_since(t);
 
         let best = people.first().cloned();
-        let candidates = people.into_iter().filter(|c| c.probability >= cfg.min_probability).collect();
+        let candidates = people
+            .into_iter()
+            .filter(|c| c.probability >= cfg.min_probability)
+            .collect();
         Ok(Detection {
             best,
             candidates,
             scale,
             working_size: (grey.w, grey.h),
             times,
-            debug: DebugLayers { gradients: g, maps, blobs, face_regions, faces },
+            debug: DebugLayers {
+                gradients: g,
+                maps,
+                blobs,
+                face_regions,
+                faces,
+            },
         })
     }
 
     /// Run the face cascade around the heads of the best pair hypotheses (or on
     /// the whole image when configured so or when no head candidate exists).
-    fn find_faces(&self, grey: &Mat, pairs: &[Hypothesis]) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
+    fn find_faces(
+        &self,
+        grey: &Mat,
+        pairs: &[Hypothesis],
+    ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
         let fc = &self.cfg.face;
-        let mut det = self.faces.lock().map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
-        let heads: Vec<Region> =
-            suppress(pairs.to_vec(), fc.max_head_regions.max(1)).iter().map(|h| h.head.region).collect();
+        let mut det = self
+            .faces
+            .lock()
+            .map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
+        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1))
+            .iter()
+            .map(|h| h.head.region)
+            .collect();
         let mut regions = Vec::new();
         let mut faces = Vec::new();
         if !fc.around_heads || heads.is_empty() {

@@ -33,6 +33,15 @@ pub struct Parts {
 }
 
 impl Parts {
+    /// Replace the upper body (a refinement found it better) and recompute
+    /// what depends on it: the template and the person box (§2.4).
+    pub fn with_upper_body(mut self, upper: Region) -> Parts {
+        self.upper_body = upper;
+        self.template = template_square(&upper);
+        self.person = self.head.union(&upper).union(&self.lower_body);
+        self
+    }
+
     /// Every box multiplied by `s` (working → original pixels).
     pub fn scaled(&self, s: f64) -> Parts {
         Parts {
@@ -87,19 +96,38 @@ pub fn build(
     let a = anchor(h);
     let gaps = find_gaps(maps, &a, omega, body);
     let g = gaps.gaps.unwrap_or_else(|| Gaps::defaults(&a));
-    let layout = Layout { head: h.head.region, shoulder: h.shoulder.region, blocks: blocks(&a, &g) };
-    let figure = extract(magnitude, &layout, &gaps.regions, fig);
+    let layout = Layout {
+        head: h.head.region,
+        shoulder: h.shoulder.region,
+        blocks: blocks(&a, &g),
+    };
+    let figure = extract(magnitude, &layout, &gaps.used, fig);
     let parts = parts(&layout, &figure, h);
-    Person { anchor: a, gaps, layout, figure, parts }
+    Person {
+        anchor: a,
+        gaps,
+        layout,
+        figure,
+        parts,
+    }
 }
 
 /// Part boxes from the segmentation, falling back to the regions themselves
 /// where a part got no pixels (clipped away at the image border, say).
 fn parts(layout: &Layout, figure: &Figure, h: &Hypothesis) -> Parts {
     let b = &layout.blocks;
-    let head = figure.labels.bbox_of(HEAD).unwrap_or_else(|| layout.head.union(&b[3]).union(&b[4]));
-    let upper_body = figure.labels.bbox_of(UPPER).unwrap_or_else(|| layout.shoulder.union(&b[5]).union(&b[6]));
-    let lower_body = figure.labels.bbox_of(LOWER).unwrap_or_else(|| b[9].union(&b[10]));
+    let head = figure
+        .labels
+        .bbox_of(HEAD)
+        .unwrap_or_else(|| layout.head.union(&b[3]).union(&b[4]));
+    let upper_body = figure
+        .labels
+        .bbox_of(UPPER)
+        .unwrap_or_else(|| layout.shoulder.union(&b[5]).union(&b[6]));
+    let lower_body = figure
+        .labels
+        .bbox_of(LOWER)
+        .unwrap_or_else(|| b[9].union(&b[10]));
     Parts {
         head,
         neck: b[3].union(&b[4]),
