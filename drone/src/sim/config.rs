@@ -66,7 +66,8 @@ pub struct SimConfig {
     pub bind: IpAddr,
     /// Ports (0 = OS-assigned).
     pub ports: SimPorts,
-    /// Scenario file (TOML, drone.md §3); `None` = the default scene.
+    /// Scenario file (TOML, drone.md §3); `None` = the default scene. Its
+    /// `[drone]` start pose places the drone.
     pub scenario: Option<PathBuf>,
     /// Folder of people photos laid out like `shared/data/persons/ccp`.
     pub persons_dir: Option<PathBuf>,
@@ -80,22 +81,6 @@ pub struct SimConfig {
     pub flight: FlightConfig,
     /// Video encoder tunables.
     pub video: EncoderConfig,
-    /// Start pose: north, east (m), platform height (m), heading (deg clockwise).
-    pub start: StartPose,
-}
-
-/// Where the drone stands at start.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default)]
-pub struct StartPose {
-    /// North, m.
-    pub x: f64,
-    /// East, m.
-    pub y: f64,
-    /// Height of what the drone stands on, m (0 = the floor).
-    pub z: f64,
-    /// Heading, degrees clockwise from north.
-    pub yaw_deg: f64,
 }
 
 impl Default for SimConfig {
@@ -110,7 +95,6 @@ impl Default for SimConfig {
             seed: 1,
             flight: FlightConfig::default(),
             video: EncoderConfig::default(),
-            start: StartPose::default(),
         }
     }
 }

@@ -2,7 +2,7 @@
 //! in a PaVE header (drone.md §1.3) and broadcast to the video clients. It
 //! runs on its own OS thread so rendering never stalls the protocol tasks.
 
-use super::render::{Pose, Renderer};
+use super::render::{camera_pose, Renderer};
 use super::shared::{Shared, VideoPacket};
 use crate::protocol::pave::{PaveFrame, PaveHeader};
 use crate::video::{EncoderConfig, H264Encoder, CODED_HEIGHT, DISPLAY_HEIGHT, DISPLAY_WIDTH};
@@ -19,9 +19,9 @@ const STREAM_ID: u16 = 5;
 pub fn spawn(
     shared: Arc<Shared>,
     cfg: EncoderConfig,
+    renderer: Renderer,
 ) -> Result<std::thread::JoinHandle<()>, super::SimError> {
     let encoder = H264Encoder::drone(&cfg)?;
-    let renderer = Renderer::new().map_err(|e| super::SimError::Scene(e.to_string()))?;
     let thread = std::thread::Builder::new()
         .name("sim-video".into())
         .spawn(move || {
@@ -70,7 +70,7 @@ impl Feed {
     fn frame(&mut self, t: f64) -> Result<(), Box<dyn std::error::Error>> {
         let (pose, channel) = {
             let d = self.shared.drone();
-            (Pose::of(&d.flight.body), d.video_channel)
+            (camera_pose(&d.flight.body), d.video_channel)
         };
         if self.shared.idr_request.swap(false, Ordering::SeqCst) {
             self.encoder.request_idr();

@@ -20,7 +20,7 @@ mod shared;
 pub mod world;
 
 pub use clock::{ClockMode, SimClock};
-pub use config::{ClockSetting, SimConfig, SimError, SimPorts, StartPose};
+pub use config::{ClockSetting, SimConfig, SimError, SimPorts};
 
 use drone::{NavdataMode, SimCounters, SimDrone};
 use dynamics::Body;
@@ -90,11 +90,15 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         control: port_of(control.local_addr()),
         ftp: port_of(ftp.local_addr()),
     };
-    let shared = Shared::new(
-        clock.clone(),
-        SimDrone::new(initial_flight(&cfg), clock.now()),
-    );
-    let feed = feed::spawn(shared.clone(), cfg.video)?;
+    let scenario = match &cfg.scenario {
+        Some(path) => world::Scenario::load(path).map_err(|e| SimError::Scene(e.to_string()))?,
+        None => world::Scenario::default_scene(),
+    };
+    let renderer = render::Renderer::new(&scenario, cfg.persons_dir.as_deref())
+        .map_err(|e| SimError::Scene(e.to_string()))?;
+    let flight = initial_flight(&cfg, &scenario.drone);
+    let shared = Shared::new(clock.clone(), SimDrone::new(flight, clock.now()));
+    let feed = feed::spawn(shared.clone(), cfg.video, renderer)?;
     let tasks = vec![
         tokio::spawn(net::at::serve(at, shared.clone())),
         tokio::spawn(net::navdata::serve(nav, shared.clone())),
@@ -122,8 +126,7 @@ fn checked_scale(s: f64) -> Result<f64, SimError> {
     }
 }
 
-fn initial_flight(cfg: &SimConfig) -> Flight {
-    let s = cfg.start;
+fn initial_flight(cfg: &SimConfig, s: &world::scenario::DroneStart) -> Flight {
     let body = Body {
         x: s.x,
         y: s.y,
