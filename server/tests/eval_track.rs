@@ -21,7 +21,12 @@ fn struck_mean_iou(seq: &str) -> (f64, f64) {
     let tracking = shared().join("data/tracking");
     let baselines = tracking.join("baselines");
     let scores = json(&baselines.join("STRUCK/scores_tb100_ALL.json"));
-    let k = scores["seqs"].as_array().unwrap().iter().position(|s| s == seq).unwrap();
+    let k = scores["seqs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|s| s == seq)
+        .unwrap();
     let stored = scores["overlapScores"][k].as_f64().unwrap();
     let res = json(&baselines.join(format!("STRUCK/{seq}.json")));
     let pred: Vec<BoxF> = res[0]["res"]
@@ -29,7 +34,12 @@ fn struck_mean_iou(seq: &str) -> (f64, f64) {
         .unwrap()
         .iter()
         .map(|b| {
-            let v: Vec<f64> = b.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            let v: Vec<f64> = b
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
             BoxF::from_one_based([v[0], v[1], v[2], v[3]])
         })
         .collect();
@@ -43,6 +53,9 @@ fn struck_mean_iou(seq: &str) -> (f64, f64) {
 fn struck_mean_iou_matches_the_published_scores() {
     for seq in ["Crossing", "Couple", "Girl"] {
         let (mine, stored) = struck_mean_iou(seq);
-        assert!((mine - stored).abs() <= 0.002, "{seq}: harness {mine:.4} vs stored {stored:.4}");
+        assert!(
+            (mine - stored).abs() <= 0.002,
+            "{seq}: harness {mine:.4} vs stored {stored:.4}"
+        );
     }
 }

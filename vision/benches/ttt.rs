@@ -12,10 +12,15 @@ fn texture(cols: i32, rows: i32) -> Mat {
     let mut s = 99u64;
     let mut data = Vec::with_capacity((cols * rows * 3) as usize);
     for _ in 0..cols * rows * 3 {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         data.push((s >> 56) as u8);
     }
-    let flat = Mat::new_rows_cols_with_data(rows, cols * 3, &data).unwrap().try_clone().unwrap();
+    let flat = Mat::new_rows_cols_with_data(rows, cols * 3, &data)
+        .unwrap()
+        .try_clone()
+        .unwrap();
     let m = flat.reshape(3, rows).unwrap().try_clone().unwrap();
     let mut out = Mat::default();
     imgproc::gaussian_blur_def(&m, &mut out, Size::new(7, 7), 2.0).unwrap();
@@ -26,7 +31,12 @@ fn bench(c: &mut Criterion) {
     opencv::core::set_num_threads(1).unwrap();
     let scene = texture(700, 420);
     let frames: Vec<Mat> = (0..8)
-        .map(|k| Mat::roi(&scene, Rect::new(20 + k * 3, 20 + k, 640, 360)).unwrap().try_clone().unwrap())
+        .map(|k| {
+            Mat::roi(&scene, Rect::new(20 + k * 3, 20 + k, 640, 360))
+                .unwrap()
+                .try_clone()
+                .unwrap()
+        })
         .collect();
     let mut configs = variants::all();
     configs.push(("default", TttConfig::default()));

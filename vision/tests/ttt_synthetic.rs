@@ -12,10 +12,15 @@ fn texture(cols: i32, rows: i32, seed: u64) -> Mat {
     let mut s = seed;
     let mut data = Vec::with_capacity((cols * rows * 3) as usize);
     for _ in 0..cols * rows * 3 {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         data.push((s >> 56) as u8);
     }
-    let flat = Mat::new_rows_cols_with_data(rows, cols * 3, &data).unwrap().try_clone().unwrap();
+    let flat = Mat::new_rows_cols_with_data(rows, cols * 3, &data)
+        .unwrap()
+        .try_clone()
+        .unwrap();
     let m = flat.reshape(3, rows).unwrap().try_clone().unwrap();
     let mut out = Mat::default();
     imgproc::gaussian_blur_def(&m, &mut out, Size::new(7, 7), 2.0).unwrap();
@@ -24,10 +29,22 @@ fn texture(cols: i32, rows: i32, seed: u64) -> Mat {
 
 /// The scene seen with the camera shifted so that scene content moves by (dx, dy).
 fn view(scene: &Mat, dx: i32, dy: i32) -> Mat {
-    Mat::roi(scene, Rect::new(60 - dx, 60 - dy, 320, 240)).unwrap().try_clone().unwrap()
+    Mat::roi(scene, Rect::new(60 - dx, 60 - dy, 320, 240))
+        .unwrap()
+        .try_clone()
+        .unwrap()
 }
 
-const OFFSETS: [(i32, i32); 8] = [(0, 0), (3, 2), (7, -4), (12, 5), (4, 11), (-6, 9), (-15, -3), (-20, -12)];
+const OFFSETS: [(i32, i32); 8] = [
+    (0, 0),
+    (3, 2),
+    (7, -4),
+    (12, 5),
+    (4, 11),
+    (-6, 9),
+    (-15, -3),
+    (-20, -12),
+];
 
 fn recovers_offsets(cfg: TttConfig) {
     let scene = texture(440, 360, 42);
@@ -37,7 +54,11 @@ fn recovers_offsets(cfg: TttConfig) {
     for (dx, dy) in OFFSETS.into_iter().skip(1) {
         let out = ttt.update(&view(&scene, dx, dy)).unwrap();
         assert!(out.found, "offset ({dx}, {dy}): {out:?}");
-        assert_eq!(out.bbox, Rect::new(init.x + dx, init.y + dy, init.width, init.height), "offset ({dx}, {dy})");
+        assert_eq!(
+            out.bbox,
+            Rect::new(init.x + dx, init.y + dy, init.width, init.height),
+            "offset ({dx}, {dy})"
+        );
         assert!(out.confidence > 0.99, "{out:?}");
         assert!(out.tier.is_some());
     }
@@ -57,7 +78,8 @@ fn ttt111_recovers_known_shifts_exactly() {
 fn tiers_fill_by_the_policy() {
     let scene = texture(440, 360, 5);
     let mut ttt = Ttt::new("t", TttConfig::faithful()).unwrap();
-    ttt.init(&view(&scene, 0, 0), Rect::new(140, 100, 30, 40)).unwrap();
+    ttt.init(&view(&scene, 0, 0), Rect::new(140, 100, 30, 40))
+        .unwrap();
     assert_eq!(ttt.tier_sizes(), [1, 0, 0]);
     let out = ttt.update(&view(&scene, 2, 1)).unwrap();
     // Found only in tier 1 (tier 2 empty): track tier 1, tier 2 gets region 1, tier 3 stays empty.
@@ -86,6 +108,9 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(ttt.update(&frame).is_err(), "update before init");
     assert!(ttt.init(&Mat::default(), Rect::new(0, 0, 10, 10)).is_err());
     assert!(ttt.init(&frame, Rect::new(200, 200, 10, 10)).is_err());
-    let bad = TttConfig { capacities: [1, 0, 1], ..TttConfig::faithful() };
+    let bad = TttConfig {
+        capacities: [1, 0, 1],
+        ..TttConfig::faithful()
+    };
     assert!(Ttt::new("t", bad).is_err());
 }

@@ -45,16 +45,21 @@ fn draw(frame: &mut Mat, rect: Rect, colour: Scalar) -> opencv::Result<()> {
 
 /// Track and write the annotated video.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(args.width > 0 && args.fps > 0.0, "--width and --fps must be positive");
+    anyhow::ensure!(
+        args.width > 0 && args.fps > 0.0,
+        "--width and --fps must be positive"
+    );
     opencv::core::set_num_threads(1)?;
     let seq = track::Sequence::load(&args.seq_dir)?;
-    let start = seq.start().ok_or_else(|| anyhow::anyhow!("no visible ground truth in {}", seq.name))?;
+    let start = seq
+        .start()
+        .ok_or_else(|| anyhow::anyhow!("no visible ground truth in {}", seq.name))?;
     let loaded = track::load_frames(&seq, start, Some(args.width))?;
     let mut tracker = track::make_tracker(&args.tracker)?;
     let size = loaded.frames[0].size()?;
     let fourcc = videoio::VideoWriter::fourcc('M', 'J', 'P', 'G')?;
     let out = args.out.to_string_lossy();
-    let mut writer = videoio::VideoWriter::new(&out, fourcc, args.fps, size, true)?;
+    let mut writer = videoio::VideoWriter::new(&args.out, fourcc, args.fps, size, true)?;
     anyhow::ensure!(writer.is_opened()?, "cannot open {out} for writing");
     let bar = report::progress(loaded.frames.len() as u64, &args.tracker);
     let truth = |k: usize| seq.truth[start + k].map(|b| b.scaled(loaded.scale));
@@ -63,7 +68,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for (k, frame) in loaded.frames.iter().enumerate() {
         let output = if k == 0 {
             tracker.init(frame, init.to_rect())?;
-            TrackOutput { bbox: init.to_rect(), confidence: 1.0, tier: Some(1), found: true }
+            TrackOutput {
+                bbox: init.to_rect(),
+                confidence: 1.0,
+                tier: Some(1),
+                found: true,
+            }
         } else {
             tracker.update(frame)?
         };
@@ -73,13 +83,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             draw(&mut canvas, gt.to_rect(), white)?;
         }
         draw(&mut canvas, output.bbox, colour(&output))?;
-        let label = format!("{} #{k} tier {:?} p {:.2}", tracker.name(), output.tier, output.confidence);
-        imgproc::put_text(&mut canvas, &label, Point::new(6, 18), imgproc::FONT_HERSHEY_SIMPLEX, 0.5, white, 1, imgproc::LINE_AA, false)?;
+        let label = format!(
+            "{} #{k} tier {:?} p {:.2}",
+            tracker.name(),
+            output.tier,
+            output.confidence
+        );
+        imgproc::put_text(
+            &mut canvas,
+            &label,
+            Point::new(6, 18),
+            imgproc::FONT_HERSHEY_SIMPLEX,
+            0.5,
+            white,
+            1,
+            imgproc::LINE_AA,
+            false,
+        )?;
         writer.write(&canvas)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
     writer.release()?;
-    eprintln!("wrote {out}: {} frames, lost in {lost}", loaded.frames.len());
+    eprintln!(
+        "wrote {out}: {} frames, lost in {lost}",
+        loaded.frames.len()
+    );
     Ok(())
 }

@@ -63,23 +63,43 @@ pub struct BoxF {
 impl BoxF {
     /// A box from a published 1-based `x,y,w,h` (OTB: the top-left pixel is (1, 1)).
     pub fn from_one_based(v: [f64; 4]) -> Self {
-        Self { x: v[0] - 1.0, y: v[1] - 1.0, w: v[2], h: v[3] }
+        Self {
+            x: v[0] - 1.0,
+            y: v[1] - 1.0,
+            w: v[2],
+            h: v[3],
+        }
     }
 
     /// A box from an integer rectangle.
     pub fn from_rect(r: Rect) -> Self {
-        Self { x: r.x.into(), y: r.y.into(), w: r.width.into(), h: r.height.into() }
+        Self {
+            x: r.x.into(),
+            y: r.y.into(),
+            w: r.width.into(),
+            h: r.height.into(),
+        }
     }
 
     /// The nearest integer rectangle (at least 1×1).
     pub fn to_rect(self) -> Rect {
         let (x, y) = (self.x.round() as i32, self.y.round() as i32);
-        Rect::new(x, y, (self.w.round() as i32).max(1), (self.h.round() as i32).max(1))
+        Rect::new(
+            x,
+            y,
+            (self.w.round() as i32).max(1),
+            (self.h.round() as i32).max(1),
+        )
     }
 
     /// The box scaled by `s` (frames scaled to `--width`).
     pub fn scaled(self, s: f64) -> Self {
-        Self { x: self.x * s, y: self.y * s, w: self.w * s, h: self.h * s }
+        Self {
+            x: self.x * s,
+            y: self.y * s,
+            w: self.w * s,
+            h: self.h * s,
+        }
     }
 
     fn centre(self) -> (f64, f64) {
@@ -116,12 +136,19 @@ pub fn centre_error(a: BoxF, b: BoxF) -> f64 {
 /// Blank lines are skipped only at the end of the file.
 pub fn parse_groundtruth(text: &str, path: &Path) -> Result<Vec<Option<BoxF>>, SequenceError> {
     let lines: Vec<&str> = text.lines().map(str::trim).collect();
-    let used = lines.iter().rposition(|l| !l.is_empty()).map_or(0, |k| k + 1);
+    let used = lines
+        .iter()
+        .rposition(|l| !l.is_empty())
+        .map_or(0, |k| k + 1);
     lines[..used]
         .iter()
         .enumerate()
         .map(|(k, line)| {
-            let bad = || SequenceError::BadLine { path: path.to_path_buf(), line: k + 1, text: line.to_string() };
+            let bad = || SequenceError::BadLine {
+                path: path.to_path_buf(),
+                line: k + 1,
+                text: line.to_string(),
+            };
             let values: Vec<f64> = line
                 .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
                 .filter(|s| !s.is_empty())
@@ -163,12 +190,24 @@ impl Sequence {
             .collect();
         frames.sort();
         if frames.len() < truth.len() {
-            let msg = format!("{}: {} frames but {} ground-truth lines", dir.display(), frames.len(), truth.len());
+            let msg = format!(
+                "{}: {} frames but {} ground-truth lines",
+                dir.display(),
+                frames.len(),
+                truth.len()
+            );
             return Err(SequenceError::Layout(msg));
         }
         frames.truncate(truth.len());
-        let name = dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned());
-        Ok(Self { name, frames, truth })
+        let name = dir.file_name().map_or_else(
+            || dir.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        Ok(Self {
+            name,
+            frames,
+            truth,
+        })
     }
 
     /// Index of the first frame with a visible box (where OPE starts).
@@ -178,7 +217,9 @@ impl Sequence {
 }
 
 fn is_image(p: &Path) -> bool {
-    let ext = p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let ext = p
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
     matches!(ext.as_deref(), Some("jpg" | "jpeg" | "png" | "bmp"))
 }
 
@@ -190,7 +231,11 @@ pub fn sequence_dirs(data: &Path, names: &[String]) -> anyhow::Result<Vec<PathBu
             .iter()
             .map(|n| {
                 let dir = data.join(n);
-                anyhow::ensure!(dir.join("groundtruth_rect.txt").is_file(), "{} is not a sequence", dir.display());
+                anyhow::ensure!(
+                    dir.join("groundtruth_rect.txt").is_file(),
+                    "{} is not a sequence",
+                    dir.display()
+                );
                 Ok(dir)
             })
             .collect();
@@ -230,8 +275,14 @@ pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
     let mut ious = Vec::with_capacity(pred.len());
     let mut close = 0usize;
     for (k, p) in pred.iter().enumerate() {
-        let Some(Some(gt)) = truth.get(start + k) else { continue };
-        let (v, e) = if k == 0 { (1.0, 0.0) } else { (iou(*gt, *p), centre_error(*gt, *p)) };
+        let Some(Some(gt)) = truth.get(start + k) else {
+            continue;
+        };
+        let (v, e) = if k == 0 {
+            (1.0, 0.0)
+        } else {
+            (iou(*gt, *p), centre_error(*gt, *p))
+        };
         ious.push(v);
         close += usize::from(e <= PRECISION_PX);
     }
@@ -254,7 +305,8 @@ pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
 /// Every tracker the binary knows, in report order: the TTT variants, then OpenCV's.
 pub fn tracker_names() -> Vec<String> {
     let ttt = variants::all().into_iter().map(|(n, _)| n.to_string());
-    ttt.chain(OpenCvKind::ALL.iter().map(|k| k.name().to_string())).collect()
+    ttt.chain(OpenCvKind::ALL.iter().map(|k| k.name().to_string()))
+        .collect()
 }
 
 /// A fresh tracker by name (`ttt`, `ttt111`, `ttt-...`, `kcf`, `csrt`, `mil`).
@@ -264,7 +316,10 @@ pub fn make_tracker(name: &str) -> anyhow::Result<Box<dyn Tracker>> {
     }
     match OpenCvKind::ALL.into_iter().find(|k| k.name() == name) {
         Some(kind) => Ok(Box::new(OpenCvTracker::new(kind))),
-        None => anyhow::bail!("unknown tracker {name:?}; known: {}", tracker_names().join(", ")),
+        None => anyhow::bail!(
+            "unknown tracker {name:?}; known: {}",
+            tracker_names().join(", ")
+        ),
     }
 }
 
@@ -277,13 +332,16 @@ pub struct LoadedFrames {
 }
 
 /// Decode frames `start..` of `seq`, scaled down to `width` when wider.
-pub fn load_frames(seq: &Sequence, start: usize, width: Option<i32>) -> anyhow::Result<LoadedFrames> {
+pub fn load_frames(
+    seq: &Sequence,
+    start: usize,
+    width: Option<i32>,
+) -> anyhow::Result<LoadedFrames> {
     let mut frames = Vec::with_capacity(seq.frames.len() - start);
     let mut scale = 1.0;
     for path in &seq.frames[start..] {
-        let file = path.to_string_lossy();
-        let img = imgcodecs::imread(&file, imgcodecs::IMREAD_COLOR)?;
-        anyhow::ensure!(!img.empty(), "cannot decode {file}");
+        let img = imgcodecs::imread(path, imgcodecs::IMREAD_COLOR)?;
+        anyhow::ensure!(!img.empty(), "cannot decode {}", path.display());
         let frame = match width {
             Some(w) if img.cols() > w => {
                 scale = f64::from(w) / f64::from(img.cols());
@@ -307,7 +365,9 @@ pub fn run_ope(
     init: BoxF,
     mut tick: impl FnMut(),
 ) -> anyhow::Result<(Vec<BoxF>, Duration)> {
-    let Some(first) = frames.first() else { anyhow::bail!("no frames") };
+    let Some(first) = frames.first() else {
+        anyhow::bail!("no frames")
+    };
     let t0 = Instant::now();
     tracker.init(first, init.to_rect())?;
     let mut spent = t0.elapsed();
@@ -373,13 +433,23 @@ pub struct Report {
 }
 
 /// Evaluate `trackers` on `dirs` at `width` (OpenCV single-threaded).
-pub fn evaluate(dirs: &[PathBuf], trackers: &[String], width: Option<i32>) -> anyhow::Result<Report> {
+pub fn evaluate(
+    dirs: &[PathBuf],
+    trackers: &[String],
+    width: Option<i32>,
+) -> anyhow::Result<Report> {
     opencv::core::set_num_threads(1)?;
     for name in trackers {
         make_tracker(name)?;
     }
-    let seqs: Vec<Sequence> = dirs.iter().map(|d| Sequence::load(d)).collect::<Result<_, _>>()?;
-    let total: usize = seqs.iter().map(|s| s.frames.len() - s.start().unwrap_or(s.frames.len())).sum();
+    let seqs: Vec<Sequence> = dirs
+        .iter()
+        .map(|d| Sequence::load(d))
+        .collect::<Result<_, _>>()?;
+    let total: usize = seqs
+        .iter()
+        .map(|s| s.frames.len() - s.start().unwrap_or(s.frames.len()))
+        .sum();
     let bar = super::report::progress((total * trackers.len()) as u64, "track");
     let mut results = Vec::new();
     for seq in &seqs {
@@ -388,7 +458,11 @@ pub fn evaluate(dirs: &[PathBuf], trackers: &[String], width: Option<i32>) -> an
             continue;
         };
         let loaded = load_frames(seq, start, width)?;
-        let truth: Vec<Option<BoxF>> = seq.truth.iter().map(|b| b.map(|b| b.scaled(loaded.scale))).collect();
+        let truth: Vec<Option<BoxF>> = seq
+            .truth
+            .iter()
+            .map(|b| b.map(|b| b.scaled(loaded.scale)))
+            .collect();
         for name in trackers {
             bar.set_message(format!("{name} {}", seq.name));
             let mut tracker = make_tracker(name)?;
@@ -407,7 +481,11 @@ pub fn evaluate(dirs: &[PathBuf], trackers: &[String], width: Option<i32>) -> an
     }
     bar.finish_and_clear();
     let summary = trackers.iter().map(|t| summarise(t, &results)).collect();
-    Ok(Report { width: width.unwrap_or(0), results, summary })
+    Ok(Report {
+        width: width.unwrap_or(0),
+        results,
+        summary,
+    })
 }
 
 fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
@@ -441,18 +519,33 @@ pub fn plot_success(path: &Path, summary: &[SummaryRow]) -> anyhow::Result<()> {
         .x_label_area_size(40)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
-    chart.configure_mesh().x_desc("Overlap threshold").y_desc("Success rate").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("Overlap threshold")
+        .y_desc("Success rate")
+        .draw()?;
     let mut rows: Vec<&SummaryRow> = summary.iter().collect();
     rows.sort_by(|a, b| b.auc.total_cmp(&a.auc));
     for (k, row) in rows.iter().enumerate() {
         let colour = Palette99::pick(k).to_rgba();
-        let points = row.curve.iter().enumerate().map(|(j, &v)| (j as f64 / (THRESHOLDS - 1) as f64, v));
+        let points = row
+            .curve
+            .iter()
+            .enumerate()
+            .map(|(j, &v)| (j as f64 / (THRESHOLDS - 1) as f64, v));
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
             .label(format!("{} [{:.3}]", row.tracker, row.auc))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+            });
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).border_style(BLACK).background_style(WHITE).draw()?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .border_style(BLACK)
+        .background_style(WHITE)
+        .draw()?;
     root.present()?;
     Ok(())
 }
@@ -479,7 +572,10 @@ mod tests {
     #[test]
     fn parser_reports_the_bad_line() {
         let err = parse_groundtruth("1,2,3,4\n1,2,x,4\n", Path::new("gt")).unwrap_err();
-        assert!(matches!(err, SequenceError::BadLine { line: 2, .. }), "{err}");
+        assert!(
+            matches!(err, SequenceError::BadLine { line: 2, .. }),
+            "{err}"
+        );
         assert!(parse_groundtruth("1,2,3\n", Path::new("gt")).is_err());
     }
 
@@ -493,8 +589,17 @@ mod tests {
 
     #[test]
     fn score_counts_the_start_frame_as_one_and_skips_invisible_frames() {
-        let truth = vec![None, Some(b(0.0, 0.0, 10.0, 10.0)), None, Some(b(0.0, 0.0, 10.0, 10.0))];
-        let pred = vec![b(50.0, 50.0, 10.0, 10.0), b(0.0, 0.0, 1.0, 1.0), b(5.0, 0.0, 10.0, 10.0)];
+        let truth = vec![
+            None,
+            Some(b(0.0, 0.0, 10.0, 10.0)),
+            None,
+            Some(b(0.0, 0.0, 10.0, 10.0)),
+        ];
+        let pred = vec![
+            b(50.0, 50.0, 10.0, 10.0),
+            b(0.0, 0.0, 1.0, 1.0),
+            b(5.0, 0.0, 10.0, 10.0),
+        ];
         let s = score(&truth, 1, &pred);
         assert_eq!(s.frames, 2);
         assert!((s.mean_iou - (1.0 + 1.0 / 3.0) / 2.0).abs() < 1e-12);

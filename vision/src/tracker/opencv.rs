@@ -51,7 +51,11 @@ pub struct OpenCvTracker {
 impl OpenCvTracker {
     /// A tracker of `kind`, not yet initialised.
     pub fn new(kind: OpenCvKind) -> Self {
-        Self { kind, inner: None, last: Rect::default() }
+        Self {
+            kind,
+            inner: None,
+            last: Rect::default(),
+        }
     }
 }
 

@@ -47,6 +47,11 @@ pub struct TttConfig {
     /// Improvement: re-estimate the output box size every frame by matching the
     /// output template at ±`size_step` (the §3.2 p_m search applied to the output).
     pub scale_search: bool,
+    /// Improvement: when the policy finds nothing, output the best local window
+    /// if its P is at least this (following the target through appearance
+    /// changes that break the saliency test) and skip the full-frame search
+    /// for it; `None` = report "lost", as specified.
+    pub coast: Option<f64>,
     /// Improvement: centre the local search on the position predicted by the
     /// last displacement instead of the last position.
     pub motion_prior: bool,
@@ -71,13 +76,17 @@ impl TttConfig {
             full_frame_fallback: true,
             work_side: None,
             scale_search: false,
+            coast: None,
             motion_prior: false,
         }
     }
 
     /// The faithful method with the fast capacities {1, 1, 1} (`ttt111`).
     pub fn faithful_111() -> Self {
-        Self { capacities: [1, 1, 1], ..Self::faithful() }
+        Self {
+            capacities: [1, 1, 1],
+            ..Self::faithful()
+        }
     }
 
     /// Check the invariants the algorithm relies on.
@@ -94,6 +103,9 @@ impl TttConfig {
         }
         if !(0.0..1.0).contains(&self.size_step) || self.min_template < 1 {
             return bad("size_step must be in [0, 1) and min_template >= 1");
+        }
+        if self.coast.is_some_and(|p| !(0.0..=1.0).contains(&p)) {
+            return bad("coast must be a probability in [0, 1]");
         }
         if self.work_side == Some(0) {
             return bad("work_side must be positive");

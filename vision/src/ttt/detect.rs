@@ -70,7 +70,11 @@ pub fn peak(map: &[f32], width: usize, half: (usize, usize)) -> Peak {
             p2 = v;
         }
     }
-    Peak { at: (ax, ay), p1: f64::from(best.max(0.0)), p2: f64::from(p2) }
+    Peak {
+        at: (ax, ay),
+        p1: f64::from(best.max(0.0)),
+        p2: f64::from(p2),
+    }
 }
 
 /// Both success conditions of §3.1: P₁ ≥ T₂ and
@@ -79,7 +83,11 @@ pub fn is_found(best: Score, p2: f64, cfg: &TttConfig) -> bool {
     if best.p < cfg.probability {
         return false;
     }
-    let saliency = if best.p >= 1.0 { f64::INFINITY } else { (best.p - p2) / (1.0 - best.p) };
+    let saliency = if best.p >= 1.0 {
+        f64::INFINITY
+    } else {
+        (best.p - p2) / (1.0 - best.p)
+    };
     saliency.min(best.i).min(best.c) >= cfg.saliency
 }
 
@@ -94,7 +102,10 @@ pub fn exclusion(size: Size, cfg: &TttConfig) -> (usize, usize) {
 /// than the template.
 pub fn local_region(centre: (f64, f64), size: Size, cfg: &TttConfig, frame: Rect) -> Rect {
     let side = |s: i32, f: i32| ((f64::from(s) * cfg.search_factor).ceil() as i32).clamp(s, f);
-    let (w, h) = (side(size.width, frame.width), side(size.height, frame.height));
+    let (w, h) = (
+        side(size.width, frame.width),
+        side(size.height, frame.height),
+    );
     let x = ((centre.0 - f64::from(w) / 2.0).round() as i32).clamp(0, frame.width - w);
     let y = ((centre.1 - f64::from(h) / 2.0).round() as i32).clamp(0, frame.height - h);
     Rect::new(x, y, w, h)
@@ -123,7 +134,15 @@ fn back_projection_integral(
 }
 
 /// C of the window at (x, y) of size (tw, th) from an integral of row stride `stride`.
-fn window_colour(integral: &[f64], stride: usize, x: usize, y: usize, tw: usize, th: usize, denom: f64) -> f64 {
+fn window_colour(
+    integral: &[f64],
+    stride: usize,
+    x: usize,
+    y: usize,
+    tw: usize,
+    th: usize,
+    denom: f64,
+) -> f64 {
     let at = |xx: usize, yy: usize| integral[yy * stride + xx];
     let sum = at(x + tw, y + th) - at(x + tw, y) - at(x, y + th) + at(x, y);
     if denom > 0.0 {
@@ -137,9 +156,18 @@ fn window_colour(integral: &[f64], stride: usize, x: usize, y: usize, tw: usize,
 /// value per window position), computed with the back projection and an integral image.
 pub fn colour_map(prep: &Prepared, t: &Template, region: Rect) -> Vec<f64> {
     let mut integral = Vec::new();
-    back_projection_integral(&prep.bins, prep.cols() as usize, region, &t.hist, &mut integral);
+    back_projection_integral(
+        &prep.bins,
+        prep.cols() as usize,
+        region,
+        &t.hist,
+        &mut integral,
+    );
     let size = t.size();
-    let (mw, mh) = ((region.width - size.width + 1) as usize, (region.height - size.height + 1) as usize);
+    let (mw, mh) = (
+        (region.width - size.width + 1) as usize,
+        (region.height - size.height + 1) as usize,
+    );
     let stride = region.width as usize + 1;
     (0..mw * mh)
         .map(|k| {
@@ -163,8 +191,16 @@ pub fn score_window(prep: &Prepared, t: &Template, rect: Rect) -> Result<Score, 
             .map(|&b| f64::from(t.hist[usize::from(b)]))
             .sum::<f64>();
     }
-    let c = if t.self_score > 0.0 { (sum / t.self_score).min(1.0) } else { 0.0 };
-    Ok(Score { p: combine(i, c, t.gamma), i, c })
+    let c = if t.self_score > 0.0 {
+        (sum / t.self_score).min(1.0)
+    } else {
+        0.0
+    };
+    Ok(Score {
+        p: combine(i, c, t.gamma),
+        i,
+        c,
+    })
 }
 
 /// NCC of two equally sized grey patches (the `TM_CCOEFF_NORMED` formula of
@@ -173,8 +209,16 @@ pub fn ncc(a: &impl MatTraitConst, b: &impl MatTraitConst) -> Result<f64, TrackE
     let n = f64::from(a.rows() * a.cols());
     let (mut sa, mut sb) = (0f64, 0f64);
     for y in 0..a.rows() {
-        sa += a.at_row::<u8>(y)?.iter().map(|&v| f64::from(v)).sum::<f64>();
-        sb += b.at_row::<u8>(y)?.iter().map(|&v| f64::from(v)).sum::<f64>();
+        sa += a
+            .at_row::<u8>(y)?
+            .iter()
+            .map(|&v| f64::from(v))
+            .sum::<f64>();
+        sb += b
+            .at_row::<u8>(y)?
+            .iter()
+            .map(|&v| f64::from(v))
+            .sum::<f64>();
     }
     let (ma, mb) = (sa / n, sb / n);
     let (mut num, mut va, mut vb) = (0f64, 0f64, 0f64);
@@ -187,7 +231,11 @@ pub fn ncc(a: &impl MatTraitConst, b: &impl MatTraitConst) -> Result<f64, TrackE
         }
     }
     let den = (va * vb).sqrt();
-    Ok(if den > f64::EPSILON { (num / den).clamp(-1.0, 1.0) } else { 0.0 })
+    Ok(if den > f64::EPSILON {
+        (num / den).clamp(-1.0, 1.0)
+    } else {
+        0.0
+    })
 }
 
 /// Reusable buffers for searching regions (no per-frame allocation once sized).
@@ -214,7 +262,13 @@ impl Searcher {
         }
         let grey = Mat::roi(&prep.grey, region)?;
         imgproc::match_template_def(&grey, &t.grey, &mut self.ncc, imgproc::TM_CCOEFF_NORMED)?;
-        back_projection_integral(&prep.bins, prep.cols() as usize, region, &t.hist, &mut self.integral);
+        back_projection_integral(
+            &prep.bins,
+            prep.cols() as usize,
+            region,
+            &t.hist,
+            &mut self.integral,
+        );
         let (mw, mh) = (self.ncc.cols() as usize, self.ncc.rows() as usize);
         let stride = region.width as usize + 1;
         let (tw, th) = (size.width as usize, size.height as usize);
@@ -231,9 +285,23 @@ impl Searcher {
         let (x, y) = pk.at;
         let i = intensity(*self.ncc.at_2d::<f32>(y as i32, x as i32)?);
         let c = window_colour(&self.integral, stride, x, y, tw, th, t.self_score);
-        let score = Score { p: combine(i, c, t.gamma), i, c };
-        let rect = Rect::new(region.x + x as i32, region.y + y as i32, size.width, size.height);
-        Ok(Some(Hit { rect, score, p2: pk.p2, found: is_found(score, pk.p2, cfg) }))
+        let score = Score {
+            p: combine(i, c, t.gamma),
+            i,
+            c,
+        };
+        let rect = Rect::new(
+            region.x + x as i32,
+            region.y + y as i32,
+            size.width,
+            size.height,
+        );
+        Ok(Some(Hit {
+            rect,
+            score,
+            p2: pk.p2,
+            found: is_found(score, pk.p2, cfg),
+        }))
     }
 }
 
@@ -283,14 +351,27 @@ pub fn match_template(
     let mut best: Option<MatchResult> = None;
     for &scale in scales {
         let size = super::template::scaled_size(base.size(), scale);
-        let t = if size == base.size() { None } else { Some(base.resized(size, cfg)?) };
-        let Some(hit) = searcher.search(&prep, t.as_ref().unwrap_or(&base), prep.frame_rect(), cfg)? else {
+        let t = if size == base.size() {
+            None
+        } else {
+            Some(base.resized(size, cfg)?)
+        };
+        let Some(hit) =
+            searcher.search(&prep, t.as_ref().unwrap_or(&base), prep.frame_rect(), cfg)?
+        else {
             continue;
         };
         let better = best.is_none_or(|b| (hit.found, hit.score.p) > (b.found, b.score.p));
         if better {
             let at = Point::new(hit.rect.x, hit.rect.y);
-            best = Some(MatchResult { found: hit.found, rect: hit.rect, scale, score: hit.score, p2: hit.p2, at });
+            best = Some(MatchResult {
+                found: hit.found,
+                rect: hit.rect,
+                scale,
+                score: hit.score,
+                p2: hit.p2,
+                at,
+            });
         }
     }
     Ok(best)
@@ -307,9 +388,21 @@ pub fn score_template(a: &Template, b: &Template, cfg: &TttConfig) -> Result<Sco
         &resized
     };
     let i = (ncc(&a.grey, &b.grey)? + 1.0) / 2.0;
-    let sum: f64 = b.bins.iter().map(|&k| f64::from(a.hist[usize::from(k)])).sum();
-    let c = if a.self_score > 0.0 { (sum / a.self_score).min(1.0) } else { 0.0 };
-    Ok(Score { p: combine(i, c, a.gamma), i, c })
+    let sum: f64 = b
+        .bins
+        .iter()
+        .map(|&k| f64::from(a.hist[usize::from(k)]))
+        .sum();
+    let c = if a.self_score > 0.0 {
+        (sum / a.self_score).min(1.0)
+    } else {
+        0.0
+    };
+    Ok(Score {
+        p: combine(i, c, a.gamma),
+        i,
+        c,
+    })
 }
 
 #[cfg(test)]
@@ -365,10 +458,15 @@ mod tests {
         let mut s = seed;
         let mut data = Vec::with_capacity((cols * rows * 3) as usize);
         for _ in 0..cols * rows * 3 {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             data.push((s >> 56) as u8);
         }
-        let m = Mat::new_rows_cols_with_data(rows, cols * 3, &data).unwrap().try_clone().unwrap();
+        let m = Mat::new_rows_cols_with_data(rows, cols * 3, &data)
+            .unwrap()
+            .try_clone()
+            .unwrap();
         let m = m.reshape(3, rows).unwrap().try_clone().unwrap();
         let mut blurred = Mat::default();
         imgproc::gaussian_blur_def(&m, &mut blurred, Size::new(5, 5), 1.5).unwrap();
@@ -386,9 +484,17 @@ mod tests {
         let mw = (region.width - 11 + 1) as usize;
         assert_eq!(map.len(), mw * (35 - 9 + 1) as usize);
         for (k, &c) in map.iter().enumerate() {
-            let rect = Rect::new(region.x + (k % mw) as i32, region.y + (k / mw) as i32, 11, 9);
+            let rect = Rect::new(
+                region.x + (k % mw) as i32,
+                region.y + (k / mw) as i32,
+                11,
+                9,
+            );
             let direct = score_window(&prep, &t, rect).unwrap().c;
-            assert!((c - direct).abs() < 1e-9, "window {rect:?}: {c} vs {direct}");
+            assert!(
+                (c - direct).abs() < 1e-9,
+                "window {rect:?}: {c} vs {direct}"
+            );
         }
         let own = score_window(&prep, &t, Rect::new(5, 6, 11, 9)).unwrap();
         assert!((own.c - 1.0).abs() < 1e-12 && (own.i - 1.0).abs() < 1e-9);
@@ -417,12 +523,28 @@ mod tests {
     #[test]
     fn match_template_finds_a_rescaled_patch() {
         let frame = texture(120, 90, 11);
-        let patch = Mat::roi(&frame, Rect::new(40, 30, 25, 25)).unwrap().try_clone().unwrap();
+        let patch = Mat::roi(&frame, Rect::new(40, 30, 25, 25))
+            .unwrap()
+            .try_clone()
+            .unwrap();
         let mut small = Mat::default();
-        imgproc::resize(&patch, &mut small, Size::new(20, 20), 0.0, 0.0, imgproc::INTER_AREA).unwrap();
-        let r = match_template(&frame, &small, &[0.8, 1.0, 1.25], &cfg()).unwrap().unwrap();
+        imgproc::resize(
+            &patch,
+            &mut small,
+            Size::new(20, 20),
+            0.0,
+            0.0,
+            imgproc::INTER_AREA,
+        )
+        .unwrap();
+        let r = match_template(&frame, &small, &[0.8, 1.0, 1.25], &cfg())
+            .unwrap()
+            .unwrap();
         assert!(r.found, "{r:?}");
         assert_eq!(r.scale, 1.25);
-        assert!((r.rect.x - 40).abs() <= 1 && (r.rect.y - 30).abs() <= 1, "{r:?}");
+        assert!(
+            (r.rect.x - 40).abs() <= 1 && (r.rect.y - 30).abs() <= 1,
+            "{r:?}"
+        );
     }
 }

@@ -54,7 +54,10 @@ impl Cond {
 pub type Pattern = [Option<bool>; 3];
 
 fn matches(pattern: Pattern, found: FoundIn) -> bool {
-    pattern.iter().zip(found.0).all(|(p, f)| p.is_none_or(|want| want == f))
+    pattern
+        .iter()
+        .zip(found.0)
+        .all(|(p, f)| p.is_none_or(|want| want == f))
 }
 
 /// Which region becomes the new template of a tier.
@@ -88,22 +91,82 @@ const F: Option<bool> = Some(false);
 /// tracking policy outputs in the same case (region 2 when tier 2 is the
 /// better one, region 1 otherwise, …).
 pub const UPDATE: [Row; 6] = [
-    Row { tier: 1, found: [T, T, None], cond: Cond::All(NOT_O12_BETTER), source: Source::Region(2) },
-    Row { tier: 2, found: [T, T, None], cond: Cond::All(NOT_O12_NOT_BETTER), source: Source::Region(1) },
-    Row { tier: 2, found: [T, F, None], cond: Cond::Always, source: Source::Region(1) },
-    Row { tier: 2, found: [None, T, None], cond: Cond::All(&[(Fact::Resize, true)]), source: Source::Resized },
-    Row { tier: 3, found: [F, T, F], cond: Cond::All(&[(Fact::S12, true)]), source: Source::Region(2) },
-    Row { tier: 3, found: [F, T, T], cond: Cond::All(&[(Fact::O23, true)]), source: Source::Region(3) },
+    Row {
+        tier: 1,
+        found: [T, T, None],
+        cond: Cond::All(NOT_O12_BETTER),
+        source: Source::Region(2),
+    },
+    Row {
+        tier: 2,
+        found: [T, T, None],
+        cond: Cond::All(NOT_O12_NOT_BETTER),
+        source: Source::Region(1),
+    },
+    Row {
+        tier: 2,
+        found: [T, F, None],
+        cond: Cond::Always,
+        source: Source::Region(1),
+    },
+    Row {
+        tier: 2,
+        found: [None, T, None],
+        cond: Cond::All(&[(Fact::Resize, true)]),
+        source: Source::Resized,
+    },
+    Row {
+        tier: 3,
+        found: [F, T, F],
+        cond: Cond::All(&[(Fact::S12, true)]),
+        source: Source::Region(2),
+    },
+    Row {
+        tier: 3,
+        found: [F, T, T],
+        cond: Cond::All(&[(Fact::O23, true)]),
+        source: Source::Region(3),
+    },
 ];
 
 /// The tracking policy of §3.3, in table order (`source` is the tracked tier's region).
 pub const TRACK: [Row; 6] = [
-    Row { tier: 1, found: [T, T, None], cond: Cond::NotAll(NOT_O12_BETTER), source: Source::Region(1) },
-    Row { tier: 1, found: [T, F, None], cond: Cond::Always, source: Source::Region(1) },
-    Row { tier: 2, found: [T, T, None], cond: Cond::All(NOT_O12_BETTER), source: Source::Region(2) },
-    Row { tier: 2, found: [F, T, T], cond: Cond::All(&[(Fact::O23, false)]), source: Source::Region(2) },
-    Row { tier: 2, found: [F, T, F], cond: Cond::Always, source: Source::Region(2) },
-    Row { tier: 3, found: [F, T, T], cond: Cond::All(&[(Fact::O23, true)]), source: Source::Region(3) },
+    Row {
+        tier: 1,
+        found: [T, T, None],
+        cond: Cond::NotAll(NOT_O12_BETTER),
+        source: Source::Region(1),
+    },
+    Row {
+        tier: 1,
+        found: [T, F, None],
+        cond: Cond::Always,
+        source: Source::Region(1),
+    },
+    Row {
+        tier: 2,
+        found: [T, T, None],
+        cond: Cond::All(NOT_O12_BETTER),
+        source: Source::Region(2),
+    },
+    Row {
+        tier: 2,
+        found: [F, T, T],
+        cond: Cond::All(&[(Fact::O23, false)]),
+        source: Source::Region(2),
+    },
+    Row {
+        tier: 2,
+        found: [F, T, F],
+        cond: Cond::Always,
+        source: Source::Region(2),
+    },
+    Row {
+        tier: 3,
+        found: [F, T, T],
+        cond: Cond::All(&[(Fact::O23, true)]),
+        source: Source::Region(3),
+    },
 ];
 
 /// The updates of this frame: for each tier (index 0 = tier 1), the source of
@@ -136,7 +199,11 @@ mod tests {
 
     impl Facts for Fixed {
         fn get(&mut self, fact: Fact) -> bool {
-            self.0.iter().find(|(f, _)| *f == fact).map(|(_, v)| *v).unwrap_or(false)
+            self.0
+                .iter()
+                .find(|(f, _)| *f == fact)
+                .map(|(_, v)| *v)
+                .unwrap_or(false)
         }
     }
 
@@ -149,22 +216,72 @@ mod tests {
     #[allow(clippy::type_complexity)]
     const CASES: &[([bool; 3], &[(Fact, bool)], [Option<Source>; 3], Option<u8>)] = &[
         // update row 1 / track row 3: tier 2 better and apart from tier 1.
-        ([true, true, false], &[(O12, false), (Better, true)], [Some(Region(2)), N, N], Some(2)),
-        ([true, true, true], &[(O12, false), (Better, true), (Resize, true)], [Some(Region(2)), Some(Resized), N], Some(2)),
+        (
+            [true, true, false],
+            &[(O12, false), (Better, true)],
+            [Some(Region(2)), N, N],
+            Some(2),
+        ),
+        (
+            [true, true, true],
+            &[(O12, false), (Better, true), (Resize, true)],
+            [Some(Region(2)), Some(Resized), N],
+            Some(2),
+        ),
         // update row 2 / track row 1: apart, tier 2 not better.
-        ([true, true, false], &[(O12, false), (Better, false), (Resize, true)], [N, Some(Region(1)), N], Some(1)),
+        (
+            [true, true, false],
+            &[(O12, false), (Better, false), (Resize, true)],
+            [N, Some(Region(1)), N],
+            Some(1),
+        ),
         // overlapping 1&2: track 1, only the size re-adjustment may update tier 2.
-        ([true, true, false], &[(O12, true), (Better, true), (Resize, true)], [N, Some(Resized), N], Some(1)),
-        ([true, true, false], &[(O12, true), (Resize, false)], [N, N, N], Some(1)),
+        (
+            [true, true, false],
+            &[(O12, true), (Better, true), (Resize, true)],
+            [N, Some(Resized), N],
+            Some(1),
+        ),
+        (
+            [true, true, false],
+            &[(O12, true), (Resize, false)],
+            [N, N, N],
+            Some(1),
+        ),
         // update row 3 / track row 2: 1 & !2.
         ([true, false, false], &[], [N, Some(Region(1)), N], Some(1)),
-        ([true, false, true], &[(O23, true)], [N, Some(Region(1)), N], Some(1)),
+        (
+            [true, false, true],
+            &[(O23, true)],
+            [N, Some(Region(1)), N],
+            Some(1),
+        ),
         // !1 & 2 & !3: update row 5 (S12), track row 5.
-        ([false, true, false], &[(S12, true)], [N, N, Some(Region(2))], Some(2)),
-        ([false, true, false], &[(S12, false), (Resize, true)], [N, Some(Resized), N], Some(2)),
+        (
+            [false, true, false],
+            &[(S12, true)],
+            [N, N, Some(Region(2))],
+            Some(2),
+        ),
+        (
+            [false, true, false],
+            &[(S12, false), (Resize, true)],
+            [N, Some(Resized), N],
+            Some(2),
+        ),
         // !1 & 2 & 3: update row 6 / track row 6 when overlapping, track row 4 otherwise.
-        ([false, true, true], &[(O23, true)], [N, N, Some(Region(3))], Some(3)),
-        ([false, true, true], &[(O23, false), (S12, true)], [N, N, N], Some(2)),
+        (
+            [false, true, true],
+            &[(O23, true)],
+            [N, N, Some(Region(3))],
+            Some(3),
+        ),
+        (
+            [false, true, true],
+            &[(O23, false), (S12, true)],
+            [N, N, N],
+            Some(2),
+        ),
         // not found: nothing updated, lost.
         ([false, false, false], &[], [N, N, N], None),
         ([false, false, true], &[(O23, true)], [N, N, N], None),
@@ -174,8 +291,16 @@ mod tests {
     fn every_row_of_both_tables_and_the_not_found_cases() {
         for (k, (found, facts, want_updates, want_track)) in CASES.iter().enumerate() {
             let mut f = Fixed(facts.to_vec());
-            assert_eq!(updates(FoundIn(*found), &mut f), *want_updates, "case {k}: updates");
-            assert_eq!(tracked(FoundIn(*found), &mut f), *want_track, "case {k}: tracked");
+            assert_eq!(
+                updates(FoundIn(*found), &mut f),
+                *want_updates,
+                "case {k}: updates"
+            );
+            assert_eq!(
+                tracked(FoundIn(*found), &mut f),
+                *want_track,
+                "case {k}: tracked"
+            );
         }
     }
 
@@ -184,9 +309,9 @@ mod tests {
         let hit = |table: &[Row], row: &Row| {
             CASES.iter().any(|(found, facts, ..)| {
                 let mut f = Fixed(facts.to_vec());
-                let first = table
-                    .iter()
-                    .find(|r| r.tier == row.tier && matches(r.found, FoundIn(*found)) && r.cond.holds(&mut f));
+                let first = table.iter().find(|r| {
+                    r.tier == row.tier && matches(r.found, FoundIn(*found)) && r.cond.holds(&mut f)
+                });
                 first == Some(row)
             })
         };

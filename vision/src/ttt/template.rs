@@ -110,7 +110,11 @@ impl Template {
     }
 
     /// Build a template from a BGR patch.
-    pub fn from_patch(bgr: Mat, cfg: &TttConfig, min_size: Option<Size>) -> Result<Self, TrackError> {
+    pub fn from_patch(
+        bgr: Mat,
+        cfg: &TttConfig,
+        min_size: Option<Size>,
+    ) -> Result<Self, TrackError> {
         if bgr.empty() || bgr.typ() != opencv::core::CV_8UC3 {
             return Err(TrackError::BadFrame);
         }
@@ -132,7 +136,18 @@ impl Template {
         let floor = cfg.min_template;
         let min_size = min_size.unwrap_or(Size::new(size.width.min(floor), size.height.min(floor)));
         let origin = bgr.try_clone()?;
-        Ok(Self { bgr, grey, bins, hist, self_score, gamma, hue_hist, min_size, origin, origin_scale: 1.0 })
+        Ok(Self {
+            bgr,
+            grey,
+            bins,
+            hist,
+            self_score,
+            gamma,
+            hue_hist,
+            min_size,
+            origin,
+            origin_scale: 1.0,
+        })
     }
 
     /// The template's size in pixels.
@@ -143,7 +158,14 @@ impl Template {
     /// This template re-sampled to `size` (the ±5 % size steps, §3.2).
     pub fn resized(&self, size: Size, cfg: &TttConfig) -> Result<Self, TrackError> {
         let mut bgr = Mat::default();
-        imgproc::resize(&self.origin, &mut bgr, size, 0.0, 0.0, imgproc::INTER_LINEAR)?;
+        imgproc::resize(
+            &self.origin,
+            &mut bgr,
+            size,
+            0.0,
+            0.0,
+            imgproc::INTER_LINEAR,
+        )?;
         let mut t = Self::from_patch(bgr, cfg, Some(self.min_size))?;
         t.origin = self.origin.try_clone()?;
         t.origin_scale = self.origin_scale;
@@ -154,7 +176,10 @@ impl Template {
     /// (scale-search variant); `None` when the size would not change.
     pub fn at_scale(&self, scale: f64, cfg: &TttConfig) -> Result<Option<Self>, TrackError> {
         let base = scaled_size(self.origin.size()?, scale / self.origin_scale);
-        let size = Size::new(base.width.max(self.min_size.width), base.height.max(self.min_size.height));
+        let size = Size::new(
+            base.width.max(self.min_size.width),
+            base.height.max(self.min_size.height),
+        );
         if size == self.size() {
             return Ok(None);
         }
@@ -223,11 +248,18 @@ pub fn colour_stats(bgr: &Mat, region: Rect, reference: &[f64]) -> Result<Colour
         }
     }
     let n = n.max(1.0);
-    Ok(ColourStats { hue_mean: h / n, chroma: c / n })
+    Ok(ColourStats {
+        hue_mean: h / n,
+        chroma: c / n,
+    })
 }
 
 /// Q = min(h̄_i / h̄₁, 1) · c̄_i (§3.2).
 pub fn quality(region: ColourStats, tier1: ColourStats) -> f64 {
-    let ratio = if tier1.hue_mean > 0.0 { (region.hue_mean / tier1.hue_mean).min(1.0) } else { 1.0 };
+    let ratio = if tier1.hue_mean > 0.0 {
+        (region.hue_mean / tier1.hue_mean).min(1.0)
+    } else {
+        1.0
+    };
     ratio * region.chroma
 }

@@ -37,6 +37,8 @@ pub struct Ttt {
     min_size: Size,
     /// Target scale relative to the initial box (scale-search variant; 1 otherwise).
     box_scale: f64,
+    /// The best local window that failed the success test this frame (coast variant).
+    fallback: Option<(u8, Hit)>,
 }
 
 impl Ttt {
@@ -55,12 +57,17 @@ impl Ttt {
             velocity: (0.0, 0.0),
             min_size: Size::default(),
             box_scale: 1.0,
+            fallback: None,
         })
     }
 
     /// How many templates each tier holds now.
     pub fn tier_sizes(&self) -> [usize; 3] {
-        [self.tiers[0].len(), self.tiers[1].len(), self.tiers[2].len()]
+        [
+            self.tiers[0].len(),
+            self.tiers[1].len(),
+            self.tiers[2].len(),
+        ]
     }
 
     /// The configuration in use.
@@ -92,12 +99,21 @@ impl Ttt {
             (cx, cy)
         };
         let mut found = [None; 3];
-        for (tier, slot) in self.tiers.iter().zip(found.iter_mut()) {
+        self.fallback = None;
+        for (k, (tier, slot)) in self.tiers.iter().zip(found.iter_mut()).enumerate() {
             for index in (0..tier.len()).rev() {
                 let t = &tier[index];
                 let region = local_region(centre, t.size(), &self.cfg, frame);
                 let mut hit = self.searcher.search(&self.prep, t, region, &self.cfg)?;
-                if !hit.is_some_and(|h| h.found) && self.cfg.full_frame_fallback && region != frame {
+                let local = hit.filter(|h| !h.found);
+                if let Some(h) =
+                    local.filter(|h| self.fallback.is_none_or(|(_, b)| h.score.p > b.score.p))
+                {
+                    self.fallback = Some((k as u8 + 1, h));
+                }
+                let coasting =
+                    local.is_some_and(|h| self.cfg.coast.is_some_and(|m| h.score.p >= m));
+                if local.is_some() && !coasting && self.cfg.full_frame_fallback && region != frame {
                     hit = self.searcher.search(&self.prep, t, frame, &self.cfg)?;
                 }
                 if let Some(hit) = hit.filter(|h| h.found) {
@@ -147,7 +163,10 @@ impl<'a> FrameFacts<'a> {
                 colour_stats(&reference.bgr, whole, &reference.hue_hist)?
             }
         };
-        let q = quality(colour_stats(&self.prep.bgr, region, &reference.hue_hist)?, tier1);
+        let q = quality(
+            colour_stats(&self.prep.bgr, region, &reference.hue_hist)?,
+            tier1,
+        );
         Ok((q, quality(tier1, tier1)))
     }
 
@@ -246,7 +265,9 @@ impl Tracker for Ttt {
             return Err(e);
         }
         let rescaled = match tracked {
-            Some(tier) if self.cfg.scale_search => self.search_scale(&mut found[usize::from(tier - 1)], tier)?,
+            Some(tier) if self.cfg.scale_search => {
+                self.search_scale(&mut found[usize::from(tier - 1)], tier)?
+            }
             _ => false,
         };
         self.apply(updates, &found, resized)?;
@@ -279,7 +300,13 @@ impl Ttt {
             let mut candidate = Template::cut(&self.prep, rect, &self.cfg, Some(self.min_size))?;
             candidate.origin_scale = self.box_scale;
             let index = found[tier].map(|f| f.index);
-            add_to_tier(&mut self.tiers[tier], self.cfg.capacities[tier], candidate, index, &self.cfg)?;
+            add_to_tier(
+                &mut self.tiers[tier],
+                self.cfg.capacities[tier],
+                candidate,
+                index,
+                &self.cfg,
+            )?;
         }
         if updates[2].is_none() {
             self.tiers[2].clear();
@@ -290,14 +317,20 @@ impl Ttt {
     /// Scale-search variant: try the tracked template at ±`size_step` around its
     /// hit; when a size wins, move the target scale and the hit there.
     fn search_scale(&mut self, found: &mut Option<Found>, tier: u8) -> Result<bool, TrackError> {
-        let Some(f) = found.as_mut() else { return Ok(false) };
-        let Some(t) = self.tiers[usize::from(tier - 1)].get(f.index) else { return Ok(false) };
+        let Some(f) = found.as_mut() else {
+            return Ok(false);
+        };
+        let Some(t) = self.tiers[usize::from(tier - 1)].get(f.index) else {
+            return Ok(false);
+        };
         let best = best_size(&mut self.searcher, &self.prep, t, f.hit, &self.cfg)?;
         if best.rect.size() == f.hit.rect.size() {
             return Ok(false);
         }
         let (old, new) = (t.size(), best.rect.size());
-        let ratio = (f64::from(new.width) / f64::from(old.width) + f64::from(new.height) / f64::from(old.height)) / 2.0;
+        let ratio = (f64::from(new.width) / f64::from(old.width)
+            + f64::from(new.height) / f64::from(old.height))
+            / 2.0;
         self.box_scale *= ratio;
         f.hit = best;
         Ok(true)
@@ -317,8 +350,19 @@ impl Ttt {
 
     /// The output of the tracking policy (§3.3); lost keeps the last box.
     fn output(&mut self, tracked: Option<u8>, found: &[Option<Found>; 3]) -> TrackOutput {
-        let Some((tier, hit)) = tracked.and_then(|t| Some((t, found[usize::from(t - 1)]?.hit))) else {
-            return TrackOutput { bbox: self.last_frame_box, confidence: 0.0, tier: None, found: false };
+        let coast = self
+            .fallback
+            .filter(|(_, h)| self.cfg.coast.is_some_and(|m| h.score.p >= m));
+        let Some((tier, hit)) = tracked
+            .and_then(|t| Some((t, found[usize::from(t - 1)]?.hit)))
+            .or(coast)
+        else {
+            return TrackOutput {
+                bbox: self.last_frame_box,
+                confidence: 0.0,
+                tier: None,
+                found: false,
+            };
         };
         if let Some(last) = self.last {
             let (a, b) = (centre(last), centre(hit.rect));
@@ -326,6 +370,11 @@ impl Ttt {
         }
         self.last = Some(hit.rect);
         self.last_frame_box = self.to_frame(hit.rect);
-        TrackOutput { bbox: self.last_frame_box, confidence: hit.score.p, tier: Some(tier), found: true }
+        TrackOutput {
+            bbox: self.last_frame_box,
+            confidence: hit.score.p,
+            tier: Some(tier),
+            found: true,
+        }
     }
 }

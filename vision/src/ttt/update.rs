@@ -62,7 +62,10 @@ pub fn size_steps(t: &Template, cfg: &TttConfig) -> [Size; 3] {
     let size = t.size();
     let scale = |f: f64| {
         let side = |s: i32, min: i32| ((f64::from(s) * f).round() as i32).max(min.min(s));
-        Size::new(side(size.width, t.min_size.width), side(size.height, t.min_size.height))
+        Size::new(
+            side(size.width, t.min_size.width),
+            side(size.height, t.min_size.height),
+        )
     };
     [size, scale(1.0 - cfg.size_step), scale(1.0 + cfg.size_step)]
 }
@@ -80,7 +83,10 @@ pub fn best_size(
     let centre = centre(hit.rect);
     let mut best = hit;
     let frame = prep.frame_rect();
-    let local = TttConfig { search_factor: cfg.resize_region, ..cfg.clone() };
+    let local = TttConfig {
+        search_factor: cfg.resize_region,
+        ..cfg.clone()
+    };
     for size in size_steps(t, cfg).into_iter().skip(1) {
         if size == t.size() || size.width > frame.width || size.height > frame.height {
             continue;
@@ -98,5 +104,8 @@ pub fn best_size(
 
 /// Centre of a rectangle.
 pub fn centre(r: Rect) -> (f64, f64) {
-    (f64::from(r.x) + f64::from(r.width) / 2.0, f64::from(r.y) + f64::from(r.height) / 2.0)
+    (
+        f64::from(r.x) + f64::from(r.width) / 2.0,
+        f64::from(r.y) + f64::from(r.height) / 2.0,
+    )
 }

@@ -32,7 +32,11 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     anyhow::ensure!(args.width > 0, "--width must be positive");
     let dirs = track::sequence_dirs(&args.data, &args.seqs)?;
-    let trackers = if args.trackers.is_empty() { track::tracker_names() } else { args.trackers };
+    let trackers = if args.trackers.is_empty() {
+        track::tracker_names()
+    } else {
+        args.trackers
+    };
     let report = track::evaluate(&dirs, &trackers, Some(args.width))?;
     if let Some(plot) = &args.plot {
         track::plot_success(plot, &report.summary)?;
