@@ -4,6 +4,16 @@
 //! embedded web UI), the pursuit loop, the email trigger and the evaluation
 //! harnesses behind `pursuit eval`. The `pursuit` binary (src/main.rs) is a thin
 //! clap front end over this library, so the end-to-end tests drive the same code.
+//!
+//! Station data flow (architecture.md): `drone::link` → [`station`] (HUD, JPEG,
+//! telemetry, commands) → [`channels`] → [`app`] (HTTP, MJPEG, WebSocket).
 #![deny(missing_docs)]
 
+pub mod app;
+pub mod auth;
+pub mod channels;
+pub mod command;
+pub mod config;
 pub mod eval;
+pub mod hud;
+pub mod telemetry;

@@ -1,1 +1,3 @@
 //! Shared support for the end-to-end tests in `tests/`.
+
+pub mod http;

@@ -1,0 +1,72 @@
+//! Login, logout and the authentication layer (gcs.md §5).
+
+use std::sync::Arc;
+
+use axum::extract::{Request, State};
+use axum::http::header::AUTHORIZATION;
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
+use serde::Deserialize;
+
+use super::error::{ApiError, JsonBody};
+use super::AppState;
+use crate::auth::{Auth, SESSION_COOKIE};
+
+/// Body of `POST /api/login`.
+#[derive(Deserialize)]
+pub struct LoginBody {
+    token: String,
+}
+
+/// `POST /api/login {"token"}`: a session cookie for the right token, 401 and no cookie otherwise.
+pub async fn login(
+    State(state): State<AppState>,
+    jar: CookieJar,
+    JsonBody(body): JsonBody<LoginBody>,
+) -> Result<(CookieJar, Json<serde_json::Value>), ApiError> {
+    let id = state
+        .auth
+        .login(&body.token)
+        .ok_or_else(|| ApiError::unauthorized("wrong token"))?;
+    let cookie = Cookie::build((SESSION_COOKIE, id))
+        .http_only(true)
+        .same_site(SameSite::Strict)
+        .path("/");
+    Ok((jar.add(cookie), Json(serde_json::json!({ "ok": true }))))
+}
+
+/// `POST /api/logout`: ends the session and clears the cookie.
+pub async fn logout(State(state): State<AppState>, jar: CookieJar) -> impl IntoResponse {
+    if let Some(c) = jar.get(SESSION_COOKIE) {
+        state.auth.logout(c.value());
+    }
+    (
+        jar.remove(Cookie::build(SESSION_COOKIE).path("/")),
+        Json(serde_json::json!({ "ok": true })),
+    )
+}
+
+/// Lets a request through with a valid `Authorization: Bearer` token or session cookie; 401 otherwise.
+pub async fn require_auth(
+    State(auth): State<Arc<Auth>>,
+    jar: CookieJar,
+    req: Request,
+    next: Next,
+) -> Response {
+    let bearer = req
+        .headers()
+        .get(AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "));
+    let session = jar.get(SESSION_COOKIE).map(|c| c.value());
+    if auth.allows(bearer, session) {
+        next.run(req).await
+    } else {
+        ApiError::unauthorized(
+            "log in with the access token (POST /api/login) or send Authorization: Bearer",
+        )
+        .into_response()
+    }
+}

@@ -1,0 +1,267 @@
+//! Router tests with frames and telemetry fed straight into the channels
+//! (the end-to-end tests in `tests/station_*.rs` use the real simulator).
+
+use axum::body::Body;
+use axum::http::{header, Request, StatusCode};
+use axum::response::Response;
+use http_body_util::BodyExt;
+use tower::ServiceExt;
+
+use super::*;
+use crate::channels::{channels, TaskSide};
+use crate::command::{FlightAction, StationCommand};
+
+const TOKEN: &str = "test-token-123";
+
+fn app() -> (Router, TaskSide) {
+    let (station, task) = channels();
+    let state = AppState {
+        auth: Arc::new(Auth::new(TOKEN.into())),
+        station,
+        stale_ms: 250,
+    };
+    (router(state, WebUi::Embedded, 4096), task)
+}
+
+fn req(method: &str, uri: &str, auth: Option<(&str, &str)>, body: &str) -> Request<Body> {
+    let mut b = Request::builder()
+        .method(method)
+        .uri(uri)
+        .header(header::CONTENT_TYPE, "application/json");
+    if let Some((name, value)) = auth {
+        b = b.header(name, value);
+    }
+    b.body(Body::from(body.to_owned())).unwrap()
+}
+
+async fn json(resp: Response) -> serde_json::Value {
+    let bytes = resp.into_body().collect().await.unwrap().to_bytes();
+    serde_json::from_slice(&bytes).unwrap()
+}
+
+const PROTECTED: [(&str, &str); 7] = [
+    ("POST", "/api/logout"),
+    ("GET", "/api/state"),
+    ("POST", "/api/flight/takeoff"),
+    ("POST", "/api/flight/emergency"),
+    ("GET", "/api/snapshot.jpg"),
+    ("GET", "/video.mjpeg"),
+    ("GET", "/ws"),
+];
+
+#[tokio::test]
+async fn protected_routes_need_a_valid_token() {
+    let (app, mut task) = app();
+    for (method, uri) in PROTECTED {
+        for auth in [
+            None,
+            Some((header::AUTHORIZATION.as_str(), "Bearer wrong-token")),
+            Some(("cookie", "pursuit_session=forged")),
+        ] {
+            let resp = app
+                .clone()
+                .oneshot(req(method, uri, auth, ""))
+                .await
+                .unwrap();
+            assert_eq!(
+                resp.status(),
+                StatusCode::UNAUTHORIZED,
+                "{method} {uri} {auth:?}"
+            );
+            assert_eq!(json(resp).await["error"], "unauthorized");
+        }
+    }
+    assert!(task.commands.try_recv().is_err(), "no command got through");
+}
+
+#[tokio::test]
+async fn public_routes_answer_without_a_token() {
+    let (app, _task) = app();
+    let health = app
+        .clone()
+        .oneshot(req("GET", "/api/health", None, ""))
+        .await
+        .unwrap();
+    assert_eq!(
+        json(health).await,
+        serde_json::json!({ "status": "ok", "link": "down" })
+    );
+    let index = app
+        .clone()
+        .oneshot(req("GET", "/", None, ""))
+        .await
+        .unwrap();
+    assert_eq!(index.status(), StatusCode::OK);
+    assert!(index.headers()[header::CONTENT_TYPE]
+        .to_str()
+        .unwrap()
+        .starts_with("text/html"));
+    for uri in [
+        "/api/nothing",
+        "/missing.js",
+        "/../Cargo.toml",
+        "/js/%2e%2e/%2e%2e/Cargo.toml",
+    ] {
+        let resp = app
+            .clone()
+            .oneshot(req("GET", uri, None, ""))
+            .await
+            .unwrap();
+        assert_eq!(resp.status(), StatusCode::NOT_FOUND, "{uri}");
+        assert_eq!(json(resp).await["error"], "not_found");
+    }
+}
+
+#[tokio::test]
+async fn login_sets_a_strict_http_only_cookie_only_for_the_right_token() {
+    let (app, _task) = app();
+    let bad = app
+        .clone()
+        .oneshot(req(
+            "POST",
+            "/api/login",
+            None,
+            r#"{"token":"nope-nope-nope"}"#,
+        ))
+        .await
+        .unwrap();
+    assert_eq!(bad.status(), StatusCode::UNAUTHORIZED);
+    assert!(bad.headers().get(header::SET_COOKIE).is_none());
+    let garbage = app
+        .clone()
+        .oneshot(req("POST", "/api/login", None, "{not json"))
+        .await
+        .unwrap();
+    assert_eq!(garbage.status(), StatusCode::BAD_REQUEST);
+    assert!(json(garbage).await["detail"].as_str().is_some());
+    let huge = format!(r#"{{"token":"{}"}}"#, "x".repeat(5000));
+    let too_big = app
+        .clone()
+        .oneshot(req("POST", "/api/login", None, &huge))
+        .await
+        .unwrap();
+    assert_eq!(too_big.status(), StatusCode::PAYLOAD_TOO_LARGE);
+
+    let good = app
+        .clone()
+        .oneshot(req(
+            "POST",
+            "/api/login",
+            None,
+            &format!(r#"{{"token":"{TOKEN}"}}"#),
+        ))
+        .await
+        .unwrap();
+    assert_eq!(good.status(), StatusCode::OK);
+    let cookie = good.headers()[header::SET_COOKIE]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    assert!(
+        cookie.contains("HttpOnly") && cookie.contains("SameSite=Strict"),
+        "{cookie}"
+    );
+    let pair = cookie.split(';').next().unwrap().to_owned();
+    let state = app
+        .clone()
+        .oneshot(req("GET", "/api/state", Some(("cookie", &pair)), ""))
+        .await
+        .unwrap();
+    assert_eq!(state.status(), StatusCode::OK);
+    assert!(json(state).await.get("navdata").is_some());
+
+    app.clone()
+        .oneshot(req("POST", "/api/logout", Some(("cookie", &pair)), ""))
+        .await
+        .unwrap();
+    let after = app
+        .oneshot(req("GET", "/api/state", Some(("cookie", &pair)), ""))
+        .await
+        .unwrap();
+    assert_eq!(
+        after.status(),
+        StatusCode::UNAUTHORIZED,
+        "logout ends the session"
+    );
+}
+
+#[tokio::test]
+async fn flight_routes_queue_typed_commands() {
+    let (app, mut task) = app();
+    let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
+    for action in FlightAction::ALL {
+        let resp = app
+            .clone()
+            .oneshot(req(
+                "POST",
+                &format!("/api/flight/{}", action.name()),
+                bearer,
+                "",
+            ))
+            .await
+            .unwrap();
+        assert_eq!(resp.status(), StatusCode::ACCEPTED);
+        assert_eq!(
+            task.commands.try_recv().unwrap(),
+            StationCommand::Flight(action)
+        );
+    }
+    let flip = app
+        .oneshot(req("POST", "/api/flight/flip", bearer, ""))
+        .await
+        .unwrap();
+    assert_eq!(flip.status(), StatusCode::NOT_FOUND);
+    assert!(task.commands.try_recv().is_err());
+}
+
+async fn chunk(body: &mut Body) -> bytes::Bytes {
+    body.frame().await.unwrap().unwrap().into_data().unwrap()
+}
+
+#[tokio::test]
+async fn video_routes_serve_the_latest_frame() {
+    let (app, task) = app();
+    let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
+    let none = app
+        .clone()
+        .oneshot(req("GET", "/api/snapshot.jpg", bearer, ""))
+        .await
+        .unwrap();
+    assert_eq!(none.status(), StatusCode::SERVICE_UNAVAILABLE);
+
+    task.video
+        .send_replace(Some(bytes::Bytes::from_static(b"frame-1")));
+    let resp = app
+        .clone()
+        .oneshot(req("GET", "/video.mjpeg", bearer, ""))
+        .await
+        .unwrap();
+    let ctype = resp.headers()[header::CONTENT_TYPE]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    assert_eq!(ctype, "multipart/x-mixed-replace; boundary=pursuitframe");
+    let mut body = resp.into_body();
+    let mut seen = Vec::new();
+    for _ in 0..3 {
+        seen.extend_from_slice(&chunk(&mut body).await); // head, JPEG, CRLF of part 1
+    }
+    task.video
+        .send_replace(Some(bytes::Bytes::from_static(b"frame-2")));
+    for _ in 0..3 {
+        seen.extend_from_slice(&chunk(&mut body).await);
+    }
+    let text = String::from_utf8(seen).unwrap();
+    let expected = "--pursuitframe\r\nContent-Type: image/jpeg\r\nContent-Length: 7\r\n\r\nframe-1\r\n\
+                    --pursuitframe\r\nContent-Type: image/jpeg\r\nContent-Length: 7\r\n\r\nframe-2\r\n";
+    assert_eq!(text, expected);
+
+    let snap = app
+        .oneshot(req("GET", "/api/snapshot.jpg", bearer, ""))
+        .await
+        .unwrap();
+    assert_eq!(
+        snap.into_body().collect().await.unwrap().to_bytes(),
+        "frame-2"
+    );
+}

@@ -1,0 +1,66 @@
+//! `GET /video.mjpeg` and `GET /api/snapshot.jpg` (gcs.md §1).
+//!
+//! Each viewer gets its own stream over the latest-JPEG `watch`: when the
+//! viewer is slow the stream is simply polled less often and sees only the
+//! newest frame then — frames are skipped, the producer is never slowed.
+
+use std::convert::Infallible;
+
+use axum::body::Body;
+use axum::extract::State;
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use bytes::Bytes;
+use futures::stream::{self, Stream, StreamExt};
+use tokio::sync::watch;
+
+use super::error::ApiError;
+use super::AppState;
+
+/// Multipart boundary of the MJPEG stream.
+pub const BOUNDARY: &str = "pursuitframe";
+
+/// The annotated live video as `multipart/x-mixed-replace`.
+pub async fn mjpeg(State(state): State<AppState>) -> Response {
+    let mut rx = state.station.video.clone();
+    rx.mark_changed(); // the current frame goes out at once
+    let content_type = format!("multipart/x-mixed-replace; boundary={BOUNDARY}");
+    let headers = [
+        (header::CONTENT_TYPE, content_type),
+        (header::CACHE_CONTROL, "no-cache, no-store".into()),
+    ];
+    (headers, Body::from_stream(parts(rx))).into_response()
+}
+
+/// One multipart part per frame the viewer is ready for; ends when the producer goes away.
+fn parts(rx: watch::Receiver<Option<Bytes>>) -> impl Stream<Item = Result<Bytes, Infallible>> {
+    stream::unfold(rx, |mut rx| async move {
+        loop {
+            rx.changed().await.ok()?;
+            let frame = rx.borrow_and_update().clone();
+            if let Some(jpeg) = frame {
+                let head = format!(
+                    "--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\n\r\n",
+                    jpeg.len()
+                );
+                let chunks = [Bytes::from(head), jpeg, Bytes::from_static(b"\r\n")];
+                return Some((stream::iter(chunks.map(Ok)), rx));
+            }
+        }
+    })
+    .flatten()
+}
+
+/// The latest annotated frame; 503 before the first one.
+pub async fn snapshot(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let frame = state.station.video.borrow().clone();
+    let jpeg = frame.ok_or_else(|| ApiError::unavailable("no video frame yet"))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "image/jpeg"),
+            (header::CACHE_CONTROL, "no-cache, no-store"),
+        ],
+        jpeg,
+    )
+        .into_response())
+}

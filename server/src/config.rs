@@ -1,0 +1,261 @@
+//! The one typed configuration of the station (gcs.md §1.2).
+//!
+//! Layers, lowest first: [`Config::default`] < TOML file (`--config FILE`) <
+//! environment (`PURSUIT_<SECTION>__<KEY>`, e.g. `PURSUIT_SERVER__LISTEN=127.0.0.1:9000`)
+//! < command-line flags ([`Overrides`]). Every section is a plain serde struct
+//! with documented defaults, so `pursuit config --print` can show the effective
+//! values. The libraries contribute their own sections (`link` will be
+//! `drone::link::LinkConfig`); the pursuit loop, vision, control and mail
+//! sections join this aggregate as those parts land.
+//!
+//! The access token is deliberately *not* part of the configuration: it is a
+//! secret (gcs.md §5) and must never be printed with the config. It comes from
+//! `--token` / `PURSUIT_TOKEN` or the token file (see [`crate::auth`]).
+
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::path::{Path, PathBuf};
+
+use figment::providers::{Env, Format, Serialized, Toml};
+use figment::Figment;
+use serde::{Deserialize, Serialize};
+
+/// Environment prefix of every configuration variable (gcs.md §1.2).
+pub const ENV_PREFIX: &str = "PURSUIT_";
+
+/// The whole station configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default)]
+pub struct Config {
+    /// HTTP listener, data directory, static UI, body limits.
+    pub server: ServerConfig,
+    /// The station task: telemetry rate, HUD, JPEG quality.
+    pub station: StationConfig,
+    /// Where the drone is: the built-in simulator or a real AR.Drone.
+    pub sim: SimSection,
+}
+
+/// `[server]`: the axum app (gcs.md §1, §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ServerConfig {
+    /// Listen address; all interfaces by default so a phone can reach it (gcs.md §5).
+    pub listen: SocketAddr,
+    /// Directory holding the generated token file (and later recordings).
+    pub data_dir: PathBuf,
+    /// Serve the UI from this directory instead of the embedded copy (UI work).
+    pub web_dir: Option<PathBuf>,
+    /// Largest request body accepted by the JSON routes, bytes (gcs.md §5).
+    pub body_limit_bytes: usize,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        Self {
+            listen: SocketAddr::new(IpAddr::V4(Ipv4Addr::UNSPECIFIED), 8080),
+            data_dir: default_data_dir(),
+            web_dir: None,
+            body_limit_bytes: 64 * 1024,
+        }
+    }
+}
+
+/// `$XDG_DATA_HOME/pursuit`, else `$HOME/.local/share/pursuit`, else `./pursuit-data`.
+fn default_data_dir() -> PathBuf {
+    if let Some(xdg) = std::env::var_os("XDG_DATA_HOME").filter(|v| !v.is_empty()) {
+        return PathBuf::from(xdg).join("pursuit");
+    }
+    match std::env::var_os("HOME").filter(|v| !v.is_empty()) {
+        Some(home) => PathBuf::from(home).join(".local/share/pursuit"),
+        None => PathBuf::from("pursuit-data"),
+    }
+}
+
+/// `[station]`: the task between the link and the app.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct StationConfig {
+    /// Telemetry messages per second on `/ws` (gcs.md §1.1 asks for ≥ 10 Hz).
+    pub telemetry_hz: f64,
+    /// JPEG quality of the annotated MJPEG frames, 1–100.
+    pub jpeg_quality: i32,
+    /// Draw the HUD (altitude, battery, heading, state, link) on the video.
+    pub hud: bool,
+    /// Navdata older than this raises the "navdata stale" alert and marks the
+    /// link down (drone.md §4.7: 250 ms).
+    pub navdata_stale_ms: u64,
+}
+
+impl Default for StationConfig {
+    fn default() -> Self {
+        Self {
+            telemetry_hz: 15.0,
+            jpeg_quality: 80,
+            hud: true,
+            navdata_stale_ms: 250,
+        }
+    }
+}
+
+/// `[sim]`: the in-process simulator started by `pursuit serve --sim` (the default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SimSection {
+    /// Run the simulator in-process on loopback; `--drone IP` turns it off.
+    pub enabled: bool,
+    /// Scenario TOML; the built-in default scene when absent.
+    pub scenario: Option<PathBuf>,
+    /// Folder of person photos laid out like `shared/data/persons/ccp`.
+    pub persons_dir: Option<PathBuf>,
+    /// Simulated seconds per wall-clock second (drone.md §3).
+    pub time_scale: f64,
+    /// Seed of every random choice in the simulator.
+    pub seed: u64,
+}
+
+impl Default for SimSection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            scenario: None,
+            persons_dir: None,
+            time_scale: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// The flags of `pursuit serve`, the highest configuration layer. `None` leaves
+/// the lower layers alone.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// `--listen ADDR`.
+    pub listen: Option<SocketAddr>,
+    /// `--web-dir DIR`.
+    pub web_dir: Option<PathBuf>,
+    /// `--drone IP`: a real drone, no simulator.
+    pub drone: Option<IpAddr>,
+    /// `--sim`: force the in-process simulator.
+    pub sim: bool,
+}
+
+/// Why the configuration could not be assembled.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// A layer had a value of the wrong type, or the file is not valid TOML.
+    #[error("invalid configuration: {0}")]
+    Invalid(#[from] Box<figment::Error>),
+    /// `--config FILE` names a file that does not exist.
+    #[error("config file {0} does not exist")]
+    MissingFile(PathBuf),
+    /// `--sim` and `--drone` together.
+    #[error("--sim and --drone exclude each other")]
+    SimAndDrone,
+}
+
+impl Config {
+    /// Assembles the layers (defaults < `file` < `PURSUIT_*` environment < `flags`).
+    pub fn load(file: Option<&Path>, flags: &Overrides) -> Result<Config, ConfigError> {
+        Self::figment(file, flags)?
+            .extract()
+            .map_err(|e| ConfigError::Invalid(Box::new(e)))
+    }
+
+    /// The figment behind [`Config::load`], for tools that want provenance.
+    pub fn figment(file: Option<&Path>, flags: &Overrides) -> Result<Figment, ConfigError> {
+        let mut fig = Figment::from(Serialized::defaults(Config::default()));
+        if let Some(path) = file {
+            if !path.is_file() {
+                return Err(ConfigError::MissingFile(path.to_path_buf()));
+            }
+            fig = fig.merge(Toml::file(path));
+        }
+        // Only `SECTION__KEY` variables: PURSUIT_TOKEN and PURSUIT_SHARED are not config.
+        fig = fig.merge(
+            Env::prefixed(ENV_PREFIX)
+                .split("__")
+                .filter(|k| k.as_str().contains('.')),
+        );
+        apply_flags(fig, flags)
+    }
+}
+
+fn apply_flags(mut fig: Figment, flags: &Overrides) -> Result<Figment, ConfigError> {
+    if flags.sim && flags.drone.is_some() {
+        return Err(ConfigError::SimAndDrone);
+    }
+    if let Some(listen) = flags.listen {
+        fig = fig.merge(Serialized::default("server.listen", listen));
+    }
+    if let Some(dir) = &flags.web_dir {
+        fig = fig.merge(Serialized::default("server.web_dir", dir));
+    }
+    if let Some(ip) = flags.drone {
+        fig = fig
+            .merge(Serialized::default("sim.enabled", false))
+            .merge(Serialized::default("link.addr", ip));
+    }
+    if flags.sim {
+        fig = fig.merge(Serialized::default("sim.enabled", true));
+    }
+    Ok(fig)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use figment::Jail;
+
+    #[test]
+    fn layers_apply_in_order() {
+        Jail::expect_with(|jail| {
+            jail.create_file(
+                "p.toml",
+                "[server]\nlisten = \"127.0.0.1:7000\"\nbody_limit_bytes = 1000\n\
+                 [station]\ntelemetry_hz = 20.0\njpeg_quality = 60\n",
+            )?;
+            jail.set_env("PURSUIT_STATION__JPEG_QUALITY", "70");
+            jail.set_env("PURSUIT_TOKEN", "not-config");
+            let flags = Overrides {
+                listen: Some("127.0.0.1:7001".parse().unwrap()),
+                ..Default::default()
+            };
+            let cfg = Config::load(Some(Path::new("p.toml")), &flags).unwrap();
+            assert_eq!(cfg.server.listen.port(), 7001, "flag beats file");
+            assert_eq!(cfg.server.body_limit_bytes, 1000, "file beats default");
+            assert_eq!(cfg.station.jpeg_quality, 70, "env beats file");
+            assert_eq!(cfg.station.telemetry_hz, 20.0);
+            assert!(
+                cfg.station.hud,
+                "untouched default survives a partial section"
+            );
+            Ok(())
+        });
+    }
+
+    #[test]
+    fn drone_flag_turns_the_simulator_off() {
+        let flags = Overrides {
+            drone: Some("192.168.1.1".parse().unwrap()),
+            ..Default::default()
+        };
+        let cfg = Config::load(None, &flags).unwrap();
+        assert!(!cfg.sim.enabled);
+        let both = Overrides { sim: true, ..flags };
+        assert!(matches!(
+            Config::load(None, &both),
+            Err(ConfigError::SimAndDrone)
+        ));
+    }
+
+    #[test]
+    fn bad_values_are_typed_errors() {
+        Jail::expect_with(|jail| {
+            jail.create_file("bad.toml", "[station]\njpeg_quality = \"high\"\n")?;
+            let err = Config::load(Some(Path::new("bad.toml")), &Overrides::default());
+            assert!(matches!(err, Err(ConfigError::Invalid(_))), "{err:?}");
+            let missing = Config::load(Some(Path::new("nope.toml")), &Overrides::default());
+            assert!(matches!(missing, Err(ConfigError::MissingFile(_))));
+            Ok(())
+        });
+    }
+}

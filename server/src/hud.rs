@@ -1,0 +1,191 @@
+//! The small HUD drawn on the live video (gcs.md §2) and JPEG encoding for MJPEG.
+//!
+//! Two darkened strips keep the text readable on any scene: the top one shows
+//! flight state, altitude, battery and heading; the bottom one link quality or,
+//! when there is one, the most important alert in red.
+
+use opencv::core::{Mat, Point, Rect, Scalar, Vector};
+use opencv::prelude::*;
+use opencv::{imgcodecs, imgproc};
+
+use crate::telemetry::Telemetry;
+
+/// Height of each text strip, px (fits the 0.5-scale Hershey font at 640x360).
+const STRIP_H: i32 = 22;
+/// Brightness kept under a strip (0 = black).
+const STRIP_DIM: f64 = 0.35;
+/// Font scale of the HUD text.
+const FONT_SCALE: f64 = 0.5;
+const WHITE: (f64, f64, f64) = (255.0, 255.0, 255.0);
+const RED: (f64, f64, f64) = (60.0, 60.0, 255.0);
+
+/// HUD and encoder failures (OpenCV errors on odd frame sizes or types).
+#[derive(Debug, thiserror::Error)]
+pub enum HudError {
+    /// OpenCV refused an operation.
+    #[error("opencv: {0}")]
+    OpenCv(#[from] opencv::Error),
+    /// The encoder produced no image.
+    #[error("JPEG encoder produced no output")]
+    Encode,
+}
+
+/// Top line: state, altitude, battery, heading.
+pub fn top_line(t: &Telemetry) -> String {
+    let state = t.state.map_or("NO NAVDATA", |s| s.label());
+    let alt = t.navdata.alt_m.map_or("--".into(), |a| format!("{a:.2} m"));
+    let bat = t.battery.map_or("--".into(), |b| format!("{b}%"));
+    let hdg = t.heading_deg.map_or("--".into(), |h| format!("{h:03.0}"));
+    format!("{state}   ALT {alt}   BAT {bat}   HDG {hdg}")
+}
+
+/// Bottom line: the first alert if any (and whether it is one), else link quality.
+pub fn bottom_line(t: &Telemetry) -> (String, bool) {
+    if let Some(alert) = t.alerts.first() {
+        return (alert.to_uppercase(), true);
+    }
+    let nav = t
+        .link
+        .navdata_age_ms
+        .map_or("--".into(), |a| format!("{a} ms"));
+    let fps = t
+        .link
+        .video_fps
+        .map_or("--".into(), |f| format!("{f:.0} fps"));
+    let loss = t.link.loss_pct.map_or("--".into(), |l| format!("{l:.1}%"));
+    (
+        format!("LINK  navdata {nav}   video {fps}   loss {loss}"),
+        false,
+    )
+}
+
+/// Draws the HUD onto a BGR frame in place.
+pub fn draw(frame: &mut Mat, t: &Telemetry) -> Result<(), HudError> {
+    let (w, h) = (frame.cols(), frame.rows());
+    if w < 1 || h < 2 * STRIP_H {
+        return Ok(()); // too small to annotate; the video is still worth showing
+    }
+    let (bottom, is_alert) = bottom_line(t);
+    strip(frame, 0, &top_line(t), WHITE)?;
+    strip(
+        frame,
+        h - STRIP_H,
+        &bottom,
+        if is_alert { RED } else { WHITE },
+    )
+}
+
+fn strip(frame: &mut Mat, y: i32, text: &str, (b, g, r): (f64, f64, f64)) -> Result<(), HudError> {
+    let rect = Rect::new(0, y, frame.cols(), STRIP_H);
+    {
+        let mut roi = Mat::roi_mut(frame, rect)?;
+        let src = roi.try_clone()?;
+        src.convert_to(&mut roi, -1, STRIP_DIM, 0.0)?;
+    }
+    let origin = Point::new(6, y + STRIP_H - 7);
+    let colour = Scalar::new(b, g, r, 0.0);
+    imgproc::put_text(
+        frame,
+        text,
+        origin,
+        imgproc::FONT_HERSHEY_SIMPLEX,
+        FONT_SCALE,
+        colour,
+        1,
+        imgproc::LINE_AA,
+        false,
+    )?;
+    Ok(())
+}
+
+/// JPEG-encodes a BGR frame at `quality` (1–100, clamped).
+pub fn encode_jpeg(frame: &Mat, quality: i32) -> Result<Vec<u8>, HudError> {
+    let mut buf = Vector::<u8>::new();
+    let params = Vector::from_slice(&[imgcodecs::IMWRITE_JPEG_QUALITY, quality.clamp(1, 100)]);
+    if !imgcodecs::imencode(".jpg", frame, &mut buf, &params)? || buf.is_empty() {
+        return Err(HudError::Encode);
+    }
+    Ok(buf.to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::telemetry::{LinkTelemetry, NavSample};
+    use opencv::core::{Vec3b, CV_8UC3};
+
+    fn grey_frame() -> Mat {
+        Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(200.0)).unwrap()
+    }
+
+    fn telemetry() -> Telemetry {
+        let nav = NavSample {
+            ctrl_major: 4,
+            battery_pct: 76,
+            altitude_mm: 1000,
+            ..NavSample::default()
+        };
+        let link = LinkTelemetry {
+            navdata_age_ms: Some(12),
+            video_fps: Some(29.6),
+            loss_pct: Some(0.0),
+        };
+        Telemetry::from_link(3.0, Some(&nav), link, 250)
+    }
+
+    #[test]
+    fn lines_show_the_values() {
+        let t = telemetry();
+        assert_eq!(top_line(&t), "HOVERING   ALT 1.00 m   BAT 76%   HDG 000");
+        assert_eq!(
+            bottom_line(&t),
+            (
+                "LINK  navdata 12 ms   video 30 fps   loss 0.0%".into(),
+                false
+            )
+        );
+        let none = Telemetry::from_link(0.0, None, LinkTelemetry::default(), 250);
+        assert!(top_line(&none).starts_with("NO NAVDATA"));
+        assert!(
+            bottom_line(&none).1,
+            "the missing-navdata alert replaces the link line"
+        );
+    }
+
+    #[test]
+    fn draw_darkens_the_strips_and_leaves_the_middle() {
+        let mut frame = grey_frame();
+        draw(&mut frame, &telemetry()).unwrap();
+        let px = |y, x| *frame.at_2d::<Vec3b>(y, x).unwrap();
+        assert_eq!(
+            px(180, 320),
+            Vec3b::from([200, 200, 200]),
+            "middle untouched"
+        );
+        assert_eq!(px(1, 639), Vec3b::from([70, 70, 70]), "top strip dimmed");
+        assert_eq!(
+            px(358, 639),
+            Vec3b::from([70, 70, 70]),
+            "bottom strip dimmed"
+        );
+        let bright = (0..STRIP_H)
+            .flat_map(|y| (0..300).map(move |x| (y, x)))
+            .filter(|&(y, x)| px(y, x)[0] > 150)
+            .count();
+        assert!(
+            bright > 50,
+            "text drawn in the top strip ({bright} bright px)"
+        );
+    }
+
+    #[test]
+    fn tiny_frames_are_left_alone_and_jpeg_round_trips() {
+        let mut tiny = Mat::new_rows_cols_with_default(10, 10, CV_8UC3, Scalar::all(9.0)).unwrap();
+        draw(&mut tiny, &telemetry()).unwrap();
+        let jpeg = encode_jpeg(&grey_frame(), 80).unwrap();
+        assert_eq!(&jpeg[..2], &[0xFF, 0xD8]);
+        let back =
+            imgcodecs::imdecode(&Vector::from_slice(&jpeg), imgcodecs::IMREAD_COLOR).unwrap();
+        assert_eq!((back.cols(), back.rows()), (640, 360));
+    }
+}

@@ -1,0 +1,27 @@
+// REST calls of the station (gcs.md §1). The session cookie rides along by itself.
+
+/** Thrown for a non-2xx answer; carries the JSON error of the station. */
+export class ApiError extends Error {
+  constructor(status, body) {
+    super(body?.detail || body?.error || `HTTP ${status}`);
+    this.status = status;
+    this.body = body;
+  }
+}
+
+async function call(method, path, body) {
+  const init = { method, headers: {}, credentials: 'same-origin' };
+  if (body !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(body);
+  }
+  const resp = await fetch(path, init);
+  const json = await resp.json().catch(() => null);
+  if (!resp.ok) throw new ApiError(resp.status, json);
+  return json;
+}
+
+export const login = (token) => call('POST', '/api/login', { token });
+export const logout = () => call('POST', '/api/logout');
+export const state = () => call('GET', '/api/state');
+export const flight = (action) => call('POST', `/api/flight/${action}`);
