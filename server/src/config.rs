@@ -201,6 +201,7 @@ fn apply_flags(mut fig: Figment, flags: &Overrides) -> Result<Figment, ConfigErr
 }
 
 #[cfg(test)]
+#[allow(clippy::result_large_err)] // figment::Jail's closures return its (large) error type
 mod tests {
     use super::*;
     use figment::Jail;
