@@ -50,7 +50,7 @@ fn recorder_writes_a_valid_sequence() {
     assert_eq!(m["name"], meta.name.as_str());
     let truth = std::fs::read_to_string(dir.join("truth.jsonl")).unwrap();
     assert_eq!(truth.lines().count(), 12);
-    let img = opencv::imgcodecs::imread(&dir.join("img/0005.jpg"), opencv::imgcodecs::IMREAD_COLOR)
+    let img = opencv::imgcodecs::imread(dir.join("img/0005.jpg"), opencv::imgcodecs::IMREAD_COLOR)
         .unwrap();
     assert_eq!(opencv::prelude::MatTraitConst::cols(&img), 640);
     // Never overwrites an existing recording.

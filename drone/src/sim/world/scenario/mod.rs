@@ -122,6 +122,37 @@ impl Scenario {
         self.people.iter().position(|p| p.role == Role::Target)
     }
 
+    /// `pursuit sim --person PHOTO`: give the target the look of any photo (cut out by
+    /// GrabCut when the world is built); without a target, add one walking across the
+    /// view 6 m in front of the drone start.
+    pub fn set_target_photo(&mut self, photo: &Path) {
+        let i = match self.target_index() {
+            Some(i) => i,
+            None => {
+                let ahead = |d: f64, side: f64| {
+                    let (s, c) = self.drone.yaw_deg.to_radians().sin_cos();
+                    Waypoint::at(
+                        self.drone.x + c * d - s * side,
+                        self.drone.y + s * d + c * side,
+                    )
+                };
+                let mut p = PersonSpec::walking(
+                    "target",
+                    Role::Target,
+                    vec![ahead(6.0, -2.5), ahead(6.0, 2.5)],
+                );
+                p.speed_mps = 0.8;
+                p.loop_path = true;
+                self.people.push(p);
+                self.people.len() - 1
+            }
+        };
+        let p = &mut self.people[i];
+        p.photo = None;
+        p.mask_file = None;
+        p.photo_file = Some(photo.to_path_buf());
+    }
+
     /// Where the camera hovers after take-off from the drone start.
     pub fn hover_pose(&self) -> CameraPose {
         CameraPose::level(
@@ -442,6 +473,20 @@ mod tests {
             s.people[0].photo_file.as_deref(),
             Some(Path::new("/base/me.jpg"))
         );
+    }
+
+    #[test]
+    fn target_photo_replaces_the_look_or_adds_a_target() {
+        let mut s = Scenario::default_scene();
+        let n = s.people.len();
+        s.set_target_photo(Path::new("/photos/me.jpg"));
+        assert_eq!(s.people.len(), n);
+        let t = &s.people[s.target_index().unwrap()];
+        assert_eq!(t.photo_file.as_deref(), Some(Path::new("/photos/me.jpg")));
+        let mut e = parse(MINIMAL).unwrap();
+        e.set_target_photo(Path::new("me.jpg"));
+        assert_eq!(e.people.len(), 2);
+        e.validate().unwrap();
     }
 
     #[test]

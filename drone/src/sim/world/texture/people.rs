@@ -121,7 +121,7 @@ fn sc(v: f64) -> i32 {
 
 /// A generated person (BGR, mask) for `seed`.
 pub fn generated_person(seed: u64) -> opencv::Result<(Mat, Mat)> {
-    let mut rng = Stream::new(seed ^ 0x5EED_0F_9E0F1E);
+    let mut rng = Stream::new(seed ^ 0x5EED_0F9E_0F1E);
     let top = *rng.pick(&TOPS);
     let second = *rng.pick(&TOPS);
     let bottom = *rng.pick(&BOTTOMS);
