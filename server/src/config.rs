@@ -4,7 +4,7 @@
 //! environment (`PURSUIT_<SECTION>__<KEY>`, e.g. `PURSUIT_SERVER__LISTEN=127.0.0.1:9000`)
 //! < command-line flags ([`Overrides`]). Every section is a plain serde struct
 //! with documented defaults, so `pursuit config --print` can show the effective
-//! values. The libraries contribute their own sections (`link` will be
+//! values. The libraries contribute their own sections (`link` is
 //! `drone::link::LinkConfig`); the pursuit loop, vision, control and mail
 //! sections join this aggregate as those parts land.
 //!
@@ -32,6 +32,9 @@ pub struct Config {
     pub station: StationConfig,
     /// Where the drone is: the built-in simulator or a real AR.Drone.
     pub sim: SimSection,
+    /// The AR.Drone link (drone.md §2); its `addr` is ignored when the
+    /// simulator runs in-process (the link then uses the simulator's ports).
+    pub link: pursuit_drone::link::LinkConfig,
 }
 
 /// `[server]`: the axum app (gcs.md §1, §5).
@@ -241,6 +244,7 @@ mod tests {
         };
         let cfg = Config::load(None, &flags).unwrap();
         assert!(!cfg.sim.enabled);
+        assert_eq!(cfg.link.addr, "192.168.1.1".parse::<IpAddr>().unwrap());
         let both = Overrides { sim: true, ..flags };
         assert!(matches!(
             Config::load(None, &both),

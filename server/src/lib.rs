@@ -16,4 +16,6 @@ pub mod command;
 pub mod config;
 pub mod eval;
 pub mod hud;
+pub mod launch;
+pub mod station;
 pub mod telemetry;

@@ -1,3 +1,4 @@
 //! Shared support for the end-to-end tests in `tests/`.
 
 pub mod http;
+pub mod station;

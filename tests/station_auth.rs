@@ -1,0 +1,124 @@
+//! Station authentication end to end (gcs.md §5, issue 3): real simulator,
+//! real link, real HTTP over loopback.
+
+use pursuit_gcs::http::{request, stream};
+use pursuit_gcs::station::{start, TestStation, TOKEN};
+use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+
+const PROTECTED: [(&str, &str); 8] = [
+    ("GET", "/video.mjpeg"),
+    ("GET", "/api/snapshot.jpg"),
+    ("GET", "/api/state"),
+    ("GET", "/ws"),
+    ("POST", "/api/flight/takeoff"),
+    ("POST", "/api/flight/land"),
+    ("POST", "/api/flight/hover"),
+    ("POST", "/api/flight/emergency"),
+];
+
+async fn login(st: &TestStation, token: &str) -> pursuit_gcs::http::Response {
+    let body = serde_json::json!({ "token": token }).to_string();
+    request(
+        st.addr,
+        "POST",
+        "/api/login",
+        &[("Content-Type", "application/json")],
+        body.as_bytes(),
+    )
+    .await
+    .unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_the_token_opens_the_station() {
+    let st = start().await;
+
+    // Public: health, the UI, login.
+    let health = request(st.addr, "GET", "/api/health", &[], b"")
+        .await
+        .unwrap();
+    assert_eq!(health.status, 200);
+    assert_eq!(health.json()["status"], "ok");
+    let index = request(st.addr, "GET", "/", &[], b"").await.unwrap();
+    assert_eq!(index.status, 200);
+    assert!(String::from_utf8_lossy(&index.body).contains("id=\"login\""));
+
+    // No token, a wrong bearer, a forged cookie → 401 JSON on every protected route.
+    let wrong = ("Authorization", "Bearer wrong-token-value".to_owned());
+    let forged = ("Cookie", "pursuit_session=00ff00ff".to_owned());
+    for (method, path) in PROTECTED {
+        for creds in [None, Some(&wrong), Some(&forged)] {
+            let headers: Vec<(&str, &str)> = creds.iter().map(|(n, v)| (*n, v.as_str())).collect();
+            let resp = request(st.addr, method, path, &headers, b"").await.unwrap();
+            assert_eq!(resp.status, 401, "{method} {path} with {creds:?}");
+            assert_eq!(resp.json()["error"], "unauthorized");
+            assert!(resp.json()["detail"].is_string());
+        }
+    }
+
+    // A bad token on login → 401 and no cookie.
+    let bad = login(&st, "not-the-token").await;
+    assert_eq!(bad.status, 401);
+    assert!(bad.header("set-cookie").is_none());
+
+    // The good token → an HttpOnly, SameSite=Strict cookie that opens the video and the WebSocket.
+    let good = login(&st, TOKEN).await;
+    assert_eq!(good.status, 200);
+    let set_cookie = good.header("set-cookie").expect("cookie set").to_owned();
+    assert!(
+        set_cookie.contains("HttpOnly") && set_cookie.contains("SameSite=Strict"),
+        "{set_cookie}"
+    );
+    let cookie = set_cookie.split(';').next().unwrap().to_owned();
+
+    let mut video = stream(st.addr, "/video.mjpeg", &[("Cookie", &cookie)])
+        .await
+        .unwrap();
+    assert_eq!(video.head.status, 200);
+    let (_, jpeg) = video.next_part("pursuitframe").await.unwrap();
+    assert_eq!(&jpeg[..2], &[0xFF, 0xD8], "a JPEG arrives with the cookie");
+
+    let mut ws_req = format!("ws://{}/ws", st.addr)
+        .into_client_request()
+        .unwrap();
+    ws_req
+        .headers_mut()
+        .insert("Cookie", cookie.parse().unwrap());
+    let (mut ws, resp) = tokio_tungstenite::connect_async(ws_req)
+        .await
+        .expect("ws with cookie");
+    assert_eq!(resp.status(), 101);
+    use futures::StreamExt;
+    let first = ws.next().await.expect("a message").expect("ws ok");
+    let msg: serde_json::Value = serde_json::from_str(first.to_text().unwrap()).unwrap();
+    assert!(
+        msg.get("navdata").is_some(),
+        "telemetry over the cookie-authenticated socket"
+    );
+
+    // A WebSocket handshake without credentials is refused before the upgrade.
+    let anon = tokio_tungstenite::connect_async(format!("ws://{}/ws", st.addr)).await;
+    match anon {
+        Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 401),
+        other => panic!("expected 401, got {other:?}"),
+    }
+
+    // Bearer works for scripts; logout ends the cookie session.
+    let (n, v) = TestStation::bearer();
+    let state = request(st.addr, "GET", "/api/state", &[(n, &v)], b"")
+        .await
+        .unwrap();
+    assert_eq!(state.status, 200);
+    let out = request(st.addr, "POST", "/api/logout", &[("Cookie", &cookie)], b"")
+        .await
+        .unwrap();
+    assert_eq!(out.status, 200);
+    let after = request(st.addr, "GET", "/api/state", &[("Cookie", &cookie)], b"")
+        .await
+        .unwrap();
+    assert_eq!(after.status, 401);
+
+    drop(video);
+    drop(ws);
+    st.stop().await;
+}
