@@ -43,7 +43,6 @@ run: deps-build build
 
 # The whole suite: unit, property, golden, end-to-end (HTTP, WebSocket, browser, mail).
 test: deps
-	$(CARGO) build --release --bin pursuit
 	$(CARGO) test --workspace --all-targets
 	$(CARGO) test --workspace --doc
 

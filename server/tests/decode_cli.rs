@@ -40,7 +40,7 @@ fn layout(v: &Value) -> Vec<(u64, u64)> {
         .collect()
 }
 
-fn decoded<'a>(v: &'a Value, tag: u64) -> &'a Value {
+fn decoded(v: &Value, tag: u64) -> &Value {
     let options = v["options"].as_array().expect("options");
     &options
         .iter()

@@ -25,7 +25,7 @@ fn read(path: &Path) -> Mat {
 }
 
 fn ghd() -> Ghd {
-    match Ghd::new(GhdConfig::default()) {
+    match Ghd::new(GhdConfig::garment()) {
         Ok(g) => g,
         Err(e) => panic!("face cascade required: {e}"),
     }

@@ -157,7 +157,7 @@ pub struct GapResult {
 }
 
 /// The scaled map used for gaps: the one whose cell is closest to `share · W_h`.
-fn gap_map<'a>(maps: &'a [ScaledMap], wh: f64, share: f64) -> Option<&'a ScaledMap> {
+fn gap_map(maps: &[ScaledMap], wh: f64, share: f64) -> Option<&ScaledMap> {
     let want = (wh * share).max(1.0);
     maps.iter()
         .filter(|m| m.orientation.w >= 3 && m.orientation.h >= 3)

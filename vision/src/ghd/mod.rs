@@ -97,8 +97,9 @@ pub struct GhdConfig {
 impl GhdConfig {
     /// The pipeline exactly as vision.md §2 specifies it (the reference, `ghd`).
     ///
-    /// Measured (`pursuit eval detect`, CCP 0001–0100, dev profile): found_rate 1.0,
-    /// person_hit_50 0.46, upper_hit_50 0.11, template_purity_mean 0.363.
+    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, after the final
+    /// gap-removal change): found_rate 1.0, person_hit_50 0.52, upper_hit_50 0.25,
+    /// template_purity_mean 0.407 — the best variant so far, hence the default.
     pub fn faithful() -> Self {
         Self {
             name: "ghd".into(),
@@ -119,9 +120,9 @@ impl GhdConfig {
     /// [`refine`] (the upper body grown from chest seeds by garment colour).
     ///
     /// Measured the same way as [`GhdConfig::faithful`]: found_rate 1.0,
-    /// person_hit_50 0.51, upper_hit_50 0.16, template_purity_mean 0.399 —
-    /// better than `ghd` on every score, so it is the default; both still miss
-    /// the 0.9 targets.
+    /// person_hit_50 0.51, upper_hit_50 0.16, template_purity_mean 0.399 — worse
+    /// than `ghd` on the upper body since the final gap-removal change, so it is
+    /// not the default; both still miss the 0.9 targets.
     pub fn garment() -> Self {
         Self {
             name: "ghd-garment".into(),
@@ -142,9 +143,9 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
-    /// The best measured variant (`ghd-garment`).
+    /// The best measured variant (currently the faithful `ghd`, see its measurements).
     fn default() -> Self {
-        Self::garment()
+        Self::faithful()
     }
 }
 
