@@ -2,7 +2,7 @@
 //!
 //! The vision methods of Pursuit GCS, restated from the source thesis in
 //! `shared/spec/vision.md`: colour models (`colour`: CCE, AMT, HPB), training-free
-//! human detection (`ghd`), tiered-template tracking (`ttt`, behind the
+//! human detection (`ghd`), target acquisition (`acquire`), tiered-template tracking (`ttt`, behind the
 //! `tracker::Tracker` trait together with OpenCV's trackers) and depth from a
 //! calibrated focal length (`depth`).
 //!
@@ -12,6 +12,7 @@
 //! evaluation tools can run it on files.
 #![deny(missing_docs)]
 
+pub mod acquire;
 pub mod colour;
 pub mod depth;
 pub mod ghd;

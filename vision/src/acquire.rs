@@ -1,0 +1,426 @@
+//! Target acquisition (vision.md §4): find *the* person of the photo among the
+//! people GHD sees in a live frame.
+//!
+//! Both tests of drone.md §4.4 must hold: the human detector found a person, and
+//! that person's upper-body square matches the photo template under the TTT
+//! detection test (P ≥ T₂ and the saliency test) at scales 0.8, 1.0 and 1.25.
+//! The winning region is cut from the *live* frame (not the photo) to become the
+//! tracker's tier-1 template, and k = upper-body height / square side is kept for
+//! the distance estimate D = f · 0.276 H_T / (k · side) (drone.md §4.1).
+//!
+//! Design decision: scoring works on plain candidate squares
+//! ([`score_squares`]), so it is tested on constructed frames without GHD, and
+//! [`acquire`] only glues GHD's multi-person output to it.
+
+use opencv::core::{Mat, Rect, Size};
+use opencv::imgproc;
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::ghd::{Detection, Ghd, GhdError, Region};
+use crate::tracker::TrackError;
+use crate::ttt::{match_template, TttConfig};
+
+/// Why acquisition could not run. A frame without a matching person is not an
+/// error (it is an [`Acquisition`] with no target).
+#[derive(Debug, thiserror::Error)]
+pub enum AcquireError {
+    /// GHD found no person in the target photo.
+    #[error("no person found in the photo")]
+    NoPerson,
+    /// The person found is too small to give a usable template.
+    #[error("the person in the photo is too small: template side {0} px (need at least {1} px)")]
+    TooSmall(i32, i32),
+    /// The human detector failed.
+    #[error(transparent)]
+    Ghd(#[from] GhdError),
+    /// The template test failed.
+    #[error(transparent)]
+    Track(#[from] TrackError),
+    /// An OpenCV call failed.
+    #[error("opencv: {0}")]
+    Cv(#[from] opencv::Error),
+}
+
+/// Tunables of acquisition (vision.md §4). `Default` is the spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AcquireConfig {
+    /// Template scales tried against each candidate (vision.md §4: 0.8, 1.0, 1.25).
+    pub scales: Vec<f64>,
+    /// The search region around a candidate's square grows by this fraction of
+    /// its side on every side, so a square GHD placed a little off still matches.
+    pub search_margin: f64,
+    /// Smallest usable template side in pixels (the TTT minimum, vision.md §3.4).
+    pub min_side: i32,
+    /// The TTT thresholds used by the detection test (T₁, T₂, T₃, bins).
+    pub ttt: TttConfig,
+}
+
+impl Default for AcquireConfig {
+    fn default() -> Self {
+        Self {
+            scales: vec![0.8, 1.0, 1.25],
+            search_margin: 0.5,
+            min_side: 16,
+            ttt: TttConfig::faithful(),
+        }
+    }
+}
+
+/// The target as extracted from its photo: the upper-body template and the
+/// part boxes GHD found (photo pixels).
+#[derive(Debug, Clone)]
+pub struct PhotoTarget {
+    /// The template: the largest square centred in the upper body (vision.md §2.4), BGR.
+    pub template: Mat,
+    /// Where the template was cut from, photo pixels.
+    pub square: Rect,
+    /// GHD's part boxes in photo pixels.
+    pub parts: crate::ghd::Parts,
+    /// GHD's probability for this person.
+    pub probability: f64,
+}
+
+impl PhotoTarget {
+    /// Run GHD on `photo` (BGR) and cut the template of the most probable person.
+    pub fn from_photo(ghd: &Ghd, photo: &Mat, cfg: &AcquireConfig) -> Result<Self, AcquireError> {
+        let detection = ghd.detect(photo)?;
+        let best = detection.best.ok_or(AcquireError::NoPerson)?;
+        let frame = Rect::new(0, 0, photo.cols(), photo.rows());
+        let square = to_rect(&best.parts.template) & frame;
+        let side = square.width.min(square.height);
+        if side < cfg.min_side {
+            return Err(AcquireError::TooSmall(side, cfg.min_side));
+        }
+        let template = Mat::roi(photo, square)?.try_clone()?;
+        Ok(Self {
+            template,
+            square,
+            parts: best.parts,
+            probability: best.probability,
+        })
+    }
+}
+
+/// How one candidate square compares with the photo template.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SquareScore {
+    /// The candidate's square as given, frame pixels.
+    pub square: Rect,
+    /// The best-matching window near it (frame pixels); the tracker's first
+    /// template when this candidate is acquired.
+    pub matched: Rect,
+    /// Combined probability P of that window (vision.md §3.1).
+    pub p: f64,
+    /// Whether it passes the TTT detection test (P ≥ T₂ and saliency).
+    pub passes: bool,
+}
+
+/// One person seen in the live frame, with the template test's verdict.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoredCandidate {
+    /// Stable index within this frame (what `POST /api/target/select` names).
+    pub id: usize,
+    /// GHD's person box, frame pixels.
+    pub person: Rect,
+    /// GHD's upper-body box, frame pixels.
+    pub upper_body: Rect,
+    /// GHD's probability that this is a person.
+    pub probability: f64,
+    /// The template test.
+    pub score: SquareScore,
+}
+
+impl ScoredCandidate {
+    /// k = upper-body height / template side, kept for the distance estimate
+    /// (vision.md §4, drone.md §4.1).
+    pub fn k_ratio(&self) -> f64 {
+        let side = self.score.matched.height.max(1);
+        f64::from(self.upper_body.height) / f64::from(side)
+    }
+}
+
+/// The outcome of acquisition on one frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Acquisition {
+    /// Every person GHD reported, scored against the photo template.
+    pub candidates: Vec<ScoredCandidate>,
+    /// Index into `candidates` of the acquired target: the best-scoring
+    /// candidate that passes the test; `None` when nobody passes.
+    pub target: Option<usize>,
+}
+
+impl Acquisition {
+    /// The acquired candidate, if any.
+    pub fn acquired(&self) -> Option<&ScoredCandidate> {
+        self.target.and_then(|i| self.candidates.get(i))
+    }
+}
+
+/// Score each candidate `square` of `frame` against `template` with the TTT
+/// detection test at the configured scales (vision.md §4). The template is first
+/// resampled to the square's side, then searched in a region around the square.
+pub fn score_squares(
+    frame: &Mat,
+    squares: &[Rect],
+    template: &Mat,
+    cfg: &AcquireConfig,
+) -> Result<Vec<SquareScore>, AcquireError> {
+    crate::tracker::check_frame(frame)?;
+    crate::tracker::check_frame(template)?;
+    let bounds = Rect::new(0, 0, frame.cols(), frame.rows());
+    squares
+        .iter()
+        .map(|&square| score_square(frame, bounds, square, template, cfg))
+        .collect()
+}
+
+fn score_square(
+    frame: &Mat,
+    bounds: Rect,
+    square: Rect,
+    template: &Mat,
+    cfg: &AcquireConfig,
+) -> Result<SquareScore, AcquireError> {
+    let rejected = SquareScore {
+        square,
+        matched: square,
+        p: 0.0,
+        passes: false,
+    };
+    let clipped = square & bounds;
+    let side = clipped.width.min(clipped.height);
+    if side < cfg.min_side {
+        return Ok(rejected);
+    }
+    let margin = (f64::from(side) * cfg.search_margin).round() as i32;
+    let region = Rect::new(
+        clipped.x - margin,
+        clipped.y - margin,
+        clipped.width + 2 * margin,
+        clipped.height + 2 * margin,
+    ) & bounds;
+    let mut resized = Mat::default();
+    imgproc::resize(
+        template,
+        &mut resized,
+        Size::new(side, side),
+        0.0,
+        0.0,
+        imgproc::INTER_AREA,
+    )?;
+    let roi = Mat::roi(frame, region)?.try_clone()?;
+    let Some(hit) = match_template(&roi, &resized, &cfg.scales, &cfg.ttt)? else {
+        return Ok(rejected);
+    };
+    let matched = Rect::new(
+        hit.rect.x + region.x,
+        hit.rect.y + region.y,
+        hit.rect.width,
+        hit.rect.height,
+    );
+    Ok(SquareScore {
+        square,
+        matched,
+        p: hit.score.p,
+        passes: hit.found,
+    })
+}
+
+/// Pick the acquired target among scored candidates: the highest P that passes.
+fn choose(candidates: &[ScoredCandidate]) -> Option<usize> {
+    candidates
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.score.passes)
+        .max_by(|a, b| a.1.score.p.total_cmp(&b.1.score.p))
+        .map(|(i, _)| i)
+}
+
+/// Score GHD's candidates of one frame against the photo target.
+pub fn score_detection(
+    frame: &Mat,
+    detection: &Detection,
+    target: &PhotoTarget,
+    cfg: &AcquireConfig,
+) -> Result<Acquisition, AcquireError> {
+    let squares: Vec<Rect> = detection
+        .candidates
+        .iter()
+        .map(|c| to_rect(&c.parts.template))
+        .collect();
+    let scores = score_squares(frame, &squares, &target.template, cfg)?;
+    let candidates: Vec<ScoredCandidate> = detection
+        .candidates
+        .iter()
+        .zip(scores)
+        .enumerate()
+        .map(|(id, (c, score))| ScoredCandidate {
+            id,
+            person: to_rect(&c.parts.person),
+            upper_body: to_rect(&c.parts.upper_body),
+            probability: c.probability,
+            score,
+        })
+        .collect();
+    let target = choose(&candidates);
+    Ok(Acquisition { candidates, target })
+}
+
+/// Run GHD on `frame` and acquire the photo's person (vision.md §4).
+pub fn acquire(
+    ghd: &Ghd,
+    frame: &Mat,
+    target: &PhotoTarget,
+    cfg: &AcquireConfig,
+) -> Result<Acquisition, AcquireError> {
+    let detection = ghd.detect(frame)?;
+    score_detection(frame, &detection, target, cfg)
+}
+
+/// A GHD region rounded to integer pixels.
+pub fn to_rect(r: &Region) -> Rect {
+    let x = r.x.round() as i32;
+    let y = r.y.round() as i32;
+    Rect::new(
+        x,
+        y,
+        (r.x + r.w).round() as i32 - x,
+        (r.y + r.h).round() as i32 - y,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::{Scalar, Vec3b, CV_8UC3};
+
+    /// A deterministic textured patch (a pseudo-random colour pattern from `seed`).
+    fn texture(side: i32, seed: u32) -> Mat {
+        let mut m = Mat::new_rows_cols_with_default(side, side, CV_8UC3, Scalar::all(0.0)).unwrap();
+        let mut s = seed.wrapping_mul(2_654_435_761).max(1);
+        for y in 0..side {
+            for x in 0..side {
+                s ^= s << 13;
+                s ^= s >> 17;
+                s ^= s << 5;
+                let block = ((x / 6) * 7 + (y / 6) * 13) as u32 ^ s >> 24;
+                let v = Vec3b::from([
+                    (block.wrapping_mul(37) % 256) as u8,
+                    ((block >> 2).wrapping_mul(91) % 256) as u8,
+                    (seed.wrapping_mul(53).wrapping_add(block) % 256) as u8,
+                ]);
+                *m.at_2d_mut::<Vec3b>(y, x).unwrap() = v;
+            }
+        }
+        m
+    }
+
+    fn paste(frame: &mut Mat, patch: &Mat, at: (i32, i32)) {
+        let r = Rect::new(at.0, at.1, patch.cols(), patch.rows());
+        let mut dst = Mat::roi_mut(frame, r).unwrap();
+        patch.copy_to(&mut dst).unwrap();
+    }
+
+    fn grey_frame() -> Mat {
+        Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(90.0)).unwrap()
+    }
+
+    #[test]
+    fn the_matching_square_passes_and_a_distractor_does_not() {
+        let target = texture(48, 7);
+        let other = texture(48, 99);
+        let mut frame = grey_frame();
+        paste(&mut frame, &other, (100, 100));
+        paste(&mut frame, &target, (400, 150));
+        let squares = [Rect::new(100, 100, 48, 48), Rect::new(400, 150, 48, 48)];
+        let scores = score_squares(&frame, &squares, &target, &AcquireConfig::default()).unwrap();
+        assert!(!scores[0].passes, "distractor passed: {:?}", scores[0]);
+        assert!(scores[1].passes, "target failed: {:?}", scores[1]);
+        assert_eq!(scores[1].matched, Rect::new(400, 150, 48, 48));
+        assert!(scores[1].p > scores[0].p);
+    }
+
+    #[test]
+    fn a_square_placed_off_still_finds_the_target_nearby() {
+        let target = texture(40, 3);
+        let mut frame = grey_frame();
+        paste(&mut frame, &target, (300, 120));
+        let scores = score_squares(
+            &frame,
+            &[Rect::new(310, 128, 40, 40)],
+            &target,
+            &AcquireConfig::default(),
+        )
+        .unwrap();
+        assert!(scores[0].passes);
+        assert_eq!(scores[0].matched, Rect::new(300, 120, 40, 40));
+    }
+
+    #[test]
+    fn a_larger_photo_template_is_resampled_to_the_candidate_size() {
+        let live = texture(40, 11);
+        let mut photo = Mat::default();
+        imgproc::resize(
+            &live,
+            &mut photo,
+            Size::new(120, 120),
+            0.0,
+            0.0,
+            imgproc::INTER_NEAREST,
+        )
+        .unwrap();
+        let mut frame = grey_frame();
+        paste(&mut frame, &live, (200, 200));
+        let scores = score_squares(
+            &frame,
+            &[Rect::new(200, 200, 40, 40)],
+            &photo,
+            &AcquireConfig::default(),
+        )
+        .unwrap();
+        assert!(scores[0].p > 0.8, "{:?}", scores[0]);
+    }
+
+    #[test]
+    fn tiny_or_outside_squares_are_rejected_not_errors() {
+        let target = texture(32, 5);
+        let frame = grey_frame();
+        let squares = [Rect::new(10, 10, 8, 8), Rect::new(700, 400, 40, 40)];
+        let scores = score_squares(&frame, &squares, &target, &AcquireConfig::default()).unwrap();
+        assert!(scores.iter().all(|s| !s.passes && s.p == 0.0));
+    }
+
+    #[test]
+    fn choose_takes_the_best_passing_candidate() {
+        let mk = |id, p, passes| ScoredCandidate {
+            id,
+            person: Rect::default(),
+            upper_body: Rect::new(0, 0, 10, 30),
+            probability: 0.5,
+            score: SquareScore {
+                square: Rect::default(),
+                matched: Rect::new(0, 0, 10, 10),
+                p,
+                passes,
+            },
+        };
+        let c = [mk(0, 0.95, false), mk(1, 0.85, true), mk(2, 0.9, true)];
+        assert_eq!(choose(&c), Some(2));
+        assert_eq!(choose(&c[..1]), None);
+        assert!((c[2].k_ratio() - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_photo_without_a_person_is_a_clear_error() {
+        let ghd = Ghd::new(crate::ghd::GhdConfig::default())
+            .expect("face cascade (make deps installs opencv-data)");
+        let blank = Mat::new_rows_cols_with_default(200, 200, CV_8UC3, Scalar::all(0.0)).unwrap();
+        let err = PhotoTarget::from_photo(&ghd, &blank, &AcquireConfig::default()).unwrap_err();
+        assert!(
+            matches!(err, AcquireError::NoPerson | AcquireError::TooSmall(..)),
+            "{err}"
+        );
+    }
+}
