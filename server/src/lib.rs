@@ -11,6 +11,7 @@
 
 pub mod app;
 pub mod auth;
+pub mod bench;
 pub mod channels;
 pub mod command;
 pub mod config;

@@ -30,6 +30,8 @@ enum Command {
     Detect(cmd::detect::Args),
     /// Track a target through a sequence and write an annotated video.
     Track(cmd::track::Args),
+    /// Benchmarks: `bench pipeline` times the per-frame loop (JSON, progress bar).
+    Bench(cmd::bench::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -47,5 +49,6 @@ fn main() -> anyhow::Result<()> {
         Command::Colour(args) => cmd::colour::run(args),
         Command::Detect(args) => cmd::detect::run(args),
         Command::Track(args) => cmd::track::run(args),
+        Command::Bench(args) => cmd::bench::run(args),
     }
 }

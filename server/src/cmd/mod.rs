@@ -1,5 +1,6 @@
 //! One module per `pursuit` subcommand: argument parsing and output only.
 
+pub mod bench;
 pub mod colour;
 pub mod decode;
 pub mod detect;
