@@ -129,7 +129,7 @@ pub fn load(seq: &Sequence, width: i32, max_frames: Option<usize>) -> anyhow::Re
 }
 
 fn read(path: &std::path::Path) -> anyhow::Result<Mat> {
-    let img = imgcodecs::imread(&path.to_string_lossy(), imgcodecs::IMREAD_COLOR)?;
+    let img = imgcodecs::imread(path, imgcodecs::IMREAD_COLOR)?;
     anyhow::ensure!(!img.empty(), "cannot decode {}", path.display());
     Ok(img)
 }
@@ -175,7 +175,7 @@ mod tests {
         assert_eq!(centre[0], 200);
         assert_eq!(
             fit.map_box(BoxF {
-                x: -500.0,
+                x: -1000.0,
                 y: 0.0,
                 w: 10.0,
                 h: 10.0

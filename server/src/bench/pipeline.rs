@@ -306,7 +306,7 @@ mod tests {
             let size = opencv::core::Size::new(320, 180);
             imgproc::resize(&frame(i), &mut small, size, 0.0, 0.0, imgproc::INTER_AREA).unwrap();
             let path = img.join(format!("{:04}.jpg", i + 1));
-            imgcodecs::imwrite(&path.to_string_lossy(), &small, &Vector::new()).unwrap();
+            imgcodecs::imwrite(&path, &small, &Vector::new()).unwrap();
         }
         // First row invisible, tab and comma separators, CRLF, 1-based boxes.
         let gt =
