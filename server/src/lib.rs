@@ -20,3 +20,4 @@ pub mod hud;
 pub mod launch;
 pub mod station;
 pub mod telemetry;
+pub mod pursuit;

@@ -1,0 +1,110 @@
+//! The pursuit overlays on the live video (gcs.md §2): the tracked box in its tier colour,
+//! the people seen with their ids and scores, and a HUD line with u_z / u_γ / u_x.
+//!
+//! The station's HUD strips (state, battery, link) are drawn on top by the loop task; this
+//! module only draws what the pursuit core knows.
+
+use opencv::core::{Mat, Point, Rect, Scalar};
+use opencv::imgproc;
+use opencv::prelude::*;
+use pursuit_vision::acquire::ScoredCandidate;
+
+use super::core::{Step, Tracked};
+
+/// Tier colours (BGR): tier 1 stable green, tier 2 unstable yellow, tier 3 temporary orange;
+/// a lost target's last box is red.
+pub fn tier_colour(tier: Option<u8>) -> Scalar {
+    match tier {
+        Some(1) => Scalar::new(80.0, 220.0, 80.0, 0.0),
+        Some(2) => Scalar::new(40.0, 220.0, 230.0, 0.0),
+        Some(_) => Scalar::new(30.0, 140.0, 255.0, 0.0),
+        None => Scalar::new(60.0, 60.0, 255.0, 0.0),
+    }
+}
+
+/// Candidates that pass the acquisition test are drawn white, the others grey.
+fn candidate_colour(c: &ScoredCandidate) -> Scalar {
+    if c.score.passes {
+        Scalar::all(255.0)
+    } else {
+        Scalar::all(150.0)
+    }
+}
+
+/// Row of the HUD line: above the station's 22 px bottom strip.
+const HUD_ROW_FROM_BOTTOM: i32 = 30;
+const FONT_SCALE: f64 = 0.45;
+
+/// The HUD line: motion values, and distance when the target is seen.
+pub fn hud_line(step: &Step) -> String {
+    let m = step.tick.motion;
+    let mut line = format!(
+        "u_z {:+.2}  u_g {:+.2}  u_x {:+.2}",
+        m.u_z, m.u_gamma, m.u_x
+    );
+    if let Some(t) = step.tick.target {
+        line.push_str(&format!("  D {:.1} m", t.distance_m));
+    }
+    line
+}
+
+/// A copy of `frame` with the overlays of `step`.
+pub fn draw(frame: &Mat, step: &Step) -> Result<Mat, opencv::Error> {
+    let mut out = frame.try_clone()?;
+    for c in &step.candidates {
+        let label = format!("#{} {:.2}", c.id, c.score.p);
+        labelled_box(&mut out, c.person, &label, candidate_colour(c), 1)?;
+    }
+    if let Some(t) = &step.tracked {
+        tracked_box(&mut out, t)?;
+    }
+    let row = out.rows() - HUD_ROW_FROM_BOTTOM;
+    if row > 0 {
+        text(
+            &mut out,
+            &hud_line(step),
+            Point::new(6, row),
+            Scalar::all(255.0),
+        )?;
+    }
+    Ok(out)
+}
+
+fn tracked_box(out: &mut Mat, t: &Tracked) -> Result<(), opencv::Error> {
+    let label = match t.tier {
+        Some(tier) if t.found => format!("T{tier} {:.2}", t.p),
+        _ => "LOST".to_string(),
+    };
+    labelled_box(
+        out,
+        t.bbox,
+        &label,
+        tier_colour(t.tier.filter(|_| t.found)),
+        2,
+    )
+}
+
+fn labelled_box(
+    out: &mut Mat,
+    r: Rect,
+    label: &str,
+    colour: Scalar,
+    thickness: i32,
+) -> Result<(), opencv::Error> {
+    imgproc::rectangle(out, r, colour, thickness, imgproc::LINE_8, 0)?;
+    text(out, label, Point::new(r.x, (r.y - 4).max(10)), colour)
+}
+
+fn text(out: &mut Mat, s: &str, at: Point, colour: Scalar) -> Result<(), opencv::Error> {
+    imgproc::put_text(
+        out,
+        s,
+        at,
+        imgproc::FONT_HERSHEY_SIMPLEX,
+        FONT_SCALE,
+        colour,
+        1,
+        imgproc::LINE_AA,
+        false,
+    )
+}

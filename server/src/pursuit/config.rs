@@ -1,0 +1,41 @@
+//! The pursuit loop's settings, one typed section per library (gcs.md §1.2 aggregation).
+
+use pursuit_drone::autopilot::FlightConfig;
+use pursuit_vision::acquire::AcquireConfig;
+use pursuit_vision::ghd::GhdConfig;
+use pursuit_vision::ttt::TttConfig;
+use serde::{Deserialize, Serialize};
+
+/// Every tunable of one mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PursuitConfig {
+    /// While no target is locked, GHD acquisition runs on one frame in this many (vision is
+    /// expensive: GHD costs several frames' budget, tracking runs on every frame).
+    pub acquire_every_frames: u32,
+    /// A locked target missing for this many consecutive frames is searched for again by
+    /// acquisition (every `acquire_every_frames`) while the tracker keeps searching too, so a
+    /// person lost behind an occluder is re-acquired (drone.md §4.4 search mode).
+    pub reacquire_after_lost_frames: u32,
+    /// Human detector (vision.md §2).
+    pub ghd: GhdConfig,
+    /// Acquisition test (vision.md §4).
+    pub acquire: AcquireConfig,
+    /// The tracker: the best measured TTT variant by default (vision.md §3, issue 9).
+    pub ttt: TttConfig,
+    /// Flight logic (drone.md §4).
+    pub flight: FlightConfig,
+}
+
+impl Default for PursuitConfig {
+    fn default() -> Self {
+        Self {
+            acquire_every_frames: 5,
+            reacquire_after_lost_frames: 30,
+            ghd: GhdConfig::default(),
+            acquire: AcquireConfig::default(),
+            ttt: TttConfig::default(),
+            flight: FlightConfig::default(),
+        }
+    }
+}

@@ -1,0 +1,373 @@
+//! One mission's state and its per-frame step (issue 9 items 1–2, vision.md §4, drone.md §4).
+//!
+//! Per frame: track the locked target (every frame), or — while no target is locked, or the
+//! locked one has been missing for a while — run acquisition on one frame in
+//! `acquire_every_frames`; the acquired candidate seeds the tracker with its matched square
+//! cut from the live frame and its k ratio (vision.md §4). What was seen becomes the
+//! [`Perception`] of the pilot's tick, whose single [`Order`] is the step's output: a lost
+//! target is simply "not seen", and the pilot applies the mode rules (hover, keep searching,
+//! never chase a stale box — drone.md §4.4).
+//!
+//! A vision failure on one frame is reported in [`Step::vision_error`] and counts as "not
+//! seen": the pilot still ticks, so the failsafes keep running whatever the pixels are.
+
+use opencv::core::{Mat, Rect};
+use opencv::prelude::*;
+use pursuit_drone::autopilot::{Effect, Order, Perception, Pilot, PilotError, TickOutput};
+use pursuit_drone::command::Command;
+use pursuit_drone::control::{FlightInputs, TargetObservation};
+use pursuit_vision::acquire::{
+    self, AcquireConfig, AcquireError, Acquisition, PhotoTarget, ScoredCandidate,
+};
+use pursuit_vision::ghd::{Ghd, GhdError};
+use pursuit_vision::tracker::{TrackError, Tracker};
+use pursuit_vision::ttt::Ttt;
+
+use super::annotate;
+use super::config::PursuitConfig;
+
+/// Finds the photo's person in frames: GHD in the station; any other person finder (e.g. a
+/// fixed set of candidate squares in tests) plugs in the same way.
+pub trait Acquirer: Send {
+    /// Extracts the target (template and parts) from its photo.
+    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError>;
+    /// Scores every person of `frame` against `target` (vision.md §4).
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError>;
+}
+
+impl Acquirer for Ghd {
+    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
+        PhotoTarget::from_photo(self, photo, cfg)
+    }
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        acquire::acquire(self, frame, target, cfg)
+    }
+}
+
+/// Why a core operation failed (nothing changed).
+#[derive(Debug, thiserror::Error)]
+pub enum CoreError {
+    /// Acquisition (or the photo) failed.
+    #[error(transparent)]
+    Acquire(#[from] AcquireError),
+    /// The detector could not be built.
+    #[error(transparent)]
+    Ghd(#[from] GhdError),
+    /// The tracker failed.
+    #[error(transparent)]
+    Track(#[from] TrackError),
+    /// The pilot refused a command.
+    #[error(transparent)]
+    Pilot(#[from] PilotError),
+    /// `select` named a candidate the last acquisition did not report.
+    #[error("no candidate {0} in the last acquisition")]
+    NoSuchCandidate(u32),
+    /// An OpenCV call failed.
+    #[error("opencv: {0}")]
+    Cv(#[from] opencv::Error),
+}
+
+/// The tracked target in one frame (telemetry `target`, gcs.md §1.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracked {
+    /// Box in frame pixels (the last known box when lost).
+    pub bbox: Rect,
+    /// TTT tier that found it (1 stable, 2 unstable, 3 temporary), `None` when lost.
+    pub tier: Option<u8>,
+    /// Combined probability P of the box (vision.md §3.1).
+    pub p: f64,
+    /// Whether the target was found in this frame.
+    pub found: bool,
+}
+
+/// The result of one frame.
+#[derive(Debug)]
+pub struct Step {
+    /// The one order for the link.
+    pub order: Order,
+    /// The pilot's tick (motion for the HUD, alerts, target estimate, intended position).
+    pub tick: TickOutput,
+    /// The frame with the pursuit overlays, `None` when the frame could not be drawn on.
+    pub annotated: Option<Mat>,
+    /// The target in this frame, if one is locked.
+    pub tracked: Option<Tracked>,
+    /// The people of the last acquisition with their scores.
+    pub candidates: Vec<ScoredCandidate>,
+    /// Whether acquisition ran on this frame.
+    pub acquired_this_frame: bool,
+    /// A vision failure on this frame (the frame counted as "target not seen").
+    pub vision_error: Option<String>,
+}
+
+/// A tracker seeded on the target: k ratio and how long it has been missing.
+#[derive(Debug, Clone, Copy)]
+struct Lock {
+    k: f64,
+    lost_frames: u32,
+}
+
+/// One mission: pilot, photo target, tracker, last acquisition.
+pub struct PursuitCore<A: Acquirer = Ghd> {
+    cfg: PursuitConfig,
+    acquirer: A,
+    pilot: Pilot,
+    target: Option<PhotoTarget>,
+    tracker: Ttt,
+    lock: Option<Lock>,
+    acquisition: Acquisition,
+    acquisition_frame: Mat,
+    countdown: u32,
+    frames: u64,
+}
+
+impl PursuitCore<Ghd> {
+    /// A mission with the GHD person finder.
+    pub fn new(cfg: PursuitConfig) -> Result<Self, CoreError> {
+        let ghd = Ghd::new(cfg.ghd.clone())?;
+        Self::with_acquirer(cfg, ghd)
+    }
+}
+
+impl<A: Acquirer> PursuitCore<A> {
+    /// A mission with a given person finder.
+    pub fn with_acquirer(cfg: PursuitConfig, acquirer: A) -> Result<Self, CoreError> {
+        Ok(Self {
+            tracker: Ttt::new("ttt", cfg.ttt.clone())?,
+            pilot: Pilot::new(cfg.flight),
+            acquirer,
+            target: None,
+            lock: None,
+            acquisition: Acquisition::default(),
+            acquisition_frame: Mat::default(),
+            countdown: 0,
+            frames: 0,
+            cfg,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &PursuitConfig {
+        &self.cfg
+    }
+    /// The flight state.
+    pub fn pilot(&self) -> &Pilot {
+        &self.pilot
+    }
+    /// The photo target, if one is set.
+    pub fn target(&self) -> Option<&PhotoTarget> {
+        self.target.as_ref()
+    }
+    /// Frames processed so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+    /// Whether a tracker is seeded on the target.
+    pub fn locked(&self) -> bool {
+        self.lock.is_some()
+    }
+    /// The people of the last acquisition.
+    pub fn candidates(&self) -> &[ScoredCandidate] {
+        &self.acquisition.candidates
+    }
+
+    /// Replaces the target by the person of `photo` (BGR). On error nothing changes.
+    pub fn set_target(&mut self, photo: &Mat) -> Result<&PhotoTarget, CoreError> {
+        let target = self.acquirer.photo_target(photo, &self.cfg.acquire)?;
+        self.forget();
+        Ok(self.target.insert(target))
+    }
+
+    /// Drops the target: no template, nothing tracked.
+    pub fn clear_target(&mut self) {
+        self.forget();
+        self.target = None;
+    }
+
+    fn forget(&mut self) {
+        self.lock = None;
+        self.acquisition = Acquisition::default();
+        self.countdown = 0;
+    }
+
+    /// Applies the commands of one tick with the pilot's arbitration (land now and emergency
+    /// win, manual input disarms). Candidate selection is carried out here; the other effects
+    /// (camera, recording) are returned for the loop.
+    pub fn on_commands(
+        &mut self,
+        cmds: Vec<Command>,
+        now_ms: u64,
+    ) -> Vec<Result<Option<Effect>, CoreError>> {
+        let results = self.pilot.commands(cmds, now_ms);
+        results.into_iter().map(|r| self.effect(r)).collect()
+    }
+
+    /// Applies one command (no arbitration needed for a single one).
+    pub fn on_command(&mut self, cmd: &Command, now_ms: u64) -> Result<Option<Effect>, CoreError> {
+        let result = self.pilot.command(cmd, now_ms);
+        self.effect(result)
+    }
+
+    fn effect(
+        &mut self,
+        result: Result<Option<Effect>, PilotError>,
+    ) -> Result<Option<Effect>, CoreError> {
+        match result? {
+            Some(Effect::SelectCandidate(id)) => self.select(id).map(|()| None),
+            other => Ok(other),
+        }
+    }
+
+    /// Tracks candidate `id` of the last acquisition (tap-to-select, vision.md §4).
+    fn select(&mut self, id: u32) -> Result<(), CoreError> {
+        let c = self
+            .acquisition
+            .candidates
+            .iter()
+            .find(|c| u32::try_from(c.id) == Ok(id))
+            .copied()
+            .ok_or(CoreError::NoSuchCandidate(id))?;
+        let frame = std::mem::take(&mut self.acquisition_frame);
+        let seeded = self.lock_on(&frame, &c);
+        self.acquisition_frame = frame;
+        seeded
+    }
+
+    /// Seeds the tracker on a candidate: its matched window when it passed the test, else
+    /// (a user's choice) GHD's own square; k is taken against that seed (vision.md §4).
+    fn lock_on(&mut self, frame: &Mat, c: &ScoredCandidate) -> Result<(), CoreError> {
+        let (seed, k) = if c.score.passes {
+            (c.score.matched, c.k_ratio())
+        } else {
+            let side = f64::from(c.score.square.height.max(1));
+            (c.score.square, f64::from(c.upper_body.height) / side)
+        };
+        self.tracker.init(frame, seed)?;
+        self.lock = Some(Lock { k, lost_frames: 0 });
+        Ok(())
+    }
+
+    /// One frame (BGR 640x360) with the navdata of the moment: vision, then the pilot's tick.
+    pub fn on_frame(&mut self, frame: &Mat, inputs: &FlightInputs) -> Step {
+        self.frames += 1;
+        let mut sight = Sight::default();
+        let seen = match self.perceive(frame, &mut sight) {
+            Ok(seen) => seen,
+            Err(e) => {
+                sight.error = Some(e.to_string());
+                None
+            }
+        };
+        let perception = Perception {
+            has_template: self.target.is_some(),
+            target: seen,
+        };
+        let tick = self.pilot.tick(inputs, &perception);
+        let mut step = Step {
+            order: tick.order,
+            tick,
+            annotated: None,
+            tracked: sight.tracked,
+            candidates: self.acquisition.candidates.clone(),
+            acquired_this_frame: sight.acquired,
+            vision_error: sight.error,
+        };
+        step.annotated = annotate::draw(frame, &step).ok();
+        step
+    }
+
+    /// A tick without a new frame (the video stalled): the pilot still runs its failsafes
+    /// on the navdata; the target counts as not seen.
+    pub fn on_idle(&mut self, inputs: &FlightInputs) -> TickOutput {
+        let perception = Perception {
+            has_template: self.target.is_some(),
+            target: None,
+        };
+        self.pilot.tick(inputs, &perception)
+    }
+
+    /// Tracking and, when due, acquisition on one frame.
+    fn perceive(
+        &mut self,
+        frame: &Mat,
+        sight: &mut Sight,
+    ) -> Result<Option<TargetObservation>, CoreError> {
+        let Some(target) = &self.target else {
+            return Ok(None);
+        };
+        let mut seen = None;
+        if let Some(lock) = &mut self.lock {
+            let out = self.tracker.update(frame)?;
+            sight.tracked = Some(Tracked {
+                bbox: out.bbox,
+                tier: out.tier,
+                p: out.confidence,
+                found: out.found,
+            });
+            if out.found {
+                lock.lost_frames = 0;
+                seen = Some(observation(out.bbox, lock.k, frame));
+                self.acquisition = Acquisition::default();
+            } else {
+                lock.lost_frames = lock.lost_frames.saturating_add(1);
+            }
+        }
+        let searching = self
+            .lock
+            .is_none_or(|l| l.lost_frames >= self.cfg.reacquire_after_lost_frames);
+        if !searching {
+            return Ok(seen);
+        }
+        if self.countdown > 0 {
+            self.countdown -= 1;
+            return Ok(seen);
+        }
+        self.countdown = self.cfg.acquire_every_frames.saturating_sub(1);
+        self.acquisition = self.acquirer.acquire(frame, target, &self.cfg.acquire)?;
+        sight.acquired = true;
+        frame.copy_to(&mut self.acquisition_frame)?;
+        let Some(c) = self.acquisition.acquired().copied() else {
+            return Ok(seen);
+        };
+        self.lock_on(frame, &c)?;
+        sight.tracked = Some(Tracked {
+            bbox: c.score.matched,
+            tier: Some(1),
+            p: c.score.p,
+            found: true,
+        });
+        Ok(Some(observation(c.score.matched, c.k_ratio(), frame)))
+    }
+}
+
+/// What vision produced on one frame besides the observation.
+#[derive(Debug, Default)]
+struct Sight {
+    tracked: Option<Tracked>,
+    acquired: bool,
+    error: Option<String>,
+}
+
+/// The pursuit law's view of a tracked square: centre, h_T = k · side (drone.md §4.1).
+fn observation(bbox: Rect, k: f64, frame: &Mat) -> TargetObservation {
+    TargetObservation {
+        cx: f64::from(bbox.x) + f64::from(bbox.width) / 2.0,
+        cy: f64::from(bbox.y) + f64::from(bbox.height) / 2.0,
+        h_px: k * f64::from(bbox.height),
+        frame_w: f64::from(frame.cols()),
+        frame_h: f64::from(frame.rows()),
+    }
+}
+
+#[cfg(test)]
+#[path = "core_tests.rs"]
+mod tests;

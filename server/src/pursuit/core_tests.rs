@@ -1,0 +1,277 @@
+//! The core on constructed frames: a textured square is "the person"; a fixed-squares
+//! acquirer stands in for GHD's person finding and runs the real TTT detection test
+//! (`acquire::score_squares`) against the photo template.
+
+use opencv::core::{Scalar, Vec3b, CV_8UC3};
+use pursuit_drone::autopilot::Phase;
+use pursuit_drone::command::{AutopilotMode, FlightAction};
+use pursuit_drone::manual::Key;
+use pursuit_vision::acquire::{score_squares, SquareScore};
+use pursuit_vision::ghd::{Parts, Region};
+
+use super::*;
+
+const SIDE: i32 = 48;
+
+/// Proposes the same candidate squares on every frame; k = 1.5 (upper body 1.5 × side).
+struct Squares(Vec<Rect>);
+
+impl Acquirer for Squares {
+    fn photo_target(&self, photo: &Mat, _: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
+        let r = Region::new(0.0, 0.0, f64::from(photo.cols()), f64::from(photo.rows()));
+        Ok(PhotoTarget {
+            template: photo.try_clone()?,
+            square: Rect::new(0, 0, photo.cols(), photo.rows()),
+            parts: Parts {
+                head: r,
+                neck: r,
+                shoulders: r,
+                upper_body: r,
+                lower_body: r,
+                person: r,
+                template: r,
+                face: None,
+            },
+            probability: 1.0,
+        })
+    }
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        let scores = score_squares(frame, &self.0, &target.template, cfg)?;
+        let candidates: Vec<ScoredCandidate> = scores
+            .into_iter()
+            .enumerate()
+            .map(|(id, score): (usize, SquareScore)| ScoredCandidate {
+                id,
+                person: score.square,
+                upper_body: Rect::new(0, 0, SIDE, SIDE * 3 / 2),
+                probability: 0.9,
+                score,
+            })
+            .collect();
+        let target = candidates
+            .iter()
+            .filter(|c| c.score.passes)
+            .max_by(|a, b| a.score.p.total_cmp(&b.score.p))
+            .map(|c| c.id);
+        Ok(Acquisition { candidates, target })
+    }
+}
+
+fn texture(side: i32, seed: u32) -> Mat {
+    let mut m = Mat::new_rows_cols_with_default(side, side, CV_8UC3, Scalar::all(0.0)).unwrap();
+    let mut s = seed.wrapping_mul(2_654_435_761).max(1);
+    for y in 0..side {
+        for x in 0..side {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            let block = ((x / 6) * 7 + (y / 6) * 13) as u32 ^ (s >> 24);
+            *m.at_2d_mut::<Vec3b>(y, x).unwrap() = Vec3b::from([
+                (block.wrapping_mul(37) % 256) as u8,
+                ((block >> 2).wrapping_mul(91) % 256) as u8,
+                (seed.wrapping_mul(53).wrapping_add(block) % 256) as u8,
+            ]);
+        }
+    }
+    m
+}
+
+fn frame_with(patches: &[(&Mat, i32, i32)]) -> Mat {
+    let mut f = Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(90.0)).unwrap();
+    for (p, x, y) in patches {
+        let mut dst = Mat::roi_mut(&mut f, Rect::new(*x, *y, p.cols(), p.rows())).unwrap();
+        p.copy_to(&mut dst).unwrap();
+    }
+    f
+}
+
+fn flying(t_ms: u64) -> FlightInputs {
+    FlightInputs {
+        t_ms,
+        alt_m: 1.5,
+        battery_pct: 90,
+        navdata_age_ms: Some(5),
+        flying: true,
+        ..FlightInputs::default()
+    }
+}
+
+fn core(squares: Vec<Rect>, every: u32) -> PursuitCore<Squares> {
+    let cfg = PursuitConfig {
+        acquire_every_frames: every,
+        reacquire_after_lost_frames: 3,
+        ..PursuitConfig::default()
+    };
+    PursuitCore::with_acquirer(cfg, Squares(squares)).unwrap()
+}
+
+#[test]
+fn without_a_target_nothing_is_searched_and_the_pilot_hovers() {
+    let mut c = core(vec![Rect::new(100, 100, SIDE, SIDE)], 1);
+    let f = frame_with(&[]);
+    for i in 0..3 {
+        let s = c.on_frame(&f, &flying(i * 33));
+        assert_eq!(s.order, Order::Hover);
+        assert!(!s.acquired_this_frame && s.tracked.is_none());
+        let a = s.annotated.expect("annotated");
+        assert_eq!((a.cols(), a.rows()), (640, 360));
+    }
+    assert_eq!(c.frames(), 3);
+}
+
+#[test]
+fn acquisition_runs_every_n_frames_while_nothing_is_locked() {
+    let target = texture(SIDE, 7);
+    let mut c = core(vec![Rect::new(100, 100, SIDE, SIDE)], 4);
+    c.set_target(&target).unwrap();
+    let f = frame_with(&[(&texture(SIDE, 99), 100, 100)]);
+    let ran: Vec<u64> = (1..=9)
+        .filter(|&i| c.on_frame(&f, &flying(i * 33)).acquired_this_frame)
+        .collect();
+    assert_eq!(ran, vec![1, 5, 9]);
+    assert!(!c.locked());
+    assert_eq!(c.candidates().len(), 1);
+    assert!(!c.candidates()[0].score.passes);
+}
+
+#[test]
+fn the_acquired_square_is_tracked_as_it_moves_and_acquisition_stops() {
+    let target = texture(SIDE, 7);
+    let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
+    c.set_target(&target).unwrap();
+    let first = c.on_frame(&frame_with(&[(&target, 200, 150)]), &flying(0));
+    assert!(first.acquired_this_frame);
+    assert_eq!(
+        first.tracked.map(|t| t.bbox),
+        Some(Rect::new(200, 150, SIDE, SIDE))
+    );
+    let est = first.tick.target.expect("distance estimate once acquired");
+    assert!(est.distance_m > 0.0);
+    for i in 1..=20 {
+        let x = 200 + 4 * i;
+        let s = c.on_frame(&frame_with(&[(&target, x, 150)]), &flying(33 * i as u64));
+        assert!(
+            !s.acquired_this_frame,
+            "frame {i}: acquisition ran while locked"
+        );
+        let t = s.tracked.expect("tracked");
+        assert!(t.found, "frame {i}: lost");
+        assert!(
+            (t.bbox.x - x).abs() <= 4,
+            "frame {i}: box at {} not {x}",
+            t.bbox.x
+        );
+        assert!(s.tick.target.is_some());
+    }
+}
+
+#[test]
+fn a_vanished_target_is_lost_then_searched_for_again() {
+    let target = texture(SIDE, 7);
+    let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
+    c.set_target(&target).unwrap();
+    c.on_frame(&frame_with(&[(&target, 200, 150)]), &flying(0));
+    let empty = frame_with(&[]);
+    let steps: Vec<Step> = (1..=5)
+        .map(|i| c.on_frame(&empty, &flying(i * 33)))
+        .collect();
+    for s in &steps {
+        assert!(!s.tracked.expect("still locked").found);
+        assert!(s.tick.target.is_none(), "a lost target must not be chased");
+    }
+    let searched: Vec<bool> = steps.iter().map(|s| s.acquired_this_frame).collect();
+    assert_eq!(searched, vec![false, false, true, true, true]);
+    let back = c.on_frame(&frame_with(&[(&target, 200, 150)]), &flying(200));
+    assert!(back.tracked.expect("tracked").found);
+}
+
+#[test]
+fn a_candidate_is_selected_by_id_and_unknown_ids_change_nothing() {
+    let target = texture(SIDE, 7);
+    let squares = vec![
+        Rect::new(50, 50, SIDE, SIDE),
+        Rect::new(400, 200, SIDE, SIDE),
+    ];
+    let mut c = core(squares, 100);
+    c.set_target(&target).unwrap();
+    let other = texture(SIDE, 42);
+    let f = frame_with(&[(&texture(SIDE, 99), 50, 50), (&other, 400, 200)]);
+    let s = c.on_frame(&f, &flying(0));
+    assert!(s.acquired_this_frame && !c.locked());
+    assert_eq!(s.candidates.len(), 2);
+    let err = c.on_command(&Command::SelectCandidate { candidate: 9 }, 10);
+    assert!(matches!(err, Err(CoreError::NoSuchCandidate(9))));
+    assert!(!c.locked());
+    assert!(matches!(
+        c.on_command(&Command::SelectCandidate { candidate: 1 }, 20),
+        Ok(None)
+    ));
+    assert!(c.locked());
+    let s = c.on_frame(&f, &flying(33));
+    let t = s.tracked.expect("tracked");
+    assert!(t.found);
+    assert_eq!(t.bbox, Rect::new(400, 200, SIDE, SIDE));
+}
+
+#[test]
+fn manual_keys_disarm_and_land_now_wins_within_a_tick() {
+    let mut c = core(vec![], 1);
+    let f = frame_with(&[]);
+    let arm = Command::Autopilot {
+        armed: true,
+        mode: Some(AutopilotMode::Standby),
+    };
+    c.on_commands(vec![arm], 0);
+    c.on_frame(&f, &flying(0));
+    assert_ne!(c.pilot().autopilot().phase, Phase::Disarmed);
+    c.on_commands(
+        vec![Command::Key {
+            key: Key::W,
+            down: true,
+        }],
+        10,
+    );
+    assert_eq!(c.pilot().autopilot().phase, Phase::Disarmed);
+    let land = Command::Flight {
+        action: FlightAction::LandNow,
+    };
+    let up = Command::Flight {
+        action: FlightAction::Takeoff,
+    };
+    c.on_commands(vec![land, up], 20);
+    assert_eq!(c.on_frame(&f, &flying(33)).order, Order::Land);
+}
+
+#[test]
+fn a_stale_navdata_sample_makes_the_order_a_hover() {
+    let mut c = core(vec![], 1);
+    let f = frame_with(&[]);
+    c.on_commands(
+        vec![Command::Key {
+            key: Key::W,
+            down: true,
+        }],
+        0,
+    );
+    let fresh = c.on_frame(&f, &flying(10));
+    assert!(matches!(fresh.order, Order::Move(_)), "{:?}", fresh.order);
+    c.on_commands(
+        vec![Command::Key {
+            key: Key::W,
+            down: true,
+        }],
+        20,
+    );
+    let stale = FlightInputs {
+        navdata_age_ms: Some(5_000),
+        ..flying(30)
+    };
+    let s = c.on_frame(&f, &stale);
+    assert_eq!(s.order, Order::Hover);
+    assert!(!s.tick.alerts.is_empty());
+}

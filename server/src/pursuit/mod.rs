@@ -1,0 +1,16 @@
+//! The pursuit loop (architecture.md data flow, issue 9): photo → acquisition → tracking →
+//! flight logic → one link order per frame.
+//!
+//! [`core::PursuitCore`] is the whole mission, synchronous and headless, so it is tested on
+//! constructed frames and reused by missions and benchmarks; the async task that feeds it from
+//! the link runs it on its own blocking thread (vision never runs on the executor).
+
+pub mod annotate;
+pub mod config;
+pub mod core;
+pub mod inputs;
+pub mod status;
+pub mod task;
+
+pub use self::config::PursuitConfig;
+pub use self::core::{Acquirer, CoreError, PursuitCore, Step, Tracked};
