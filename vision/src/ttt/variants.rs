@@ -49,7 +49,7 @@ pub fn by_name(name: &str) -> Option<TttConfig> {
 
 /// The best measured variant (the station's default, [`TttConfig::default`]).
 pub fn best() -> TttConfig {
-    with(&["fast", "coast", "scale"])
+    with(&["fast", "coast"])
 }
 
 #[cfg(test)]
