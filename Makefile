@@ -9,6 +9,9 @@ APT_TEST := opensmtpd dovecot-core dovecot-pop3d dovecot-imapd chromium
 # conflicts with Debian's npm package).
 APT_NODE := $(if $(shell command -v npm),,nodejs npm)
 ARGS ?=
+# The shared data folder the data-driven tests read (never copied into the repository):
+# $PURSUIT_SHARED, else ../shared beside the checkout, else /work/shared.
+export PURSUIT_SHARED ?= $(if $(wildcard $(CURDIR)/../shared/data),$(abspath $(CURDIR)/../shared),/work/shared)
 
 .PHONY: deps deps-build deps-test run build test lint fmt bench eval fuzz clean
 
