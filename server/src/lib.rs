@@ -18,6 +18,6 @@ pub mod config;
 pub mod eval;
 pub mod hud;
 pub mod launch;
+pub mod pursuit;
 pub mod station;
 pub mod telemetry;
-pub mod pursuit;
