@@ -2,29 +2,13 @@
 //! TTT speed), for the faithful variants and the default, OpenCV single-threaded.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use opencv::core::{Mat, Rect, Size};
-use opencv::imgproc;
+use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
 use pursuit_vision::tracker::Tracker;
 use pursuit_vision::ttt::{variants, Ttt, TttConfig};
 
 fn texture(cols: i32, rows: i32) -> Mat {
-    let mut s = 99u64;
-    let mut data = Vec::with_capacity((cols * rows * 3) as usize);
-    for _ in 0..cols * rows * 3 {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        data.push((s >> 56) as u8);
-    }
-    let flat = Mat::new_rows_cols_with_data(rows, cols * 3, &data)
-        .unwrap()
-        .try_clone()
-        .unwrap();
-    let m = flat.reshape(3, rows).unwrap().try_clone().unwrap();
-    let mut out = Mat::default();
-    imgproc::gaussian_blur_def(&m, &mut out, Size::new(7, 7), 2.0).unwrap();
-    out
+    pursuit_vision::ttt::synthetic::texture(cols, rows, 99, 7, 2.0).unwrap()
 }
 
 fn bench(c: &mut Criterion) {

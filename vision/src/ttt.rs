@@ -9,6 +9,7 @@
 pub mod config;
 pub mod detect;
 pub mod policy;
+pub mod synthetic;
 pub mod template;
 pub mod tracker;
 pub mod update;

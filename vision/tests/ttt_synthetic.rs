@@ -1,30 +1,14 @@
 //! A template cut from a synthetic frame and shifted by known offsets is
 //! recovered exactly by the faithful TTT variants (vision.md §3).
 
-use opencv::core::{Mat, Rect, Size};
-use opencv::imgproc;
+use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
 use pursuit_vision::tracker::Tracker;
 use pursuit_vision::ttt::{Ttt, TttConfig};
 
 /// A deterministic smooth random BGR texture.
 fn texture(cols: i32, rows: i32, seed: u64) -> Mat {
-    let mut s = seed;
-    let mut data = Vec::with_capacity((cols * rows * 3) as usize);
-    for _ in 0..cols * rows * 3 {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        data.push((s >> 56) as u8);
-    }
-    let flat = Mat::new_rows_cols_with_data(rows, cols * 3, &data)
-        .unwrap()
-        .try_clone()
-        .unwrap();
-    let m = flat.reshape(3, rows).unwrap().try_clone().unwrap();
-    let mut out = Mat::default();
-    imgproc::gaussian_blur_def(&m, &mut out, Size::new(7, 7), 2.0).unwrap();
-    out
+    pursuit_vision::ttt::synthetic::texture(cols, rows, seed, 7, 2.0).unwrap()
 }
 
 /// The scene seen with the camera shifted so that scene content moves by (dx, dy).

@@ -453,24 +453,9 @@ mod tests {
         assert_eq!((pk.p1, pk.p2), (f64::from(0.9f32), 0.0));
     }
 
-    /// A deterministic textured BGR frame (an LCG; no randomness crate needed).
+    /// A deterministic textured BGR frame (see [`crate::ttt::synthetic`]).
     pub(crate) fn texture(cols: i32, rows: i32, seed: u64) -> Mat {
-        let mut s = seed;
-        let mut data = Vec::with_capacity((cols * rows * 3) as usize);
-        for _ in 0..cols * rows * 3 {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            data.push((s >> 56) as u8);
-        }
-        let m = Mat::new_rows_cols_with_data(rows, cols * 3, &data)
-            .unwrap()
-            .try_clone()
-            .unwrap();
-        let m = m.reshape(3, rows).unwrap().try_clone().unwrap();
-        let mut blurred = Mat::default();
-        imgproc::gaussian_blur_def(&m, &mut blurred, Size::new(5, 5), 1.5).unwrap();
-        blurred
+        crate::ttt::synthetic::texture(cols, rows, seed, 5, 1.5).unwrap()
     }
 
     #[test]
