@@ -232,71 +232,78 @@ mod tests {
         }
     }
 
-    const CFG: FailsafeConfig = FailsafeConfig {
-        navdata_stale_ms: 250,
-        navdata_lost_ms: 2000,
-        battery_return_pct: 15,
-        battery_land_pct: 10,
-        return_home: true,
-        fence_half_side_m: Some(5.0),
-        fence_radius_m: None,
-        max_alt_m: Some(3.0),
-        fence_horizon_s: 1.0,
-    };
+    /// The defaults under test; `defaults_are_the_spec_values` pins them to drone.md §4.7.
+    fn cfg() -> FailsafeConfig {
+        FailsafeConfig::default()
+    }
 
     #[test]
     fn defaults_are_the_spec_values() {
-        assert_eq!(FailsafeConfig::default(), CFG);
+        let d = cfg();
+        assert_eq!(
+            (d.navdata_stale_ms, d.navdata_lost_ms),
+            (250, 2000),
+            "§4.7 navdata ages"
+        );
+        assert_eq!(
+            (d.battery_return_pct, d.battery_land_pct),
+            (15, 10),
+            "§4.7 battery thresholds"
+        );
+        assert_eq!(d.max_alt_m, Some(3.0), "altitude_max firmware default");
     }
 
     #[test]
     fn navdata_age_rules() {
         let at = MapPoint::ORIGIN;
-        assert_eq!(check(&CFG, &flying(Some(249), 80), at, 0.3), None);
+        assert_eq!(check(&cfg(), &flying(Some(249), 80), at, 0.3), None);
         assert_eq!(
-            check(&CFG, &flying(Some(250), 80), at, 0.3),
+            check(&cfg(), &flying(Some(250), 80), at, 0.3),
             Some(Override::Hover(Alert::NavdataStale { age_ms: 250 }))
         );
         assert_eq!(
-            check(&CFG, &flying(Some(2000), 80), at, 0.3),
+            check(&cfg(), &flying(Some(2000), 80), at, 0.3),
             Some(Override::Hover(Alert::NavdataLost))
         );
         assert_eq!(
-            check(&CFG, &flying(None, 80), at, 0.3),
+            check(&cfg(), &flying(None, 80), at, 0.3),
             Some(Override::Hover(Alert::NavdataLost))
         );
         // Stale navdata wins over a (possibly stale) battery reading.
         assert_eq!(
-            check(&CFG, &flying(Some(300), 5), at, 0.3),
+            check(&cfg(), &flying(Some(300), 5), at, 0.3),
             Some(Override::Hover(Alert::NavdataStale { age_ms: 300 }))
         );
-        assert_eq!(navdata_health(&CFG, Some(0)), NavdataHealth::Fresh);
-        assert_eq!(navdata_health(&CFG, Some(1999)), NavdataHealth::Stale(1999));
+        assert_eq!(navdata_health(&cfg(), Some(0)), NavdataHealth::Fresh);
+        assert_eq!(
+            navdata_health(&cfg(), Some(1999)),
+            NavdataHealth::Stale(1999)
+        );
     }
 
     #[test]
     fn battery_thresholds() {
         let away = MapPoint::new(3.0, -2.0);
-        assert_eq!(check(&CFG, &flying(Some(30), 16), away, 0.3), None);
+        assert_eq!(check(&cfg(), &flying(Some(30), 16), away, 0.3), None);
         assert_eq!(
-            check(&CFG, &flying(Some(30), 15), away, 0.3),
+            check(&cfg(), &flying(Some(30), 15), away, 0.3),
             Some(Override::FlyHome(Alert::BatteryLow { pct: 15 }))
         );
         assert_eq!(
-            check(&CFG, &flying(Some(30), 15), MapPoint::new(0.2, 0.1), 0.3),
+            check(&cfg(), &flying(Some(30), 15), MapPoint::new(0.2, 0.1), 0.3),
             Some(Override::Land(Alert::BatteryLow { pct: 15 })),
             "home: land"
         );
         let no_return = FailsafeConfig {
             return_home: false,
-            ..CFG
+            ..cfg()
         };
         assert_eq!(
             check(&no_return, &flying(Some(30), 12), away, 0.3),
             Some(Override::Land(Alert::BatteryLow { pct: 12 }))
         );
         assert_eq!(
-            check(&CFG, &flying(Some(30), 10), away, 0.3),
+            check(&cfg(), &flying(Some(30), 10), away, 0.3),
             Some(Override::LandNow(Alert::BatteryCritical { pct: 10 }))
         );
         let landed = FlightInputs {
@@ -304,7 +311,7 @@ mod tests {
             ..flying(Some(30), 5)
         };
         assert_eq!(
-            check(&CFG, &landed, away, 0.3),
+            check(&cfg(), &landed, away, 0.3),
             None,
             "nothing to do on the ground"
         );
@@ -312,13 +319,13 @@ mod tests {
 
     #[test]
     fn take_off_needs_navdata_and_charge() {
-        assert_eq!(may_take_off(&CFG, &flying(Some(30), 16)), Ok(()));
+        assert_eq!(may_take_off(&cfg(), &flying(Some(30), 16)), Ok(()));
         assert_eq!(
-            may_take_off(&CFG, &flying(Some(30), 15)),
+            may_take_off(&cfg(), &flying(Some(30), 15)),
             Err(Alert::BatteryLow { pct: 15 })
         );
         assert_eq!(
-            may_take_off(&CFG, &flying(None, 90)),
+            may_take_off(&cfg(), &flying(None, 90)),
             Err(Alert::NavdataLost)
         );
     }
@@ -344,22 +351,22 @@ mod tests {
         let ctl = ControlConfig::default();
         // 4 m north heading north: full forward (3 m/s for 1 s) would reach 7 m > 5 m.
         assert_eq!(
-            geofence(&CFG, &ctl, &pose(4.0, 0.0, 1.0, 0.0), &forward(-1.0)),
+            geofence(&cfg(), &ctl, &pose(4.0, 0.0, 1.0, 0.0), &forward(-1.0)),
             Err(Alert::Geofence)
         );
         // A slow approach that stays inside is fine (0.25 · 3 m/s → 4.75 m).
         assert_eq!(
-            geofence(&CFG, &ctl, &pose(4.0, 0.0, 1.0, 0.0), &forward(-0.25)),
+            geofence(&cfg(), &ctl, &pose(4.0, 0.0, 1.0, 0.0), &forward(-0.25)),
             Ok(())
         );
         // Backing away from the fence is fine, and so is turning.
         assert_eq!(
-            geofence(&CFG, &ctl, &pose(4.9, 0.0, 1.0, 0.0), &forward(1.0)),
+            geofence(&cfg(), &ctl, &pose(4.9, 0.0, 1.0, 0.0), &forward(1.0)),
             Ok(())
         );
         assert_eq!(
             geofence(
-                &CFG,
+                &cfg(),
                 &ctl,
                 &pose(4.9, 0.0, 1.0, 0.0),
                 &Pcmd {
@@ -373,7 +380,7 @@ mod tests {
         let east = pose(0.0, 4.5, 1.0, 90.0);
         assert_eq!(
             geofence(
-                &CFG,
+                &cfg(),
                 &ctl,
                 &east,
                 &Pcmd {
@@ -384,18 +391,18 @@ mod tests {
             Ok(())
         );
         assert_eq!(
-            geofence(&CFG, &ctl, &east, &forward(-0.5)),
+            geofence(&cfg(), &ctl, &east, &forward(-0.5)),
             Err(Alert::Geofence)
         );
         // Drifted outside: coming back is allowed, going further is not.
         let out = pose(-5.5, 0.0, 1.0, 180.0);
         assert_eq!(
-            geofence(&CFG, &ctl, &out, &forward(1.0)),
+            geofence(&cfg(), &ctl, &out, &forward(1.0)),
             Ok(()),
             "backwards = north = inside"
         );
         assert_eq!(
-            geofence(&CFG, &ctl, &out, &forward(-0.1)),
+            geofence(&cfg(), &ctl, &out, &forward(-0.1)),
             Err(Alert::Geofence)
         );
     }
@@ -408,14 +415,17 @@ mod tests {
             ..Pcmd::ZERO
         };
         assert_eq!(
-            geofence(&CFG, &ctl, &pose(0.0, 0.0, 2.5, 0.0), &up),
+            geofence(&cfg(), &ctl, &pose(0.0, 0.0, 2.5, 0.0), &up),
             Err(Alert::Geofence)
         );
-        assert_eq!(geofence(&CFG, &ctl, &pose(0.0, 0.0, 1.5, 0.0), &up), Ok(()));
+        assert_eq!(
+            geofence(&cfg(), &ctl, &pose(0.0, 0.0, 1.5, 0.0), &up),
+            Ok(())
+        );
         let round = FailsafeConfig {
             fence_half_side_m: None,
             fence_radius_m: Some(2.0),
-            ..CFG
+            ..cfg()
         };
         let diagonal = pose(1.2, 1.2, 1.0, 45.0); // 1.70 m out, heading outward
         assert_eq!(
@@ -423,7 +433,7 @@ mod tests {
             Err(Alert::Geofence)
         );
         assert_eq!(
-            geofence(&CFG, &ctl, &diagonal, &forward(-0.2)),
+            geofence(&cfg(), &ctl, &diagonal, &forward(-0.2)),
             Ok(()),
             "inside the square"
         );

@@ -2,7 +2,7 @@
 //! to `tests/fixtures/`) de-frame to every value its README lists, in any
 //! chunking, and re-encode byte for byte.
 
-use pursuit_drone::protocol::pave::{Deframer, PaveFrame, PaveHeader};
+use pursuit_drone::protocol::pave::{nal_types, Deframer, PaveFrame, PaveHeader};
 
 const PAVE64: &[u8] = include_bytes!("fixtures/video_pave64.bin");
 const PAVE68: &[u8] = include_bytes!("fixtures/video_pave68.bin");
@@ -18,15 +18,6 @@ fn deframe(stream: &[u8], chunk: usize) -> Vec<PaveFrame> {
     assert_eq!(d.buffered(), 0, "no trailing bytes");
     assert_eq!(d.garbage_bytes(), 0);
     frames
-}
-
-/// NAL unit types of an Annex-B payload, in order.
-fn nal_types(payload: &[u8]) -> Vec<u8> {
-    payload
-        .windows(4)
-        .filter(|w| w[..3] == [0, 0, 1])
-        .map(|w| w[3] & 0x1f)
-        .collect()
 }
 
 fn check_common(frames: &[PaveFrame], header_size: u16, stream_id: u16) {

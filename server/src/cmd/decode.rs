@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use pursuit_drone::protocol::navdata::{self, NavOption, Navdata, OptionValue};
-use pursuit_drone::protocol::pave::{Deframer, PaveFrame};
+use pursuit_drone::protocol::pave::{nal_types, Deframer, PaveFrame};
 use pursuit_server::eval::report::emit_json;
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -155,13 +155,4 @@ fn frame_json(frame: &PaveFrame, end: usize) -> Value {
         map.extend(header);
     }
     out
-}
-
-/// H.264 NAL unit types in an Annex-B payload (after each `00 00 01` start code).
-fn nal_types(payload: &[u8]) -> Vec<u8> {
-    payload
-        .windows(4)
-        .filter(|w| w[..3] == [0, 0, 1])
-        .map(|w| w[3] & 0x1f)
-        .collect()
 }

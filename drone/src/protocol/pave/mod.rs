@@ -267,6 +267,22 @@ impl PaveFrame {
     }
 }
 
+/// H.264 NAL unit types of an Annex-B payload, in order (the 5 low bits of the
+/// byte after each `00 00 01` start code; drone.md §1.3: 7 = SPS, 8 = PPS,
+/// 5 = IDR slice, 1 = P slice). Used to tell I-frames from P-frames in captures.
+///
+/// ```
+/// use pursuit_drone::protocol::pave::nal_types;
+/// assert_eq!(nal_types(&[0, 0, 0, 1, 0x67, 9, 0, 0, 1, 0x65]), [7, 5]);
+/// ```
+pub fn nal_types(payload: &[u8]) -> Vec<u8> {
+    payload
+        .windows(4)
+        .filter(|w| w[..3] == [0, 0, 1])
+        .map(|w| w[3] & 0x1f)
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
