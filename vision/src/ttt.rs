@@ -6,6 +6,7 @@
 //! output. [`Ttt`] implements [`crate::tracker::Tracker`]; [`variants`] names
 //! the faithful references and the improved versions.
 
+pub mod adaptive;
 pub mod config;
 pub mod detect;
 pub mod policy;

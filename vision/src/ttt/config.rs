@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::adaptive::config::AdaptiveConfig;
 use crate::tracker::TrackError;
 
 /// TTT settings. [`TttConfig::faithful`] is the method exactly as specified
@@ -55,6 +56,10 @@ pub struct TttConfig {
     /// Improvement: centre the local search on the position predicted by the
     /// last displacement instead of the last position.
     pub motion_prior: bool,
+    /// Improvement: replace the tiered detection/update/tracking by the
+    /// adaptive variant ([`super::adaptive`]) with these settings; `None` =
+    /// the tiered method of §3.
+    pub adaptive: Option<AdaptiveConfig>,
 }
 
 impl TttConfig {
@@ -78,6 +83,7 @@ impl TttConfig {
             scale_search: false,
             coast: None,
             motion_prior: false,
+            adaptive: None,
         }
     }
 
@@ -110,7 +116,7 @@ impl TttConfig {
         if self.work_side == Some(0) {
             return bad("work_side must be positive");
         }
-        Ok(())
+        self.adaptive.as_ref().map_or(Ok(()), AdaptiveConfig::validate)
     }
 }
 

@@ -5,6 +5,7 @@
 use opencv::core::{Mat, Rect, Size};
 use opencv::prelude::*;
 
+use super::adaptive::Adaptive;
 use super::config::TttConfig;
 use super::detect::{local_region, score_template, Hit, Searcher};
 use super::policy::{self, Fact, Facts, FoundIn, Source};
@@ -39,6 +40,8 @@ pub struct Ttt {
     box_scale: f64,
     /// The best local window that failed the success test this frame (coast variant).
     fallback: Option<(u8, Hit)>,
+    /// The adaptive variant's state, when `cfg.adaptive` selects it.
+    adaptive: Option<Adaptive>,
 }
 
 impl Ttt {
@@ -58,6 +61,7 @@ impl Ttt {
             min_size: Size::default(),
             box_scale: 1.0,
             fallback: None,
+            adaptive: None,
         })
     }
 
@@ -219,6 +223,10 @@ impl Facts for FrameFacts<'_> {
 
 impl Tracker for Ttt {
     fn init(&mut self, frame: &Mat, bbox: Rect) -> Result<(), TrackError> {
+        if let Some(cfg) = &self.cfg.adaptive {
+            self.adaptive = Some(Adaptive::init(cfg, frame, bbox)?);
+            return Ok(());
+        }
         check_frame(frame)?;
         let bbox = clip_box(frame, bbox)?;
         self.scale = match self.cfg.work_side {
@@ -241,6 +249,10 @@ impl Tracker for Ttt {
     }
 
     fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
+        if self.cfg.adaptive.is_some() {
+            let state = self.adaptive.as_mut().ok_or(TrackError::NotInitialised)?;
+            return state.update(frame);
+        }
         check_frame(frame)?;
         if self.last.is_none() {
             return Err(TrackError::NotInitialised);

@@ -6,6 +6,7 @@
 //! nothing), `scale` (±5 % scale search of the output) and `motion` (search
 //! centred on the predicted position).
 
+use super::adaptive::config::AdaptiveConfig;
 use super::config::TttConfig;
 
 /// Short side of the template at the working scale of `fast` variants.
@@ -26,6 +27,14 @@ fn with(parts: &[&str]) -> TttConfig {
     }
 }
 
+/// The adaptive variant with its default settings (see [`super::adaptive`]).
+fn adaptive() -> TttConfig {
+    TttConfig {
+        adaptive: Some(AdaptiveConfig::default()),
+        ..TttConfig::faithful()
+    }
+}
+
 /// Every variant, by name, in report order.
 pub fn all() -> Vec<(&'static str, TttConfig)> {
     vec![
@@ -39,6 +48,7 @@ pub fn all() -> Vec<(&'static str, TttConfig)> {
             "ttt-fast-coast-scale-motion",
             with(&["fast", "coast", "scale", "motion"]),
         ),
+        ("ttt-adaptive", adaptive()),
     ]
 }
 

@@ -1,0 +1,272 @@
+//! The adaptive TTT variant (`ttt-adaptive`, the station default): the tiers
+//! of vision.md §3 kept to the two that carry the method, with the fixes
+//! found by diagnosing where the faithful tracker loses people on real
+//! footage (see the README's tracking section):
+//!
+//! - tier 1, the stable template, is the first one and never changes (no
+//!   drift); tier 2, the unstable one, is blended with every confident match
+//!   (learning rate, `update_min`) instead of replaced by it, so one bad
+//!   match cannot take it over. A window's I is the better of the two NCCs.
+//! - The frame is resampled so the template is always ~`template_side` px
+//!   (cost independent of the target's size; continuous scales).
+//! - The search window is centred on a damped constant-velocity prediction
+//!   and P pays a quadratic penalty for distance from it (a similar person
+//!   further away loses).
+//! - The colour probability is a foreground/background likelihood
+//!   ([`colour`]), not the object histogram alone.
+//! - Scale: after localisation, the template is matched at ±`scale_step`
+//!   around the found position; a changed scale must beat the current one
+//!   by the scale prior (tier-2 size re-adjustment of §3.2, every frame).
+//! - While P is below `lost_below` the target is reported lost, the box and
+//!   the models are kept, and the search widens (full-frame fallback of §3.1
+//!   bounded to a neighbourhood, since a person reappears near where they were lost).
+
+pub mod colour;
+pub mod config;
+pub mod response;
+pub mod window;
+
+use opencv::core::{self, Mat, Rect, Size};
+use opencv::imgproc;
+use opencv::prelude::*;
+
+use self::colour::ColourModel;
+use self::config::AdaptiveConfig;
+use self::response::{Peak, Prior, Response};
+use self::window::{grey_f32, Centre, Sampler};
+use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput};
+
+/// Reused working buffers (no per-frame allocation once sized).
+#[derive(Default)]
+struct Buffers {
+    sampler: Sampler,
+    bgr: Mat,
+    grey_u8: Mat,
+    grey: Mat,
+    ncc_stable: Mat,
+    ncc_adaptive: Mat,
+    ncc: Mat,
+    integral: Vec<f64>,
+    response: Response,
+    blend: Mat,
+}
+
+/// One search result: the peak, the factor it was searched at and which tier won.
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    peak: Peak,
+    centre: Centre,
+    scale: f64,
+    tier: u8,
+}
+
+/// The adaptive tracker's state.
+pub struct Adaptive {
+    cfg: AdaptiveConfig,
+    /// Template size in working pixels.
+    tsize: Size,
+    /// Target box size in frame pixels.
+    box_size: (f64, f64),
+    centre: Centre,
+    velocity: (f64, f64),
+    lost: bool,
+    stable: Mat,
+    adaptive: Mat,
+    colour: ColourModel,
+    buf: Buffers,
+}
+
+impl Adaptive {
+    /// Start on `bbox` of `frame`.
+    pub fn init(cfg: &AdaptiveConfig, frame: &Mat, bbox: Rect) -> Result<Self, TrackError> {
+        cfg.validate()?;
+        check_frame(frame)?;
+        let bbox = clip_box(frame, bbox)?;
+        let (bw, bh) = (f64::from(bbox.width), f64::from(bbox.height));
+        let f = cfg.template_side / (bw * bh).sqrt();
+        let tsize = Size::new(
+            ((bw * f).round() as i32).max(4),
+            ((bh * f).round() as i32).max(4),
+        );
+        let centre = (
+            f64::from(bbox.x) + bw / 2.0 - 0.5,
+            f64::from(bbox.y) + bh / 2.0 - 0.5,
+        );
+        let mut me = Self {
+            cfg: cfg.clone(),
+            tsize,
+            box_size: (bw, bh),
+            centre,
+            velocity: (0.0, 0.0),
+            lost: false,
+            stable: Mat::default(),
+            adaptive: Mat::default(),
+            colour: ColourModel::new(cfg.colour_bins),
+            buf: Buffers::default(),
+        };
+        me.buf.sampler.new_frame();
+        me.patch(frame, centre, 1.0)?;
+        me.stable = me.buf.grey.try_clone()?;
+        me.adaptive = me.buf.grey.try_clone()?;
+        me.learn_colour(frame, 1.0)?;
+        Ok(me)
+    }
+
+    /// Working pixels per frame pixel at relative scale `scale` of the current box.
+    fn factor(&self, scale: f64) -> f64 {
+        let (bw, bh) = self.box_size;
+        (f64::from(self.tsize.width) * f64::from(self.tsize.height) / (bw * bh * scale * scale))
+            .sqrt()
+    }
+
+    /// The margin (working pixels) around the template in a search window.
+    fn margin(&self) -> i32 {
+        let side = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt();
+        let widen = if self.lost { self.cfg.lost_widen } else { 1.0 };
+        (side * self.cfg.search_margin * widen).round() as i32
+    }
+
+    /// Sample the template-sized patch at `centre` into `buf.grey`.
+    fn patch(&mut self, frame: &Mat, centre: Centre, scale: f64) -> Result<(), TrackError> {
+        let f = self.factor(scale);
+        let b = &mut self.buf;
+        b.sampler.sample(frame, centre, f, self.tsize, &mut b.bgr)?;
+        grey_f32(&b.bgr, &mut b.grey_u8, &mut b.grey)
+    }
+
+    /// Learn the colour model from a window around the current box.
+    fn learn_colour(&mut self, frame: &Mat, rate: f64) -> Result<(), TrackError> {
+        let m = self.margin();
+        let size = Size::new(self.tsize.width + 2 * m, self.tsize.height + 2 * m);
+        let f = self.factor(1.0);
+        let b = &mut self.buf;
+        b.sampler.sample(frame, self.centre, f, size, &mut b.bgr)?;
+        let object = Rect::new(m, m, self.tsize.width, self.tsize.height);
+        self.colour.learn(&b.bgr, object, rate)
+    }
+
+    /// Search a window with `margin` around `centre` at `scale`, penalising
+    /// distance from the window's middle by `penalty`.
+    fn search(
+        &mut self,
+        frame: &Mat,
+        centre: Centre,
+        scale: f64,
+        margin: i32,
+        penalty: f64,
+    ) -> Result<Option<Found>, TrackError> {
+        let f = self.factor(scale);
+        let size = Size::new(self.tsize.width + 2 * margin, self.tsize.height + 2 * margin);
+        let b = &mut self.buf;
+        b.sampler.sample(frame, centre, f, size, &mut b.bgr)?;
+        grey_f32(&b.bgr, &mut b.grey_u8, &mut b.grey)?;
+        let method = imgproc::TM_CCOEFF_NORMED;
+        imgproc::match_template_def(&b.grey, &self.stable, &mut b.ncc_stable, method)?;
+        imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
+        core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
+        self.colour.integral(&b.bgr, &mut b.integral)?;
+        let radius = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
+            * self.cfg.search_margin;
+        let prior = Prior {
+            x: f64::from(margin),
+            y: f64::from(margin),
+            radius,
+            penalty,
+        };
+        let tsize = (self.tsize.width as usize, self.tsize.height as usize);
+        let stride = size.width as usize + 1;
+        let weight = self.cfg.colour_weight;
+        let Some(peak) = b
+            .response
+            .peak(&b.ncc, &b.integral, stride, tsize, weight, &prior)?
+        else {
+            return Ok(None);
+        };
+        let (x, y) = (peak.at.0 as i32, peak.at.1 as i32);
+        let tier = if b.ncc_stable.at_2d::<f32>(y, x)? >= b.ncc_adaptive.at_2d::<f32>(y, x)? {
+            1
+        } else {
+            2
+        };
+        let moved = (
+            (peak.x - f64::from(margin)) / f,
+            (peak.y - f64::from(margin)) / f,
+        );
+        Ok(Some(Found {
+            peak,
+            centre: (centre.0 + moved.0, centre.1 + moved.1),
+            scale,
+            tier,
+        }))
+    }
+
+    /// Locate the target in the next frame.
+    pub fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
+        check_frame(frame)?;
+        self.buf.sampler.new_frame();
+        let d = self.cfg.velocity_damping;
+        let predicted = (
+            self.centre.0 + d * self.velocity.0,
+            self.centre.1 + d * self.velocity.1,
+        );
+        let margin = self.margin();
+        let Some(mut best) = self.search(frame, predicted, 1.0, margin, self.cfg.motion_penalty)?
+        else {
+            return Ok(self.output(None));
+        };
+        let step = 1.0 + self.cfg.scale_step;
+        for scale in [step, 1.0 / step] {
+            let Some(found) = self.search(frame, best.centre, scale, 2, 0.0)? else {
+                continue;
+            };
+            if found.peak.p * self.cfg.scale_prior > best.peak.p {
+                best = found;
+            }
+        }
+        if best.peak.p < self.cfg.lost_below {
+            self.lost = true;
+            self.velocity = (0.0, 0.0);
+            return Ok(self.output(None));
+        }
+        self.lost = false;
+        self.velocity = (best.centre.0 - self.centre.0, best.centre.1 - self.centre.1);
+        self.centre = best.centre;
+        self.box_size = (self.box_size.0 * best.scale, self.box_size.1 * best.scale);
+        if best.peak.p >= self.cfg.update_min {
+            self.learn(frame)?;
+        }
+        Ok(self.output(Some(best)))
+    }
+
+    /// Blend the current patch into the tier-2 template and the colour model.
+    fn learn(&mut self, frame: &Mat) -> Result<(), TrackError> {
+        let rate = self.cfg.learning_rate;
+        self.patch(frame, self.centre, 1.0)?;
+        let b = &mut self.buf;
+        core::add_weighted(&self.adaptive, 1.0 - rate, &b.grey, rate, 0.0, &mut b.blend, -1)?;
+        std::mem::swap(&mut self.adaptive, &mut b.blend);
+        self.learn_colour(frame, rate)
+    }
+
+    /// The current box in frame pixels (0-based top-left, at least 1×1).
+    pub fn bbox(&self) -> Rect {
+        let (bw, bh) = self.box_size;
+        let x = self.centre.0 + 0.5 - bw / 2.0;
+        let y = self.centre.1 + 0.5 - bh / 2.0;
+        Rect::new(
+            x.round() as i32,
+            y.round() as i32,
+            (bw.round() as i32).max(1),
+            (bh.round() as i32).max(1),
+        )
+    }
+
+    fn output(&self, found: Option<Found>) -> TrackOutput {
+        TrackOutput {
+            bbox: self.bbox(),
+            confidence: found.map_or(0.0, |f| f.peak.p),
+            tier: found.map(|f| f.tier),
+            found: found.is_some(),
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! Tunables of the adaptive TTT variant ([`super::Adaptive`]). The faithful
+//! method (vision.md §3) fixes none of these; each says why it has its value.
+
+use serde::{Deserialize, Serialize};
+
+use crate::tracker::TrackError;
+
+/// Settings of the adaptive variant: a resampled working window, a stable
+/// tier-1 template plus a blended tier-2 template, a foreground/background
+/// colour model, a motion prior and a ±`scale_step` scale search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AdaptiveConfig {
+    /// Geometric-mean side of the template in working pixels. Every frame is
+    /// resampled so the target has this size: cost no longer depends on the
+    /// target's size in the frame, and 32 px keeps enough detail for NCC.
+    pub template_side: f64,
+    /// Search margin on each side of the template, in template sides (the
+    /// window is the template plus this margin all round). One side covers a
+    /// person walking a body width per frame at 10 fps (UAV123 10 fps).
+    pub search_margin: f64,
+    /// Weight of the colour probability in P = I(1 − w) + wC (vision.md §3.1
+    /// uses γ = f̄·T₁ with the object histogram; here C is the fg/bg likelihood
+    /// mean, which is informative on its own, so a fixed weight).
+    pub colour_weight: f64,
+    /// Bins per RGB channel of the fg/bg colour model (8³ cells: a 32 px
+    /// template has ~1000 pixels, too few to fill 16³ cells).
+    pub colour_bins: u32,
+    /// Penalty on P per squared normalised distance from the predicted
+    /// position (distance in units of the search margin): prefers the nearer
+    /// of two similar windows, so distractors far away lose.
+    pub motion_penalty: f64,
+    /// Damping of the constant-velocity prediction (0 = search around the last
+    /// position, 1 = full constant velocity).
+    pub velocity_damping: f64,
+    /// Relative scale step tried on each side of the current scale per frame
+    /// (vision.md §3.2 uses ±5 % for the tier-2 size re-adjustment).
+    pub scale_step: f64,
+    /// P is multiplied by this for a changed scale: a scale change must win
+    /// clearly (scale-consistency prior).
+    pub scale_prior: f64,
+    /// Learning rate of the blended tier-2 template and of the colour model.
+    pub learning_rate: f64,
+    /// Update the models only when P is at least this (a confident match:
+    /// no drift from occluded or wrong windows).
+    pub update_min: f64,
+    /// Below this P the target is reported lost: the box stays, the models
+    /// are frozen and the next search is widened and uses the stable template.
+    pub lost_below: f64,
+    /// Widening of the search margin while lost.
+    pub lost_widen: f64,
+}
+
+impl Default for AdaptiveConfig {
+    fn default() -> Self {
+        Self {
+            template_side: 32.0,
+            search_margin: 1.0,
+            colour_weight: 0.3,
+            colour_bins: 8,
+            motion_penalty: 0.1,
+            velocity_damping: 0.6,
+            scale_step: 0.05,
+            scale_prior: 0.995,
+            learning_rate: 0.05,
+            update_min: 0.7,
+            lost_below: 0.6,
+            lost_widen: 2.0,
+        }
+    }
+}
+
+impl AdaptiveConfig {
+    /// Check the invariants the variant relies on.
+    pub fn validate(&self) -> Result<(), TrackError> {
+        let bad = |what: &str| Err(TrackError::Config(what.to_string()));
+        if !(8.0..=256.0).contains(&self.template_side) || !(0.1..=8.0).contains(&self.search_margin)
+        {
+            return bad("template_side must be 8..=256 and search_margin 0.1..=8");
+        }
+        if !(1..=32).contains(&self.colour_bins) {
+            return bad("colour_bins must be 1..=32");
+        }
+        let unit = [
+            self.colour_weight,
+            self.velocity_damping,
+            self.learning_rate,
+            self.update_min,
+            self.lost_below,
+            self.scale_prior,
+        ];
+        if unit.iter().any(|v| !(0.0..=1.0).contains(v)) {
+            return bad("weights, damping, rates and probabilities must be in [0, 1]");
+        }
+        if !(0.0..0.5).contains(&self.scale_step) || self.motion_penalty < 0.0 {
+            return bad("scale_step must be in [0, 0.5) and motion_penalty >= 0");
+        }
+        if self.lost_widen < 1.0 {
+            return bad("lost_widen must be >= 1");
+        }
+        Ok(())
+    }
+}
