@@ -30,11 +30,32 @@ use opencv::core::{self, Mat, Rect, Size};
 use opencv::imgproc;
 use opencv::prelude::*;
 
-use self::colour::ColourModel;
+use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
 use self::response::{Peak, Prior, Response};
 use self::window::{grey_f32, Centre, Sampler};
 use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput};
+
+/// Margin (working pixels) of the windows searched for a scale change: the
+/// position is known, only a small shift is allowed, and the margin is the
+/// ring against which the colour contrast of the box is measured.
+const SCALE_MARGIN: i32 = 3;
+
+/// Mean colour likelihood of the template-sized box at `at` minus that of
+/// the rest of the `window` (from the window's likelihood integral).
+fn contrast(integral: &[f64], window: Size, tsize: Size, at: (usize, usize)) -> f64 {
+    let (w, h) = (window.width as usize, window.height as usize);
+    let (tw, th) = (tsize.width as usize, tsize.height as usize);
+    let stride = w + 1;
+    let inside = box_mean(integral, stride, at.0, at.1, tw, th);
+    let ring_area = (w * h - tw * th) as f64;
+    if ring_area <= 0.0 {
+        return 0.0;
+    }
+    let total = box_mean(integral, stride, 0, 0, w, h) * (w * h) as f64;
+    let ring = (total - inside * (tw * th) as f64) / ring_area;
+    inside - ring
+}
 
 /// Reused working buffers (no per-frame allocation once sized).
 #[derive(Default)]
@@ -55,6 +76,9 @@ struct Buffers {
 #[derive(Debug, Clone, Copy)]
 struct Found {
     peak: Peak,
+    /// Colour contrast of the found box: mean likelihood inside minus in
+    /// the rest of the searched window (high when the box fits the object).
+    contrast: f64,
     centre: Centre,
     scale: f64,
     tier: u8,
@@ -156,7 +180,10 @@ impl Adaptive {
         penalty: f64,
     ) -> Result<Option<Found>, TrackError> {
         let f = self.factor(scale);
-        let size = Size::new(self.tsize.width + 2 * margin, self.tsize.height + 2 * margin);
+        let size = Size::new(
+            self.tsize.width + 2 * margin,
+            self.tsize.height + 2 * margin,
+        );
         let b = &mut self.buf;
         b.sampler.sample(frame, centre, f, size, &mut b.bgr)?;
         grey_f32(&b.bgr, &mut b.grey_u8, &mut b.grey)?;
@@ -183,6 +210,7 @@ impl Adaptive {
             return Ok(None);
         };
         let (x, y) = (peak.at.0 as i32, peak.at.1 as i32);
+        let contrast = contrast(&b.integral, size, self.tsize, peak.at);
         let tier = if b.ncc_stable.at_2d::<f32>(y, x)? >= b.ncc_adaptive.at_2d::<f32>(y, x)? {
             1
         } else {
@@ -194,6 +222,7 @@ impl Adaptive {
         );
         Ok(Some(Found {
             peak,
+            contrast,
             centre: (centre.0 + moved.0, centre.1 + moved.1),
             scale,
             tier,
@@ -215,11 +244,20 @@ impl Adaptive {
             return Ok(self.output(None));
         };
         let step = 1.0 + self.cfg.scale_step;
-        for scale in [step, 1.0 / step] {
-            let Some(found) = self.search(frame, best.centre, scale, 2, 0.0)? else {
-                continue;
-            };
-            if found.peak.p * self.cfg.scale_prior > best.peak.p {
+        let colour = self.cfg.scale_colour;
+        let score = |f: &Found, prior: f64| f.peak.p * prior + colour * f.contrast;
+        if let Some(here) = self.search(frame, best.centre, 1.0, SCALE_MARGIN, 0.0)? {
+            let mut top = (score(&here, 1.0), None);
+            for scale in [step, 1.0 / step] {
+                let Some(found) = self.search(frame, best.centre, scale, SCALE_MARGIN, 0.0)? else {
+                    continue;
+                };
+                let s = score(&found, self.cfg.scale_prior);
+                if s > top.0 {
+                    top = (s, Some(found));
+                }
+            }
+            if let Some(found) = top.1 {
                 best = found;
             }
         }
@@ -243,7 +281,15 @@ impl Adaptive {
         let rate = self.cfg.learning_rate;
         self.patch(frame, self.centre, 1.0)?;
         let b = &mut self.buf;
-        core::add_weighted(&self.adaptive, 1.0 - rate, &b.grey, rate, 0.0, &mut b.blend, -1)?;
+        core::add_weighted(
+            &self.adaptive,
+            1.0 - rate,
+            &b.grey,
+            rate,
+            0.0,
+            &mut b.blend,
+            -1,
+        )?;
         std::mem::swap(&mut self.adaptive, &mut b.blend);
         self.learn_colour(frame, rate)
     }

@@ -116,7 +116,9 @@ impl TttConfig {
         if self.work_side == Some(0) {
             return bad("work_side must be positive");
         }
-        self.adaptive.as_ref().map_or(Ok(()), AdaptiveConfig::validate)
+        self.adaptive
+            .as_ref()
+            .map_or(Ok(()), AdaptiveConfig::validate)
     }
 }
 

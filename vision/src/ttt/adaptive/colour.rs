@@ -34,7 +34,6 @@ impl ColourModel {
         }
     }
 
-
     /// Learn from a BGR window where `object` is the target and the rest is
     /// surround: blend the new normalised histograms in with weight `rate`
     /// (1 = replace) and recompute the likelihoods.
@@ -67,7 +66,12 @@ impl ColourModel {
         };
         blend(&mut self.object, obj, n_obj);
         blend(&mut self.surround, sur, n_sur);
-        for ((l, &o), &s) in self.likelihood.iter_mut().zip(&self.object).zip(&self.surround) {
+        for ((l, &o), &s) in self
+            .likelihood
+            .iter_mut()
+            .zip(&self.object)
+            .zip(&self.surround)
+        {
             *l = if o + s > 0.0 { o / (o + s) } else { 0.5 };
         }
         Ok(())
@@ -138,7 +142,11 @@ mod tests {
         let mut integral = Vec::new();
         model.integral(&s, &mut integral).unwrap();
         assert_eq!(box_mean(&integral, 21, 6, 6, 8, 8), 1.0);
-        assert_eq!(box_mean(&integral, 21, 10, 6, 8, 8), 0.5, "half on the object");
+        assert_eq!(
+            box_mean(&integral, 21, 10, 6, 8, 8),
+            0.5,
+            "half on the object"
+        );
         assert_eq!(box_mean(&integral, 21, 0, 0, 4, 4), 0.0);
     }
 

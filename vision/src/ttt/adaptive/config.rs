@@ -39,6 +39,11 @@ pub struct AdaptiveConfig {
     /// P is multiplied by this for a changed scale: a scale change must win
     /// clearly (scale-consistency prior).
     pub scale_prior: f64,
+    /// Weight of the colour contrast (mean fg/bg likelihood inside the box
+    /// minus around it) in the choice of scale: NCC alone favours boxes that
+    /// shrink onto the object's interior, the contrast drops when the box
+    /// leaves object pixels outside.
+    pub scale_colour: f64,
     /// Learning rate of the blended tier-2 template and of the colour model.
     pub learning_rate: f64,
     /// Update the models only when P is at least this (a confident match:
@@ -61,7 +66,8 @@ impl Default for AdaptiveConfig {
             motion_penalty: 0.1,
             velocity_damping: 0.6,
             scale_step: 0.05,
-            scale_prior: 0.995,
+            scale_prior: 0.98,
+            scale_colour: 0.0,
             learning_rate: 0.05,
             update_min: 0.7,
             lost_below: 0.6,
@@ -74,7 +80,8 @@ impl AdaptiveConfig {
     /// Check the invariants the variant relies on.
     pub fn validate(&self) -> Result<(), TrackError> {
         let bad = |what: &str| Err(TrackError::Config(what.to_string()));
-        if !(8.0..=256.0).contains(&self.template_side) || !(0.1..=8.0).contains(&self.search_margin)
+        if !(8.0..=256.0).contains(&self.template_side)
+            || !(0.1..=8.0).contains(&self.search_margin)
         {
             return bad("template_side must be 8..=256 and search_margin 0.1..=8");
         }
@@ -92,7 +99,10 @@ impl AdaptiveConfig {
         if unit.iter().any(|v| !(0.0..=1.0).contains(v)) {
             return bad("weights, damping, rates and probabilities must be in [0, 1]");
         }
-        if !(0.0..0.5).contains(&self.scale_step) || self.motion_penalty < 0.0 {
+        if !(0.0..0.5).contains(&self.scale_step)
+            || self.motion_penalty < 0.0
+            || self.scale_colour < 0.0
+        {
             return bad("scale_step must be in [0, 0.5) and motion_penalty >= 0");
         }
         if self.lost_widen < 1.0 {

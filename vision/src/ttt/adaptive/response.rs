@@ -85,8 +85,7 @@ impl Response {
         for y in 0..rows {
             for (x, &v) in ncc.at_row::<f32>(y as i32)?.iter().enumerate() {
                 let c = box_mean(integral, stride, x, y, tsize.0, tsize.1);
-                let s = intensity(v) * (1.0 - weight) + weight * c
-                    - prior.cost(x as f64, y as f64);
+                let s = intensity(v) * (1.0 - weight) + weight * c - prior.cost(x as f64, y as f64);
                 if s > best.1 {
                     best = (self.score.len(), s);
                 }
@@ -150,7 +149,10 @@ mod tests {
                 radius: 10.0,
                 penalty: 0.1,
             };
-            let peak = r.peak(&ncc, &integral, 26, (5, 5), 0.3, &prior).unwrap().unwrap();
+            let peak = r
+                .peak(&ncc, &integral, 26, (5, 5), 0.3, &prior)
+                .unwrap()
+                .unwrap();
             assert_eq!(peak.at, (want, 10), "prior at {px}");
             assert!((peak.i - 0.95).abs() < 1e-6 && (peak.c - 0.5).abs() < 1e-12);
         }

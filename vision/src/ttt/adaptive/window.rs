@@ -108,8 +108,8 @@ mod tests {
 
     /// A frame whose pixel (x, y) has value (x + 3y) mod 256 in every channel.
     fn ramp(cols: i32, rows: i32) -> Mat {
-        let mut m = Mat::new_rows_cols_with_default(rows, cols, core::CV_8UC3, Scalar::all(0.0))
-            .unwrap();
+        let mut m =
+            Mat::new_rows_cols_with_default(rows, cols, core::CV_8UC3, Scalar::all(0.0)).unwrap();
         for y in 0..rows {
             for (x, px) in m.at_row_mut::<Vec3b>(y).unwrap().iter_mut().enumerate() {
                 let v = ((x as i32 + 3 * y) % 256) as u8;
@@ -145,6 +145,9 @@ mod tests {
         assert_eq!(s.built, 2, "0.2 → level 2 (0.8 bilinear)");
         let centre = out.at_2d::<Vec3b>(10, 10).unwrap()[0];
         let expect = (100 + 3 * 80) % 256;
-        assert!((i32::from(centre) - expect).abs() <= 3, "{centre} vs {expect}");
+        assert!(
+            (i32::from(centre) - expect).abs() <= 3,
+            "{centre} vs {expect}"
+        );
     }
 }
