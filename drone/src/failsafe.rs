@@ -176,8 +176,9 @@ pub fn may_take_off(cfg: &FailsafeConfig, inputs: &FlightInputs) -> Result<(), A
     Ok(())
 }
 
-/// How far `p` (at altitude `z`) is outside the fence, m (0 inside).
-fn violation(cfg: &FailsafeConfig, p: MapPoint, z: f64) -> f64 {
+/// How far `p` (at altitude `z`) is outside the fence, m (0 inside). Public so missions can
+/// count the true pose's excursions with the same fence the loop enforces.
+pub fn violation(cfg: &FailsafeConfig, p: MapPoint, z: f64) -> f64 {
     let square = cfg
         .fence_half_side_m
         .map_or(0.0, |h| (p.x.abs() - h).max(p.y.abs() - h).max(0.0));

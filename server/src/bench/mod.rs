@@ -9,6 +9,7 @@
 
 pub mod annotate;
 pub mod frames;
+pub mod latency;
 pub mod pipeline;
 
 use serde::Serialize;

@@ -105,6 +105,9 @@ pub struct Step {
     pub candidates: Vec<ScoredCandidate>,
     /// Whether acquisition ran on this frame.
     pub acquired_this_frame: bool,
+    /// The box the tracker was (re)seeded on by an acquisition on this frame, if one
+    /// succeeded (missions score every acquisition against the truth, evaluation.md).
+    pub locked_on: Option<Rect>,
     /// A vision failure on this frame (the frame counted as "target not seen").
     pub vision_error: Option<String>,
 }
@@ -279,6 +282,7 @@ impl<A: Acquirer> PursuitCore<A> {
             tracked: sight.tracked,
             candidates: self.acquisition.candidates.clone(),
             acquired_this_frame: sight.acquired,
+            locked_on: sight.locked_on,
             vision_error: sight.error,
         };
         step.annotated = annotate::draw(frame, &step).ok();
@@ -339,6 +343,7 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(seen);
         };
         self.lock_on(frame, &c)?;
+        sight.locked_on = Some(c.score.matched);
         sight.tracked = Some(Tracked {
             bbox: c.score.matched,
             tier: Some(1),
@@ -354,6 +359,7 @@ impl<A: Acquirer> PursuitCore<A> {
 struct Sight {
     tracked: Option<Tracked>,
     acquired: bool,
+    locked_on: Option<Rect>,
     error: Option<String>,
 }
 

@@ -9,6 +9,7 @@ pub mod annotate;
 pub mod config;
 pub mod core;
 pub mod inputs;
+pub mod record;
 pub mod status;
 pub mod task;
 

@@ -27,8 +27,9 @@ use pursuit_drone::protocol::navdata::Navdata;
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
 
-use super::core::{Acquirer, PursuitCore};
+use super::core::{Acquirer, PursuitCore, Step};
 use super::inputs;
+use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 
 /// Settings of the loop task.
@@ -40,6 +41,27 @@ pub struct TaskConfig {
     pub idle_tick_ms: u64,
     /// JPEG quality of the published frames (0–100).
     pub jpeg_quality: i32,
+    /// Drone-clock seconds per wall second: 1 for a real drone, the simulator's
+    /// `--time-scale` for a scaled simulator. The loop clock, navdata ages and the idle
+    /// tick are scaled by it, so the flight logic (dead reckoning, the 250 ms failsafe,
+    /// the 4 s loss rule) runs on the drone's time whatever the machine's speed.
+    pub time_scale: f64,
+}
+
+impl TaskConfig {
+    /// The time scale, 1 when it is not a positive finite number.
+    fn scale(&self) -> f64 {
+        if self.time_scale.is_finite() && self.time_scale > 0.0 {
+            self.time_scale
+        } else {
+            1.0
+        }
+    }
+
+    /// A wall duration in drone-clock ms.
+    fn drone_ms(&self, wall: Duration) -> u64 {
+        (wall.as_secs_f64() * 1000.0 * self.scale()) as u64
+    }
 }
 
 impl Default for TaskConfig {
@@ -47,6 +69,7 @@ impl Default for TaskConfig {
         Self {
             idle_tick_ms: 100,
             jpeg_quality: 75,
+            time_scale: 1.0,
         }
     }
 }
@@ -100,6 +123,18 @@ impl PursuitTask {
         cfg: TaskConfig,
         command_queue: usize,
     ) -> (PursuitTask, PursuitChannels) {
+        Self::spawn_recorded(link, core, cfg, command_queue, None)
+    }
+
+    /// [`PursuitTask::spawn`], also sending a [`FrameRecord`] for every processed frame to
+    /// `records` (missions and the latency bench; a closed receiver is ignored).
+    pub fn spawn_recorded<A: Acquirer + 'static>(
+        link: Link,
+        core: PursuitCore<A>,
+        cfg: TaskConfig,
+        command_queue: usize,
+        records: Option<mpsc::UnboundedSender<FrameRecord>>,
+    ) -> (PursuitTask, PursuitChannels) {
         let link = Arc::new(link);
         let (cmd_tx, cmd_rx) = mpsc::channel(command_queue.max(1));
         let (video_tx, video_rx) = watch::channel(None);
@@ -131,6 +166,7 @@ impl PursuitTask {
             started: Instant::now(),
             idle_ticks: 0,
             frame_queued: frame_queued.clone(),
+            records,
         };
         let worker = std::thread::spawn(move || worker.run(jobs_rx));
         let forwarder = tokio::spawn(forward(
@@ -185,7 +221,7 @@ async fn forward(
     cfg: TaskConfig,
     mut stop: watch::Receiver<bool>,
 ) {
-    let idle = Duration::from_millis(cfg.idle_tick_ms.max(1));
+    let idle = Duration::from_secs_f64(cfg.idle_tick_ms.max(1) as f64 / 1000.0 / cfg.scale());
     let mut open = true;
     loop {
         let job = tokio::select! {
@@ -223,6 +259,7 @@ struct Worker<A: Acquirer> {
     started: Instant,
     idle_ticks: u64,
     frame_queued: Arc<AtomicBool>,
+    records: Option<mpsc::UnboundedSender<FrameRecord>>,
 }
 
 impl<A: Acquirer> Worker<A> {
@@ -231,7 +268,7 @@ impl<A: Acquirer> Worker<A> {
             match job {
                 Job::Frame(frame) => {
                     self.frame_queued.store(false, Ordering::Release);
-                    self.frame(&frame.bgr);
+                    self.frame(&frame);
                 }
                 Job::Commands(batch) => self.commands(batch),
                 Job::Idle => self.idle(),
@@ -240,12 +277,16 @@ impl<A: Acquirer> Worker<A> {
     }
 
     fn now_ms(&self) -> u64 {
-        u64::try_from(self.started.elapsed().as_millis()).unwrap_or(u64::MAX)
+        self.cfg.drone_ms(self.started.elapsed())
     }
 
     fn inputs(&self) -> FlightInputs {
         let now = self.now_ms();
-        let age = self.link.health().navdata_age_ms;
+        let age = self
+            .link
+            .health()
+            .navdata_age_ms
+            .map(|ms| self.cfg.drone_ms(Duration::from_millis(ms)));
         match (self.navdata.borrow().as_deref(), age) {
             (Some(n), Some(age)) => inputs::flight_inputs(n, now, age),
             _ => inputs::no_navdata(now),
@@ -273,10 +314,11 @@ impl<A: Acquirer> Worker<A> {
         self.link.send(LinkCommand::Camera(channel));
     }
 
-    fn frame(&mut self, bgr: &Mat) {
+    fn frame(&mut self, frame: &Frame) {
         let inputs = self.inputs();
-        let step = self.core.on_frame(bgr, &inputs);
+        let step = self.core.on_frame(&frame.bgr, &inputs);
         self.link.send(link_command(&step.order));
+        self.record(frame, &inputs, &step);
         if let Some(jpeg) = step.annotated.as_ref().and_then(|m| self.jpeg(m)) {
             self.video.send_replace(Some(jpeg));
         }
@@ -288,6 +330,24 @@ impl<A: Acquirer> Worker<A> {
         };
         let status = PursuitStatus::new(&self.core, self.idle_ticks, view);
         self.status.send_replace(Arc::new(status));
+    }
+
+    fn record(&mut self, frame: &Frame, inputs: &FlightInputs, step: &Step) {
+        let Some(tx) = &self.records else { return };
+        let record = FrameRecord {
+            frame_number: frame.number,
+            received: frame.received,
+            ordered: Instant::now(),
+            t_ms: inputs.t_ms,
+            order: step.order,
+            tracked: step.tracked,
+            locked_on: step.locked_on,
+            distance_m: step.tick.target.map(|t| t.distance_m),
+            phase: self.core.pilot().autopilot().phase,
+        };
+        if tx.send(record).is_err() {
+            self.records = None;
+        }
     }
 
     fn idle(&mut self) {
