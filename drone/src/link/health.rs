@@ -33,6 +33,13 @@ pub struct LinkHealth {
     pub video_reconnects: u64,
     /// Whether the video TCP connection is up.
     pub video_connected: bool,
+    /// Video is stalled: frames came before, but none for longer than the link's video
+    /// timeout (`video_timeout_ms`, drone.md §1.3: 1 s), the limit after which it
+    /// reconnects.
+    pub video_stalled: bool,
+    /// Stalls seen: times a connection that had given frames went silent for the video
+    /// timeout.
+    pub video_stalls: u64,
 }
 
 /// Loss bookkeeping from navdata sequence numbers.
@@ -59,6 +66,8 @@ pub struct Stats {
     pub video_reconnects: AtomicU64,
     /// 1 while the video connection is up.
     pub video_connected: AtomicU64,
+    /// Video stalls.
+    pub video_stalls: AtomicU64,
 }
 
 impl Stats {
@@ -106,8 +115,8 @@ impl Stats {
         self.malformed.fetch_add(1, Ordering::Relaxed);
     }
 
-    /// The health snapshot at `now`.
-    pub fn health(&self, now: Instant) -> LinkHealth {
+    /// The health snapshot at `now`; video older than `video_stale` is a stall.
+    pub fn health(&self, now: Instant, video_stale: Duration) -> LinkHealth {
         let age =
             |t: Option<Instant>| t.map(|t| now.saturating_duration_since(t).as_millis() as u64);
         let (video_age_ms, video_fps) = {
@@ -142,6 +151,8 @@ impl Stats {
             malformed: self.malformed.load(Ordering::Relaxed),
             video_reconnects: self.video_reconnects.load(Ordering::Relaxed),
             video_connected: self.video_connected.load(Ordering::Relaxed) == 1,
+            video_stalled: video_age_ms.is_some_and(|a| u128::from(a) > video_stale.as_millis()),
+            video_stalls: self.video_stalls.load(Ordering::Relaxed),
         }
     }
 }
@@ -161,7 +172,7 @@ mod tests {
         for seq in [10, 11, 13, 14, 19] {
             s.navdata(seq, t);
         }
-        let h = s.health(t);
+        let h = s.health(t, Duration::from_secs(1));
         assert_eq!(h.navdata_received, 5);
         assert!((h.navdata_loss_pct - 50.0).abs() < 1e-9);
         assert_eq!(h.navdata_age_ms, Some(0));
@@ -175,8 +186,12 @@ mod tests {
         for i in 0..45 {
             s.frame(t + Duration::from_millis(i * 33));
         }
-        let h = s.health(t + Duration::from_millis(44 * 33));
+        let end = t + Duration::from_millis(44 * 33);
+        let h = s.health(end, Duration::from_secs(1));
         assert!((29.0..=32.0).contains(&h.video_fps), "{}", h.video_fps);
         assert_eq!(h.frames_decoded, 45);
+        assert!(!h.video_stalled);
+        let later = s.health(end + Duration::from_millis(1001), Duration::from_secs(1));
+        assert!(later.video_stalled && later.video_fps == 0.0);
     }
 }

@@ -156,7 +156,8 @@ impl Link {
 
     /// Health snapshot.
     pub fn health(&self) -> LinkHealth {
-        self.inner.stats.health(Instant::now())
+        let stale = Duration::from_millis(self.inner.cfg.video_timeout_ms.max(50));
+        self.inner.stats.health(Instant::now(), stale)
     }
 
     /// Stop the tasks and the decoder thread.

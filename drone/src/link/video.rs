@@ -123,7 +123,11 @@ async fn read_stream(
     loop {
         let n = match tokio::time::timeout(silence, stream.read(&mut buf)).await {
             Ok(Ok(n)) if n > 0 => n,
-            _ => return any, // closed, error or silent for too long
+            Err(_) if any => {
+                inner.stats.video_stalls.fetch_add(1, Ordering::Relaxed);
+                return any; // silent for too long: a stall
+            }
+            _ => return any, // closed or error
         };
         deframer.push(&buf[..n]);
         for item in deframer.frames() {

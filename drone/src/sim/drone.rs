@@ -5,8 +5,10 @@
 //! only on the simulated clock.
 
 use super::dynamics::STEP_S;
+use super::faults::FaultControl;
 use super::flight::{Flight, Pcmd};
 use super::settings::{parse_bool, valid_key, Settings};
+use super::world::scenario::Fault;
 use crate::protocol::at::{parse_datagram, AtCommand, SequenceGate};
 use crate::protocol::navdata::{CtrlState, Demo, DroneState, NavTime, NavdataBuilder, StateBit};
 use serde::Serialize;
@@ -59,6 +61,10 @@ pub struct SimCounters {
     pub navdata_sent: u64,
     /// Navdata wake-up datagrams that were not small (ignored).
     pub bad_wakeups: u64,
+    /// Navdata packets built but dropped by a loss fault (their sequence numbers are gaps).
+    pub navdata_dropped: u64,
+    /// AT datagrams dropped by a loss fault (never seen by the drone).
+    pub at_dropped: u64,
 }
 
 /// What the AT handler asks the servers to do afterwards.
@@ -87,6 +93,8 @@ pub struct SimDrone {
     pub video_clients: u32,
     /// Frame number of the latest encoded video frame.
     pub frame_index: u32,
+    /// Scripted and injected faults (issue 4 item 8).
+    pub faults: FaultControl,
     phys_t: f64,
     last_command_t: Option<f64>,
     gate: SequenceGate,
@@ -106,6 +114,7 @@ impl SimDrone {
             video_channel: 0,
             video_clients: 0,
             frame_index: 0,
+            faults: FaultControl::default(),
             phys_t: t0,
             last_command_t: None,
             gate: SequenceGate::default(),
@@ -114,21 +123,64 @@ impl SimDrone {
         }
     }
 
+    /// The same drone with the scenario's fault script, evaluated from `t0`.
+    pub fn with_faults(mut self, faults: FaultControl) -> Self {
+        self.faults = faults;
+        let t0 = self.phys_t;
+        self.sync_faults(t0);
+        self
+    }
+
+    /// Start a fault at simulated time `now` (see [`FaultControl::inject`]); a battery
+    /// level applies at once.
+    pub fn inject(
+        &mut self,
+        fault: Fault,
+        now: f64,
+        duration_s: Option<f64>,
+    ) -> Result<(), super::SimError> {
+        self.advance(now);
+        if let Some(pct) = self.faults.inject(fault, now, duration_s)? {
+            self.flight.battery_pct = pct;
+        }
+        self.sync_faults(now);
+        Ok(())
+    }
+
+    /// End every injected fault at `now` (the scenario's script goes on).
+    pub fn clear_faults(&mut self, now: f64) {
+        self.advance(now);
+        self.faults.clear(now);
+        self.sync_faults(now);
+    }
+
+    /// Evaluate the faults at `t` and hand the vehicle ones to the flight model.
+    fn sync_faults(&mut self, t: f64) {
+        if let Some(pct) = self.faults.update(t) {
+            self.flight.battery_pct = pct;
+        }
+        let s = self.faults.state();
+        self.flight.wind = s.wind_velocity();
+        self.flight.drain_pct_per_min = s.battery_drain_pct_per_min;
+    }
+
     /// Simulated time physics has reached, s.
     pub fn time(&self) -> f64 {
         self.phys_t
     }
 
-    /// Step physics up to simulated time `now`, applying the lost-communication
-    /// hover at the exact step it becomes due.
+    /// Step physics up to simulated time `now`, applying the faults of each step and
+    /// the lost-communication hover at the exact step it becomes due.
     pub fn advance(&mut self, now: f64) {
         while self.phys_t + STEP_S <= now {
             self.phys_t += STEP_S;
+            self.sync_faults(self.phys_t);
             if self.silent_for(self.phys_t) > LOST_COM_S && self.flight.flying() {
                 self.flight.set_lost_com(true);
             }
             self.flight.step();
         }
+        self.sync_faults(now);
     }
 
     fn silent_for(&self, now: f64) -> f64 {
@@ -403,6 +455,44 @@ mod tests {
         assert_eq!(d.demo().ctrl_state, CtrlState { major: 4, minor: 8 });
         at(&mut d, "AT*REF=1,290718208\r", 2.6); // 1 resets the counter
         assert!(!d.flight.lost_com);
+    }
+
+    #[test]
+    fn wind_and_drain_faults_reach_the_flight_model() {
+        let mut d = drone();
+        d.flight.cfg.dynamics.hover_drift_mps2 = 0.0;
+        at(&mut d, "AT*REF=1,290718208\r", 0.0);
+        d.advance(3.0); // airborne, hovering (lost com after 2 s is a hover too)
+        assert!(d.flight.flying());
+        let (x0, b0) = (d.flight.body.x, d.flight.battery_pct);
+        let wind = Fault::Wind {
+            mps: 4.0,
+            from_deg: 0.0,
+        };
+        d.inject(wind, 3.0, Some(10.0)).unwrap();
+        let drain = Fault::BatteryDrain { pct_per_min: 60.0 };
+        d.inject(drain, 3.0, None).unwrap();
+        d.advance(13.0);
+        assert!(
+            d.flight.body.x < x0 - 2.0,
+            "blown south: {:?}",
+            d.flight.body
+        );
+        assert!((b0 - d.flight.battery_pct - 10.0).abs() < 0.05); // 1 %/s for 10 s
+        d.advance(20.0); // the gust is over: the hover brake stops the drift
+        let x1 = d.flight.body.x;
+        d.advance(25.0);
+        assert!((d.flight.body.x - x1).abs() < 0.05);
+        let names: Vec<_> = d
+            .faults
+            .log()
+            .iter()
+            .map(|e| (e.fault, e.started))
+            .collect();
+        assert_eq!(
+            names,
+            [("wind", true), ("battery_drain", true), ("wind", false)]
+        );
     }
 
     #[test]

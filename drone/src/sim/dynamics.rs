@@ -58,6 +58,18 @@ pub struct Setpoint {
     pub hold: bool,
 }
 
+/// What pushes the airframe besides its own controller.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Disturbance {
+    /// Random horizontal acceleration (north, east; m/s²) applied while holding
+    /// (the hover drift of drone.md §3).
+    pub drift: (f64, f64),
+    /// Wind velocity (north, east; m/s): drag acts on the velocity relative to the
+    /// air, so a hovering drone whose optical-flow loop brakes against it drifts
+    /// downwind (issue 4 item 8 "wind drift").
+    pub wind: (f64, f64),
+}
+
 /// State of the airframe.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Body {
@@ -89,15 +101,14 @@ impl Body {
     }
 
     /// Advance one fixed step. `max_tilt` bounds the hover brake; `floor` is the
-    /// height the drone rests on; `drift` is a random horizontal acceleration
-    /// (north, east) applied while holding.
+    /// height the drone rests on; `env` is the drift and wind.
     pub fn step(
         &mut self,
         sp: &Setpoint,
         cfg: &DynamicsConfig,
         max_tilt: f64,
         floor: f64,
-        drift: (f64, f64),
+        env: Disturbance,
     ) {
         let dt = STEP_S;
         let (pitch_sp, roll_sp) = if sp.hold {
@@ -114,11 +125,11 @@ impl Body {
         let (s, c) = self.yaw.sin_cos();
         let (mut an, mut ae) = (c * fwd - s * right, s * fwd + c * right);
         if sp.hold {
-            an += drift.0;
-            ae += drift.1;
+            an += env.drift.0;
+            ae += env.drift.1;
         }
-        self.vn += (an - cfg.drag_per_s * self.vn) * dt;
-        self.ve += (ae - cfg.drag_per_s * self.ve) * dt;
+        self.vn += (an - cfg.drag_per_s * (self.vn - env.wind.0)) * dt;
+        self.ve += (ae - cfg.drag_per_s * (self.ve - env.wind.1)) * dt;
         let b = (dt / cfg.vertical_tau_s.max(dt)).min(1.0);
         self.vz += (sp.vz - self.vz) * b;
         self.x += self.vn * dt;
@@ -173,7 +184,13 @@ mod tests {
             ..Body::default()
         };
         for _ in 0..(seconds / STEP_S) as usize {
-            b.step(&sp, &DynamicsConfig::default(), 0.25, 0.0, (0.0, 0.0));
+            b.step(
+                &sp,
+                &DynamicsConfig::default(),
+                0.25,
+                0.0,
+                Disturbance::default(),
+            );
         }
         b
     }
@@ -221,10 +238,32 @@ mod tests {
                 &DynamicsConfig::default(),
                 0.25,
                 0.0,
-                (0.0, 0.0),
+                Disturbance::default(),
             );
         }
         assert!(b.y > 1.0 && b.x.abs() < 1e-6);
+    }
+
+    #[test]
+    fn wind_pushes_a_holding_drone_downwind() {
+        let hold = Setpoint {
+            hold: true,
+            ..Setpoint::default()
+        };
+        let env = Disturbance {
+            wind: (-4.0, 0.0), // 4 m/s from the north
+            ..Disturbance::default()
+        };
+        let mut b = Body {
+            z: 1.0,
+            ..Body::default()
+        };
+        for _ in 0..2000 {
+            b.step(&hold, &DynamicsConfig::default(), 0.25, 0.0, env);
+        }
+        // 10 s: the brake loop holds the drone to a fraction of the wind speed.
+        assert!(b.x < -2.0 && b.y.abs() < 1e-9, "{b:?}");
+        assert!(b.vn < 0.0 && b.vn > -4.0);
     }
 
     #[test]
@@ -244,7 +283,7 @@ mod tests {
                 &DynamicsConfig::default(),
                 0.25,
                 0.0,
-                (0.0, 0.0),
+                Disturbance::default(),
             );
         }
         assert!(b.vn.abs() < 0.05 && b.ve.abs() < 0.05, "{b:?}");

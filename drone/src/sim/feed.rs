@@ -4,6 +4,7 @@
 
 use super::render::{camera_pose, Renderer};
 use super::shared::{Shared, VideoPacket};
+use super::truth::TruthRecord;
 use crate::protocol::pave::{PaveFrame, PaveHeader};
 use crate::video::{EncoderConfig, H264Encoder, CODED_HEIGHT, DISPLAY_HEIGHT, DISPLAY_WIDTH};
 use std::sync::atomic::Ordering;
@@ -31,6 +32,7 @@ pub fn spawn(
                 renderer,
                 number: 0,
                 position: 0,
+                due: 0.0,
             }
             .run()
         })
@@ -44,6 +46,7 @@ struct Feed {
     renderer: Renderer,
     number: u32,
     position: u64,
+    due: f64,
 }
 
 impl Feed {
@@ -56,8 +59,12 @@ impl Feed {
                 continue;
             }
             self.shared.clock.sleep_until_blocking(next);
-            if let Err(e) = self.frame(next) {
-                tracing::warn!("simulator video frame failed: {e}");
+            // A video stall fault: no frame is rendered, numbered or sent.
+            let stalled = self.shared.drone().faults.state().video_stall;
+            if !stalled {
+                if let Err(e) = self.frame(next) {
+                    tracing::warn!("simulator video frame failed: {e}");
+                }
             }
             next += FRAME_S;
             let now = self.shared.clock.now();
@@ -78,7 +85,20 @@ impl Feed {
         let bgr = self.renderer.render(t, &pose, channel)?;
         let enc = self.encoder.encode_bgr(bgr)?;
         self.number = self.number.wrapping_add(1);
-        self.shared.drone().frame_index = self.number;
+        let delay = {
+            let mut d = self.shared.drone();
+            d.frame_index = self.number;
+            d.faults.video_delay_s()
+        };
+        self.due = (t + delay).max(self.due);
+        if channel != 1 {
+            // The truth describes the front camera; bottom-camera frames have none.
+            self.shared.truth.publish(TruthRecord {
+                frame_number: self.number,
+                time_s: t,
+                truth: self.renderer.truth(t, &pose),
+            });
+        }
         let header = PaveHeader {
             frame_number: self.number,
             timestamp_ms: (t * 1000.0) as u32,
@@ -98,6 +118,7 @@ impl Feed {
         let _ = self.shared.video.send(Arc::new(VideoPacket {
             bytes,
             is_idr: enc.is_idr,
+            due_s: self.due,
         }));
         Ok(())
     }

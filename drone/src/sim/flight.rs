@@ -1,7 +1,7 @@
 //! The flight state machine, battery and input handling of the simulated drone
 //! (drone.md §1.1 REF/PCMD semantics, §1.2 ctrl_state values, §3 behaviour).
 
-use super::dynamics::{Body, DynamicsConfig, Setpoint, STEP_S};
+use super::dynamics::{Body, Disturbance, DynamicsConfig, Setpoint, STEP_S};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -99,6 +99,10 @@ pub struct Flight {
     pub lost_com: bool,
     /// Progressive command in force (PCMD flag bit 0), `None` = hover.
     pub pcmd: Option<Pcmd>,
+    /// Wind velocity (north, east; m/s), set by the fault script (issue 4 item 8).
+    pub wind: (f64, f64),
+    /// Battery drain while flying (%/min) set by a fault; `None` = `battery_flight_s`.
+    pub drain_pct_per_min: Option<f64>,
     floor: f64,
     last_ref_bit8: bool,
     rng: ChaCha8Rng,
@@ -116,6 +120,8 @@ impl Flight {
             emergency: false,
             lost_com: false,
             pcmd: None,
+            wind: (0.0, 0.0),
+            drain_pct_per_min: None,
             floor: body.z.max(0.0),
             last_ref_bit8: false,
             rng,
@@ -177,8 +183,12 @@ impl Flight {
         let sp = self.setpoint();
         self.update_drift();
         let tilt = self.cfg.euler_angle_max;
+        let env = Disturbance {
+            drift: self.drift,
+            wind: self.wind,
+        };
         self.body
-            .step(&sp, &self.cfg.dynamics, tilt, self.floor, self.drift);
+            .step(&sp, &self.cfg.dynamics, tilt, self.floor, env);
         self.advance_phase();
     }
 
@@ -270,7 +280,9 @@ impl Flight {
 
     fn drain_battery(&mut self) {
         let flying = !self.emergency && self.phase != Phase::Landed;
-        let rate = 100.0 / self.cfg.battery_flight_s.max(1.0);
+        let rate = self
+            .drain_pct_per_min
+            .map_or(100.0 / self.cfg.battery_flight_s.max(1.0), |r| r / 60.0);
         let rate = if flying {
             rate
         } else {

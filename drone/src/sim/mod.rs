@@ -11,19 +11,25 @@ pub mod clock;
 mod config;
 pub mod drone;
 pub mod dynamics;
+pub mod faults;
 mod feed;
 pub mod flight;
 mod net;
 pub mod render;
 pub mod settings;
 mod shared;
+mod truth;
 pub mod world;
 
 pub use clock::{ClockMode, SimClock};
 pub use config::{ClockSetting, SimConfig, SimError, SimPorts};
+pub use faults::FaultLogEntry;
+pub use truth::{TruthRecord, TRUTH_RING};
+pub use world::scenario::{Fault, FaultState};
 
 use drone::{NavdataMode, SimCounters, SimDrone};
 use dynamics::Body;
+use faults::FaultControl;
 use flight::{Flight, Phase};
 use rand::SeedableRng;
 use serde::Serialize;
@@ -63,16 +69,25 @@ pub struct SimSnapshot {
 /// A running simulator.
 pub struct SimHandle {
     shared: Arc<Shared>,
+    scenario: Arc<world::Scenario>,
+    photos: Vec<opencv::core::Mat>,
     addr: IpAddr,
     ports: SimPorts,
     tasks: Vec<tokio::task::JoinHandle<()>>,
     feed: Option<std::thread::JoinHandle<()>>,
 }
 
-/// Bind the ports and start the simulator.
+/// Bind the ports and start the simulator. The clock runs at `cfg.time_scale` × the
+/// scenario's `time_scale` (both default to 1, so either one slows or speeds the world).
 pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
+    let scenario = match &cfg.scenario {
+        Some(path) => world::Scenario::load(path).map_err(|e| SimError::Scene(e.to_string()))?,
+        None => world::Scenario::default_scene(),
+    };
     let clock = SimClock::new(match cfg.clock {
-        ClockSetting::Scaled => ClockMode::Scaled(checked_scale(cfg.time_scale)?),
+        ClockSetting::Scaled => {
+            ClockMode::Scaled(checked_scale(cfg.time_scale * scenario.time_scale)?)
+        }
         ClockSetting::Manual => ClockMode::Manual,
     });
     let ip = cfg.bind;
@@ -90,14 +105,17 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         control: port_of(control.local_addr()),
         ftp: port_of(ftp.local_addr()),
     };
-    let scenario = match &cfg.scenario {
-        Some(path) => world::Scenario::load(path).map_err(|e| SimError::Scene(e.to_string()))?,
-        None => world::Scenario::default_scene(),
-    };
     let renderer = render::Renderer::new(&scenario, cfg.persons_dir.as_deref())
         .map_err(|e| SimError::Scene(e.to_string()))?;
-    let flight = initial_flight(&cfg, &scenario.drone);
-    let shared = Shared::new(clock.clone(), SimDrone::new(flight, clock.now()));
+    let photos = person_photos(&renderer, scenario.people.len())?;
+    let flight = initial_flight(&cfg, &scenario);
+    // Fault decisions are seeded by both seeds: the same pair replays the same losses.
+    let faults = FaultControl::new(
+        scenario.faults.clone(),
+        cfg.seed ^ scenario.seed.rotate_left(32),
+    );
+    let drone = SimDrone::new(flight, clock.now()).with_faults(faults);
+    let shared = Shared::new(clock.clone(), drone);
     let feed = feed::spawn(shared.clone(), cfg.video, renderer)?;
     let tasks = vec![
         tokio::spawn(net::at::serve(at, shared.clone())),
@@ -106,14 +124,26 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         tokio::spawn(net::control::serve(control, shared.clone())),
         tokio::spawn(net::ftp::serve(ftp, shared.clone())),
     ];
-    tracing::info!(%ip, ?ports, "simulated AR.Drone 2.0 up");
+    tracing::info!(%ip, ?ports, scenario = %scenario.name, "simulated AR.Drone 2.0 up");
     Ok(SimHandle {
         shared,
+        scenario: Arc::new(scenario),
+        photos,
         addr: ip,
         ports,
         tasks,
         feed: Some(feed),
     })
+}
+
+/// Copies of the photos the people were made from (the renderer moves to its thread).
+fn person_photos(r: &render::Renderer, n: usize) -> Result<Vec<opencv::core::Mat>, SimError> {
+    (0..n)
+        .map_while(|i| r.world().person_photo(i))
+        .map(|m| {
+            opencv::prelude::MatTraitConst::try_clone(m).map_err(|e| SimError::Scene(e.to_string()))
+        })
+        .collect()
 }
 
 fn checked_scale(s: f64) -> Result<f64, SimError> {
@@ -126,7 +156,14 @@ fn checked_scale(s: f64) -> Result<f64, SimError> {
     }
 }
 
-fn initial_flight(cfg: &SimConfig, s: &world::scenario::DroneStart) -> Flight {
+/// The landed drone at the scenario's start pose; the battery starts at the lower of
+/// the flight config's and the scenario's `faults.battery_pct` (both 100 by default).
+fn initial_flight(cfg: &SimConfig, scenario: &world::Scenario) -> Flight {
+    let s = &scenario.drone;
+    let mut flight_cfg = cfg.flight;
+    flight_cfg.battery_start_pct = flight_cfg
+        .battery_start_pct
+        .min(scenario.faults.battery_pct);
     let body = Body {
         x: s.x,
         y: s.y,
@@ -135,7 +172,7 @@ fn initial_flight(cfg: &SimConfig, s: &world::scenario::DroneStart) -> Flight {
         ..Body::default()
     };
     Flight::new(
-        cfg.flight,
+        flight_cfg,
         body,
         rand_chacha::ChaCha8Rng::seed_from_u64(cfg.seed),
     )
@@ -161,6 +198,58 @@ impl SimHandle {
     pub fn step(&self, dt: f64) {
         self.shared.clock.advance(dt);
         drop(self.shared.drone());
+    }
+
+    /// The scenario the world was built from (which person is the target, its path, the
+    /// fault script, the mission section).
+    pub fn scenario(&self) -> &world::Scenario {
+        &self.scenario
+    }
+
+    /// The photo person `index` of the scenario was made from (a generated look for
+    /// people without a photo) — what a user would upload as the target photo.
+    pub fn person_photo(&self, index: usize) -> Option<&opencv::core::Mat> {
+        self.photos.get(index)
+    }
+
+    /// The target's photo, if the scenario has a target.
+    pub fn target_photo(&self) -> Option<&opencv::core::Mat> {
+        self.person_photo(self.scenario.target_index()?)
+    }
+
+    /// Ground truth of the frame with PaVE number `frame_number`, while it is among the
+    /// last [`TRUTH_RING`] frames sent (front camera only; see [`TruthRecord`]).
+    pub fn truth_for(&self, frame_number: u32) -> Option<Arc<TruthRecord>> {
+        self.shared.truth.get(frame_number)
+    }
+
+    /// Every truth record from now on, one per front-camera frame sent, in frame order.
+    pub fn truth_stream(&self) -> tokio::sync::broadcast::Receiver<Arc<TruthRecord>> {
+        self.shared.truth.subscribe()
+    }
+
+    /// Start `fault` now on the simulated clock, for `duration_s` simulated seconds
+    /// (`None` = until [`SimHandle::clear_faults`]). Invalid values are an error and
+    /// change nothing.
+    pub fn inject(&self, fault: Fault, duration_s: Option<f64>) -> Result<(), SimError> {
+        let now = self.shared.clock.now();
+        self.shared.drone().inject(fault, now, duration_s)
+    }
+
+    /// End every fault injected at run time; the scenario's `[faults]` script goes on.
+    pub fn clear_faults(&self) {
+        let now = self.shared.clock.now();
+        self.shared.drone().clear_faults(now);
+    }
+
+    /// The faults in force now (script and injected).
+    pub fn fault_state(&self) -> FaultState {
+        *self.shared.drone().faults.state()
+    }
+
+    /// Every fault start and end so far, with simulated times.
+    pub fn fault_log(&self) -> Vec<FaultLogEntry> {
+        self.shared.drone().faults.log().to_vec()
     }
 
     /// True state now.
@@ -195,7 +284,8 @@ impl SimHandle {
 
     fn stop_all(&self) {
         self.shared.stop.store(true, Ordering::SeqCst);
-        let _ = self.shared.shutdown.send(true);
+        // `send_replace`: stores the value even before any task subscribed.
+        self.shared.shutdown.send_replace(true);
     }
 }
 

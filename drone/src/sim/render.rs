@@ -5,7 +5,7 @@
 //! as the real drone sends it (drone.md §3).
 
 use super::dynamics::Body;
-use super::world::{CameraPose, Scenario, World, WorldError, BOTTOM_SIZE};
+use super::world::{CameraPose, FrameTruth, Scenario, World, WorldError, BOTTOM_SIZE};
 use crate::video::{DISPLAY_HEIGHT, DISPLAY_WIDTH};
 use opencv::core::{Mat, Rect, Scalar, CV_8UC3};
 use opencv::prelude::*;
@@ -45,6 +45,18 @@ impl Renderer {
             frame,
             bottom: Mat::default(),
         })
+    }
+
+    /// The world being rendered.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Ground truth of the front camera at (`t`, `pose`): free right after
+    /// [`Renderer::render`] of the front channel with the same inputs (it reuses that
+    /// render's id buffer), a private render otherwise.
+    pub fn truth(&self, t: f64, pose: &CameraPose) -> FrameTruth {
+        self.world.truth(t, pose)
     }
 
     /// The 640x360 frame at simulated time `t` for `channel` (1 bottom, else front).

@@ -3,6 +3,7 @@
 
 use super::clock::SimClock;
 use super::drone::SimDrone;
+use super::truth::TruthLog;
 use std::net::{IpAddr, SocketAddr};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -13,6 +14,9 @@ use tokio::sync::{broadcast, watch};
 const SUBSCRIBER_TTL_S: f64 = 10.0;
 /// At most this many navdata destinations (one per client IP).
 const MAX_SUBSCRIBERS: usize = 8;
+/// Encoded frames a video client may be behind (≈ 2 s at 30 fps, room for a latency
+/// fault) before it skips to the next IDR.
+const VIDEO_QUEUE: usize = 64;
 
 /// One encoded video frame as it goes on the wire (PaVE header + payload).
 #[derive(Debug)]
@@ -21,6 +25,9 @@ pub struct VideoPacket {
     pub bytes: Vec<u8>,
     /// Whether the frame is an IDR (a new client starts at one).
     pub is_idr: bool,
+    /// Simulated time it may go on the wire (render time + latency fault; never
+    /// earlier than the previous frame's, so TCP order holds).
+    pub due_s: f64,
 }
 
 /// Where navdata goes: the last address that woke the drone, per client IP.
@@ -68,6 +75,8 @@ pub struct Shared {
     pending_dump: Mutex<Option<Arc<Vec<u8>>>>,
     /// Encoded video frames.
     pub video: broadcast::Sender<Arc<VideoPacket>>,
+    /// Ground truth of the frames sent.
+    pub truth: TruthLog,
     /// A new video client wants an IDR.
     pub idr_request: AtomicBool,
     /// Set once at shutdown.
@@ -85,7 +94,8 @@ impl Shared {
             subscribers: Mutex::new(Subscribers::default()),
             dumps: broadcast::channel(4).0,
             pending_dump: Mutex::new(None),
-            video: broadcast::channel(8).0,
+            video: broadcast::channel(VIDEO_QUEUE).0,
+            truth: TruthLog::default(),
             idr_request: AtomicBool::new(true),
             stop: AtomicBool::new(false),
             shutdown: watch::channel(false).0,

@@ -4,6 +4,8 @@
 #![allow(dead_code)] // each test binary uses a subset
 
 use opencv::core::{Mat, Vector};
+pub mod raw;
+
 use pursuit_drone::link::{Link, LinkConfig};
 use pursuit_drone::protocol::navdata::Navdata;
 use pursuit_drone::sim::{self, SimConfig, SimHandle};

@@ -38,7 +38,7 @@ async fn client(stream: TcpStream, shared: Arc<Shared>) {
             r = rd.read(&mut sink) => if matches!(r, Ok(0) | Err(_)) { break },
             f = frames.recv() => match f {
                 Ok(packet) => {
-                    if !send(&mut wr, &packet, &mut synced).await {
+                    if !send(&mut wr, &packet, &mut synced, &shared).await {
                         break;
                     }
                 }
@@ -54,12 +54,18 @@ async fn client(stream: TcpStream, shared: Arc<Shared>) {
     d.video_clients = d.video_clients.saturating_sub(1);
 }
 
-/// Write a frame once the client is synced on an IDR; false = client gone.
+/// Write a frame once the client is synced on an IDR, not before its due time (a
+/// latency fault); false = client gone.
 async fn send(
     wr: &mut tokio::net::tcp::OwnedWriteHalf,
     packet: &VideoPacket,
     synced: &mut bool,
+    shared: &Shared,
 ) -> bool {
     *synced |= packet.is_idr;
-    !*synced || wr.write_all(&packet.bytes).await.is_ok()
+    if !*synced {
+        return true;
+    }
+    shared.clock.sleep_until(packet.due_s).await;
+    wr.write_all(&packet.bytes).await.is_ok()
 }

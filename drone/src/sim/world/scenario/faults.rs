@@ -104,6 +104,11 @@ pub enum Fault {
         /// Level (%).
         pct: f64,
     },
+    /// Drain the battery at this rate while flying.
+    BatteryDrain {
+        /// Drain (%/min of flight).
+        pct_per_min: f64,
+    },
     /// Wind gust or change.
     Wind {
         /// Speed (m/s).
@@ -130,10 +135,53 @@ pub struct FaultState {
     pub navdata_stall: bool,
     /// Battery level forced by the latest `battery` event already started, if any.
     pub battery_set_pct: Option<f64>,
+    /// Battery drain while flying (%/min); `None` = the simulator's ~12-minute model.
+    pub battery_drain_pct_per_min: Option<f64>,
     /// Wind speed (m/s).
     pub wind_mps: f64,
     /// Wind from (degrees).
     pub wind_from_deg: f64,
+}
+
+impl FaultState {
+    /// Override this state with `e` if it is in force at `t`; a `battery` event stays in
+    /// force (as the level it set) once started.
+    pub fn apply(&mut self, e: &FaultEvent, t: f64) {
+        if let Fault::Battery { pct } = e.fault {
+            if t >= e.start_s {
+                self.battery_set_pct = Some(pct);
+            }
+            return;
+        }
+        if !e.active(t) {
+            return;
+        }
+        match e.fault {
+            Fault::NavdataLoss { pct } => self.navdata_loss_pct = pct,
+            Fault::AtLoss { pct } => self.at_loss_pct = pct,
+            Fault::Latency { ms, jitter_ms } => {
+                self.latency_ms = ms;
+                self.jitter_ms = jitter_ms;
+            }
+            Fault::VideoStall => self.video_stall = true,
+            Fault::NavdataStall => self.navdata_stall = true,
+            Fault::Wind { mps, from_deg } => {
+                self.wind_mps = mps;
+                self.wind_from_deg = from_deg;
+            }
+            Fault::BatteryDrain { pct_per_min } => {
+                self.battery_drain_pct_per_min = Some(pct_per_min)
+            }
+            Fault::Battery { .. } => {}
+        }
+    }
+
+    /// Wind velocity (north, east; m/s): the air moves *towards* the opposite of
+    /// `wind_from_deg` (a wind from the north, 0°, blows southwards).
+    pub fn wind_velocity(&self) -> (f64, f64) {
+        let (s, c) = self.wind_from_deg.to_radians().sin_cos();
+        (-self.wind_mps * c, -self.wind_mps * s)
+    }
 }
 
 impl FaultEvent {
@@ -153,33 +201,11 @@ impl Faults {
             jitter_ms: self.jitter_ms,
             wind_mps: self.wind_mps,
             wind_from_deg: self.wind_from_deg,
+            battery_drain_pct_per_min: self.battery_drain_pct_per_min,
             ..FaultState::default()
         };
         for e in &self.events {
-            if let Fault::Battery { pct } = e.fault {
-                if t >= e.start_s {
-                    s.battery_set_pct = Some(pct);
-                }
-                continue;
-            }
-            if !e.active(t) {
-                continue;
-            }
-            match e.fault {
-                Fault::NavdataLoss { pct } => s.navdata_loss_pct = pct,
-                Fault::AtLoss { pct } => s.at_loss_pct = pct,
-                Fault::Latency { ms, jitter_ms } => {
-                    s.latency_ms = ms;
-                    s.jitter_ms = jitter_ms;
-                }
-                Fault::VideoStall => s.video_stall = true,
-                Fault::NavdataStall => s.navdata_stall = true,
-                Fault::Wind { mps, from_deg } => {
-                    s.wind_mps = mps;
-                    s.wind_from_deg = from_deg;
-                }
-                Fault::Battery { .. } => {}
-            }
+            s.apply(e, t);
         }
         s
     }
@@ -220,6 +246,9 @@ impl Faults {
                 Fault::Wind { mps, from_deg } => {
                     non_negative(&f("fault.mps"), mps)?;
                     finite(&f("fault.from_deg"), from_deg)?;
+                }
+                Fault::BatteryDrain { pct_per_min } => {
+                    non_negative(&f("fault.pct_per_min"), pct_per_min)?
                 }
                 Fault::VideoStall | Fault::NavdataStall => {}
             }
