@@ -5,8 +5,12 @@
 mod link_sim_support;
 
 use link_sim_support::*;
+use opencv::core::{Mat, Rect, Size};
 use opencv::prelude::*;
-use pursuit_drone::link::{Link, LinkCommand};
+use pursuit_drone::link::{Frame, Link, LinkCommand};
+use pursuit_drone::sim::render::Renderer;
+use pursuit_drone::sim::world::Scenario;
+use pursuit_drone::sim::TruthRecord;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn takeoff_forward_hover_land() {
@@ -92,20 +96,89 @@ async fn sixty_decoded_frames_of_the_scene() {
     let sim = start_sim().await;
     let link = Link::connect(link_config(&sim)).await.unwrap();
     let mut rx = link.frames();
-    let mut numbers = Vec::new();
-    while numbers.len() < 60 {
+    let mut frames = Vec::new();
+    while frames.len() < 60 {
         within(&sim, 20.0, rx.changed()).await.unwrap();
         let Some(frame) = rx.borrow_and_update().clone() else {
             continue;
         };
         assert_eq!((frame.bgr.cols(), frame.bgr.rows()), (640, 360));
         assert!(!is_blank(&frame.bgr), "frame {} is blank", frame.number);
-        numbers.push(frame.number);
+        let truth = sim.truth_for(frame.number).expect("truth of a sent frame");
+        frames.push((frame, truth));
     }
+    let numbers: Vec<u32> = frames.iter().map(|(f, _)| f.number).collect();
     assert!(numbers.windows(2).all(|w| w[0] < w[1]), "{numbers:?}");
     let h = link.health();
     assert!(h.frames_decoded >= 60 && h.video_connected);
     assert_eq!(h.malformed, 0);
     link.shutdown().await;
     sim.shutdown().await;
+    person_where_the_truth_says(&frames);
+}
+
+/// The default scene has its target walking in view: in the decoded frames the pixels
+/// inside the target's true visible box are the person the renderer drew there (the
+/// renderer is a pure function of scenario, time and pose, so the frame is rendered
+/// again from the truth record and compared), and they stand out from the same box
+/// shifted sideways by its width.
+fn person_where_the_truth_says(frames: &[(std::sync::Arc<Frame>, std::sync::Arc<TruthRecord>)]) {
+    let mut renderer = Renderer::new(&Scenario::default_scene(), None).unwrap();
+    let mut checked = 0;
+    for (frame, rec) in frames {
+        let Some(target) = rec.truth.target() else {
+            continue;
+        };
+        let Some([x, y, w, h]) = target.visible_box.filter(|b| b[2] * b[3] >= 200.0) else {
+            continue;
+        };
+        let rect = Rect::new(x as i32, y as i32, w as i32, h as i32);
+        let rendered = renderer
+            .render(rec.time_s, &rec.truth.drone, 0)
+            .unwrap()
+            .clone();
+        let same = mean_abs_diff(&frame.bgr, &rendered, rect, rect);
+        let shift = if x > 320.0 { -rect.width } else { rect.width };
+        let beside = Rect {
+            x: rect.x + shift,
+            ..rect
+        };
+        let moved = mean_abs_diff(&frame.bgr, &rendered, rect, beside);
+        assert!(
+            same < 12.0 && moved > 2.0 * same,
+            "frame {}: decoded vs rendered in the target box {same:.1}, vs beside it {moved:.1}",
+            frame.number
+        );
+        checked += 1;
+    }
+    assert!(
+        checked >= 50,
+        "target visible in only {checked} of 60 frames"
+    );
+}
+
+/// Mean absolute difference per channel value between `a` in `ra` and `b` in `rb`
+/// (both clipped to the frame, compared over their common size).
+fn mean_abs_diff(a: &Mat, b: &Mat, ra: Rect, rb: Rect) -> f64 {
+    let clip = |r: Rect| {
+        let (x0, y0) = (r.x.max(0), r.y.max(0));
+        let (x1, y1) = (
+            (r.x + r.width).min(a.cols()),
+            (r.y + r.height).min(a.rows()),
+        );
+        Rect::new(x0, y0, (x1 - x0).max(1), (y1 - y0).max(1))
+    };
+    let (ra, rb) = (clip(ra), clip(rb));
+    let side = Size::new(ra.width.min(rb.width), ra.height.min(rb.height));
+    let ra = Rect::from_point_size(ra.tl(), side);
+    let rb = Rect::from_point_size(rb.tl(), side);
+    let mut diff = Mat::default();
+    opencv::core::absdiff(
+        &Mat::roi(a, ra).unwrap(),
+        &Mat::roi(b, rb).unwrap(),
+        &mut diff,
+    )
+    .unwrap();
+    let m = opencv::core::mean(&diff, &opencv::core::no_array()).unwrap();
+    (m[0] + m[1] + m[2]) / 3.0
 }
