@@ -1,23 +1,53 @@
-//! The seam between the station task (later the pursuit loop) and the app
-//! (architecture.md data flow; INTERFACES.md "server station"):
-//! - video: `watch` of the latest annotated JPEG — a slow viewer skips frames,
-//!   it never slows the producer;
-//! - telemetry: `broadcast` of serialised JSON (gcs.md §1.1), lagging
-//!   receivers skip, plus a `watch` of the latest message for `GET /api/state`;
-//! - commands: one bounded `mpsc` of typed commands into the task.
+//! The seam between the pursuit loop ([`crate::pursuit::task::PursuitTask`]) and the app
+//! (architecture.md data flow):
+//! - video: the loop's `watch` of the latest annotated JPEG — a slow viewer skips frames, it
+//!   never slows the loop;
+//! - telemetry: a [`Publisher`] task builds one message (gcs.md §1.1) at `telemetry_hz` from
+//!   the link's navdata and health and the loop's latest status, and sends it on a `broadcast`
+//!   (lagging WebSocket clients skip) and a `watch` of the latest message (`GET /api/state`);
+//! - commands: the loop's one bounded `mpsc` of typed [`Command`]s (REST and `/ws` alike);
+//! - core jobs: requests that need the mission itself (target, map, trajectory), answered on
+//!   a oneshot by the loop thread between two ticks;
+//! - frames: the link's latest decoded frame, for measurements on raw pixels (calibration).
 
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use bytes::Bytes;
-use tokio::sync::{broadcast, mpsc, watch};
+use pursuit_drone::command::Command;
+use pursuit_drone::link::{Frame, Link};
+use tokio::sync::mpsc::error::TrySendError;
+use tokio::sync::{broadcast, mpsc, oneshot, watch};
+use tokio::task::JoinHandle;
+use tokio::time::MissedTickBehavior;
 
-use crate::command::StationCommand;
+use crate::pursuit::status::PursuitStatus;
+use crate::pursuit::task::CoreJob;
+use crate::pursuit::PursuitCore;
 use crate::telemetry::Telemetry;
 
-/// Commands queued before the app answers "busy" (503); the task drains it every tick.
-pub const COMMAND_QUEUE: usize = 64;
 /// Telemetry messages a WebSocket client may fall behind before it skips.
 pub const TELEMETRY_BACKLOG: usize = 32;
+
+/// Why a request could not reach the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum LoopError {
+    /// Its queue is full: try again.
+    #[error("the pursuit loop is busy, try again")]
+    Busy,
+    /// The loop has stopped.
+    #[error("the pursuit loop has stopped")]
+    Stopped,
+}
+
+impl<T> From<TrySendError<T>> for LoopError {
+    fn from(e: TrySendError<T>) -> Self {
+        match e {
+            TrySendError::Full(_) => LoopError::Busy,
+            TrySendError::Closed(_) => LoopError::Stopped,
+        }
+    }
+}
 
 /// The consumer ends, held by the app (cheap to clone).
 #[derive(Clone)]
@@ -28,18 +58,38 @@ pub struct AppSide {
     pub telemetry: broadcast::Sender<Arc<str>>,
     /// The latest telemetry message.
     pub latest: watch::Receiver<Arc<Telemetry>>,
-    /// Commands into the task.
-    pub commands: mpsc::Sender<StationCommand>,
+    /// Commands into the loop.
+    pub commands: mpsc::Sender<Command>,
+    /// Jobs run on the loop thread.
+    pub core: mpsc::Sender<CoreJob>,
+    /// The link's latest decoded frame (no overlays).
+    pub frames: watch::Receiver<Option<Arc<Frame>>>,
 }
 
-/// The producer ends, owned by the station task.
-pub struct TaskSide {
-    /// Publishes annotated JPEG frames.
-    pub video: watch::Sender<Option<Bytes>>,
-    /// Publishes telemetry.
-    pub telemetry: TelemetryOut,
-    /// Commands from the app.
-    pub commands: mpsc::Receiver<StationCommand>,
+impl AppSide {
+    /// Queues commands without waiting, all or none (a full queue → [`LoopError::Busy`]).
+    pub fn submit(&self, cmds: Vec<Command>) -> Result<(), LoopError> {
+        if cmds.is_empty() {
+            return Ok(());
+        }
+        let permits = self.commands.try_reserve_many(cmds.len())?;
+        for (permit, cmd) in permits.zip(cmds) {
+            permit.send(cmd);
+        }
+        Ok(())
+    }
+
+    /// Runs `f` with the mission on the loop thread and returns its answer.
+    pub async fn with_core<T, F>(&self, f: F) -> Result<T, LoopError>
+    where
+        T: Send + 'static,
+        F: FnOnce(&mut PursuitCore, u64) -> T + Send + 'static,
+    {
+        let (tx, rx) = oneshot::channel();
+        let job: CoreJob = Box::new(move |core, now_ms| drop(tx.send(f(core, now_ms))));
+        self.core.try_send(job)?;
+        rx.await.map_err(|_| LoopError::Stopped)
+    }
 }
 
 /// The producer end of the telemetry channels.
@@ -48,28 +98,19 @@ pub struct TelemetryOut {
     latest: watch::Sender<Arc<Telemetry>>,
 }
 
-/// A connected pair of ends.
-pub fn channels() -> (AppSide, TaskSide) {
-    let (video_tx, video_rx) = watch::channel(None);
-    let (telemetry, _) = broadcast::channel(TELEMETRY_BACKLOG);
-    let (latest_tx, latest_rx) = watch::channel(Arc::new(Telemetry::default()));
-    let (cmd_tx, cmd_rx) = mpsc::channel(COMMAND_QUEUE);
-    let app = AppSide {
-        video: video_rx,
-        telemetry: telemetry.clone(),
-        latest: latest_rx,
-        commands: cmd_tx,
+/// Connected telemetry channels: the producer end and the app's two receivers.
+pub fn telemetry_channels() -> (
+    TelemetryOut,
+    broadcast::Sender<Arc<str>>,
+    watch::Receiver<Arc<Telemetry>>,
+) {
+    let (broadcast, _) = broadcast::channel(TELEMETRY_BACKLOG);
+    let (latest, latest_rx) = watch::channel(Arc::new(Telemetry::default()));
+    let out = TelemetryOut {
+        broadcast: broadcast.clone(),
+        latest,
     };
-    let telemetry = TelemetryOut {
-        broadcast: telemetry,
-        latest: latest_tx,
-    };
-    let task = TaskSide {
-        video: video_tx,
-        telemetry,
-        commands: cmd_rx,
-    };
-    (app, task)
+    (out, broadcast, latest_rx)
 }
 
 impl TelemetryOut {
@@ -82,28 +123,130 @@ impl TelemetryOut {
         }
         self.latest.send_replace(Arc::new(msg));
     }
+}
 
-    /// The latest published message (the HUD draws it).
-    pub fn latest(&self) -> watch::Receiver<Arc<Telemetry>> {
-        self.latest.subscribe()
+/// The telemetry publisher task; [`Publisher::shutdown`] stops it and releases the link.
+pub struct Publisher {
+    stop: watch::Sender<bool>,
+    task: JoinHandle<()>,
+}
+
+impl Publisher {
+    /// Publishes at `hz` (clamped to 1–100) from `link` and the loop's `status`; `stale_ms` is
+    /// the navdata age that raises the stale alert (drone.md §4.7).
+    pub fn spawn(
+        link: Arc<Link>,
+        status: watch::Receiver<Arc<PursuitStatus>>,
+        out: TelemetryOut,
+        hz: f64,
+        stale_ms: u64,
+    ) -> Publisher {
+        let (stop, mut stopped) = watch::channel(false);
+        let period = Duration::from_secs_f64(1.0 / hz.clamp(1.0, 100.0));
+        let task = tokio::spawn(async move {
+            let started = Instant::now();
+            let navdata = link.navdata();
+            let mut tick = tokio::time::interval(period);
+            tick.set_missed_tick_behavior(MissedTickBehavior::Skip);
+            loop {
+                tokio::select! {
+                    _ = stopped.wait_for(|s| *s) => return,
+                    _ = tick.tick() => {}
+                }
+                let nav = navdata.borrow().clone();
+                let status = status.borrow().clone();
+                out.publish(Telemetry::from_link_and_loop(
+                    started.elapsed().as_secs_f64(),
+                    nav.as_deref(),
+                    &link.health(),
+                    &status,
+                    stale_ms,
+                ));
+            }
+        });
+        Publisher { stop, task }
     }
+
+    /// Stops publishing (the task drops its handle on the link).
+    pub async fn shutdown(self) {
+        self.stop.send_replace(true);
+        if let Err(e) = self.task.await {
+            tracing::error!("telemetry publisher failed: {e}");
+        }
+    }
+}
+
+/// The producer ends of an [`AppSide`] without a loop behind it (router tests).
+#[cfg(test)]
+pub struct Producers {
+    /// Publishes JPEG frames.
+    pub video: watch::Sender<Option<Bytes>>,
+    /// Publishes telemetry.
+    pub telemetry: TelemetryOut,
+    /// What the app queued.
+    pub commands: mpsc::Receiver<Command>,
+    /// Core jobs the app sent.
+    pub core: mpsc::Receiver<CoreJob>,
+    /// Publishes raw frames.
+    pub frames: watch::Sender<Option<Arc<Frame>>>,
+}
+
+/// An [`AppSide`] connected to [`Producers`] instead of a loop.
+#[cfg(test)]
+pub fn detached(command_queue: usize) -> (AppSide, Producers) {
+    let (video_tx, video) = watch::channel(None);
+    let (telemetry_out, telemetry, latest) = telemetry_channels();
+    let (cmd_tx, cmd_rx) = mpsc::channel(command_queue);
+    let (core_tx, core_rx) = mpsc::channel(4);
+    let (frames_tx, frames) = watch::channel(None);
+    let app = AppSide {
+        video,
+        telemetry,
+        latest,
+        commands: cmd_tx,
+        core: core_tx,
+        frames,
+    };
+    let producers = Producers {
+        video: video_tx,
+        telemetry: telemetry_out,
+        commands: cmd_rx,
+        core: core_rx,
+        frames: frames_tx,
+    };
+    (app, producers)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pursuit_drone::command::FlightAction;
 
     #[tokio::test]
     async fn publish_reaches_subscribers_and_the_latest_value() {
-        let (app, task) = channels();
+        let (app, producers) = detached(4);
         let mut sub = app.telemetry.subscribe();
-        task.telemetry.publish(Telemetry {
+        producers.telemetry.publish(Telemetry {
             t: 1.5,
             ..Telemetry::default()
         });
         let json: serde_json::Value = serde_json::from_str(&sub.recv().await.unwrap()).unwrap();
         assert_eq!(json["t"], 1.5);
         assert_eq!(app.latest.borrow().t, 1.5);
-        assert_eq!(task.telemetry.latest().borrow().t, 1.5);
+    }
+
+    #[tokio::test]
+    async fn submit_is_all_or_nothing() {
+        let (app, mut producers) = detached(2);
+        let land = Command::flight(FlightAction::Land);
+        assert_eq!(
+            app.submit(vec![land.clone(), land.clone(), land.clone()]),
+            Err(LoopError::Busy)
+        );
+        assert!(producers.commands.try_recv().is_err(), "nothing queued");
+        app.submit(vec![land.clone(), land.clone()]).unwrap();
+        assert_eq!(producers.commands.try_recv().unwrap(), land);
+        drop(producers);
+        assert_eq!(app.submit(vec![land]), Err(LoopError::Stopped));
     }
 }

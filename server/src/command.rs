@@ -1,67 +1,95 @@
-//! The typed commands the app hands to the station task over one channel
-//! (architecture.md: one authoritative control path). The REST routes and the
-//! WebSocket both produce these; the pursuit loop (issue 9) will take them over
-//! together with the key, text and map commands.
+//! How the app's inputs become the loop's one command type,
+//! [`pursuit_drone::command::Command`] (architecture.md: one authoritative control path).
+//! The REST routes and the WebSocket both go through these functions, so a given input means
+//! the same whichever way it arrives; anything they refuse changes nothing.
 
-use serde::{Deserialize, Serialize};
+use pursuit_drone::autopilot::{validate_route, RouteError};
+use pursuit_drone::command::{Command, FlightAction};
+use pursuit_drone::text::{self, TextError};
 
-/// A direct flight action (`POST /api/flight/{action}`, gcs.md §1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum FlightAction {
-    /// Take off and hover at ~1 m.
-    Takeoff,
-    /// Land where it is ("land now" in the UI).
-    Land,
-    /// Stop moving and hold position.
-    Hover,
-    /// Cut the motors at once (REF bit 8) — a last resort.
-    Emergency,
+/// Why an input was refused before it reached the loop.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    /// Not one of the flight actions.
+    #[error("no flight action {0:?}: takeoff, land, hover, land_now, emergency")]
+    UnknownAction(String),
+    /// The text command parser rejected the message (drone.md §4.6).
+    #[error(transparent)]
+    Text(#[from] TextError),
+    /// A move / goto coordinate is NaN or infinite.
+    #[error("move/goto coordinates must be finite numbers")]
+    NotFinite,
+    /// The waypoint route is invalid.
+    #[error(transparent)]
+    Route(#[from] RouteError),
 }
 
-impl FlightAction {
-    /// Every action, in the order of the UI buttons.
-    pub const ALL: [FlightAction; 4] = [
-        FlightAction::Takeoff,
-        FlightAction::Land,
-        FlightAction::Hover,
-        FlightAction::Emergency,
-    ];
+/// The flight action named by a route segment (`POST /api/flight/{action}`), by its serde name.
+pub fn flight_action(name: &str) -> Result<FlightAction, InputError> {
+    serde_json::from_value(serde_json::Value::String(name.to_owned()))
+        .map_err(|_| InputError::UnknownAction(name.to_owned()))
+}
 
-    /// The route segment and JSON name of the action.
-    pub fn name(self) -> &'static str {
-        match self {
-            FlightAction::Takeoff => "takeoff",
-            FlightAction::Land => "land",
-            FlightAction::Hover => "hover",
-            FlightAction::Emergency => "emergency",
+/// A text message (`POST /api/command`, `{"type": "command"}`) as commands, whole or not at all.
+pub fn text_commands(message: &str) -> Result<Vec<Command>, InputError> {
+    Ok(text::parse(message)?)
+}
+
+/// Checks a command the loop would refuse later (so the caller gets the error now):
+/// non-finite coordinates and invalid routes.
+pub fn validate(cmd: &Command) -> Result<(), InputError> {
+    match cmd {
+        Command::Move { dx: a, dy: b } | Command::Goto { x: a, y: b }
+            if !(a.is_finite() && b.is_finite()) =>
+        {
+            Err(InputError::NotFinite)
         }
+        Command::Waypoints { waypoints } => Ok(validate_route(waypoints)?),
+        _ => Ok(()),
     }
-
-    /// Parses a route segment; `None` for anything else.
-    pub fn from_name(name: &str) -> Option<FlightAction> {
-        Self::ALL.into_iter().find(|a| a.name() == name)
-    }
-}
-
-/// One input to the station task.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StationCommand {
-    /// A direct flight action.
-    Flight(FlightAction),
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pursuit_drone::command::Waypoint;
 
     #[test]
-    fn names_round_trip_and_match_serde() {
-        for a in FlightAction::ALL {
-            assert_eq!(FlightAction::from_name(a.name()), Some(a));
-            assert_eq!(serde_json::to_value(a).unwrap(), a.name());
-        }
-        assert_eq!(FlightAction::from_name("Takeoff"), None);
-        assert_eq!(FlightAction::from_name("flip"), None);
+    fn flight_actions_by_name() {
+        assert_eq!(flight_action("takeoff"), Ok(FlightAction::Takeoff));
+        assert_eq!(flight_action("land_now"), Ok(FlightAction::LandNow));
+        assert_eq!(flight_action("emergency"), Ok(FlightAction::Emergency));
+        assert!(matches!(
+            flight_action("Takeoff"),
+            Err(InputError::UnknownAction(_))
+        ));
+        assert!(flight_action("flip").is_err());
+    }
+
+    #[test]
+    fn text_errors_name_the_token() {
+        assert_eq!(text_commands("ACTD AUTO1").unwrap().len(), 1);
+        let err = text_commands("ACTD AUTO7").unwrap_err();
+        assert!(err.to_string().contains("AUTO7"), "{err}");
+    }
+
+    #[test]
+    fn bad_coordinates_and_routes_are_refused() {
+        assert_eq!(
+            validate(&Command::Goto {
+                x: f64::NAN,
+                y: 0.0
+            }),
+            Err(InputError::NotFinite)
+        );
+        assert!(validate(&Command::Move { dx: 1.0, dy: 2.0 }).is_ok());
+        let bad = Command::Waypoints {
+            waypoints: vec![Waypoint {
+                x: 0.0,
+                y: 0.0,
+                r: -1.0,
+            }],
+        };
+        assert!(matches!(validate(&bad), Err(InputError::Route(_))));
     }
 }

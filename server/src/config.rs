@@ -5,8 +5,8 @@
 //! < command-line flags ([`Overrides`]). Every section is a plain serde struct
 //! with documented defaults, so `pursuit config --print` can show the effective
 //! values. The libraries contribute their own sections (`link` is
-//! `drone::link::LinkConfig`); the pursuit loop, vision, control and mail
-//! sections join this aggregate as those parts land.
+//! `drone::link::LinkConfig`, `pursuit` the loop's vision and flight settings,
+//! e.g. `PURSUIT_PURSUIT__FLIGHT__CONTROL__SURGE_CAP=1.0`, `task` the loop task's).
 //!
 //! The access token is deliberately *not* part of the configuration: it is a
 //! secret (gcs.md §5) and must never be printed with the config. It comes from
@@ -28,8 +28,14 @@ pub const ENV_PREFIX: &str = "PURSUIT_";
 pub struct Config {
     /// HTTP listener, data directory, static UI, body limits.
     pub server: ServerConfig,
-    /// The station task: telemetry rate, HUD, JPEG quality.
+    /// The station: telemetry rate, command queue.
     pub station: StationConfig,
+    /// The pursuit loop task: idle tick, JPEG quality, HUD.
+    pub task: crate::pursuit::task::TaskConfig,
+    /// The mission: acquisition, tracking, flight logic (drone.md §4, vision.md §2–4).
+    pub pursuit: crate::pursuit::PursuitConfig,
+    /// Depth calibration (`/api/calibration/*`, drone.md §4.2).
+    pub calibration: pursuit_vision::depth::DepthConfig,
     /// Where the drone is: the built-in simulator or a real AR.Drone.
     pub sim: SimSection,
     /// The AR.Drone link (drone.md §2); its `addr` is ignored when the
@@ -49,6 +55,10 @@ pub struct ServerConfig {
     pub web_dir: Option<PathBuf>,
     /// Largest request body accepted by the JSON routes, bytes (gcs.md §5).
     pub body_limit_bytes: usize,
+    /// Target photo uploads (`POST /api/target`).
+    pub upload: UploadConfig,
+    /// Request rate limits (gcs.md §5).
+    pub rate_limit: RateLimitConfig,
 }
 
 impl Default for ServerConfig {
@@ -58,6 +68,56 @@ impl Default for ServerConfig {
             data_dir: default_data_dir(),
             web_dir: None,
             body_limit_bytes: 64 * 1024,
+            upload: UploadConfig::default(),
+            rate_limit: RateLimitConfig::default(),
+        }
+    }
+}
+
+/// `[server.upload]`: limits on an uploaded target photo (gcs.md §5, §3: ≤ 20 MB, ≤ 40 Mpx).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct UploadConfig {
+    /// Largest upload body, bytes (the whole multipart request).
+    pub max_bytes: usize,
+    /// Largest photo, pixels (width × height), checked from the header before decoding.
+    pub max_pixels: u64,
+    /// Largest side of the photo, pixels (also from the header).
+    pub max_side: u32,
+}
+
+impl Default for UploadConfig {
+    fn default() -> Self {
+        Self {
+            max_bytes: 20 * 1024 * 1024,
+            max_pixels: 40_000_000,
+            max_side: 16_384,
+        }
+    }
+}
+
+/// `[server.rate_limit]`: token buckets per client IP (gcs.md §5). Generous by default; a
+/// request beyond the burst waits for a refill or gets 429.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RateLimitConfig {
+    /// `POST /api/login` attempts in a burst.
+    pub login_burst: u32,
+    /// One more login attempt every this many ms.
+    pub login_refill_ms: u64,
+    /// Command requests (every POST/PUT/DELETE but login) in a burst.
+    pub command_burst: u32,
+    /// One more command request every this many ms.
+    pub command_refill_ms: u64,
+}
+
+impl Default for RateLimitConfig {
+    fn default() -> Self {
+        Self {
+            login_burst: 20,
+            login_refill_ms: 1000,
+            command_burst: 200,
+            command_refill_ms: 10,
         }
     }
 }
@@ -73,28 +133,25 @@ fn default_data_dir() -> PathBuf {
     }
 }
 
-/// `[station]`: the task between the link and the app.
+/// `[station]`: between the loop and the app. (The navdata age that raises the stale alert
+/// and marks the link down is the failsafe's, `pursuit.flight.failsafe.navdata_stale_ms`.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct StationConfig {
     /// Telemetry messages per second on `/ws` (gcs.md §1.1 asks for ≥ 10 Hz).
     pub telemetry_hz: f64,
-    /// JPEG quality of the annotated MJPEG frames, 1–100.
-    pub jpeg_quality: i32,
-    /// Draw the HUD (altitude, battery, heading, state, link) on the video.
-    pub hud: bool,
-    /// Navdata older than this raises the "navdata stale" alert and marks the
-    /// link down (drone.md §4.7: 250 ms).
-    pub navdata_stale_ms: u64,
+    /// Commands queued for the loop before the app answers "busy" (503).
+    pub command_queue: usize,
+    /// Trajectory deltas are sent to each WebSocket client this often, ms (gcs.md §1.1: 1 s).
+    pub trajectory_period_ms: u64,
 }
 
 impl Default for StationConfig {
     fn default() -> Self {
         Self {
             telemetry_hz: 15.0,
-            jpeg_quality: 80,
-            hud: true,
-            navdata_stale_ms: 250,
+            command_queue: 64,
+            trajectory_period_ms: 1000,
         }
     }
 }
@@ -215,9 +272,9 @@ mod tests {
             jail.create_file(
                 "p.toml",
                 "[server]\nlisten = \"127.0.0.1:7000\"\nbody_limit_bytes = 1000\n\
-                 [station]\ntelemetry_hz = 20.0\njpeg_quality = 60\n",
+                 [station]\ntelemetry_hz = 20.0\n[task]\njpeg_quality = 60\n",
             )?;
-            jail.set_env("PURSUIT_STATION__JPEG_QUALITY", "70");
+            jail.set_env("PURSUIT_TASK__JPEG_QUALITY", "70");
             jail.set_env("PURSUIT_TOKEN", "not-config");
             let flags = Overrides {
                 listen: Some("127.0.0.1:7001".parse().unwrap()),
@@ -226,12 +283,9 @@ mod tests {
             let cfg = Config::load(Some(Path::new("p.toml")), &flags).unwrap();
             assert_eq!(cfg.server.listen.port(), 7001, "flag beats file");
             assert_eq!(cfg.server.body_limit_bytes, 1000, "file beats default");
-            assert_eq!(cfg.station.jpeg_quality, 70, "env beats file");
+            assert_eq!(cfg.task.jpeg_quality, 70, "env beats file");
             assert_eq!(cfg.station.telemetry_hz, 20.0);
-            assert!(
-                cfg.station.hud,
-                "untouched default survives a partial section"
-            );
+            assert!(cfg.task.hud, "untouched default survives a partial section");
             Ok(())
         });
     }
@@ -255,7 +309,7 @@ mod tests {
     #[test]
     fn bad_values_are_typed_errors() {
         Jail::expect_with(|jail| {
-            jail.create_file("bad.toml", "[station]\njpeg_quality = \"high\"\n")?;
+            jail.create_file("bad.toml", "[task]\njpeg_quality = \"high\"\n")?;
             let err = Config::load(Some(Path::new("bad.toml")), &Overrides::default());
             assert!(matches!(err, Err(ConfigError::Invalid(_))), "{err:?}");
             let missing = Config::load(Some(Path::new("nope.toml")), &Overrides::default());

@@ -1,8 +1,10 @@
 //! The small HUD drawn on the live video (gcs.md §2) and JPEG encoding for MJPEG.
 //!
 //! Two darkened strips keep the text readable on any scene: the top one shows
-//! flight state, altitude, battery and heading; the bottom one link quality or,
-//! when there is one, the most important alert in red.
+//! flight state, mode, altitude, battery, heading and speed; the bottom one link
+//! quality or, when there is one, the most important alert in red. The pursuit
+//! overlays (boxes, motion values) are drawn before, by
+//! [`crate::pursuit::annotate`]; the loop task draws these strips on top.
 
 use opencv::core::{Mat, Point, Rect, Scalar, Vector};
 use opencv::prelude::*;
@@ -14,8 +16,8 @@ use crate::telemetry::Telemetry;
 const STRIP_H: i32 = 22;
 /// Brightness kept under a strip (0 = black).
 const STRIP_DIM: f64 = 0.35;
-/// Font scale of the HUD text.
-const FONT_SCALE: f64 = 0.5;
+/// Font scale of the HUD text (a 64-character line fits 640 px).
+const FONT_SCALE: f64 = 0.45;
 const WHITE: (f64, f64, f64) = (255.0, 255.0, 255.0);
 const RED: (f64, f64, f64) = (60.0, 60.0, 255.0);
 
@@ -30,13 +32,21 @@ pub enum HudError {
     Encode,
 }
 
-/// Top line: state, altitude, battery, heading.
+/// Top line: state, mode, altitude, battery, heading, horizontal speed.
 pub fn top_line(t: &Telemetry) -> String {
     let state = t.state.map_or("NO NAVDATA", |s| s.label());
+    let mode = serde_json::to_value(t.mode)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_uppercase))
+        .unwrap_or_default();
     let alt = t.navdata.alt_m.map_or("--".into(), |a| format!("{a:.2} m"));
     let bat = t.battery.map_or("--".into(), |b| format!("{b}%"));
     let hdg = t.heading_deg.map_or("--".into(), |h| format!("{h:03.0}"));
-    format!("{state}   ALT {alt}   BAT {bat}   HDG {hdg}")
+    let spd = match (t.navdata.vx, t.navdata.vy) {
+        (Some(vx), Some(vy)) => format!("{:.1} m/s", vx.hypot(vy)),
+        _ => "--".into(),
+    };
+    format!("{state}  {mode}  ALT {alt}  BAT {bat}  HDG {hdg}  SPD {spd}")
 }
 
 /// Bottom line: the first alert if any (and whether it is one), else link quality.
@@ -111,7 +121,7 @@ pub fn encode_jpeg(frame: &Mat, quality: i32) -> Result<Vec<u8>, HudError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::telemetry::{LinkTelemetry, NavSample};
+    use crate::telemetry::{FlightState, LinkTelemetry, NavTelemetry};
     use opencv::core::{Vec3b, CV_8UC3};
 
     fn grey_frame() -> Mat {
@@ -119,24 +129,33 @@ mod tests {
     }
 
     fn telemetry() -> Telemetry {
-        let nav = NavSample {
-            ctrl_major: 4,
-            battery_pct: 76,
-            altitude_mm: 1000,
-            ..NavSample::default()
-        };
-        let link = LinkTelemetry {
-            navdata_age_ms: Some(12),
-            video_fps: Some(29.6),
-            loss_pct: Some(0.0),
-        };
-        Telemetry::from_link(3.0, Some(&nav), link, 250)
+        Telemetry {
+            t: 3.0,
+            state: Some(FlightState::Hovering),
+            battery: Some(76),
+            navdata: NavTelemetry {
+                alt_m: Some(1.0),
+                vx: Some(0.3),
+                vy: Some(0.4),
+                ..NavTelemetry::default()
+            },
+            heading_deg: Some(0.0),
+            link: LinkTelemetry {
+                navdata_age_ms: Some(12),
+                video_fps: Some(29.6),
+                loss_pct: Some(0.0),
+            },
+            ..Telemetry::default()
+        }
     }
 
     #[test]
     fn lines_show_the_values() {
         let t = telemetry();
-        assert_eq!(top_line(&t), "HOVERING   ALT 1.00 m   BAT 76%   HDG 000");
+        assert_eq!(
+            top_line(&t),
+            "HOVERING  MANUAL  ALT 1.00 m  BAT 76%  HDG 000  SPD 0.5 m/s"
+        );
         assert_eq!(
             bottom_line(&t),
             (
@@ -144,7 +163,10 @@ mod tests {
                 false
             )
         );
-        let none = Telemetry::from_link(0.0, None, LinkTelemetry::default(), 250);
+        let none = Telemetry {
+            alerts: vec!["no navdata from the drone".into()],
+            ..Telemetry::default()
+        };
         assert!(top_line(&none).starts_with("NO NAVDATA"));
         assert!(
             bottom_line(&none).1,

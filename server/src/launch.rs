@@ -1,6 +1,7 @@
-//! Starting the whole station: token, simulator (or real drone), link, station
-//! task, HTTP listener (architecture.md "The `pursuit` binary"). Used by
-//! `pursuit serve` and by the end-to-end tests, so both run the same code.
+//! Starting the whole station: token, simulator (or real drone), link, the pursuit
+//! loop ([`PursuitTask`]) with its telemetry [`Publisher`], HTTP listener
+//! (architecture.md "The `pursuit` binary"). Used by `pursuit serve` and by the
+//! end-to-end tests, so both run the same code.
 //!
 //! With the simulator (the default) it is spawned in-process on 127.0.0.1 with
 //! OS-assigned ports and the link connects to it over the real wire protocol —
@@ -14,11 +15,12 @@ use pursuit_drone::sim::{SimConfig, SimHandle, SimPorts};
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
 
-use crate::app::{self, AppState, WebUi};
+use crate::app::{self, AppSettings, AppState, WebUi};
 use crate::auth::{resolve_token, Auth, ResolvedToken};
-use crate::channels::channels;
+use crate::channels::{telemetry_channels, AppSide, Publisher};
 use crate::config::Config;
-use crate::station::Station;
+use crate::pursuit::task::PursuitTask;
+use crate::pursuit::{CoreError, PursuitCore};
 
 /// Why the station could not start.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +34,9 @@ pub enum LaunchError {
     /// The link did not start.
     #[error("drone link: {0}")]
     Link(#[from] pursuit_drone::link::LinkError),
+    /// The pursuit loop could not be built (e.g. the detector's data files are missing).
+    #[error("pursuit loop: {0}")]
+    Core(#[from] CoreError),
     /// The HTTP listener could not be bound.
     #[error("cannot listen on {addr}: {err}")]
     Listen {
@@ -52,18 +57,37 @@ pub struct Running {
     pub sim: Option<(IpAddr, SimPorts)>,
     server: JoinHandle<std::io::Result<()>>,
     stop_server: oneshot::Sender<()>,
-    station: Station,
+    publisher: Publisher,
+    pursuit: PursuitTask,
     sim_handle: Option<SimHandle>,
 }
 
 /// Starts everything `cfg` asks for; `token` is `--token` / `PURSUIT_TOKEN`.
 pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, LaunchError> {
     let token = resolve_token(token, &cfg.server.data_dir)?;
+    let core = PursuitCore::new(cfg.pursuit.clone())?;
     let (sim_handle, link_cfg) = drone_side(&cfg).await?;
     let sim = sim_handle.as_ref().map(|s| (s.addr(), s.ports()));
     let link = Link::connect(link_cfg).await?;
-    let (app_side, task_side) = channels();
-    let station = Station::spawn(link, task_side, cfg.station.clone());
+    let frames = link.frames();
+    let (pursuit, loop_side) = PursuitTask::spawn(link, core, cfg.task, cfg.station.command_queue);
+    let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
+    let (telemetry_out, telemetry, latest) = telemetry_channels();
+    let publisher = Publisher::spawn(
+        pursuit.link().clone(),
+        loop_side.status.clone(),
+        telemetry_out,
+        cfg.station.telemetry_hz,
+        stale_ms,
+    );
+    let app_side = AppSide {
+        video: loop_side.video,
+        telemetry,
+        latest,
+        commands: loop_side.commands,
+        core: loop_side.core,
+        frames,
+    };
 
     let listen = cfg.server.listen;
     let listener = tokio::net::TcpListener::bind(listen)
@@ -72,20 +96,23 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
     let local_addr = listener
         .local_addr()
         .map_err(|err| LaunchError::Listen { addr: listen, err })?;
-    let state = AppState {
-        auth: Arc::new(Auth::new(token.token.clone())),
-        station: app_side,
-        stale_ms: cfg.station.navdata_stale_ms,
+    let settings = AppSettings {
+        stale_ms,
+        trajectory_ms: cfg.station.trajectory_period_ms,
+        upload: cfg.server.upload,
+        depth: cfg.calibration.clone(),
     };
+    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings);
     let web = cfg
         .server
         .web_dir
         .clone()
         .map_or(WebUi::Embedded, WebUi::Dir);
-    let router = app::router(state, web, cfg.server.body_limit_bytes);
+    let router = app::router(state, web, &cfg.server);
     let (stop_server, stopped) = oneshot::channel();
     let server = tokio::spawn(async move {
-        axum::serve(listener, router)
+        let service = router.into_make_service_with_connect_info::<SocketAddr>();
+        axum::serve(listener, service)
             .with_graceful_shutdown(async move { drop(stopped.await) })
             .await
     });
@@ -95,7 +122,8 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         sim,
         server,
         stop_server,
-        station,
+        publisher,
+        pursuit,
         sim_handle,
     })
 }
@@ -144,7 +172,7 @@ impl Running {
         urls
     }
 
-    /// Stops the HTTP server, the station task and link, then the simulator.
+    /// Stops the HTTP server, the telemetry, the loop and link, then the simulator.
     pub async fn shutdown(self) {
         let _ = self.stop_server.send(()); // the server may already be gone
         match self.server.await {
@@ -152,7 +180,8 @@ impl Running {
             Err(e) => tracing::error!("http server task: {e}"),
             Ok(Ok(())) => {}
         }
-        self.station.shutdown().await;
+        self.publisher.shutdown().await;
+        self.pursuit.shutdown().await;
         if let Some(sim) = self.sim_handle {
             sim.shutdown().await;
         }

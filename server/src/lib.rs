@@ -5,8 +5,9 @@
 //! harnesses behind `pursuit eval`. The `pursuit` binary (src/main.rs) is a thin
 //! clap front end over this library, so the end-to-end tests drive the same code.
 //!
-//! Station data flow (architecture.md): `drone::link` → [`station`] (HUD, JPEG,
-//! telemetry, commands) → [`channels`] → [`app`] (HTTP, MJPEG, WebSocket).
+//! Station data flow (architecture.md): `drone::link` → [`pursuit`] loop (vision,
+//! flight logic, HUD, JPEG, status) → [`channels`] (telemetry, commands) → [`app`]
+//! (HTTP, MJPEG, WebSocket).
 #![deny(missing_docs)]
 
 pub mod app;
@@ -19,5 +20,4 @@ pub mod eval;
 pub mod hud;
 pub mod launch;
 pub mod pursuit;
-pub mod station;
 pub mod telemetry;

@@ -1,13 +1,20 @@
 //! The telemetry message of `/ws` and `GET /api/state` (gcs.md §1.1).
 //!
 //! Every field is always present; what is not known yet is `null` (or an empty
-//! list), so a client never has to test for a missing key. The pieces that later
-//! parts of the station fill (mode, armed, position, target, candidates,
-//! motion, waypoints, recording) are here with their neutral values; the
-//! station task fills what the link knows today: flight state, battery,
-//! navdata and link health.
+//! list), so a client never has to test for a missing key. One message combines
+//! what the link knows (flight state, battery, navdata, link health: the latest
+//! navdata packet and [`LinkHealth`]) with what the pursuit loop published last
+//! ([`PursuitStatus`]: mode, armed, map position, target, candidates, motion,
+//! waypoints, failsafe alerts, its frame counter). [`Telemetry::from_loop`] is the
+//! only place that assembles it: the `/ws` publisher and the HUD both use it.
 
+use pursuit_drone::command::{AutopilotMode, Waypoint};
+use pursuit_drone::control::Motion;
+use pursuit_drone::link::LinkHealth;
+use pursuit_drone::protocol::navdata::Navdata;
 use serde::{Deserialize, Serialize};
+
+use crate::pursuit::status::{PursuitStatus, TargetStatus};
 
 /// Flight state names of gcs.md §1.1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -56,21 +63,6 @@ impl FlightState {
             FlightState::Emergency => "EMERGENCY",
         }
     }
-}
-
-/// Autopilot mode names of gcs.md §1.1 (drone.md §4.4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Mode {
-    /// Flown by the operator; the autopilot is not in charge.
-    #[default]
-    Manual,
-    /// Take off once a template exists, hover, acquire, pursue.
-    Standby,
-    /// Stay landed watching; take off once the target is acquired.
-    Sentry,
-    /// Patrol the waypoints until the target is acquired.
-    Search,
 }
 
 /// The values the station takes from one navdata packet (demo block and state word).
@@ -124,26 +116,63 @@ pub struct NavTelemetry {
     pub phi_deg: Option<f64>,
 }
 
-/// `pos` of gcs.md §1.1: map position, m (filled by the mapping of the pursuit loop).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Position {
-    /// North, m.
-    pub x: Option<f64>,
-    /// East, m.
-    pub y: Option<f64>,
-    /// Up, m.
-    pub z: Option<f64>,
+/// `mode` of gcs.md §1.1: `manual` while the autopilot is disarmed, else its mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Flown by the operator; the autopilot is not in charge.
+    #[default]
+    Manual,
+    /// Take off once a template exists, hover, acquire, pursue.
+    Standby,
+    /// Stay landed watching; take off once the target is acquired.
+    Sentry,
+    /// Patrol the waypoints until the target is acquired.
+    Search,
 }
 
-/// `motion` of gcs.md §1.1: the control-law outputs in [−1, 1] (drone.md §4.1).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Motion {
-    /// Vertical.
-    pub u_z: Option<f64>,
-    /// Yaw.
-    pub u_gamma: Option<f64>,
-    /// Forward.
-    pub u_x: Option<f64>,
+impl Mode {
+    /// The mode shown for an autopilot in `mode`, armed or not.
+    pub fn of(mode: AutopilotMode, armed: bool) -> Mode {
+        match (armed, mode) {
+            (false, _) => Mode::Manual,
+            (true, AutopilotMode::Standby) => Mode::Standby,
+            (true, AutopilotMode::Sentry) => Mode::Sentry,
+            (true, AutopilotMode::Search) => Mode::Search,
+        }
+    }
+}
+
+/// `pos` of gcs.md §1.1: the loop's dead-reckoned map position, m (drone.md §4.3).
+pub type Position = crate::pursuit::status::Position;
+
+/// One entry of `candidates` (gcs.md §1.1 `{"id", "box", "score"}`, vision.md §4).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    /// The id `POST /api/target/select` takes.
+    pub id: usize,
+    /// Person box `[x, y, w, h]`, frame pixels.
+    #[serde(rename = "box")]
+    pub bbox: [i32; 4],
+    /// Template test probability P (vision.md §3.1).
+    pub score: f64,
+    /// Whether it passes the acquisition test (P ≥ T₂ and saliency).
+    pub passes: bool,
+}
+
+/// The loop's own counters (not in gcs.md §1.1; scripts and tests watch them).
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct LoopTelemetry {
+    /// Frames the pursuit loop has processed.
+    pub frames: u64,
+    /// Ticks without a frame (video stalled).
+    pub idle_ticks: u64,
+    /// The order sent on the last tick (`takeoff`, `land`, `emergency`, `hover`, `move`).
+    pub order: &'static str,
+    /// Whether a photo target is set.
+    pub has_target: bool,
+    /// The last vision failure, when the last frame had one.
+    pub vision_error: Option<String>,
 }
 
 /// `recording` of gcs.md §1.1.
@@ -156,14 +185,16 @@ pub struct Recording {
 }
 
 /// One telemetry message (gcs.md §1.1).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Telemetry {
     /// Seconds since the station started.
     pub t: f64,
     /// Flight state; `null` before the first navdata.
     pub state: Option<FlightState>,
-    /// Autopilot mode.
+    /// `manual` while disarmed, else the autopilot mode.
     pub mode: Mode,
+    /// The autopilot mode selected (armed or not; `G` cycles it).
+    pub autopilot_mode: AutopilotMode,
     /// Whether the autopilot is armed.
     pub armed: bool,
     /// Battery, percent.
@@ -172,47 +203,87 @@ pub struct Telemetry {
     pub navdata: NavTelemetry,
     /// Map position.
     pub pos: Position,
-    /// Heading, degrees clockwise from north in [0, 360).
+    /// Heading, degrees clockwise from north in [0, 360); `null` before the first navdata.
     pub heading_deg: Option<f64>,
-    /// The tracked target (`null` while none).
-    pub target: Option<serde_json::Value>,
-    /// Acquisition candidates.
-    pub candidates: Vec<serde_json::Value>,
-    /// Control-law outputs.
+    /// The tracked target (`null` while none is locked).
+    pub target: Option<TargetStatus>,
+    /// People seen by the last acquisition, with their scores.
+    pub candidates: Vec<Candidate>,
+    /// Control-law outputs u_z, u_γ, u_x of the last tick.
     pub motion: Motion,
     /// Search route.
-    pub waypoints: Vec<serde_json::Value>,
+    pub waypoints: Vec<Waypoint>,
     /// Link health.
     pub link: LinkTelemetry,
     /// Recording flags.
     pub recording: Recording,
-    /// Human-readable warnings, most important first.
+    /// Human-readable warnings, most important first (failsafes, then the link).
     pub alerts: Vec<String>,
+    /// The loop's counters.
+    #[serde(rename = "loop")]
+    pub pursuit_loop: LoopTelemetry,
 }
 
 impl Telemetry {
-    /// The message for time `t` from the latest navdata (if any) and link health;
-    /// `stale_ms` is the navdata age that raises the "navdata stale" alert
+    /// The message for time `t` from the latest navdata (if any), link health and the loop's
+    /// last status; `stale_ms` is the navdata age that raises the "navdata stale" alert
     /// (drone.md §4.7).
-    pub fn from_link(
+    pub fn from_loop(
         t: f64,
         nav: Option<&NavSample>,
         link: LinkTelemetry,
+        status: &PursuitStatus,
         stale_ms: u64,
     ) -> Telemetry {
-        let mut msg = Telemetry {
+        let mut alerts = status.alerts.clone();
+        alerts.extend(link_alerts(nav, link, stale_ms));
+        Telemetry {
             t,
+            state: nav.and_then(|n| FlightState::from_ctrl_major(n.ctrl_major, n.emergency)),
+            mode: Mode::of(status.mode, status.armed),
+            autopilot_mode: status.mode,
+            armed: status.armed,
+            battery: nav.map(|n| n.battery_pct),
+            navdata: nav.map(nav_values).unwrap_or_default(),
+            pos: status.pos,
+            heading_deg: nav
+                .map(|n| (f64::from(n.theta_phi_psi_mdeg[2]) / 1000.0).rem_euclid(360.0)),
+            target: status.target.clone(),
+            candidates: status
+                .candidates
+                .iter()
+                .map(|c| Candidate {
+                    id: c.id,
+                    bbox: c.bbox,
+                    score: c.p,
+                    passes: c.passes,
+                })
+                .collect(),
+            motion: status.motion,
+            waypoints: status.waypoints.clone(),
             link,
-            ..Telemetry::default()
-        };
-        if let Some(n) = nav {
-            msg.state = FlightState::from_ctrl_major(n.ctrl_major, n.emergency);
-            msg.battery = Some(n.battery_pct);
-            msg.navdata = nav_values(n);
-            msg.heading_deg = msg.navdata.psi_deg.map(|psi| psi.rem_euclid(360.0));
+            recording: Recording::default(),
+            alerts,
+            pursuit_loop: LoopTelemetry {
+                frames: status.frames,
+                idle_ticks: status.idle_ticks,
+                order: status.order,
+                has_target: status.has_target,
+                vision_error: status.vision_error.clone(),
+            },
         }
-        msg.alerts = alerts(nav, link, stale_ms);
-        msg
+    }
+
+    /// [`Telemetry::from_loop`] from the raw navdata packet and link health snapshot.
+    pub fn from_link_and_loop(
+        t: f64,
+        navdata: Option<&Navdata>,
+        health: &LinkHealth,
+        status: &PursuitStatus,
+        stale_ms: u64,
+    ) -> Telemetry {
+        let nav = navdata.map(nav_sample);
+        Self::from_loop(t, nav.as_ref(), link_values(health), status, stale_ms)
     }
 
     /// Whether the link counts as up: navdata younger than `stale_ms`.
@@ -236,7 +307,31 @@ fn nav_values(n: &NavSample) -> NavTelemetry {
     }
 }
 
-fn alerts(nav: Option<&NavSample>, link: LinkTelemetry, stale_ms: u64) -> Vec<String> {
+/// The demo-block values and state bits the telemetry shows (drone.md §1.2).
+pub fn nav_sample(n: &Navdata) -> NavSample {
+    let demo = n.demo().unwrap_or_default();
+    NavSample {
+        ctrl_major: u32::from(demo.ctrl_state.major),
+        battery_pct: demo.battery_pct,
+        altitude_mm: demo.altitude_mm,
+        v_mm_s: [demo.vx, demo.vy, demo.vz],
+        theta_phi_psi_mdeg: [demo.theta_mdeg, demo.phi_mdeg, demo.psi_mdeg],
+        emergency: n.state.emergency(),
+        battery_low: n.state.battery_low(),
+        com_lost: n.state.communication_lost(),
+    }
+}
+
+/// Link health as shown: `null` until the first navdata / frame arrived.
+pub fn link_values(h: &LinkHealth) -> LinkTelemetry {
+    LinkTelemetry {
+        navdata_age_ms: h.navdata_age_ms,
+        video_fps: h.video_age_ms.map(|_| h.video_fps),
+        loss_pct: h.navdata_age_ms.map(|_| h.navdata_loss_pct),
+    }
+}
+
+fn link_alerts(nav: Option<&NavSample>, link: LinkTelemetry, stale_ms: u64) -> Vec<String> {
     let mut out = Vec::new();
     match (nav, link.navdata_age_ms) {
         (None, _) | (_, None) => out.push("no navdata from the drone".to_owned()),
@@ -272,6 +367,45 @@ mod tests {
         }
     }
 
+    fn status() -> PursuitStatus {
+        PursuitStatus {
+            frames: 42,
+            idle_ticks: 1,
+            order: "hover",
+            mode: AutopilotMode::Search,
+            armed: true,
+            has_target: true,
+            target: None,
+            candidates: Vec::new(),
+            motion: Motion {
+                u_z: 0.1,
+                u_gamma: -0.2,
+                u_x: 0.3,
+            },
+            waypoints: vec![Waypoint {
+                x: 1.0,
+                y: 2.0,
+                r: 0.5,
+            }],
+            pos: Position {
+                x: 0.5,
+                y: -0.5,
+                z: 1.0,
+            },
+            heading_deg: 270.0,
+            alerts: vec!["geofence: hovering".into()],
+            vision_error: None,
+        }
+    }
+
+    fn disarmed() -> PursuitStatus {
+        PursuitStatus {
+            armed: false,
+            alerts: Vec::new(),
+            ..status()
+        }
+    }
+
     fn fresh() -> LinkTelemetry {
         LinkTelemetry {
             navdata_age_ms: Some(20),
@@ -282,10 +416,11 @@ mod tests {
 
     #[test]
     fn every_field_is_present_before_any_navdata() {
-        let json = serde_json::to_value(Telemetry::from_link(
+        let json = serde_json::to_value(Telemetry::from_loop(
             0.5,
             None,
             LinkTelemetry::default(),
+            &disarmed(),
             250,
         ))
         .unwrap();
@@ -310,13 +445,16 @@ mod tests {
         }
         assert!(json["state"].is_null() && json["battery"].is_null() && json["target"].is_null());
         assert!(json["navdata"]["alt_m"].is_null() && json["link"]["navdata_age_ms"].is_null());
-        assert_eq!(json["mode"], "manual");
+        assert!(json["heading_deg"].is_null());
+        assert_eq!(json["mode"], "manual", "disarmed = manual");
+        assert_eq!(json["autopilot_mode"], "search");
         assert_eq!(json["alerts"][0], "no navdata from the drone");
+        assert_eq!(json["loop"]["frames"], 42);
     }
 
     #[test]
     fn navdata_is_converted_to_si_units() {
-        let msg = Telemetry::from_link(1.0, Some(&hovering()), fresh(), 250);
+        let msg = Telemetry::from_loop(1.0, Some(&hovering()), fresh(), &disarmed(), 250);
         assert_eq!(msg.state, Some(FlightState::Hovering));
         assert_eq!(msg.battery, Some(87));
         assert_eq!(msg.navdata.alt_m, Some(1.02));
@@ -343,11 +481,31 @@ mod tests {
             navdata_age_ms: Some(900),
             ..fresh()
         };
-        let msg = Telemetry::from_link(2.0, Some(&nav), link, 250);
+        let msg = Telemetry::from_loop(2.0, Some(&nav), link, &disarmed(), 250);
         assert_eq!(msg.state, Some(FlightState::Emergency));
         assert_eq!(msg.alerts.len(), 3, "{:?}", msg.alerts);
         assert!(msg.alerts[0].starts_with("navdata stale"));
         assert!(!msg.link_up(250));
+    }
+
+    #[test]
+    fn the_loop_status_fills_the_pursuit_fields() {
+        let msg = Telemetry::from_loop(3.0, Some(&hovering()), fresh(), &status(), 250);
+        let json = serde_json::to_value(&msg).unwrap();
+        assert_eq!(json["mode"], "search", "armed: the autopilot's mode");
+        assert_eq!(json["armed"], true);
+        assert_eq!(
+            json["pos"],
+            serde_json::json!({"x": 0.5, "y": -0.5, "z": 1.0})
+        );
+        assert_eq!(json["motion"]["u_x"], 0.3);
+        assert_eq!(json["waypoints"][0]["r"], 0.5);
+        assert_eq!(
+            msg.alerts,
+            vec!["geofence: hovering".to_owned()],
+            "failsafe alerts first"
+        );
+        assert_eq!(json["loop"]["order"], "hover");
     }
 
     #[test]

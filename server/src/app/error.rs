@@ -1,11 +1,14 @@
 //! JSON errors `{"error": "...", "detail": "..."}` (gcs.md §1) and a JSON body
 //! extractor whose rejections use them too.
 
+use axum::extract::rejection::JsonRejection;
 use axum::extract::{FromRequest, Request};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::de::DeserializeOwned;
+
+use crate::channels::LoopError;
 
 /// An error answer: status, short machine-readable code, human-readable detail.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -44,6 +47,12 @@ impl ApiError {
     }
 }
 
+impl From<LoopError> for ApiError {
+    fn from(e: LoopError) -> Self {
+        Self::unavailable(e.to_string())
+    }
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let body = Json(serde_json::json!({ "error": self.error, "detail": self.detail }));
@@ -67,6 +76,12 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for JsonBody<T> {
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
         match Json::<T>::from_request(req, state).await {
             Ok(Json(v)) => Ok(JsonBody(v)),
+            // Valid JSON of the wrong shape (unknown key, missing field) is a bad request too.
+            Err(JsonRejection::JsonDataError(e)) => Err(ApiError::new(
+                StatusCode::BAD_REQUEST,
+                "bad_request",
+                e.body_text(),
+            )),
             Err(rej) => Err(ApiError::new(rej.status(), "bad_request", rej.body_text())),
         }
     }

@@ -13,6 +13,10 @@ pub async fn state(State(state): State<AppState>) -> Json<Telemetry> {
 
 /// Process up, link up/down — no data (gcs.md §1, unauthenticated).
 pub async fn health(State(state): State<AppState>) -> Json<serde_json::Value> {
-    let up = state.station.latest.borrow().link_up(state.stale_ms);
+    let up = state
+        .station
+        .latest
+        .borrow()
+        .link_up(state.settings.stale_ms);
     Json(serde_json::json!({ "status": "ok", "link": if up { "up" } else { "down" } }))
 }

@@ -8,19 +8,27 @@ use http_body_util::BodyExt;
 use tower::ServiceExt;
 
 use super::*;
-use crate::channels::{channels, TaskSide};
-use crate::command::{FlightAction, StationCommand};
+use crate::channels::{detached, Producers};
+use crate::config::{ServerConfig, UploadConfig};
+use pursuit_drone::command::{Command, FlightAction};
+use pursuit_vision::depth::DepthConfig;
 
 const TOKEN: &str = "test-token-123";
 
-fn app() -> (Router, TaskSide) {
-    let (station, task) = channels();
-    let state = AppState {
-        auth: Arc::new(Auth::new(TOKEN.into())),
-        station,
+fn app() -> (Router, Producers) {
+    let (station, task) = detached(64);
+    let settings = AppSettings {
         stale_ms: 250,
+        trajectory_ms: 1000,
+        upload: UploadConfig::default(),
+        depth: DepthConfig::default(),
     };
-    (router(state, WebUi::Embedded, 4096), task)
+    let state = AppState::new(Arc::new(Auth::new(TOKEN.into())), station, settings);
+    let cfg = ServerConfig {
+        body_limit_bytes: 4096,
+        ..ServerConfig::default()
+    };
+    (router(state, WebUi::Embedded, &cfg), task)
 }
 
 fn req(method: &str, uri: &str, auth: Option<(&str, &str)>, body: &str) -> Request<Body> {
@@ -39,20 +47,43 @@ async fn json(resp: Response) -> serde_json::Value {
     serde_json::from_slice(&bytes).unwrap()
 }
 
-const PROTECTED: [(&str, &str); 7] = [
-    ("POST", "/api/logout"),
-    ("GET", "/api/state"),
-    ("POST", "/api/flight/takeoff"),
-    ("POST", "/api/flight/emergency"),
-    ("GET", "/api/snapshot.jpg"),
-    ("GET", "/video.mjpeg"),
-    ("GET", "/ws"),
-];
+/// Every protected route of the table, path parameters filled in.
+fn protected() -> Vec<(String, String)> {
+    routes()
+        .into_iter()
+        .filter(|r| matches!(r.access, Access::Read | Access::Command))
+        .map(|r| (r.method.to_string(), r.path.replace("{action}", "takeoff")))
+        .collect()
+}
+
+#[test]
+fn every_route_is_in_the_openapi_document() {
+    let doc: serde_json::Value = serde_json::from_str(openapi::OPENAPI_JSON).unwrap();
+    assert_eq!(doc["openapi"], "3.0.3");
+    let table = routes();
+    assert!(table.len() >= 24, "{} routes", table.len());
+    for r in &table {
+        let op = &doc["paths"][r.path][r.method.as_str().to_lowercase()];
+        assert!(op.is_object(), "{} {} missing from openapi.json", r.method, r.path);
+        let public = matches!(r.access, Access::Public | Access::Login);
+        assert_eq!(
+            op["security"] == serde_json::json!([]),
+            public,
+            "{} {}: security matches the access class",
+            r.method,
+            r.path
+        );
+    }
+    let documented = doc["paths"].as_object().unwrap().len();
+    let routed: std::collections::BTreeSet<_> = table.iter().map(|r| r.path).collect();
+    assert_eq!(documented, routed.len(), "no documented path without a route");
+}
 
 #[tokio::test]
 async fn protected_routes_need_a_valid_token() {
     let (app, mut task) = app();
-    for (method, uri) in PROTECTED {
+    for (method, uri) in protected() {
+        let (method, uri) = (method.as_str(), uri.as_str());
         for auth in [
             None,
             Some((header::AUTHORIZATION.as_str(), "Bearer wrong-token")),
@@ -189,22 +220,21 @@ async fn login_sets_a_strict_http_only_cookie_only_for_the_right_token() {
 async fn flight_routes_queue_typed_commands() {
     let (app, mut task) = app();
     let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
-    for action in FlightAction::ALL {
+    let actions = [
+        ("takeoff", FlightAction::Takeoff),
+        ("land", FlightAction::Land),
+        ("hover", FlightAction::Hover),
+        ("land_now", FlightAction::LandNow),
+        ("emergency", FlightAction::Emergency),
+    ];
+    for (name, action) in actions {
         let resp = app
             .clone()
-            .oneshot(req(
-                "POST",
-                &format!("/api/flight/{}", action.name()),
-                bearer,
-                "",
-            ))
+            .oneshot(req("POST", &format!("/api/flight/{name}"), bearer, ""))
             .await
             .unwrap();
         assert_eq!(resp.status(), StatusCode::ACCEPTED);
-        assert_eq!(
-            task.commands.try_recv().unwrap(),
-            StationCommand::Flight(action)
-        );
+        assert_eq!(task.commands.try_recv().unwrap(), Command::flight(action));
     }
     let flip = app
         .oneshot(req("POST", "/api/flight/flip", bearer, ""))

@@ -1,33 +1,38 @@
 //! `GET /ws` (gcs.md §1.1): telemetry out, commands in.
 //!
-//! Out: every message the station publishes (≥ 10 Hz), starting with the
-//! latest one; a client that falls behind skips messages. In: JSON commands with
-//! the same meaning as the REST routes, onto the same command channel. A bad
+//! Out: every message the station publishes (≥ 10 Hz), starting with the latest one (a client
+//! that falls behind skips messages), and every `trajectory_period_ms` the points of the flown
+//! path this client has not seen yet as `{"trajectory": [[x, y], ...]}` (the first one is the
+//! whole path so far; nothing is sent while the path did not change). In: JSON commands — the
+//! serde form of [`Command`] (`{"type": "key", "key": "W", "down": true}`, `{"type": "goto",
+//! ...}`, `{"type": "flight", "action": "takeoff"}`, ...) or `{"type": "command", "text": ...}`
+//! — through the same functions and onto the same command channel as the REST routes. A bad
 //! message gets a `{"error", "detail"}` reply and changes nothing.
+
+use std::time::Duration;
 
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::State;
+use axum::http::StatusCode;
 use axum::response::Response;
+use pursuit_drone::command::Command;
 use serde::Deserialize;
 use tokio::sync::broadcast::error::RecvError;
+use tokio::time::MissedTickBehavior;
 
 use super::error::ApiError;
-use super::flight::submit;
 use super::AppState;
-use crate::command::{FlightAction, StationCommand};
+use crate::command::{text_commands, validate};
 
 /// Largest client message accepted, bytes (commands are tiny).
 const MAX_CLIENT_MESSAGE: usize = 16 * 1024;
 
-/// Client → server messages handled so far.
+/// `{"type": "command", "text": ...}`: a text command message (drone.md §4.6).
 #[derive(Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case")]
-enum ClientMessage {
-    Flight { action: FlightAction },
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+enum TextMessage {
+    Command { text: String },
 }
-
-/// Message types of gcs.md §1.1 that later parts of the station will handle.
-const NOT_YET: [&str; 3] = ["key", "command", "goto"];
 
 /// Upgrades to a WebSocket (authentication already passed).
 pub async fn upgrade(State(state): State<AppState>, ws: WebSocketUpgrade) -> Response {
@@ -41,42 +46,68 @@ async fn session(state: AppState, mut socket: WebSocket) {
     if socket.send(Message::Text(first.into())).await.is_err() {
         return;
     }
+    let mut path =
+        tokio::time::interval(Duration::from_millis(state.settings.trajectory_ms.max(50)));
+    path.set_missed_tick_behavior(MissedTickBehavior::Skip);
+    let mut cursor = None;
     loop {
-        tokio::select! {
+        let out = tokio::select! {
             msg = telemetry.recv() => match msg {
-                Ok(json) => if socket.send(Message::Text(json.as_ref().into())).await.is_err() { return },
+                Ok(json) => Some(json.as_ref().to_owned()),
                 Err(RecvError::Lagged(_)) => continue,
                 Err(RecvError::Closed) => return,
             },
+            _ = path.tick() => trajectory_delta(&state, &mut cursor).await,
             incoming = socket.recv() => match incoming {
-                Some(Ok(Message::Text(text))) => {
-                    if let Err(e) = handle(&state, &text) {
-                        let reply = serde_json::json!({ "error": e.error, "detail": e.detail }).to_string();
-                        if socket.send(Message::Text(reply.into())).await.is_err() { return }
-                    }
-                }
+                Some(Ok(Message::Text(text))) => handle(&state, &text)
+                    .err()
+                    .map(|e| serde_json::json!({ "error": e.error, "detail": e.detail }).to_string()),
                 Some(Ok(Message::Close(_))) | Some(Err(_)) | None => return,
-                Some(Ok(_)) => {} // ping/pong handled by axum; binary ignored
+                Some(Ok(_)) => None, // ping/pong handled by axum; binary ignored
             },
+        };
+        if let Some(text) = out {
+            if socket.send(Message::Text(text.into())).await.is_err() {
+                return;
+            }
         }
     }
 }
 
-/// Parses one client message and queues its command.
+/// The path points after `cursor` as a `{"trajectory"}` message, `None` when there are none.
+async fn trajectory_delta(state: &AppState, cursor: &mut Option<u64>) -> Option<String> {
+    let since = *cursor;
+    let points = state
+        .station
+        .with_core(move |core, _| core.pilot().trajectory().since(since).to_vec())
+        .await
+        .ok()?;
+    *cursor = points.last().map(|p| p.seq).or(since);
+    if points.is_empty() {
+        return None;
+    }
+    let xy: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+    Some(serde_json::json!({ "trajectory": xy }).to_string())
+}
+
+/// Parses one client message and queues its commands.
 fn handle(state: &AppState, text: &str) -> Result<(), ApiError> {
-    let bad =
-        |detail: String| ApiError::new(axum::http::StatusCode::BAD_REQUEST, "bad_message", detail);
+    let cmds = parse(text)?;
+    state.station.submit(cmds)?;
+    Ok(())
+}
+
+/// A client message as the commands it asks for.
+pub fn parse(text: &str) -> Result<Vec<Command>, ApiError> {
+    let bad = |detail: String| ApiError::new(StatusCode::BAD_REQUEST, "bad_message", detail);
     let value: serde_json::Value =
         serde_json::from_str(text).map_err(|e| bad(format!("not JSON: {e}")))?;
-    if let Some(kind) = value
-        .get("type")
-        .and_then(|t| t.as_str())
-        .filter(|k| NOT_YET.contains(k))
-    {
-        return Err(bad(format!("message type {kind:?} is not supported yet")));
+    if value.get("type").and_then(|t| t.as_str()) == Some("command") {
+        let TextMessage::Command { text } =
+            serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
+        return text_commands(&text).map_err(|e| bad(e.to_string()));
     }
-    let msg: ClientMessage = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
-    match msg {
-        ClientMessage::Flight { action } => submit(state, StationCommand::Flight(action)),
-    }
+    let cmd: Command = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
+    validate(&cmd).map_err(|e| bad(e.to_string()))?;
+    Ok(vec![cmd])
 }

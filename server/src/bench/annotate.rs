@@ -8,7 +8,7 @@ use pursuit_drone::control::Motion;
 use pursuit_vision::tracker::TrackOutput;
 
 use crate::hud::{self, HudError};
-use crate::telemetry::{self, NavTelemetry, Telemetry};
+use crate::telemetry::{NavTelemetry, Telemetry};
 
 /// Tier colours, BGR: tier 1 green, 2 yellow, 3 orange, no tier cyan, lost red.
 pub fn tier_colour(out: &TrackOutput) -> Scalar {
@@ -44,11 +44,7 @@ pub fn annotate(frame: &mut Mat, o: &Overlay) -> Result<(), HudError> {
             ..NavTelemetry::default()
         },
         heading_deg: Some(o.psi_deg.rem_euclid(360.0)),
-        motion: telemetry::Motion {
-            u_z: Some(o.motion.u_z),
-            u_gamma: Some(o.motion.u_gamma),
-            u_x: Some(o.motion.u_x),
-        },
+        motion: o.motion,
         ..Telemetry::default()
     };
     hud::draw(frame, &t)

@@ -183,6 +183,11 @@ impl<A: Acquirer> PursuitCore<A> {
         &self.acquisition.candidates
     }
 
+    /// Sets the camera focal length after a depth calibration (drone.md §4.2).
+    pub fn set_focal_px(&mut self, focal_px: f64) {
+        self.pilot.set_focal_px(focal_px);
+    }
+
     /// Replaces the target by the person of `photo` (BGR). On error nothing changes.
     pub fn set_target(&mut self, photo: &Mat) -> Result<&PhotoTarget, CoreError> {
         let target = self.acquirer.photo_target(photo, &self.cfg.acquire)?;

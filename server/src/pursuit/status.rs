@@ -42,7 +42,7 @@ pub struct CandidateStatus {
 }
 
 /// Map position `pos` (m, from take-off).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Position {
     /// North, m.
     pub x: f64,

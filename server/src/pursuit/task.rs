@@ -9,16 +9,21 @@
 //! video stall cannot silence the failsafes (drone.md §4.7).
 //!
 //! Every tick sends exactly one order to the link (`Order` → `LinkCommand` 1:1), publishes the
-//! annotated frame as JPEG into the video `watch` and the [`PursuitStatus`] into its `watch`.
+//! annotated frame (pursuit overlays, then the station HUD strips of [`crate::hud`]) as JPEG into
+//! the video `watch` and the [`PursuitStatus`] into its `watch`. The emergency toggle is never
+//! sent while navdata already reports the emergency state: on the wire it is a toggle (REF bit 8,
+//! drone.md §1.1), so a second press must not restart the motors.
+//!
+//! Requests that need the mission itself (set a target from a photo, render the map, read the
+//! trajectory) travel as [`CoreJob`]s through the same forwarder, so they run on the loop thread
+//! between two ticks, in arrival order with the commands.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc as std_mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use bytes::Bytes;
-use opencv::core::{Mat, Vector};
-use opencv::imgcodecs;
-use opencv::prelude::*;
+use opencv::core::Mat;
 use pursuit_drone::autopilot::{Effect, Order, TickOutput};
 use pursuit_drone::command::Command;
 use pursuit_drone::control::{FlightInputs, Motion};
@@ -31,6 +36,9 @@ use super::core::{Acquirer, PursuitCore, Step};
 use super::inputs;
 use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
+use crate::hud;
+use crate::telemetry::Telemetry;
+use pursuit_vision::ghd::Ghd;
 
 /// Settings of the loop task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -46,6 +54,9 @@ pub struct TaskConfig {
     /// tick are scaled by it, so the flight logic (dead reckoning, the 250 ms failsafe,
     /// the 4 s loss rule) runs on the drone's time whatever the machine's speed.
     pub time_scale: f64,
+    /// Draw the station HUD strips (state, altitude, battery, heading, link or the first
+    /// alert, gcs.md §2) over the pursuit overlays.
+    pub hud: bool,
 }
 
 impl TaskConfig {
@@ -70,14 +81,24 @@ impl Default for TaskConfig {
             idle_tick_ms: 100,
             jpeg_quality: 75,
             time_scale: 1.0,
+            hud: true,
         }
     }
 }
 
+/// Work run on the loop thread with the mission and the loop clock (ms): answers travel back
+/// through a channel the closure captures.
+pub type CoreJob<A = Ghd> = Box<dyn FnOnce(&mut PursuitCore<A>, u64) + Send>;
+
+/// Core jobs queued before a sender is told "busy".
+pub const CORE_JOB_QUEUE: usize = 16;
+
 /// The app's ends of the loop.
-pub struct PursuitChannels {
+pub struct PursuitChannels<A: Acquirer = Ghd> {
     /// Every input of the loop.
     pub commands: mpsc::Sender<Command>,
+    /// Requests that need the mission (target, map, trajectory), run between ticks.
+    pub core: mpsc::Sender<CoreJob<A>>,
     /// The latest annotated JPEG.
     pub video: watch::Receiver<Option<Bytes>>,
     /// The latest status.
@@ -85,9 +106,10 @@ pub struct PursuitChannels {
 }
 
 /// One unit of work for the loop thread.
-enum Job {
+enum Job<A: Acquirer> {
     Frame(Arc<Frame>),
     Commands(Vec<Command>),
+    Core(CoreJob<A>),
     Idle,
 }
 
@@ -97,6 +119,15 @@ pub struct PursuitTask {
     worker: std::thread::JoinHandle<()>,
     stop: watch::Sender<bool>,
     link: Arc<Link>,
+}
+
+/// The link command for an order given the drone's emergency state: `None` for an emergency
+/// toggle while the motors are already cut (the toggle would restart them, drone.md §1.1).
+pub fn guarded_link_command(order: &Order, in_emergency: bool) -> Option<LinkCommand> {
+    match order {
+        Order::Emergency if in_emergency => None,
+        other => Some(link_command(other)),
+    }
 }
 
 /// The order as the link's command (drone.md §1.1: one order, one link command).
@@ -122,7 +153,7 @@ impl PursuitTask {
         core: PursuitCore<A>,
         cfg: TaskConfig,
         command_queue: usize,
-    ) -> (PursuitTask, PursuitChannels) {
+    ) -> (PursuitTask, PursuitChannels<A>) {
         Self::spawn_recorded(link, core, cfg, command_queue, None)
     }
 
@@ -134,9 +165,10 @@ impl PursuitTask {
         cfg: TaskConfig,
         command_queue: usize,
         records: Option<mpsc::UnboundedSender<FrameRecord>>,
-    ) -> (PursuitTask, PursuitChannels) {
+    ) -> (PursuitTask, PursuitChannels<A>) {
         let link = Arc::new(link);
         let (cmd_tx, cmd_rx) = mpsc::channel(command_queue.max(1));
+        let (core_tx, core_rx) = mpsc::channel(CORE_JOB_QUEUE);
         let (video_tx, video_rx) = watch::channel(None);
         let before_any_tick = TickOutput {
             order: Order::Hover,
@@ -172,6 +204,7 @@ impl PursuitTask {
         let forwarder = tokio::spawn(forward(
             link.frames(),
             cmd_rx,
+            core_rx,
             jobs_tx,
             frame_queued,
             cfg,
@@ -185,10 +218,17 @@ impl PursuitTask {
         };
         let channels = PursuitChannels {
             commands: cmd_tx,
+            core: core_tx,
             video: video_rx,
             status: status_rx,
         };
         (task, channels)
+    }
+
+    /// The link the loop drives, for readers of its navdata and health (telemetry). Clones
+    /// must be dropped before [`PursuitTask::shutdown`], which needs the link back.
+    pub fn link(&self) -> &Arc<Link> {
+        &self.link
     }
 
     /// Stops the loop (pending jobs are finished first) and shuts the link down.
@@ -213,16 +253,17 @@ impl PursuitTask {
 }
 
 /// Turns the async inputs into jobs, in arrival order.
-async fn forward(
+async fn forward<A: Acquirer>(
     mut frames: watch::Receiver<Option<Arc<Frame>>>,
     mut commands: mpsc::Receiver<Command>,
-    jobs: std_mpsc::Sender<Job>,
+    mut core_jobs: mpsc::Receiver<CoreJob<A>>,
+    jobs: std_mpsc::Sender<Job<A>>,
     frame_queued: Arc<AtomicBool>,
     cfg: TaskConfig,
     mut stop: watch::Receiver<bool>,
 ) {
     let idle = Duration::from_secs_f64(cfg.idle_tick_ms.max(1) as f64 / 1000.0 / cfg.scale());
-    let mut open = true;
+    let (mut open, mut core_open) = (true, true);
     loop {
         let job = tokio::select! {
             _ = stop.wait_for(|s| *s) => return,
@@ -239,6 +280,10 @@ async fn forward(
                     Job::Commands(batch)
                 }
                 None => { open = false; continue }
+            },
+            job = core_jobs.recv(), if core_open => match job {
+                Some(job) => Job::Core(job),
+                None => { core_open = false; continue }
             },
             () = tokio::time::sleep(idle) => Job::Idle,
         };
@@ -263,7 +308,7 @@ struct Worker<A: Acquirer> {
 }
 
 impl<A: Acquirer> Worker<A> {
-    fn run(mut self, jobs: std_mpsc::Receiver<Job>) {
+    fn run(mut self, jobs: std_mpsc::Receiver<Job<A>>) {
         while let Ok(job) = jobs.recv() {
             match job {
                 Job::Frame(frame) => {
@@ -271,6 +316,10 @@ impl<A: Acquirer> Worker<A> {
                     self.frame(&frame);
                 }
                 Job::Commands(batch) => self.commands(batch),
+                Job::Core(job) => {
+                    let now = self.now_ms();
+                    job(&mut self.core, now);
+                }
                 Job::Idle => self.idle(),
             }
         }
@@ -314,22 +363,35 @@ impl<A: Acquirer> Worker<A> {
         self.link.send(LinkCommand::Camera(channel));
     }
 
+    /// Sends the tick's order, except an emergency toggle while already in emergency.
+    fn send_order(&self, order: &Order) {
+        let in_emergency = self
+            .navdata
+            .borrow()
+            .as_ref()
+            .is_some_and(|n| n.state.emergency());
+        match guarded_link_command(order, in_emergency) {
+            Some(cmd) => self.link.send(cmd),
+            None => tracing::info!("emergency not sent again: the motors are already cut"),
+        }
+    }
+
     fn frame(&mut self, frame: &Frame) {
         let inputs = self.inputs();
-        let step = self.core.on_frame(&frame.bgr, &inputs);
-        self.link.send(link_command(&step.order));
+        let mut step = self.core.on_frame(&frame.bgr, &inputs);
+        self.send_order(&step.order);
         self.record(frame, &inputs, &step);
-        if let Some(jpeg) = step.annotated.as_ref().and_then(|m| self.jpeg(m)) {
-            self.video.send_replace(Some(jpeg));
-        }
         let view = TickView {
             tick: &step.tick,
             tracked: step.tracked,
             candidates: &step.candidates,
-            vision_error: step.vision_error,
+            vision_error: step.vision_error.clone(),
         };
-        let status = PursuitStatus::new(&self.core, self.idle_ticks, view);
-        self.status.send_replace(Arc::new(status));
+        let status = Arc::new(PursuitStatus::new(&self.core, self.idle_ticks, view));
+        if let Some(jpeg) = step.annotated.as_mut().and_then(|m| self.jpeg(m, &status)) {
+            self.video.send_replace(Some(jpeg));
+        }
+        self.status.send_replace(status);
     }
 
     fn record(&mut self, frame: &Frame, inputs: &FlightInputs, step: &Step) {
@@ -354,7 +416,7 @@ impl<A: Acquirer> Worker<A> {
         let inputs = self.inputs();
         let tick = self.core.on_idle(&inputs);
         self.idle_ticks += 1;
-        self.link.send(link_command(&tick.order));
+        self.send_order(&tick.order);
         let view = TickView {
             tick: &tick,
             tracked: None,
@@ -365,12 +427,51 @@ impl<A: Acquirer> Worker<A> {
         self.status.send_replace(Arc::new(status));
     }
 
-    fn jpeg(&self, m: &Mat) -> Option<Bytes> {
-        let params = Vector::from_slice(&[imgcodecs::IMWRITE_JPEG_QUALITY, self.cfg.jpeg_quality]);
-        let mut buf = Vector::<u8>::new();
-        match imgcodecs::imencode(".jpg", m, &mut buf, &params) {
-            Ok(true) => Some(Bytes::from(buf.to_vec())),
-            Ok(false) | Err(_) => None,
+    /// The station HUD over the annotated frame (when enabled), then JPEG.
+    fn jpeg(&self, m: &mut Mat, status: &PursuitStatus) -> Option<Bytes> {
+        if self.cfg.hud {
+            let stale_ms = self.core.config().flight.failsafe.navdata_stale_ms;
+            let nav = self.navdata.borrow().clone();
+            let t = self.started.elapsed().as_secs_f64();
+            let telemetry = Telemetry::from_link_and_loop(
+                t,
+                nav.as_deref(),
+                &self.link.health(),
+                status,
+                stale_ms,
+            );
+            if let Err(e) = hud::draw(m, &telemetry) {
+                tracing::debug!("HUD not drawn: {e}");
+            }
         }
+        hud::encode_jpeg(m, self.cfg.jpeg_quality)
+            .ok()
+            .map(Bytes::from)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn emergency_is_never_sent_twice() {
+        assert_eq!(
+            guarded_link_command(&Order::Emergency, false),
+            Some(LinkCommand::Emergency)
+        );
+        assert_eq!(guarded_link_command(&Order::Emergency, true), None);
+        assert_eq!(
+            guarded_link_command(&Order::Takeoff, true),
+            Some(LinkCommand::Takeoff)
+        );
+        assert_eq!(
+            guarded_link_command(&Order::Land, true),
+            Some(LinkCommand::Land)
+        );
+        assert_eq!(
+            guarded_link_command(&Order::Hover, false),
+            Some(LinkCommand::Hover)
+        );
     }
 }

@@ -1,0 +1,104 @@
+//! `POST /api/calibration/{start,sample,finish}` (gcs.md §1, drone.md §4.2): focal-length
+//! recovery from the calibration template seen at known steps.
+//!
+//! `start` opens a session; every `sample {"delta_mm": 50}` measures the template's red square
+//! in the link's latest raw frame (`vision::depth::detect_template`, on a blocking thread) and
+//! records it with the distance moved since the previous sample (ignored for the first);
+//! `finish` computes f = mean h_i h_{i−1} ΔD / (H |h_i − h_{i−1}|) and hands it to the flight
+//! logic (the pursuit law's D = f H / h). A sample that fails (no template, planes not
+//! parallel) is refused and not recorded; `finish` without a usable step changes nothing.
+
+use axum::extract::State;
+use axum::http::StatusCode;
+use axum::Json;
+use pursuit_vision::colour::ColourConfig;
+use pursuit_vision::depth::{detect_template, recover_focal_length, CalibrationSample};
+use serde::Deserialize;
+
+use super::error::{ApiError, JsonBody};
+use super::AppState;
+
+fn conflict() -> ApiError {
+    ApiError::new(
+        StatusCode::CONFLICT,
+        "no_calibration",
+        "no calibration in progress: POST /api/calibration/start first",
+    )
+}
+
+fn unprocessable(detail: String) -> ApiError {
+    ApiError::new(
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "calibration_failed",
+        detail,
+    )
+}
+
+/// `POST /api/calibration/start`: forgets earlier samples.
+pub async fn start(State(state): State<AppState>) -> Json<serde_json::Value> {
+    state.shared().calibration = Some(Vec::new());
+    Json(serde_json::json!({ "samples": 0 }))
+}
+
+/// `{"delta_mm": 50}`: distance moved since the previous sample, mm.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleBody {
+    #[serde(default)]
+    delta_mm: f64,
+}
+
+/// `POST /api/calibration/sample`: measures the template in the latest frame.
+pub async fn sample(
+    State(state): State<AppState>,
+    JsonBody(body): JsonBody<SampleBody>,
+) -> Result<Json<serde_json::Value>, ApiError> {
+    if state.shared().calibration.is_none() {
+        return Err(conflict());
+    }
+    if !body.delta_mm.is_finite() {
+        return Err(ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "bad_request",
+            "delta_mm must be a finite number",
+        ));
+    }
+    let frame = state
+        .station
+        .frames
+        .borrow()
+        .clone()
+        .ok_or_else(|| ApiError::unavailable("no video frame yet"))?;
+    let depth = state.settings.depth.clone();
+    let measured = tokio::task::spawn_blocking(move || {
+        detect_template(&frame.bgr, &depth, &ColourConfig::default())
+    })
+    .await
+    .map_err(|_| ApiError::unavailable("measurement stopped"))?
+    .map_err(|e| unprocessable(e.to_string()))?;
+    let size_px = measured.red.side_px;
+    let mut shared = state.shared();
+    let samples = shared.calibration.as_mut().ok_or_else(conflict)?;
+    samples.push(CalibrationSample {
+        size_px,
+        moved_mm: body.delta_mm,
+    });
+    Ok(Json(
+        serde_json::json!({ "samples": samples.len(), "size_px": size_px }),
+    ))
+}
+
+/// `POST /api/calibration/finish`: f from the samples; the flight logic uses it from now on.
+pub async fn finish(State(state): State<AppState>) -> Result<Json<serde_json::Value>, ApiError> {
+    let samples = state.shared().calibration.clone().ok_or_else(conflict)?;
+    let focal_px = recover_focal_length(&samples, &state.settings.depth)
+        .map_err(|e| unprocessable(e.to_string()))?;
+    state
+        .station
+        .with_core(move |core, _| core.set_focal_px(focal_px))
+        .await?;
+    state.shared().calibration = None;
+    Ok(Json(
+        serde_json::json!({ "focal_px": focal_px, "samples": samples.len() }),
+    ))
+}

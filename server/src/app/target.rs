@@ -1,0 +1,258 @@
+//! The target routes (gcs.md §1): `POST /api/target` (photo upload → GHD → template and part
+//! boxes), `GET` / `DELETE /api/target`, `GET /api/target/template.png`, and
+//! `POST /api/target/select {"candidate": ID}` (tap to track a person seen live, vision.md §4).
+//!
+//! The photo is decoded under limits on a blocking thread ([`super::photo`]); GHD and the
+//! target swap run on the loop thread ([`crate::channels::AppSide::with_core`]), so the
+//! executor never runs vision and the mission changes between two ticks. Any failure changes
+//! nothing: the previous target (if any) stays.
+
+use axum::extract::multipart::{Multipart, MultipartError, MultipartRejection};
+use axum::extract::State;
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use opencv::core::{Rect, Vector};
+use opencv::imgcodecs;
+use opencv::prelude::*;
+use pursuit_drone::command::Command;
+use pursuit_vision::acquire::{to_rect, AcquireError, PhotoTarget};
+use pursuit_vision::ghd::Region;
+use serde::{Deserialize, Serialize};
+
+use super::error::{ApiError, JsonBody};
+use super::photo::{self, PhotoError};
+use super::AppState;
+use crate::pursuit::CoreError;
+
+/// Where the current target came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetSource {
+    /// A photo uploaded through `POST /api/target`.
+    Upload,
+    /// A person tapped in the live video (`POST /api/target/select`).
+    Tap,
+}
+
+/// The target as the API shows it (photo pixels).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TargetInfo {
+    /// Where it came from.
+    pub source: TargetSource,
+    /// GHD's probability for the person (vision.md §2.3).
+    pub confidence: f64,
+    /// The template image: URL, size.
+    pub template: TemplateInfo,
+    /// Where the template was cut from, `[x, y, w, h]`.
+    pub square: [i32; 4],
+    /// GHD's part boxes, `[x, y, w, h]` each.
+    pub parts: PartBoxes,
+}
+
+/// The template image of [`TargetInfo`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TemplateInfo {
+    /// Where to fetch it.
+    pub url: &'static str,
+    /// Width, px.
+    pub width: i32,
+    /// Height, px.
+    pub height: i32,
+}
+
+/// GHD's parts (vision.md §2.3) as boxes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartBoxes {
+    /// Head.
+    pub head: [i32; 4],
+    /// Neck.
+    pub neck: [i32; 4],
+    /// Shoulders.
+    pub shoulders: [i32; 4],
+    /// Upper body.
+    pub upper_body: [i32; 4],
+    /// Lower body.
+    pub lower_body: [i32; 4],
+    /// The whole person.
+    pub person: [i32; 4],
+    /// The face, when a face explained the person.
+    pub face: Option<[i32; 4]>,
+}
+
+fn xywh(r: Rect) -> [i32; 4] {
+    [r.x, r.y, r.width, r.height]
+}
+
+fn region(r: &Region) -> [i32; 4] {
+    xywh(to_rect(r))
+}
+
+impl TargetInfo {
+    /// The API view of `t`.
+    pub fn of(t: &PhotoTarget, source: TargetSource) -> Self {
+        let p = &t.parts;
+        Self {
+            source,
+            confidence: t.probability,
+            template: TemplateInfo {
+                url: "/api/target/template.png",
+                width: t.template.cols(),
+                height: t.template.rows(),
+            },
+            square: xywh(t.square),
+            parts: PartBoxes {
+                head: region(&p.head),
+                neck: region(&p.neck),
+                shoulders: region(&p.shoulders),
+                upper_body: region(&p.upper_body),
+                lower_body: region(&p.lower_body),
+                person: region(&p.person),
+                face: p.face.as_ref().map(region),
+            },
+        }
+    }
+}
+
+/// `POST /api/target`: the first file part of a multipart body is the photo.
+pub async fn upload(
+    State(state): State<AppState>,
+    multipart: Result<Multipart, MultipartRejection>,
+) -> Result<Json<TargetInfo>, ApiError> {
+    let mut multipart =
+        multipart.map_err(|e| ApiError::new(e.status(), "bad_request", e.body_text()))?;
+    let bytes = photo_part(&mut multipart).await?;
+    let limits = state.settings.upload;
+    let photo = tokio::task::spawn_blocking(move || photo::decode(&bytes, &limits))
+        .await
+        .map_err(|_| ApiError::unavailable("photo decoder stopped"))?
+        .map_err(photo_error)?;
+    let info = state
+        .station
+        .with_core(move |core, _| {
+            core.set_target(&photo)
+                .map(|t| TargetInfo::of(t, TargetSource::Upload))
+        })
+        .await?
+        .map_err(core_error)?;
+    state.set_source(Some(TargetSource::Upload));
+    Ok(Json(info))
+}
+
+/// The bytes of the first part that carries a file name (or of the part named `photo`).
+async fn photo_part(multipart: &mut Multipart) -> Result<bytes::Bytes, ApiError> {
+    while let Some(field) = multipart.next_field().await.map_err(multipart_error)? {
+        if field.file_name().is_some() || field.name() == Some("photo") {
+            return field.bytes().await.map_err(multipart_error);
+        }
+    }
+    Err(ApiError::new(
+        StatusCode::BAD_REQUEST,
+        "bad_request",
+        "no file in the upload: send the photo as a multipart file part",
+    ))
+}
+
+fn multipart_error(e: MultipartError) -> ApiError {
+    let code = if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        "too_large"
+    } else {
+        "bad_request"
+    };
+    ApiError::new(e.status(), code, e.body_text())
+}
+
+fn photo_error(e: PhotoError) -> ApiError {
+    let (status, code) = match &e {
+        PhotoError::NotAnImage => (StatusCode::UNSUPPORTED_MEDIA_TYPE, "not_an_image"),
+        PhotoError::TooLarge { .. } => (StatusCode::PAYLOAD_TOO_LARGE, "image_too_large"),
+        PhotoError::Corrupt(_) => (StatusCode::UNPROCESSABLE_ENTITY, "bad_image"),
+        PhotoError::Cv(_) => (StatusCode::INTERNAL_SERVER_ERROR, "internal"),
+    };
+    ApiError::new(status, code, e.to_string())
+}
+
+fn core_error(e: CoreError) -> ApiError {
+    match e {
+        CoreError::Acquire(AcquireError::NoPerson | AcquireError::TooSmall(..)) => {
+            ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "no_person", e.to_string())
+        }
+        CoreError::NoSuchCandidate(_) => ApiError::not_found(e.to_string()),
+        _ => ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()),
+    }
+}
+
+fn no_target() -> ApiError {
+    ApiError::not_found("no target: upload a photo with POST /api/target")
+}
+
+/// `GET /api/target`.
+pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiError> {
+    let source = state.source().unwrap_or(TargetSource::Upload);
+    state
+        .station
+        .with_core(move |core, _| core.target().map(|t| TargetInfo::of(t, source)))
+        .await?
+        .map(Json)
+        .ok_or_else(no_target)
+}
+
+/// `DELETE /api/target`: no template, nothing tracked.
+pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Value>, ApiError> {
+    state
+        .station
+        .with_core(|core, _| core.clear_target())
+        .await?;
+    state.set_source(None);
+    Ok(Json(serde_json::json!({ "target": null })))
+}
+
+/// `GET /api/target/template.png`.
+pub async fn template_png(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let png = state
+        .station
+        .with_core(|core, _| core.target().map(|t| encode_png(&t.template)))
+        .await?
+        .ok_or_else(no_target)?
+        .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "image/png"),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        png,
+    )
+        .into_response())
+}
+
+fn encode_png(m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
+    let mut buf = Vector::<u8>::new();
+    imgcodecs::imencode(".png", m, &mut buf, &Vector::new())?;
+    Ok(buf.to_vec())
+}
+
+/// Body of `POST /api/target/select`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SelectBody {
+    /// A candidate id from the telemetry's `candidates`.
+    pub candidate: u32,
+}
+
+/// `POST /api/target/select`: track this candidate of the last acquisition; 404 when the last
+/// acquisition did not report it.
+pub async fn select(
+    State(state): State<AppState>,
+    JsonBody(body): JsonBody<SelectBody>,
+) -> Result<Json<serde_json::Value>, ApiError> {
+    let cmd = Command::SelectCandidate {
+        candidate: body.candidate,
+    };
+    state
+        .station
+        .with_core(move |core, now_ms| core.on_command(&cmd, now_ms).map(drop))
+        .await?
+        .map_err(core_error)?;
+    state.set_source(Some(TargetSource::Tap));
+    Ok(Json(serde_json::json!({ "tracking": body.candidate })))
+}
