@@ -234,7 +234,7 @@ fn panel(img: &Mat, det: &Detection) -> anyhow::Result<Mat> {
     let g = &det.debug.gradients;
     let tiles = [
         base.try_clone()?,
-        orientation_image(&g.magnitude, &g.orientation)?,
+        orientation_image(&g.magnitude, &g.orientation())?,
         boxes_tile(&base, det)?,
         regions_tile(&base, best)?,
         mask_image(outline, &[[0, 0, 0], [255, 255, 255]])?,
@@ -252,7 +252,10 @@ fn panel(img: &Mat, det: &Detection) -> anyhow::Result<Mat> {
         &mut row1,
     )?;
     let mut second: Vec<Mat> = tiles[4..].to_vec();
-    second.push(blank);
+    match best.and_then(|c| c.garment.as_ref()) {
+        Some(g) => second.push(mask_image(g, &[[0, 0, 0], [60, 200, 60]])?),
+        None => second.push(blank),
+    }
     core::hconcat(&Vector::<Mat>::from_iter(second), &mut row2)?;
     let mut out = Mat::default();
     core::vconcat2(&row1, &row2, &mut out)?;

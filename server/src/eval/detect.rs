@@ -18,7 +18,7 @@ use opencv::core::{Mat, Rect, Size, Vector};
 use opencv::imgcodecs;
 use opencv::objdetect::{CascadeClassifier, HOGDescriptor};
 use opencv::prelude::*;
-use pursuit_vision::ghd::{Ghd, GhdConfig, Region};
+use pursuit_vision::ghd::{Ghd, GhdConfig, Region, StageTimes};
 use serde::{Deserialize, Serialize};
 
 use super::report::{bar_chart, progress, BarGroup};
@@ -172,6 +172,7 @@ struct Found {
     upper: Option<Region>,
     head: Option<Region>,
     template: Option<Region>,
+    stages: Option<StageTimes>,
 }
 
 /// Which boxes a detector reports at all (a missing kind is not scored).
@@ -194,8 +195,9 @@ fn rect_region(r: Rect) -> Region {
 }
 
 impl Detector {
-    fn new(name: &str) -> anyhow::Result<Self> {
-        if let Some(cfg) = GhdConfig::by_name(name) {
+    fn new(name: &str, extra: &[GhdConfig]) -> anyhow::Result<Self> {
+        let own = extra.iter().find(|c| c.name == name).cloned();
+        if let Some(cfg) = own.or_else(|| GhdConfig::by_name(name)) {
             return Ok(Self::Ghd(Box::new(Ghd::new(cfg)?)));
         }
         match name {
@@ -250,6 +252,7 @@ impl Detector {
                     upper: p.map(|p| p.upper_body),
                     head: p.map(|p| p.head),
                     template: p.map(|p| p.template),
+                    stages: Some(d.times),
                 }
             }
             Self::Hog(hog) => {
@@ -305,6 +308,9 @@ pub struct ImageResult {
     pub template_purity: Option<f64>,
     /// Milliseconds spent in the detector.
     pub ms: f64,
+    /// GHD's time per stage (extra field; None for the baselines).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stages: Option<StageTimes>,
 }
 
 /// Per-detector summary (evaluation.md field names).
@@ -324,6 +330,9 @@ pub struct Summary {
     pub template_purity_mean: Option<f64>,
     /// Median milliseconds per image.
     pub ms_median: f64,
+    /// Median milliseconds per GHD stage (extra field; None for the baselines).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stages_ms_median: Option<StageTimes>,
 }
 
 /// The whole `pursuit eval detect` output.
@@ -381,6 +390,7 @@ fn evaluate_image(
         head_iou: score(rep.head, found.head, t.head),
         template_purity,
         ms,
+        stages: found.stages,
     })
 }
 
@@ -426,21 +436,42 @@ pub fn summarise(detector: &str, rs: &[ImageResult]) -> Summary {
         upper_hit_50: hit_rate(&rs.iter().map(|r| r.upper_iou).collect::<Vec<_>>()),
         template_purity_mean: mean(&purities),
         ms_median: median(rs.iter().map(|r| r.ms).collect()),
+        stages_ms_median: stage_medians(rs),
     }
 }
 
-/// Run `detectors` (all known when empty) over the data set in `dir`.
-pub fn evaluate(dir: &Path, detectors: &[String]) -> anyhow::Result<Report> {
+/// Median of every stage time over the results that have them.
+fn stage_medians(rs: &[ImageResult]) -> Option<StageTimes> {
+    let st: Vec<&StageTimes> = rs.iter().filter_map(|r| r.stages.as_ref()).collect();
+    if st.is_empty() {
+        return None;
+    }
+    let m = |f: fn(&StageTimes) -> f64| median(st.iter().map(|t| f(t)).collect());
+    Some(StageTimes {
+        prepare_ms: m(|t| t.prepare_ms),
+        gradients_ms: m(|t| t.gradients_ms),
+        blobs_ms: m(|t| t.blobs_ms),
+        faces_ms: m(|t| t.faces_ms),
+        cases_ms: m(|t| t.cases_ms),
+        body_ms: m(|t| t.body_ms),
+        refine_ms: m(|t| t.refine_ms),
+    })
+}
+
+/// Run `detectors` (all known when empty) over the data set in `dir`; each of
+/// `extra` (GHD configs read from files, say) runs as one more detector under its name.
+pub fn evaluate(dir: &Path, detectors: &[String], extra: &[GhdConfig]) -> anyhow::Result<Report> {
     let data = Dataset::load(dir)?;
-    let names = if detectors.is_empty() {
+    let mut names = if detectors.is_empty() && extra.is_empty() {
         known_detectors()
     } else {
         detectors.to_vec()
     };
+    names.extend(extra.iter().map(|c| c.name.clone()));
     let mut results = Vec::new();
     let mut summary = Vec::new();
     for name in &names {
-        let mut det = Detector::new(name)?;
+        let mut det = Detector::new(name, extra)?;
         let bar = progress(data.images.len() as u64, name);
         let mut mine = Vec::with_capacity(data.images.len());
         for t in &data.images {
@@ -492,6 +523,7 @@ mod tests {
             head_iou: None,
             template_purity: None,
             ms,
+            stages: None,
         }
     }
 
@@ -519,6 +551,6 @@ mod tests {
 
     #[test]
     fn unknown_detector_is_an_error() {
-        assert!(Detector::new("nope").is_err());
+        assert!(Detector::new("nope", &[]).is_err());
     }
 }

@@ -116,9 +116,22 @@ pub fn weighted_difference(map: &ScaledMap, t: Template, row: usize, col: usize)
 /// Every window of `map` where template `t` scores ψ ≤ `threshold`, as (row, col, ψ).
 pub fn match_template(map: &ScaledMap, t: Template, threshold: f32) -> Vec<(usize, usize, f32)> {
     let (w, h) = (map.orientation.w, map.orientation.h);
+    match_template_in(map, t, threshold, (0, 0, w, h))
+}
+
+/// [`match_template`] restricted to windows whose top-left cell lies in
+/// `cells = (col0, row0, col1, row1)` (exclusive ends; clipped to the map).
+pub fn match_template_in(
+    map: &ScaledMap,
+    t: Template,
+    threshold: f32,
+    cells: (usize, usize, usize, usize),
+) -> Vec<(usize, usize, f32)> {
+    let (w, h) = (map.orientation.w, map.orientation.h);
+    let (c0, r0, c1, r1) = cells;
     let mut out = Vec::new();
-    for row in 0..h.saturating_sub(2) {
-        for col in 0..w.saturating_sub(2) {
+    for row in r0..r1.min(h.saturating_sub(2)) {
+        for col in c0..c1.min(w.saturating_sub(2)) {
             let psi = weighted_difference(map, t, row, col);
             if psi <= threshold {
                 out.push((row, col, psi));

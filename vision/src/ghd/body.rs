@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::blobs::{match_template, Template};
+use super::blobs::{match_template_in, Template};
 use super::geom::{Region, PHI};
 use super::gradients::ScaledMap;
 
@@ -207,7 +207,16 @@ pub fn find_gaps(maps: &[ScaledMap], a: &Anchor, omega: f32, cfg: &BodyConfig) -
     let blocks = gap_and_neck_blocks(a);
     let s = map.step as f64;
     let search = blocks[0].union(&blocks[1]).union(&blocks[2]);
-    let hits: Vec<(usize, usize)> = match_template(map, GAP, threshold)
+    // Only windows that can touch the search area are scored (speed; same hits).
+    let cells = Region::new(
+        search.x - 3.0 * s,
+        search.y - 3.0 * s,
+        search.w + 3.0 * s,
+        search.h + 3.0 * s,
+    )
+    .scaled(1.0 / s)
+    .pixel_bounds(map.orientation.w, map.orientation.h);
+    let hits: Vec<(usize, usize)> = match_template_in(map, GAP, threshold, cells)
         .into_iter()
         .map(|(r, c, _)| (r, c))
         .filter(|&(r, c)| {

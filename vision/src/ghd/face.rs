@@ -10,6 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use opencv::core::{Mat, Rect, Size, Vector};
+use opencv::imgproc;
 use opencv::objdetect::CascadeClassifier;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -37,6 +38,13 @@ pub struct FaceConfig {
     pub max_head_regions: usize,
     /// Size of the searched square around a head blob, in blob widths.
     pub head_region_scale: f64,
+    /// Also search the whole image, on a copy scaled so that faces at least
+    /// this share of the short side fill the cascade's 24-px window (None =
+    /// faithful: heads only). Why: on CCP the faithful search found no face
+    /// around any head blob on about half the photos, and the person was
+    /// then explained by background blobs; a coarse whole-image pass costs
+    /// about a quarter of a full-resolution one.
+    pub whole_image_min_share: Option<f64>,
 }
 
 impl Default for FaceConfig {
@@ -50,6 +58,7 @@ impl Default for FaceConfig {
             around_heads: true,
             max_head_regions: 6,
             head_region_scale: 2.5,
+            whole_image_min_share: None,
         }
     }
 }
@@ -152,6 +161,29 @@ impl FaceDetector {
                     r.height as f64,
                 ),
                 confidence: n as f64,
+            })
+            .collect())
+    }
+
+    /// Faces of at least `share` of the short side anywhere in `grey`, found
+    /// on a copy scaled so that such a face is the cascade's 24-px window;
+    /// boxes in `grey`'s pixels.
+    pub fn detect_coarse(&mut self, grey: &Mat, share: f64) -> Result<Vec<Face>, GhdError> {
+        let short = grey.cols().min(grey.rows()) as f64;
+        let min = (share * short).max(24.0);
+        let s = 24.0 / min;
+        let size = Size::new(
+            ((grey.cols() as f64 * s).round() as i32).max(1),
+            ((grey.rows() as f64 * s).round() as i32).max(1),
+        );
+        let mut small = Mat::default();
+        imgproc::resize(grey, &mut small, size, 0.0, 0.0, imgproc::INTER_AREA)?;
+        let faces = self.detect(&small, None, 24, i32::MAX)?;
+        Ok(faces
+            .into_iter()
+            .map(|f| Face {
+                region: f.region.scaled(1.0 / s),
+                ..f
             })
             .collect())
     }

@@ -8,7 +8,10 @@
 //! orientation is `atan2(Y⁺ − Y⁻, X⁺ − X⁻)`. Max pooling is associative, so
 //! the maps for 4, 8, 16 are pooled from 2 and those for 6, 12, 24 from 3:
 //! exactly the same values as pooling the full-size image, at a fraction of
-//! the cost.
+//! the cost. The first two levels are pooled straight from `G_x`, `G_y` and
+//! the magnitude (no full-size half-wave planes), and the full-size
+//! orientation — needed only by the debug panel — is computed on demand
+//! ([`Gradients::orientation`]): together this halved the stage's time.
 
 use super::geom::{fold, Plane};
 
@@ -25,8 +28,25 @@ pub struct Gradients {
     pub gy: Plane,
     /// Magnitude `√(G_x² + G_y²)`.
     pub magnitude: Plane,
-    /// Folded orientation in degrees, [0, 180).
-    pub orientation: Plane,
+}
+
+impl Gradients {
+    /// Folded full-size orientation θ = atan2(−G_y, G_x) mod 180 in degrees (§2.1);
+    /// computed on demand since only the debug panel shows it.
+    pub fn orientation(&self) -> Plane {
+        let data = self
+            .gx
+            .data
+            .iter()
+            .zip(&self.gy.data)
+            .map(|(&dx, &dy)| fold((-dy).atan2(dx).to_degrees()))
+            .collect();
+        Plane {
+            w: self.gx.w,
+            h: self.gx.h,
+            data,
+        }
+    }
 }
 
 /// One scaled map: magnitude and folded orientation per block.
@@ -57,7 +77,6 @@ pub fn gradients(grey: &Plane) -> Gradients {
     let mut gx = Plane::filled(w, h, 0.0);
     let mut gy = Plane::filled(w, h, 0.0);
     let mut magnitude = Plane::filled(w, h, 0.0);
-    let mut orientation = Plane::filled(w, h, 0.0);
     for y in 1..h.saturating_sub(1) {
         for x in 1..w.saturating_sub(1) {
             let i = y * w + x;
@@ -66,17 +85,42 @@ pub fn gradients(grey: &Plane) -> Gradients {
             gx.data[i] = dx;
             gy.data[i] = dy;
             magnitude.data[i] = (dx * dx + dy * dy).sqrt();
-            orientation.data[i] = fold((-dy).atan2(dx).to_degrees());
         }
     }
-    Gradients {
-        gx,
-        gy,
-        magnitude,
-        orientation,
-    }
+    Gradients { gx, gy, magnitude }
 }
 
+/// Max-pool the full-size gradients by `k × k` blocks straight into the five
+/// channels (the same values as [`pool`] over full-size half-wave planes).
+fn pool_gradients(g: &Gradients, k: usize) -> Pooled {
+    let (fw, w, h) = (g.gx.w, g.gx.w / k, g.gx.h / k);
+    let mut ch: [Vec<f32>; 5] = Default::default();
+    for c in ch.iter_mut() {
+        *c = vec![0.0; w * h];
+    }
+    for by in 0..h {
+        for bx in 0..w {
+            let mut m = [0.0f32; 5];
+            for y in by * k..by * k + k {
+                let i0 = y * fw + bx * k;
+                for i in i0..i0 + k {
+                    let (dx, dy) = (g.gx.data[i], g.gy.data[i]);
+                    m[0] = m[0].max(g.magnitude.data[i]);
+                    m[1] = m[1].max(dx);
+                    m[2] = m[2].max(-dx);
+                    m[3] = m[3].max(-dy);
+                    m[4] = m[4].max(dy);
+                }
+            }
+            for (c, v) in ch.iter_mut().zip(m) {
+                c[by * w + bx] = v;
+            }
+        }
+    }
+    Pooled { step: k, w, h, ch }
+}
+
+#[cfg(test)]
 fn full_resolution(g: &Gradients) -> Pooled {
     let n = g.gx.data.len();
     let mut ch: [Vec<f32>; 5] = Default::default();
@@ -155,11 +199,10 @@ fn to_map(p: &Pooled) -> ScaledMap {
 /// The eight scaled maps in the order of [`STEPS`] (maps of an image smaller
 /// than a block are empty, `0 × 0`).
 pub fn scaled_maps(g: &Gradients) -> Vec<ScaledMap> {
-    let full = full_resolution(g);
     let mut maps = Vec::with_capacity(STEPS.len());
     // Chains 2 → 4 → 8 → 16 and 3 → 6 → 12 → 24 (each pools the previous by 2).
     for (first, k) in [(2usize, 3usize), (3, 3)] {
-        let mut cur = pool(&full, first);
+        let mut cur = pool_gradients(g, first);
         maps.push(to_map(&cur));
         for _ in 0..k {
             cur = pool(&cur, 2);
@@ -185,13 +228,13 @@ mod tests {
     #[test]
     fn vertical_edge_has_orientation_zero_and_horizontal_edge_ninety() {
         let g = gradients(&plane(8, 8, |x, _| if x >= 4 { 200.0 } else { 0.0 }));
-        assert_eq!(g.orientation.at(4, 4), 0.0);
+        assert_eq!(g.orientation().at(4, 4), 0.0);
         assert_eq!(g.magnitude.at(4, 4), 200.0);
         // Dark-on-light looks the same as light-on-dark (folded).
         let g = gradients(&plane(8, 8, |_, y| if y >= 4 { 0.0 } else { 200.0 }));
-        assert_eq!(g.orientation.at(4, 4), 90.0);
+        assert_eq!(g.orientation().at(4, 4), 90.0);
         let g = gradients(&plane(8, 8, |_, y| if y >= 4 { 200.0 } else { 0.0 }));
-        assert_eq!(g.orientation.at(4, 4), 90.0);
+        assert_eq!(g.orientation().at(4, 4), 90.0);
     }
 
     #[test]
@@ -203,6 +246,10 @@ mod tests {
             STEPS.to_vec()
         );
         let full = full_resolution(&g);
+        for k in [2, 3] {
+            let (a, b) = (pool(&full, k), pool_gradients(&g, k));
+            assert_eq!((a.w, a.h, a.ch), (b.w, b.h, b.ch), "first level {k}");
+        }
         for m in &maps {
             let direct = to_map(&pool(&full, m.step));
             assert_eq!(direct.magnitude, m.magnitude, "step {}", m.step);
@@ -223,7 +270,6 @@ mod tests {
                 h: 2,
                 data: vec![10.0, 3.0, 3.0, 0.0],
             },
-            orientation: Plane::filled(2, 2, 0.0),
             gy: Plane::filled(2, 2, 0.0),
             gx,
         };

@@ -18,6 +18,7 @@
 pub mod blobs;
 pub mod body;
 pub mod cases;
+pub mod cut;
 pub mod face;
 pub mod figure;
 pub mod geom;
@@ -42,6 +43,7 @@ pub use person::Parts;
 use blobs::{BlobConfig, BlobResult};
 use body::BodyConfig;
 use cases::{face_cases, head_shoulder, Hypothesis, PairTable, Scene};
+use cut::{CutConfig, HeadAnchor};
 use face::{FaceConfig, FaceDetector};
 use figure::FigureConfig;
 use gradients::{Gradients, ScaledMap};
@@ -92,6 +94,13 @@ pub struct GhdConfig {
     pub figure: FigureConfig,
     /// Upper-body refinement by garment colour (`ghd-garment`); None = faithful.
     pub refine: Option<RefineConfig>,
+    /// Upper body by graph cut (`ghd-cut`); None = faithful.
+    pub cut: Option<CutConfig>,
+    /// A face-backed hypothesis, when one reaches `min_probability`, beats
+    /// every head-and-shoulder pair (false = faithful: the most probable
+    /// wins). Why: the cascade is tuned for precision, while curve blobs
+    /// also fire on background arches; see [`GhdConfig::cut`].
+    pub prefer_faces: bool,
 }
 
 impl GhdConfig {
@@ -113,6 +122,8 @@ impl GhdConfig {
             body: BodyConfig::default(),
             figure: FigureConfig::default(),
             refine: None,
+            cut: None,
+            prefer_faces: false,
         }
     }
 
@@ -131,9 +142,24 @@ impl GhdConfig {
         }
     }
 
+    /// `ghd-cut`: the faithful person plus the upper body segmented by graph
+    /// cut from body-proportion seeds ([`cut`]).
+    pub fn cut() -> Self {
+        Self {
+            name: "ghd-cut".into(),
+            cut: Some(CutConfig::default()),
+            prefer_faces: true,
+            face: FaceConfig {
+                whole_image_min_share: Some(0.08),
+                ..FaceConfig::default()
+            },
+            ..Self::faithful()
+        }
+    }
+
     /// Every named variant the evaluation knows, the faithful one first.
     pub fn variants() -> Vec<GhdConfig> {
-        vec![Self::faithful(), Self::garment()]
+        vec![Self::faithful(), Self::garment(), Self::cut()]
     }
 
     /// The variant called `name`, if any.
@@ -164,6 +190,8 @@ pub struct Candidate {
     pub hypothesis: Hypothesis,
     /// Body and figure layers (working pixels).
     pub person: Person,
+    /// Garment mask of the graph-cut variant (working pixels, 255 = garment).
+    pub garment: Option<Mask>,
 }
 
 /// Wall time per stage of one `detect` call, milliseconds.
@@ -181,6 +209,10 @@ pub struct StageTimes {
     pub cases_ms: f64,
     /// Body estimation, figure extraction, parts.
     pub body_ms: f64,
+    /// Upper-body refinement of the improved variants (garment growing, graph
+    /// cut); included in `body_ms`, 0 for the faithful pipeline.
+    #[serde(default)]
+    pub refine_ms: f64,
 }
 
 /// Intermediate layers of one `detect` call (working pixels).
@@ -277,8 +309,17 @@ fn to_plane(grey: &Mat) -> Result<Plane, GhdError> {
 
 /// Non-maximum suppression of hypotheses (sorted, most probable first): one
 /// person per head, so a hypothesis whose head overlaps a kept one is dropped.
-fn suppress(mut hs: Vec<Hypothesis>, max: usize) -> Vec<Hypothesis> {
-    hs.sort_by(|a, b| b.probability.total_cmp(&a.probability));
+/// With `prefer_faces = Some(floor)` face-backed hypotheses of probability ≥
+/// floor rank before all others ([`GhdConfig::prefer_faces`]).
+fn suppress(mut hs: Vec<Hypothesis>, max: usize, prefer_faces: Option<f64>) -> Vec<Hypothesis> {
+    let preferred = |h: &Hypothesis| {
+        prefer_faces.is_some_and(|floor| h.face.is_some() && h.probability >= floor)
+    };
+    hs.sort_by(|a, b| {
+        preferred(b)
+            .cmp(&preferred(a))
+            .then(b.probability.total_cmp(&a.probability))
+    });
     let mut kept: Vec<Hypothesis> = Vec::new();
     for h in hs {
         let (cx, cy) = h.head.centroid;
@@ -347,19 +388,38 @@ impl Ghd {
         };
         let mut all = pairs;
         all.extend(face_cases(&scene, &cfg.pairs, cfg.hypothesis_floor));
-        let chosen = suppress(all, cfg.max_candidates.max(1));
+        let prefer = cfg.prefer_faces.then_some(cfg.min_probability);
+        let chosen = suppress(all, cfg.max_candidates.max(1), prefer);
         times.cases_ms = ms_since(t);
 
         let t = Instant::now();
         let mut people = Vec::with_capacity(chosen.len());
-        for h in &chosen {
+        // Only the best and the reported candidates need a body (speed; same output).
+        let needed = chosen
+            .iter()
+            .enumerate()
+            .filter(|(i, h)| *i == 0 || h.probability >= cfg.min_probability)
+            .map(|(_, h)| h);
+        for h in needed {
             let mut p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);
+            let tr = Instant::now();
             if let Some(rc) = &cfg.refine {
                 let a = &p.anchor;
                 if let Some(upper) = refine::garment_box(&bgr, a.xh, a.wh, a.ys, a.hs, rc)? {
                     p.parts = p.parts.with_upper_body(upper);
                 }
             }
+            let mut garment = None;
+            if let Some(cc) = cfg.cut.as_ref().filter(|c| people.len() < c.max_people) {
+                let face = h.face.map(|f| f.region);
+                let anchor = HeadAnchor::new(&h.head.region, face.as_ref());
+                if let Some(c) = cut::cut_upper_body(&bgr, &anchor, cc)? {
+                    p.parts = p.parts.with_upper_body(c.upper_body);
+                    p.parts.template = c.template;
+                    garment = Some(c.garment);
+                }
+            }
+            times.refine_ms += ms_since(tr);
             people.push(Candidate {
                 probability: h.probability,
                 case: h.case,
@@ -367,6 +427,7 @@ impl Ghd {
                 mask: p.figure.labels.clone(),
                 hypothesis: *h,
                 person: p,
+                garment,
             });
         }
         times.body_ms = ms_since(t);
@@ -404,17 +465,22 @@ impl Ghd {
             .faces
             .lock()
             .map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
-        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1))
+        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1), None)
             .iter()
             .map(|h| h.head.region)
             .collect();
         let mut regions = Vec::new();
         let mut faces = Vec::new();
-        if !fc.around_heads || heads.is_empty() {
-            let whole = Region::new(0.0, 0.0, grey.cols() as f64, grey.rows() as f64);
-            faces = det.detect(grey, None, fc.min_face, i32::MAX)?;
+        let whole = Region::new(0.0, 0.0, grey.cols() as f64, grey.rows() as f64);
+        let heads_only = fc.around_heads && !heads.is_empty();
+        if !heads_only {
+            faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
-        } else {
+        } else if let Some(share) = fc.whole_image_min_share {
+            faces.extend(det.detect_coarse(grey, share)?);
+            regions.push(whole);
+        }
+        if heads_only {
             for head in heads {
                 let r = face::head_search_region(&head, fc.head_region_scale);
                 let w = head.w.max(head.h);

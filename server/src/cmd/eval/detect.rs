@@ -3,7 +3,9 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use pursuit_server::eval::{detect, report::emit_json};
+use pursuit_vision::ghd::GhdConfig;
 
 /// Arguments of `pursuit eval detect`.
 #[derive(clap::Args)]
@@ -14,6 +16,10 @@ pub struct Args {
     /// Detectors to run, comma separated (default: all — ghd, ghd-..., hog, haar).
     #[arg(long, value_delimiter = ',')]
     detectors: Vec<String>,
+    /// Extra GHD variants to run, each a JSON `GhdConfig` file (missing fields take
+    /// the defaults; the detector is named by its `name` field).
+    #[arg(long = "ghd-config")]
+    ghd_config: Vec<PathBuf>,
     /// Also write the JSON report to this file.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -25,7 +31,17 @@ pub struct Args {
 /// Run the evaluation, print the JSON and write the optional files.
 pub fn run(args: Args) -> anyhow::Result<()> {
     opencv::core::set_num_threads(1)?;
-    let report = detect::evaluate(&args.data, &args.detectors)?;
+    let extra = args
+        .ghd_config
+        .iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            serde_json::from_str::<GhdConfig>(&text)
+                .with_context(|| format!("{} is not a GHD config", p.display()))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let report = detect::evaluate(&args.data, &args.detectors, &extra)?;
     if let Some(plot) = &args.plot {
         detect::plot(&report, plot)?;
         eprintln!("wrote {}", plot.display());

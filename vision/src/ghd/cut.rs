@@ -1,0 +1,463 @@
+//! Upper body by graph cut — the `ghd-cut` variant (issue 6 item 6).
+//!
+//! Why: the faithful pipeline sizes the upper body from the block table
+//! alone, a φ-proportioned box from the head width. On street photos the
+//! labelled upper body is the upper *garment*, whose extent varies from the
+//! waist to the knees and from the chest to the sleeves, so even a perfectly
+//! placed φ box overlaps it by ≥ 0.5 on only ~88 % of CCP (issue 6) and the
+//! faithful `ghd` measured upper_hit_50 0.25, template purity 0.41.
+//!
+//! This step keeps GHD's person (head, face) and segments the garment under
+//! it with OpenCV's GrabCut (colour mixture models and a graph cut; training
+//! free) on a small crop around the person, seeded by the body proportions
+//! the spec already uses (vision.md §2.2–2.3):
+//! - certain garment: a chest patch on the body axis just below the chin;
+//! - certain not-garment: the face and the head above the chin, the crop's
+//!   far sides and the shins/feet band (a person is about 7½ face widths
+//!   from chin to feet);
+//! - probably garment: the torso zone (shoulder width φ² head widths) from
+//!   the chin down; probably not: the rest.
+//!
+//! The upper body is the robust bounding box of the garment component that
+//! holds the chest seed, and the template is the largest square centred on
+//! the garment (its centroid) whose pixels lie at least `template_fill`
+//! inside the garment — so it holds clothing, not background or arms.
+//! When the crop is degenerate the faithful boxes stay.
+
+use opencv::core::{Mat, Rect, Scalar, Size, CV_8UC1};
+use opencv::imgproc;
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::geom::{Mask, Region, PHI};
+use super::GhdError;
+
+/// Tunables of the graph-cut upper body. Lengths are in head units `u`
+/// (the face box width, or 0.85 head-blob widths without a face).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CutConfig {
+    /// Crop half-width around the body axis, head units.
+    pub crop_half_width: f64,
+    /// Crop extent below the chin, head units (chin to feet ≈ 7.5).
+    pub crop_below_chin: f64,
+    /// The crop is resized to this height for the cut (speed; ~128 is plenty).
+    pub cut_height: i32,
+    /// GrabCut iterations.
+    pub iterations: i32,
+    /// Chest seed: half-width, head units.
+    pub chest_half_width: f64,
+    /// Chest seed: top and bottom below the chin, head units.
+    pub chest_rows: (f64, f64),
+    /// Probable-torso zone half-width, head units (half the shoulder width φ²/2 ≈ 1.3, plus arms).
+    pub torso_half_width: f64,
+    /// Certain background below the chin from this many head units down (shins and feet).
+    pub feet_from: f64,
+    /// Rows/columns with less than this share of the fullest one's garment
+    /// pixels do not extend the box (thin leaks, a hand, a strap).
+    pub coverage: f64,
+    /// The template shrinks until at least this share of it is garment.
+    pub template_fill: f64,
+    /// Only the most probable this many people get a cut (each costs a few ms).
+    pub max_people: usize,
+}
+
+impl Default for CutConfig {
+    fn default() -> Self {
+        Self {
+            crop_half_width: 3.0,
+            crop_below_chin: 8.0,
+            cut_height: 128,
+            iterations: 3,
+            chest_half_width: 0.35,
+            chest_rows: (0.7, 1.8),
+            torso_half_width: PHI * PHI / 2.0 + 0.4,
+            feet_from: 6.8,
+            coverage: 0.2,
+            template_fill: 0.9,
+            max_people: 2,
+        }
+    }
+}
+
+/// What the cut found, in working pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CutResult {
+    /// Upper-body (garment) box.
+    pub upper_body: Region,
+    /// Template square inside the garment.
+    pub template: Region,
+    /// Garment mask over the whole working image (255 = garment).
+    pub garment: Mask,
+}
+
+/// The person's head as the cut sees it: body axis x, chin y and head unit u.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadAnchor {
+    /// Body axis (x of the face or head centre).
+    pub axis: f64,
+    /// Chin row.
+    pub chin: f64,
+    /// Head unit in pixels.
+    pub unit: f64,
+}
+
+impl HeadAnchor {
+    /// From a face box (preferred: the cascade places it well) or else the head region.
+    pub fn new(head: &Region, face: Option<&Region>) -> Self {
+        match face {
+            Some(f) => Self {
+                axis: f.cx(),
+                chin: f.bottom() + 0.1 * f.w,
+                unit: f.w,
+            },
+            None => Self {
+                axis: head.cx(),
+                chin: head.y + head.w * PHI * 0.85,
+                unit: head.w * 0.85,
+            },
+        }
+    }
+}
+
+/// GrabCut seed labels for a crop of `w × h` cut pixels, with the body axis,
+/// chin row and head unit `u` already in cut pixels.
+fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) -> Vec<u8> {
+    let mut m = vec![imgproc::GC_PR_BGD as u8; w * h];
+    let mut put = |x0: f64, x1: f64, y0: f64, y1: f64, v: i32| {
+        let c = |v: f64, max: usize| (v.max(0.0) as usize).min(max);
+        let (x0, x1, y0, y1) = (c(x0, w), c(x1.ceil(), w), c(y0, h), c(y1.ceil(), h));
+        for y in y0..y1 {
+            m[y * w + x0..y * w + x1].fill(v as u8);
+        }
+    };
+    let th = cfg.torso_half_width * u;
+    put(
+        axis - th,
+        axis + th,
+        chin,
+        chin + cfg.feet_from * u,
+        imgproc::GC_PR_FGD,
+    );
+    // Head above the chin, the far sides and the feet band are not garment.
+    put(0.0, w as f64, 0.0, chin - 0.05 * u, imgproc::GC_BGD);
+    put(0.0, 2.0, 0.0, h as f64, imgproc::GC_BGD);
+    put(w as f64 - 2.0, w as f64, 0.0, h as f64, imgproc::GC_BGD);
+    put(
+        0.0,
+        w as f64,
+        chin + cfg.feet_from * u,
+        h as f64,
+        imgproc::GC_BGD,
+    );
+    let ch = cfg.chest_half_width * u;
+    let (r0, r1) = cfg.chest_rows;
+    put(
+        axis - ch,
+        axis + ch,
+        chin + r0 * u,
+        chin + r1 * u,
+        imgproc::GC_FGD,
+    );
+    m
+}
+
+/// The component of `fg` (4-neighbour) holding pixel `seed`, as a 0/255 mask.
+fn component(fg: &[bool], w: usize, h: usize, seed: (usize, usize)) -> Vec<u8> {
+    let mut out = vec![0u8; w * h];
+    let start = seed.1 * w + seed.0;
+    if seed.0 >= w || seed.1 >= h || !fg[start] {
+        return out;
+    }
+    let mut stack = vec![start];
+    out[start] = 255;
+    while let Some(i) = stack.pop() {
+        let (x, y) = (i % w, i / w);
+        let mut n = [None; 4];
+        if x > 0 {
+            n[0] = Some(i - 1);
+        }
+        if x + 1 < w {
+            n[1] = Some(i + 1);
+        }
+        if y > 0 {
+            n[2] = Some(i - w);
+        }
+        if y + 1 < h {
+            n[3] = Some(i + w);
+        }
+        for j in n.into_iter().flatten() {
+            if fg[j] && out[j] == 0 {
+                out[j] = 255;
+                stack.push(j);
+            }
+        }
+    }
+    out
+}
+
+/// The robust box of the non-zero pixels (exclusive ends): rows and columns
+/// holding less than `coverage` of the fullest one's count are ignored at the ends.
+pub fn robust_box(
+    m: &[u8],
+    w: usize,
+    h: usize,
+    coverage: f64,
+) -> Option<(usize, usize, usize, usize)> {
+    let rows: Vec<usize> = (0..h)
+        .map(|y| m[y * w..(y + 1) * w].iter().filter(|&&v| v != 0).count())
+        .collect();
+    let cols: Vec<usize> = (0..w)
+        .map(|x| (0..h).filter(|&y| m[y * w + x] != 0).count())
+        .collect();
+    let span = |v: &[usize]| {
+        let max = *v.iter().max()? as f64;
+        let keep = |c: &usize| *c > 0 && *c as f64 >= coverage * max;
+        Some((v.iter().position(keep)?, v.iter().rposition(keep)? + 1))
+    };
+    let (x0, x1) = span(&cols)?;
+    let (y0, y1) = span(&rows)?;
+    Some((x0, y0, x1, y1))
+}
+
+/// Share of the pixels of the square (cx, cy, side) that are set in `m`.
+fn fill_share(m: &[u8], w: usize, h: usize, cx: f64, cy: f64, side: f64) -> f64 {
+    let (x0, y0, x1, y1) = Region::centred(cx, cy, side, side).pixel_bounds(w, h);
+    let total = ((x1 - x0) * (y1 - y0)).max(1);
+    let on: usize = (y0..y1)
+        .map(|y| {
+            m[y * w + x0..y * w + x1]
+                .iter()
+                .filter(|&&v| v != 0)
+                .count()
+        })
+        .sum();
+    on as f64 / total as f64
+}
+
+/// The largest square centred on the garment's centroid inside `upper`
+/// (side ≤ min(w, h)) that is at least `fill` garment; shrinks by 10 % steps.
+pub fn template_in(
+    m: &[u8],
+    w: usize,
+    h: usize,
+    upper: (usize, usize, usize, usize),
+    fill: f64,
+) -> Region {
+    let (x0, y0, x1, y1) = upper;
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if m[y * w + x] != 0 {
+                sx += x as f64 + 0.5;
+                sy += y as f64 + 0.5;
+                n += 1.0;
+            }
+        }
+    }
+    let (bw, bh) = ((x1 - x0) as f64, (y1 - y0) as f64);
+    let (cx, cy) = if n > 0.0 {
+        (sx / n, sy / n)
+    } else {
+        (x0 as f64 + bw / 2.0, y0 as f64 + bh / 2.0)
+    };
+    let mut side = bw.min(bh);
+    while side > 4.0 && fill_share(m, w, h, cx, cy, side) < fill {
+        side *= 0.9;
+    }
+    Region::centred(cx, cy, side, side)
+}
+
+/// Segment the upper garment of the person anchored at `a` in `bgr`
+/// (working image) and return its box and template, or None when the crop
+/// is degenerate (too small, off the image).
+pub fn cut_upper_body(
+    bgr: &Mat,
+    a: &HeadAnchor,
+    cfg: &CutConfig,
+) -> Result<Option<CutResult>, GhdError> {
+    let (iw, ih) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
+    let u = a.unit;
+    let crop = Region::new(
+        a.axis - cfg.crop_half_width * u,
+        a.chin - 2.0 * u,
+        2.0 * cfg.crop_half_width * u,
+        (cfg.crop_below_chin + 2.0) * u,
+    )
+    .clipped(iw as f64, ih as f64);
+    let (x0, y0, x1, y1) = crop.pixel_bounds(iw, ih);
+    if x1 - x0 < 16 || y1 - y0 < 16 || u < 4.0 || a.chin >= ih as f64 {
+        return Ok(None);
+    }
+    let roi = Mat::roi(
+        bgr,
+        Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32),
+    )?;
+    let q = (cfg.cut_height.max(16) as f64 / (y1 - y0) as f64).min(1.0);
+    let (cw, ch) = (
+        (((x1 - x0) as f64 * q).round() as usize).max(8),
+        (((y1 - y0) as f64 * q).round() as usize).max(8),
+    );
+    let mut small = Mat::default();
+    imgproc::resize(
+        &roi,
+        &mut small,
+        Size::new(cw as i32, ch as i32),
+        0.0,
+        0.0,
+        imgproc::INTER_AREA,
+    )?;
+    let (axis, chin) = ((a.axis - x0 as f64) * q, (a.chin - y0 as f64) * q);
+    let seeds = seed_mask(cw, ch, axis, chin, u * q, cfg);
+    // GrabCut's mixture models need a few samples of each side.
+    let count = |v: i32| seeds.iter().filter(|&&s| s as i32 == v).count();
+    if count(imgproc::GC_FGD) < 10 || count(imgproc::GC_BGD) < 10 {
+        return Ok(None);
+    }
+    let mut mask =
+        Mat::new_rows_cols_with_default(ch as i32, cw as i32, CV_8UC1, Scalar::all(0.0))?;
+    mask.data_bytes_mut()?.copy_from_slice(&seeds);
+    let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
+    imgproc::grab_cut(
+        &small,
+        &mut mask,
+        Rect::default(),
+        &mut bgd,
+        &mut fgd,
+        cfg.iterations.max(1),
+        imgproc::GC_INIT_WITH_MASK,
+    )?;
+    let labels = mask.data_bytes()?;
+    let fg: Vec<bool> = labels
+        .iter()
+        .map(|&v| v as i32 == imgproc::GC_FGD || v as i32 == imgproc::GC_PR_FGD)
+        .collect();
+    let seed = (
+        axis.max(0.0) as usize,
+        (chin + cfg.chest_rows.0 * u * q).max(0.0) as usize,
+    );
+    let garment_small = component(&fg, cw, ch, seed);
+    let Some(b) = robust_box(&garment_small, cw, ch, cfg.coverage) else {
+        return Ok(None);
+    };
+    // Back to working pixels: the mask at working size for the template and the caller.
+    let mut garment = Mask::new(iw, ih);
+    let inv = 1.0 / q;
+    for y in y0..y1 {
+        let sy = (((y - y0) as f64 + 0.5) * q) as usize;
+        for x in x0..x1 {
+            let sx = (((x - x0) as f64 + 0.5) * q) as usize;
+            if garment_small[sy.min(ch - 1) * cw + sx.min(cw - 1)] != 0 {
+                garment.data[y * iw + x] = 255;
+            }
+        }
+    }
+    let upper = Region::new(
+        x0 as f64 + b.0 as f64 * inv,
+        y0 as f64 + b.1 as f64 * inv,
+        (b.2 - b.0) as f64 * inv,
+        (b.3 - b.1) as f64 * inv,
+    )
+    .clipped(iw as f64, ih as f64);
+    let ub = upper.pixel_bounds(iw, ih);
+    let template = template_in(&garment.data, iw, ih, ub, cfg.template_fill);
+    Ok(Some(CutResult {
+        upper_body: upper,
+        template,
+        garment,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::CV_8UC3;
+
+    #[test]
+    fn robust_box_ignores_thin_leaks() {
+        let (w, h) = (20, 20);
+        let mut m = vec![0u8; w * h];
+        for y in 5..15 {
+            for x in 4..12 {
+                m[y * w + x] = 1;
+            }
+        }
+        m[19 * w + 19] = 1;
+        assert_eq!(robust_box(&m, w, h, 0.2), Some((4, 5, 12, 15)));
+        assert_eq!(robust_box(&[0; 4], 2, 2, 0.2), None);
+    }
+
+    #[test]
+    fn template_shrinks_until_it_is_mostly_garment() {
+        // A 20-wide garment column inside a 60 × 60 box: the square must shrink to ≤ ~22 px.
+        let (w, h) = (60, 60);
+        let mut m = vec![0u8; w * h];
+        for y in 0..h {
+            m[y * w + 20..y * w + 40].fill(255);
+        }
+        let t = template_in(&m, w, h, (0, 0, 60, 60), 0.9);
+        assert!((t.cx() - 30.0).abs() < 1e-9, "{t:?}");
+        assert!(t.w <= 22.3 && t.w >= 17.0, "{t:?}");
+        assert!(fill_share(&m, w, h, t.cx(), t.cy(), t.w) >= 0.9);
+    }
+
+    #[test]
+    fn component_keeps_only_the_seeded_part() {
+        let fg = [true, true, false, true, true, false, false, false, true];
+        let c = component(&fg, 3, 3, (0, 0));
+        assert_eq!(c, vec![255, 255, 0, 255, 255, 0, 0, 0, 0]);
+        assert!(component(&fg, 3, 3, (2, 0)).iter().all(|&v| v == 0));
+    }
+
+    /// A drawn person: skin-coloured face, a red shirt from the chin down to
+    /// row 260, blue trousers below, on a grey background.
+    fn drawn_person() -> Mat {
+        let mut img = Mat::new_rows_cols_with_default(400, 240, CV_8UC3, Scalar::all(128.0))
+            .unwrap_or_default();
+        let mut fill = |r: Rect, c: Scalar| {
+            imgproc::rectangle(&mut img, r, c, -1, imgproc::LINE_8, 0).unwrap_or_default()
+        };
+        fill(
+            Rect::new(100, 40, 40, 50),
+            Scalar::new(120.0, 160.0, 220.0, 0.0),
+        );
+        fill(
+            Rect::new(70, 95, 100, 165),
+            Scalar::new(30.0, 30.0, 200.0, 0.0),
+        );
+        fill(
+            Rect::new(85, 260, 70, 140),
+            Scalar::new(160.0, 60.0, 20.0, 0.0),
+        );
+        img
+    }
+
+    #[test]
+    fn cut_finds_the_drawn_shirt_and_puts_the_template_on_it() {
+        let img = drawn_person();
+        let a = HeadAnchor {
+            axis: 120.0,
+            chin: 92.0,
+            unit: 38.0,
+        };
+        let r = cut_upper_body(&img, &a, &CutConfig::default())
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|| panic!("no cut"));
+        let truth = Region::new(70.0, 95.0, 100.0, 165.0);
+        assert!(r.upper_body.iou(&truth) > 0.8, "{:?}", r.upper_body);
+        assert!(r.template.intersect(&truth).area() / r.template.area() > 0.95);
+    }
+
+    #[test]
+    fn degenerate_anchor_gives_none() {
+        let img = drawn_person();
+        let off = HeadAnchor {
+            axis: 120.0,
+            chin: 1000.0,
+            unit: 38.0,
+        };
+        assert!(cut_upper_body(&img, &off, &CutConfig::default())
+            .unwrap_or_else(|e| panic!("{e}"))
+            .is_none());
+    }
+}
