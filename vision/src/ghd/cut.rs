@@ -13,8 +13,7 @@
 //! the spec already uses (vision.md §2.2–2.3):
 //! - certain garment: a chest patch on the body axis just below the chin;
 //! - certain not-garment: the face and the head above the chin, the crop's
-//!   far sides and the shins/feet band (a person is about 7½ face widths
-//!   from chin to feet);
+//!   far sides and everything from mid-thigh down (`legs_from`);
 //! - probably garment: the torso zone (shoulder width φ² head widths) from
 //!   the chin down; probably not: the rest.
 //!
@@ -39,7 +38,8 @@ use super::GhdError;
 pub struct CutConfig {
     /// Crop half-width around the body axis, head units.
     pub crop_half_width: f64,
-    /// Crop extent below the chin, head units (chin to feet ≈ 7.5).
+    /// Crop extent below the chin, head units (past `legs_from`, so the legs
+    /// feed the background colour model).
     pub crop_below_chin: f64,
     /// The crop is resized to this height for the cut (speed; ~128 is plenty).
     pub cut_height: i32,
@@ -51,8 +51,14 @@ pub struct CutConfig {
     pub chest_rows: (f64, f64),
     /// Probable-torso zone half-width, head units (half the shoulder width φ²/2 ≈ 1.3, plus arms).
     pub torso_half_width: f64,
-    /// Certain background below the chin from this many head units down (shins and feet).
-    pub feet_from: f64,
+    /// Certain background from this many head units below the chin down
+    /// (mid-thigh). Why 4.6: on CCP (faces found by the cascade, u = face
+    /// width) the feet are 7.5 u below the chin (median; 6.6–9.2 for 80 %),
+    /// the labelled upper garment ends at 3.2 u (median; 2.6–4.5 for 80 %,
+    /// long coats to 5.5 u). Without this band a lower garment of a similar
+    /// colour joined the upper one down to the feet; at 4.6 u such a leak
+    /// still overlaps a median garment by ~0.7 and a knee-long coat keeps ~0.8.
+    pub legs_from: f64,
     /// Rows/columns with less than this share of the fullest one's garment
     /// pixels do not extend the box (thin leaks, a hand, a strap).
     pub coverage: f64,
@@ -66,13 +72,13 @@ impl Default for CutConfig {
     fn default() -> Self {
         Self {
             crop_half_width: 3.0,
-            crop_below_chin: 8.0,
+            crop_below_chin: 6.2,
             cut_height: 128,
             iterations: 3,
             chest_half_width: 0.35,
             chest_rows: (0.7, 1.8),
             torso_half_width: PHI * PHI / 2.0 + 0.4,
-            feet_from: 6.8,
+            legs_from: 4.6,
             coverage: 0.2,
             template_fill: 0.9,
             max_people: 2,
@@ -136,7 +142,7 @@ fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) 
         axis - th,
         axis + th,
         chin,
-        chin + cfg.feet_from * u,
+        chin + cfg.legs_from * u,
         imgproc::GC_PR_FGD,
     );
     // Head above the chin, the far sides and the feet band are not garment.
@@ -146,7 +152,7 @@ fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) 
     put(
         0.0,
         w as f64,
-        chin + cfg.feet_from * u,
+        chin + cfg.legs_from * u,
         h as f64,
         imgproc::GC_BGD,
     );
