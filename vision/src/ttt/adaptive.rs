@@ -33,8 +33,14 @@ use opencv::prelude::*;
 use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
 use self::response::{Peak, Prior, Response};
-use self::window::{grey_f32, Centre, Sampler};
+use self::window::{features, Centre, Sampler};
 use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput};
+
+/// A relative (width, height) scale of the box.
+type Scale = (f64, f64);
+
+/// The current scale.
+const UNIT: Scale = (1.0, 1.0);
 
 /// Margin (working pixels) of the windows searched for a scale change: the
 /// position is known, only a small shift is allowed, and the margin is the
@@ -80,7 +86,8 @@ struct Found {
     /// the rest of the searched window (high when the box fits the object).
     contrast: f64,
     centre: Centre,
-    scale: f64,
+    /// Relative (width, height) scale of the box it was searched at.
+    scale: Scale,
     tier: u8,
 }
 
@@ -129,18 +136,20 @@ impl Adaptive {
             buf: Buffers::default(),
         };
         me.buf.sampler.new_frame();
-        me.patch(frame, centre, 1.0)?;
+        me.patch(frame, centre, UNIT)?;
         me.stable = me.buf.grey.try_clone()?;
         me.adaptive = me.buf.grey.try_clone()?;
         me.learn_colour(frame, 1.0)?;
         Ok(me)
     }
 
-    /// Working pixels per frame pixel at relative scale `scale` of the current box.
-    fn factor(&self, scale: f64) -> f64 {
+    /// Working pixels per frame pixel (x, y) at relative scale `scale` of the current box.
+    fn factor(&self, scale: Scale) -> (f64, f64) {
         let (bw, bh) = self.box_size;
-        (f64::from(self.tsize.width) * f64::from(self.tsize.height) / (bw * bh * scale * scale))
-            .sqrt()
+        (
+            f64::from(self.tsize.width) / (bw * scale.0),
+            f64::from(self.tsize.height) / (bh * scale.1),
+        )
     }
 
     /// The margin (working pixels) around the template in a search window.
@@ -151,18 +160,18 @@ impl Adaptive {
     }
 
     /// Sample the template-sized patch at `centre` into `buf.grey`.
-    fn patch(&mut self, frame: &Mat, centre: Centre, scale: f64) -> Result<(), TrackError> {
+    fn patch(&mut self, frame: &Mat, centre: Centre, scale: Scale) -> Result<(), TrackError> {
         let f = self.factor(scale);
         let b = &mut self.buf;
         b.sampler.sample(frame, centre, f, self.tsize, &mut b.bgr)?;
-        grey_f32(&b.bgr, &mut b.grey_u8, &mut b.grey)
+        features(&b.bgr, self.cfg.colour_ncc, &mut b.grey_u8, &mut b.grey)
     }
 
     /// Learn the colour model from a window around the current box.
     fn learn_colour(&mut self, frame: &Mat, rate: f64) -> Result<(), TrackError> {
         let m = self.margin();
         let size = Size::new(self.tsize.width + 2 * m, self.tsize.height + 2 * m);
-        let f = self.factor(1.0);
+        let f = self.factor(UNIT);
         let b = &mut self.buf;
         b.sampler.sample(frame, self.centre, f, size, &mut b.bgr)?;
         let object = Rect::new(m, m, self.tsize.width, self.tsize.height);
@@ -175,7 +184,7 @@ impl Adaptive {
         &mut self,
         frame: &Mat,
         centre: Centre,
-        scale: f64,
+        scale: Scale,
         margin: i32,
         penalty: f64,
     ) -> Result<Option<Found>, TrackError> {
@@ -186,7 +195,7 @@ impl Adaptive {
         );
         let b = &mut self.buf;
         b.sampler.sample(frame, centre, f, size, &mut b.bgr)?;
-        grey_f32(&b.bgr, &mut b.grey_u8, &mut b.grey)?;
+        features(&b.bgr, self.cfg.colour_ncc, &mut b.grey_u8, &mut b.grey)?;
         let method = imgproc::TM_CCOEFF_NORMED;
         imgproc::match_template_def(&b.grey, &self.stable, &mut b.ncc_stable, method)?;
         imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
@@ -217,8 +226,8 @@ impl Adaptive {
             2
         };
         let moved = (
-            (peak.x - f64::from(margin)) / f,
-            (peak.y - f64::from(margin)) / f,
+            (peak.x - f64::from(margin)) / f.0,
+            (peak.y - f64::from(margin)) / f.1,
         );
         Ok(Some(Found {
             peak,
@@ -239,27 +248,13 @@ impl Adaptive {
             self.centre.1 + d * self.velocity.1,
         );
         let margin = self.margin();
-        let Some(mut best) = self.search(frame, predicted, 1.0, margin, self.cfg.motion_penalty)?
+        let Some(mut best) =
+            self.search(frame, predicted, UNIT, margin, self.cfg.motion_penalty)?
         else {
             return Ok(self.output(None));
         };
-        let step = 1.0 + self.cfg.scale_step;
-        let colour = self.cfg.scale_colour;
-        let score = |f: &Found, prior: f64| f.peak.p * prior + colour * f.contrast;
-        if let Some(here) = self.search(frame, best.centre, 1.0, SCALE_MARGIN, 0.0)? {
-            let mut top = (score(&here, 1.0), None);
-            for scale in [step, 1.0 / step] {
-                let Some(found) = self.search(frame, best.centre, scale, SCALE_MARGIN, 0.0)? else {
-                    continue;
-                };
-                let s = score(&found, self.cfg.scale_prior);
-                if s > top.0 {
-                    top = (s, Some(found));
-                }
-            }
-            if let Some(found) = top.1 {
-                best = found;
-            }
+        if let Some(found) = self.search_scale(frame, best.centre)? {
+            best = found;
         }
         if best.peak.p < self.cfg.lost_below {
             self.lost = true;
@@ -269,17 +264,43 @@ impl Adaptive {
         self.lost = false;
         self.velocity = (best.centre.0 - self.centre.0, best.centre.1 - self.centre.1);
         self.centre = best.centre;
-        self.box_size = (self.box_size.0 * best.scale, self.box_size.1 * best.scale);
+        self.box_size = (
+            self.box_size.0 * best.scale.0,
+            self.box_size.1 * best.scale.1,
+        );
         if best.peak.p >= self.cfg.update_min {
             self.learn(frame)?;
         }
         Ok(self.output(Some(best)))
     }
 
+    /// The scale change around the localised `centre`, if one wins: the box
+    /// at ±`scale_step` scored by P (times the scale prior when changed)
+    /// plus the weighted colour contrast.
+    fn search_scale(&mut self, frame: &Mat, centre: Centre) -> Result<Option<Found>, TrackError> {
+        let (up, down) = (1.0 + self.cfg.scale_step, 1.0 / (1.0 + self.cfg.scale_step));
+        let colour = self.cfg.scale_colour;
+        let score = |f: &Found, prior: f64| f.peak.p * prior + colour * f.contrast;
+        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0)? else {
+            return Ok(None);
+        };
+        let mut top = (score(&here, 1.0), None);
+        for scale in [(up, up), (down, down)] {
+            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0)? else {
+                continue;
+            };
+            let s = score(&found, self.cfg.scale_prior);
+            if s > top.0 {
+                top = (s, Some(found));
+            }
+        }
+        Ok(top.1)
+    }
+
     /// Blend the current patch into the tier-2 template and the colour model.
     fn learn(&mut self, frame: &Mat) -> Result<(), TrackError> {
         let rate = self.cfg.learning_rate;
-        self.patch(frame, self.centre, 1.0)?;
+        self.patch(frame, self.centre, UNIT)?;
         let b = &mut self.buf;
         core::add_weighted(
             &self.adaptive,

@@ -4,7 +4,8 @@
 //! `fast` (work on a frame scaled so the template's short side is 24 px),
 //! `coast` (follow the best local window with P ≥ 0.6 when the policy finds
 //! nothing), `scale` (±5 % scale search of the output) and `motion` (search
-//! centred on the predicted position).
+//! centred on the predicted position); `adaptive` replaces the tier policy
+//! by the adaptive tracker of [`super::adaptive`] (`-bgr`: NCC on colour).
 
 use super::adaptive::config::AdaptiveConfig;
 use super::config::TttConfig;
@@ -27,10 +28,13 @@ fn with(parts: &[&str]) -> TttConfig {
     }
 }
 
-/// The adaptive variant with its default settings (see [`super::adaptive`]).
-fn adaptive() -> TttConfig {
+/// The adaptive variant (see [`super::adaptive`]), NCC on colour with `bgr`.
+fn adaptive(bgr: bool) -> TttConfig {
     TttConfig {
-        adaptive: Some(AdaptiveConfig::default()),
+        adaptive: Some(AdaptiveConfig {
+            colour_ncc: bgr,
+            ..AdaptiveConfig::default()
+        }),
         ..TttConfig::faithful()
     }
 }
@@ -48,7 +52,8 @@ pub fn all() -> Vec<(&'static str, TttConfig)> {
             "ttt-fast-coast-scale-motion",
             with(&["fast", "coast", "scale", "motion"]),
         ),
-        ("ttt-adaptive", adaptive()),
+        ("ttt-adaptive", adaptive(false)),
+        ("ttt-adaptive-bgr", adaptive(true)),
     ]
 }
 
@@ -59,7 +64,7 @@ pub fn by_name(name: &str) -> Option<TttConfig> {
 
 /// The best measured variant (the station's default, [`TttConfig::default`]).
 pub fn best() -> TttConfig {
-    with(&["fast", "coast"])
+    adaptive(false)
 }
 
 #[cfg(test)]
@@ -80,6 +85,7 @@ mod tests {
         assert_eq!(t.capacities, [1, 2, 3]);
         assert_eq!(by_name("ttt111").unwrap().capacities, [1, 1, 1]);
         assert!(t.work_side.is_none() && t.coast.is_none() && !t.scale_search && !t.motion_prior);
+        assert!(t.adaptive.is_none());
     }
 
     #[test]

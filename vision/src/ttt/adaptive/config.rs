@@ -19,9 +19,15 @@ pub struct AdaptiveConfig {
     /// window is the template plus this margin all round). One side covers a
     /// person walking a body width per frame at 10 fps (UAV123 10 fps).
     pub search_margin: f64,
+    /// Run NCC on the BGR channels instead of grey (vision.md §3.1): tells
+    /// apart regions of equal brightness but different colour, at about
+    /// twice the cost (variant `ttt-adaptive-bgr`).
+    pub colour_ncc: bool,
     /// Weight of the colour probability in P = I(1 − w) + wC (vision.md §3.1
     /// uses γ = f̄·T₁ with the object histogram; here C is the fg/bg likelihood
-    /// mean, which is informative on its own, so a fixed weight).
+    /// mean, which is informative on its own, so a fixed weight). Small,
+    /// texture-poor targets seen from a drone need colour as much as NCC;
+    /// 0.35–0.4 measured best, 0.5 lets same-coloured background win.
     pub colour_weight: f64,
     /// Bins per RGB channel of the fg/bg colour model (8³ cells: a 32 px
     /// template has ~1000 pixels, too few to fill 16³ cells).
@@ -44,13 +50,15 @@ pub struct AdaptiveConfig {
     /// shrink onto the object's interior, the contrast drops when the box
     /// leaves object pixels outside.
     pub scale_colour: f64,
-    /// Learning rate of the blended tier-2 template and of the colour model.
+    /// Learning rate of the blended tier-2 template and of the colour model
+    /// (0.08–0.12 measured alike; slower rates lag behind pose changes,
+    /// faster ones drift onto the background).
     pub learning_rate: f64,
     /// Update the models only when P is at least this (a confident match:
     /// no drift from occluded or wrong windows).
     pub update_min: f64,
     /// Below this P the target is reported lost: the box stays, the models
-    /// are frozen and the next search is widened and uses the stable template.
+    /// are frozen and the next search is widened.
     pub lost_below: f64,
     /// Widening of the search margin while lost.
     pub lost_widen: f64,
@@ -61,14 +69,15 @@ impl Default for AdaptiveConfig {
         Self {
             template_side: 32.0,
             search_margin: 1.0,
-            colour_weight: 0.3,
+            colour_ncc: false,
+            colour_weight: 0.35,
             colour_bins: 8,
             motion_penalty: 0.1,
             velocity_damping: 0.6,
             scale_step: 0.05,
             scale_prior: 0.98,
-            scale_colour: 0.0,
-            learning_rate: 0.05,
+            scale_colour: 0.3,
+            learning_rate: 0.1,
             update_min: 0.7,
             lost_below: 0.6,
             lost_widen: 2.0,

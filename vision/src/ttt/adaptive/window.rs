@@ -31,7 +31,7 @@ impl Sampler {
     }
 
     /// The pyramid level whose bilinear reduction stays above ½ for `factor`
-    /// (working pixels per frame pixel), and that level's image.
+    /// (working pixels per frame pixel, the smaller of x and y), and that level's image.
     fn level<'a>(&'a mut self, frame: &'a Mat, factor: f64) -> Result<(u32, &'a Mat), TrackError> {
         let mut k = 0u32;
         while factor * f64::from(1u32 << (k + 1)) <= 1.0 && k < 6 {
@@ -54,25 +54,25 @@ impl Sampler {
     }
 
     /// Fill `out` (BGR, `size`) with the frame around `centre` at `factor`
-    /// working pixels per frame pixel: the working window's centre pixel
+    /// (x, y) working pixels per frame pixel: the working window's centre pixel
     /// ((size − 1)/2) lands on `centre`. Outside the frame, edge pixels repeat.
     pub fn sample(
         &mut self,
         frame: &Mat,
         centre: Centre,
-        factor: f64,
+        factor: (f64, f64),
         size: Size,
         out: &mut Mat,
     ) -> Result<(), TrackError> {
         let mut affine = std::mem::take(&mut self.affine);
-        let (k, img) = self.level(frame, factor)?;
+        let (k, img) = self.level(frame, factor.0.min(factor.1))?;
         // Level k holds frame point p at p / 2^k (pyrDown keeps pixel 2j as j).
         let down = f64::from(1u32 << k);
-        let f = factor * down;
+        let (fx, fy) = (factor.0 * down, factor.1 * down);
         let (cx, cy) = (centre.0 / down, centre.1 / down);
         let rows = [
-            [f, 0.0, f64::from(size.width - 1) / 2.0 - f * cx],
-            [0.0, f, f64::from(size.height - 1) / 2.0 - f * cy],
+            [fx, 0.0, f64::from(size.width - 1) / 2.0 - fx * cx],
+            [0.0, fy, f64::from(size.height - 1) / 2.0 - fy * cy],
         ];
         if affine.rows() != 2 || affine.cols() != 3 {
             affine = Mat::new_rows_cols_with_default(2, 3, core::CV_64F, Scalar::all(0.0))?;
@@ -94,10 +94,21 @@ impl Sampler {
     }
 }
 
-/// Grey (f32) version of a BGR working window, through a reused u8 buffer.
-pub fn grey_f32(bgr: &Mat, grey_u8: &mut Mat, out: &mut Mat) -> Result<(), TrackError> {
-    imgproc::cvt_color_def(bgr, grey_u8, imgproc::COLOR_BGR2GRAY)?;
-    grey_u8.convert_to(out, core::CV_32F, 1.0, 0.0)?;
+/// The f32 feature image NCC runs on: grey (vision.md §3.1) or, with
+/// `colour`, the three BGR channels (NCC summed over channels, so two
+/// regions of equal brightness but different colour no longer match).
+pub fn features(
+    bgr: &Mat,
+    colour: bool,
+    grey_u8: &mut Mat,
+    out: &mut Mat,
+) -> Result<(), TrackError> {
+    if colour {
+        bgr.convert_to(out, core::CV_32F, 1.0, 0.0)?;
+    } else {
+        imgproc::cvt_color_def(bgr, grey_u8, imgproc::COLOR_BGR2GRAY)?;
+        grey_u8.convert_to(out, core::CV_32F, 1.0, 0.0)?;
+    }
     Ok(())
 }
 
@@ -126,7 +137,7 @@ mod tests {
         s.new_frame();
         let mut out = Mat::default();
         // Box [10, 21) × [5, 14): centre (15, 9) in pixel-centre coordinates.
-        s.sample(&frame, (15.0, 9.0), 1.0, Size::new(11, 9), &mut out)
+        s.sample(&frame, (15.0, 9.0), (1.0, 1.0), Size::new(11, 9), &mut out)
             .unwrap();
         let crop = Mat::roi(&frame, Rect::new(10, 5, 11, 9)).unwrap();
         let mut diff = Mat::default();
@@ -140,8 +151,14 @@ mod tests {
         let mut s = Sampler::default();
         s.new_frame();
         let mut out = Mat::default();
-        s.sample(&frame, (100.0, 80.0), 0.2, Size::new(21, 21), &mut out)
-            .unwrap();
+        s.sample(
+            &frame,
+            (100.0, 80.0),
+            (0.2, 0.25),
+            Size::new(21, 21),
+            &mut out,
+        )
+        .unwrap();
         assert_eq!(s.built, 2, "0.2 → level 2 (0.8 bilinear)");
         let centre = out.at_2d::<Vec3b>(10, 10).unwrap()[0];
         let expect = (100 + 3 * 80) % 256;
