@@ -2,19 +2,21 @@
 //! real link, real HTTP over loopback.
 
 use pursuit_gcs::http::{request, stream};
-use pursuit_gcs::station::{start, TestStation, TOKEN};
+use pursuit_gcs::station::{start, start_with, TestStation, TOKEN};
+use pursuit_server::app::{routes, Access};
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 
-const PROTECTED: [(&str, &str); 8] = [
-    ("GET", "/video.mjpeg"),
-    ("GET", "/api/snapshot.jpg"),
-    ("GET", "/api/state"),
-    ("GET", "/ws"),
-    ("POST", "/api/flight/takeoff"),
-    ("POST", "/api/flight/land"),
-    ("POST", "/api/flight/hover"),
-    ("POST", "/api/flight/emergency"),
-];
+/// Every protected route of the router's own table (so a new route is covered the moment it
+/// is added), with path parameters filled in.
+fn protected() -> Vec<(String, String)> {
+    let table = routes();
+    assert!(table.len() >= 20, "the route table lists every route");
+    table
+        .into_iter()
+        .filter(|r| matches!(r.access, Access::Read | Access::Command))
+        .map(|r| (r.method.to_string(), r.path.replace("{action}", "takeoff")))
+        .collect()
+}
 
 async fn login(st: &TestStation, token: &str) -> pursuit_gcs::http::Response {
     let body = serde_json::json!({ "token": token }).to_string();
@@ -46,10 +48,12 @@ async fn only_the_token_opens_the_station() {
     // No token, a wrong bearer, a forged cookie → 401 JSON on every protected route.
     let wrong = ("Authorization", "Bearer wrong-token-value".to_owned());
     let forged = ("Cookie", "pursuit_session=00ff00ff".to_owned());
-    for (method, path) in PROTECTED {
+    for (method, path) in protected() {
         for creds in [None, Some(&wrong), Some(&forged)] {
             let headers: Vec<(&str, &str)> = creds.iter().map(|(n, v)| (*n, v.as_str())).collect();
-            let resp = request(st.addr, method, path, &headers, b"").await.unwrap();
+            let resp = request(st.addr, &method, &path, &headers, b"")
+                .await
+                .unwrap();
             assert_eq!(resp.status, 401, "{method} {path} with {creds:?}");
             assert_eq!(resp.json()["error"], "unauthorized");
             assert!(resp.json()["detail"].is_string());
@@ -120,5 +124,45 @@ async fn only_the_token_opens_the_station() {
 
     drop(video);
     drop(ws);
+    st.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn login_and_command_routes_are_rate_limited() {
+    let st = start_with(|cfg| {
+        let limits = &mut cfg.server.rate_limit;
+        (limits.login_burst, limits.login_refill_ms) = (3, 3_600_000);
+        (limits.command_burst, limits.command_refill_ms) = (5, 3_600_000);
+    })
+    .await;
+    for _ in 0..3 {
+        assert_eq!(login(&st, "not-the-token").await.status, 401);
+    }
+    let limited = login(&st, TOKEN).await;
+    assert_eq!(
+        limited.status, 429,
+        "even the right token once over the limit"
+    );
+    assert_eq!(limited.json()["error"], "rate_limited");
+    assert!(limited.header("retry-after").is_some());
+    assert!(limited.header("set-cookie").is_none());
+
+    let (n, v) = TestStation::bearer();
+    for _ in 0..5 {
+        let ok = request(st.addr, "POST", "/api/flight/hover", &[(n, &v)], b"")
+            .await
+            .unwrap();
+        assert_eq!(ok.status, 202);
+    }
+    let over = request(st.addr, "POST", "/api/flight/hover", &[(n, &v)], b"")
+        .await
+        .unwrap();
+    assert_eq!(over.status, 429);
+    assert_eq!(over.json()["error"], "rate_limited");
+    // Reading is not limited.
+    let state = request(st.addr, "GET", "/api/state", &[(n, &v)], b"")
+        .await
+        .unwrap();
+    assert_eq!(state.status, 200);
     st.stop().await;
 }

@@ -7,7 +7,37 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
 
-use pursuit_gcs::station::{start, TOKEN};
+use pursuit_gcs::http::{multipart, upload};
+use pursuit_gcs::station::{start, TestStation, TOKEN};
+
+/// A CCP photo (read at run time from `$PURSUIT_SHARED`) that this station accepts as a target,
+/// found through the API and cleared again; `None` (with the reason printed) without the data.
+async fn accepted_photo(st: &TestStation) -> Option<std::path::PathBuf> {
+    let shared: std::path::PathBuf = std::env::var_os("PURSUIT_SHARED")
+        .map(Into::into)
+        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into());
+    let (n, v) = TestStation::bearer();
+    for i in 1..=5 {
+        let path = shared.join(format!("data/persons/ccp/photos/{i:04}.jpg"));
+        let Ok(data) = std::fs::read(&path) else {
+            break;
+        };
+        let (ctype, body) = multipart("photo", "p.jpg", "image/jpeg", &data);
+        let headers = [(n, v.as_str()), ("Content-Type", ctype.as_str())];
+        let resp = upload(st.addr, "POST", "/api/target", &headers, &body)
+            .await
+            .ok()?;
+        if resp.status == 200 {
+            assert_eq!(st.send_json("DELETE", "/api/target", "").await.status, 200);
+            return Some(path);
+        }
+    }
+    println!(
+        "photo upload step skipped: no accepted CCP photo under {}",
+        shared.display()
+    );
+    None
+}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn login_video_and_takeoff_in_chromium() {
@@ -21,7 +51,12 @@ async fn login_video_and_takeoff_in_chromium() {
         "Debian chromium missing: run `make deps`"
     );
     let st = start().await;
-    let child = tokio::process::Command::new("node")
+    let photo = accepted_photo(&st).await;
+    let mut node = tokio::process::Command::new("node");
+    if let Some(p) = &photo {
+        node.env("STATION_PHOTO", p);
+    }
+    let child = node
         .arg("station_ui.mjs")
         .current_dir(&dir)
         .env("STATION_URL", format!("http://{}/", st.addr))
@@ -53,6 +88,20 @@ async fn login_video_and_takeoff_in_chromium() {
     assert_eq!(
         seen["stateAfterCancel"], "hovering",
         "a cancelled emergency sends nothing"
+    );
+    assert_eq!(
+        seen["modeAfterKey"], "manual",
+        "a key press disarms the autopilot"
+    );
+    if photo.is_some() {
+        assert!(
+            seen["templateWidth"].as_u64().is_some_and(|w| w >= 16),
+            "template shown"
+        );
+    }
+    assert_ne!(
+        seen["posBefore"], seen["posAfter"],
+        "a map click moves the drone"
     );
     assert_eq!(
         seen["stacked"], true,

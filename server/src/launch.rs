@@ -70,7 +70,12 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
     let sim = sim_handle.as_ref().map(|s| (s.addr(), s.ports()));
     let link = Link::connect(link_cfg).await?;
     let frames = link.frames();
-    let (pursuit, loop_side) = PursuitTask::spawn(link, core, cfg.task, cfg.station.command_queue);
+    let mut task_cfg = cfg.task;
+    if cfg.sim.enabled {
+        // The loop clock runs on the in-process simulator's time scale.
+        task_cfg.time_scale = cfg.sim.time_scale;
+    }
+    let (pursuit, loop_side) = PursuitTask::spawn(link, core, task_cfg, cfg.station.command_queue);
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
     let (telemetry_out, telemetry, latest) = telemetry_channels();
     let publisher = Publisher::spawn(

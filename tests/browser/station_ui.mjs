@@ -6,6 +6,7 @@ import { chromium } from 'playwright-core';
 
 const url = process.env.STATION_URL;
 const token = process.env.STATION_TOKEN;
+const photo = process.env.STATION_PHOTO; // a photo the station accepts, or unset
 if (!url || !token) throw new Error('STATION_URL and STATION_TOKEN are required');
 if (!/^http:\/\/127\.0\.0\.\d+:\d+\/$/.test(url)) throw new Error(`loopback only: ${url}`);
 
@@ -32,12 +33,33 @@ try {
   await page.waitForFunction(() => document.getElementById('video').naturalWidth === 640, null, WAIT);
   const size = await page.$eval('#video', (img) => [img.naturalWidth, img.naturalHeight]);
 
-  // Telemetry: landed first, then hovering after a click on "Take off".
+  // Telemetry: landed first.
   await page.waitForFunction(() => document.getElementById('t-state').textContent === 'landed', null, WAIT);
+
+  // Modes and keys: arm in sentry, then a W key press disarms (manual override).
+  await page.selectOption('#ap-mode', 'sentry');
+  await page.click('#ap-arm');
+  await page.waitForFunction(() => document.getElementById('t-mode').textContent === 'sentry (armed)', null, WAIT);
+  await page.keyboard.down('w');
+  await page.keyboard.up('w');
+  await page.waitForFunction(() => document.getElementById('t-mode').textContent === 'manual', null, WAIT);
+  const modeAfterKey = await page.textContent('#t-mode');
+
+  // Target photo: the extracted template appears.
+  let templateWidth = null;
+  if (photo) {
+    await page.setInputFiles('#photo', photo);
+    await page.waitForSelector('#target-info:not([hidden])', WAIT);
+    await page.waitForFunction(() => document.getElementById('template').naturalWidth > 0, null, WAIT);
+    templateWidth = await page.$eval('#template', (img) => img.naturalWidth);
+  }
+
+  // Take off with the button.
   const altBefore = await page.textContent('#t-alt');
   await page.click('#btn-takeoff');
   await page.waitForFunction(() => document.getElementById('t-state').textContent === 'hovering', null, WAIT);
   const altAfter = await page.textContent('#t-alt');
+
 
   // Emergency needs a confirmation: cancelling sends nothing.
   await page.click('#btn-emergency');
@@ -45,6 +67,14 @@ try {
   await page.click('#emergency-cancel');
   await page.waitForSelector('#confirm-emergency', { ...WAIT, state: 'hidden' });
   const stateAfterCancel = await page.textContent('#t-state');
+
+  // A click on the map's upper half sends the drone north: the position changes.
+  const posBefore = await page.textContent('#t-pos');
+  const map = await page.$('#map');
+  const mb = await map.boundingBox();
+  await page.mouse.click(mb.x + mb.width / 2, mb.y + mb.height * 0.3);
+  await page.waitForFunction((before) => document.getElementById('t-pos').textContent !== before, posBefore, WAIT);
+  const posAfter = await page.textContent('#t-pos');
 
   // Esc lands (drone.md §4.5).
   await page.keyboard.press('Escape');
@@ -58,7 +88,9 @@ try {
     return c.top >= v.bottom - 1;
   });
 
-  console.log(JSON.stringify({ size, altBefore, altAfter, stateAfterCancel, stacked }));
+  console.log(JSON.stringify({
+    size, altBefore, altAfter, stateAfterCancel, stacked, modeAfterKey, templateWidth, posBefore, posAfter,
+  }));
 } finally {
   await browser.close();
 }

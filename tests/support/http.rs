@@ -66,6 +66,10 @@ async fn send_head(
 }
 
 async fn read_head(r: &mut BufReader<TcpStream>) -> io::Result<Response> {
+    read_head_from(r).await
+}
+
+async fn read_head_from<R: tokio::io::AsyncBufRead + Unpin>(r: &mut R) -> io::Result<Response> {
     let mut line = String::new();
     r.read_line(&mut line).await?;
     let status = line
@@ -219,4 +223,58 @@ impl Streaming {
 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
     hay.windows(needle.len()).position(|w| w == needle)
+}
+
+/// A `multipart/form-data` body with one file part: (content type header value, body).
+pub fn multipart(
+    field: &str,
+    filename: &str,
+    content_type: &str,
+    data: &[u8],
+) -> (String, Vec<u8>) {
+    const BOUNDARY: &str = "pursuit-test-boundary-7d1c";
+    let mut body = format!(
+        "--{BOUNDARY}\r\nContent-Disposition: form-data; name=\"{field}\"; filename=\"{filename}\"\r\n\
+         Content-Type: {content_type}\r\n\r\n"
+    )
+    .into_bytes();
+    body.extend_from_slice(data);
+    body.extend_from_slice(format!("\r\n--{BOUNDARY}--\r\n").as_bytes());
+    (format!("multipart/form-data; boundary={BOUNDARY}"), body)
+}
+
+/// One request whose body is written while the response is read, so a server that answers
+/// before reading a large body (413) is seen answering instead of as a write error.
+pub async fn upload(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: &[u8],
+) -> io::Result<Response> {
+    assert!(addr.ip().is_loopback(), "tests talk to loopback only");
+    let stream = TcpStream::connect(addr).await?;
+    let (read, mut write) = stream.into_split();
+    let mut head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
+        body.len()
+    );
+    for (name, value) in headers {
+        head.push_str(&format!("{name}: {value}\r\n"));
+    }
+    head.push_str("\r\n");
+    let body = body.to_vec();
+    // The task returns the write half so it stays open (no FIN) until the response is in:
+    // the server treats a half-closed connection as a client that went away. The server may
+    // also stop reading (and close) once it has refused the body: that write error is fine.
+    let writer = tokio::spawn(async move {
+        write.write_all(head.as_bytes()).await?;
+        write.write_all(&body).await?;
+        io::Result::Ok(write)
+    });
+    let mut r = BufReader::new(read);
+    let mut resp = read_head_from(&mut r).await?;
+    r.read_to_end(&mut resp.body).await.ok();
+    writer.abort();
+    Ok(resp)
 }

@@ -20,8 +20,15 @@ pub struct TestStation {
 
 /// Starts a station with the simulator.
 pub async fn start() -> TestStation {
+    start_with(|_| {}).await
+}
+
+/// Starts a station with the simulator and the configuration changed by `tweak`
+/// (listen address and data directory are the test's own).
+pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
     let data = tempfile::tempdir().expect("temp dir");
     let mut cfg = Config::default();
+    tweak(&mut cfg);
     cfg.server.listen = "127.0.0.1:0".parse().expect("addr");
     cfg.server.data_dir = data.path().to_path_buf();
     cfg.sim.enabled = true;
@@ -39,6 +46,45 @@ impl TestStation {
     /// `Authorization: Bearer` header for [`TOKEN`].
     pub fn bearer() -> (&'static str, String) {
         ("Authorization", format!("Bearer {TOKEN}"))
+    }
+
+    /// GET `path` with the bearer token, as JSON (panics on a non-JSON answer).
+    pub async fn get_json(&self, path: &str) -> serde_json::Value {
+        let (n, v) = Self::bearer();
+        crate::http::request(self.addr, "GET", path, &[(n, &v)], b"")
+            .await
+            .expect("request")
+            .json()
+    }
+
+    /// A JSON request with the bearer token.
+    pub async fn send_json(&self, method: &str, path: &str, body: &str) -> crate::http::Response {
+        let (n, v) = Self::bearer();
+        let headers = [(n, v.as_str()), ("Content-Type", "application/json")];
+        crate::http::request(self.addr, method, path, &headers, body.as_bytes())
+            .await
+            .expect("request")
+    }
+
+    /// Polls `GET /api/state` until `pred` holds (a generous guard against hanging; no rate
+    /// is asserted) and returns that state.
+    pub async fn wait_state(
+        &self,
+        what: &str,
+        pred: impl Fn(&serde_json::Value) -> bool,
+    ) -> serde_json::Value {
+        let poll = async {
+            loop {
+                let s = self.get_json("/api/state").await;
+                if pred(&s) {
+                    return s;
+                }
+                tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+            }
+        };
+        tokio::time::timeout(std::time::Duration::from_secs(90), poll)
+            .await
+            .unwrap_or_else(|_| panic!("never saw: {what}"))
     }
 
     /// Stops the server, the station, the link and the simulator.

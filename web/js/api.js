@@ -11,7 +11,9 @@ export class ApiError extends Error {
 
 async function call(method, path, body) {
   const init = { method, headers: {}, credentials: 'same-origin' };
-  if (body !== undefined) {
+  if (body instanceof FormData) {
+    init.body = body;
+  } else if (body !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(body);
   }
@@ -25,3 +27,14 @@ export const login = (token) => call('POST', '/api/login', { token });
 export const logout = () => call('POST', '/api/logout');
 export const state = () => call('GET', '/api/state');
 export const flight = (action) => call('POST', `/api/flight/${action}`);
+export const key = (k, down) => call('POST', '/api/key', { key: k, down });
+export const command = (text) => call('POST', '/api/command', { text });
+export const autopilot = (armed, mode) => call('POST', '/api/autopilot', { armed, mode });
+export const goto = (x, y) => call('POST', '/api/goto', { x, y });
+export const select = (candidate) => call('POST', '/api/target/select', { candidate });
+export const clearTarget = () => call('DELETE', '/api/target');
+export function uploadTarget(file) {
+  const form = new FormData();
+  form.append('photo', file, file.name || 'photo.jpg');
+  return call('POST', '/api/target', form);
+}

@@ -1,38 +1,44 @@
-// Keyboard shortcuts (drone.md §4.5). The movement, camera, recording and
-// autopilot keys go to /api/key once the pursuit loop takes keys; today the
-// keys that map onto the flight actions work.
+// Keyboard shortcuts (drone.md §4.5), sent to POST /api/key as they happen: a press
+// and every browser auto-repeat while held go out as down, the release as up. The
+// station's dead-man counts a key not refreshed within 500 ms as released, so a lost
+// keyup cannot leave the drone moving.
 
-/** key → { label, action(state) → flight action name } */
+/** event.key → station key name and help label. */
 export const KEYMAP = {
-  ' ': { name: 'Space', label: 'take off / land', action: (s) => (s === 'landed' || !s ? 'takeoff' : 'land') },
-  Escape: { name: 'Esc', label: 'land now', action: () => 'land' },
+  w: ['W', 'forward'], s: ['S', 'back'], a: ['A', 'left'], d: ['D', 'right'],
+  z: ['Z', 'up'], c: ['C', 'down'], q: ['Q', 'rotate anti-clockwise'], e: ['E', 'rotate clockwise'],
+  x: ['X', 'switch front / bottom camera'], v: ['V', 'record video on / off'],
+  b: ['B', 'record trajectory on / off'], f: ['F', 'arm the autopilot'],
+  g: ['G', 'cycle autopilot mode'], ' ': ['Space', 'take off / land'], Escape: ['Esc', 'land now, disarm everything'],
 };
+
+const entry = (ev) => KEYMAP[ev.key.length === 1 ? ev.key.toLowerCase() : ev.key];
 
 /** Fills the help table. */
 export function fillHelp(table) {
-  const rows = Object.values(KEYMAP).map(({ name, label }) => {
+  const row = (k, label) => {
     const tr = document.createElement('tr');
-    tr.append(Object.assign(document.createElement('td'), { textContent: name }),
+    tr.append(Object.assign(document.createElement('td'), { textContent: k }),
       Object.assign(document.createElement('td'), { textContent: label }));
     return tr;
-  });
-  const help = document.createElement('tr');
-  help.append(Object.assign(document.createElement('td'), { textContent: '?' }),
-    Object.assign(document.createElement('td'), { textContent: 'this help' }));
-  table.replaceChildren(...rows, help);
+  };
+  table.replaceChildren(...Object.values(KEYMAP).map(([k, label]) => row(k, label)), row('?', 'this help'));
 }
 
-/**
- * Listens for shortcuts; `run(action)` performs a flight action, `help()` opens
- * the help overlay, `currentState()` is the latest flight state.
- */
-export function listen({ run, help, currentState }) {
+/** Listens for shortcuts; `send(key, down)` posts one key event, `help()` opens the help. */
+export function listen({ send, help }) {
+  const ignored = (ev) => ev.target instanceof HTMLInputElement || ev.target instanceof HTMLSelectElement
+    || document.querySelector('dialog[open]') || ev.ctrlKey || ev.metaKey || ev.altKey;
   document.addEventListener('keydown', (ev) => {
-    if (ev.target instanceof HTMLInputElement || ev.repeat || document.querySelector('dialog[open]')) return;
+    if (ignored(ev)) return;
     if (ev.key === '?') { help(); ev.preventDefault(); return; }
-    const entry = KEYMAP[ev.key];
-    if (!entry) return;
+    const k = entry(ev);
+    if (!k) return;
     ev.preventDefault();
-    run(entry.action(currentState()));
+    send(k[0], true);
+  });
+  document.addEventListener('keyup', (ev) => {
+    const k = entry(ev);
+    if (k && !ignored(ev)) send(k[0], false);
   });
 }

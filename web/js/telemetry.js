@@ -51,6 +51,8 @@ export function render(msg, doc = document) {
   const speed = nav.vx === null || nav.vx === undefined ? null : Math.hypot(nav.vx, nav.vy || 0);
   set('t-speed', fmt(speed, 2, ' m/s'));
   set('t-mode', `${msg.mode}${msg.armed ? ' (armed)' : ''}`);
+  const pos = msg.pos || {};
+  set('t-pos', `${fmt(pos.x, 1, '')} N, ${fmt(pos.y, 1, '')} E m`);
   set('t-link', `navdata ${fmt(link.navdata_age_ms, 0, ' ms')}, video ${fmt(link.video_fps, 0, ' fps')}, loss ${fmt(link.loss_pct, 1, ' %')}`);
   set('t-time', fmt(msg.t, 1, ' s'));
   const list = doc.getElementById('alerts');
