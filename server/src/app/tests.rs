@@ -64,7 +64,12 @@ fn every_route_is_in_the_openapi_document() {
     assert!(table.len() >= 24, "{} routes", table.len());
     for r in &table {
         let op = &doc["paths"][r.path][r.method.as_str().to_lowercase()];
-        assert!(op.is_object(), "{} {} missing from openapi.json", r.method, r.path);
+        assert!(
+            op.is_object(),
+            "{} {} missing from openapi.json",
+            r.method,
+            r.path
+        );
         let public = matches!(r.access, Access::Public | Access::Login);
         assert_eq!(
             op["security"] == serde_json::json!([]),
@@ -76,7 +81,11 @@ fn every_route_is_in_the_openapi_document() {
     }
     let documented = doc["paths"].as_object().unwrap().len();
     let routed: std::collections::BTreeSet<_> = table.iter().map(|r| r.path).collect();
-    assert_eq!(documented, routed.len(), "no documented path without a route");
+    assert_eq!(
+        documented,
+        routed.len(),
+        "no documented path without a route"
+    );
 }
 
 #[tokio::test]
@@ -294,4 +303,125 @@ async fn video_routes_serve_the_latest_frame() {
         snap.into_body().collect().await.unwrap().to_bytes(),
         "frame-2"
     );
+}
+
+#[tokio::test]
+async fn command_routes_queue_the_one_command_type() {
+    let (app, mut task) = app();
+    let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
+    let post = |uri: &'static str, body: &'static str| req("POST", uri, bearer, body);
+    let resp = app
+        .clone()
+        .oneshot(post("/api/command", r#"{"text": "actd movxp3yn2 AUTO2"}"#))
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), StatusCode::ACCEPTED);
+    assert_eq!(
+        task.commands.try_recv().unwrap(),
+        Command::Move { dx: 3.0, dy: -2.0 }
+    );
+    assert_eq!(
+        task.commands.try_recv().unwrap(),
+        Command::Autopilot {
+            armed: true,
+            mode: Some(pursuit_drone::command::AutopilotMode::Sentry)
+        }
+    );
+    let key = app
+        .clone()
+        .oneshot(post("/api/key", r#"{"key": "Space", "down": true}"#))
+        .await
+        .unwrap();
+    assert_eq!(key.status(), StatusCode::ACCEPTED);
+    assert!(matches!(
+        task.commands.try_recv().unwrap(),
+        Command::Key { down: true, .. }
+    ));
+    let inf = app
+        .clone()
+        .oneshot(post("/api/move", r#"{"dx": 1e999, "dy": 0}"#))
+        .await
+        .unwrap();
+    assert_eq!(inf.status(), StatusCode::BAD_REQUEST, "non-finite move");
+    assert!(task.commands.try_recv().is_err(), "nothing queued");
+}
+
+#[tokio::test]
+async fn a_full_queue_is_503_and_nothing_is_half_queued() {
+    let (station, mut task) = detached(1);
+    let settings = AppSettings {
+        stale_ms: 250,
+        trajectory_ms: 1000,
+        upload: UploadConfig::default(),
+        depth: DepthConfig::default(),
+    };
+    let state = AppState::new(Arc::new(Auth::new(TOKEN.into())), station, settings);
+    let app = router(state, WebUi::Embedded, &ServerConfig::default());
+    let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
+    let two = req(
+        "POST",
+        "/api/command",
+        bearer,
+        r#"{"text": "ACTD RECV RECB"}"#,
+    );
+    let resp = app.clone().oneshot(two).await.unwrap();
+    assert_eq!(resp.status(), StatusCode::SERVICE_UNAVAILABLE);
+    assert_eq!(json(resp).await["error"], "unavailable");
+    assert!(task.commands.try_recv().is_err());
+}
+
+#[tokio::test]
+async fn calibration_needs_a_session_and_a_template() {
+    let (app, task) = app();
+    let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
+    let post = |uri: &'static str, body: &'static str| req("POST", uri, bearer, body);
+    let early = app
+        .clone()
+        .oneshot(post("/api/calibration/sample", r#"{"delta_mm": 50}"#))
+        .await
+        .unwrap();
+    assert_eq!(early.status(), StatusCode::CONFLICT);
+    let start = app
+        .clone()
+        .oneshot(post("/api/calibration/start", ""))
+        .await
+        .unwrap();
+    assert_eq!(start.status(), StatusCode::OK);
+    let no_frame = app
+        .clone()
+        .oneshot(post("/api/calibration/sample", r#"{"delta_mm": 50}"#))
+        .await
+        .unwrap();
+    assert_eq!(no_frame.status(), StatusCode::SERVICE_UNAVAILABLE);
+    // A grey frame has no red/green/blue squares: refused, not recorded.
+    let grey = opencv::core::Mat::new_rows_cols_with_default(
+        360,
+        640,
+        opencv::core::CV_8UC3,
+        opencv::core::Scalar::all(128.0),
+    )
+    .unwrap();
+    task.frames
+        .send_replace(Some(Arc::new(pursuit_drone::link::Frame {
+            number: 1,
+            timestamp_ms: 0,
+            bgr: grey,
+            received: std::time::Instant::now(),
+        })));
+    let no_template = app
+        .clone()
+        .oneshot(post("/api/calibration/sample", r#"{"delta_mm": 50}"#))
+        .await
+        .unwrap();
+    assert_eq!(no_template.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let finish = app
+        .oneshot(post("/api/calibration/finish", ""))
+        .await
+        .unwrap();
+    assert_eq!(
+        finish.status(),
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "no usable step"
+    );
+    assert_eq!(json(finish).await["error"], "calibration_failed");
 }
