@@ -4,7 +4,9 @@
 //! frame: [`detect`] every tier, apply the [`policy`] tables to decide which
 //! tier gets a new template ([`update`]) and which tier's region is the
 //! output. [`Ttt`] implements [`crate::tracker::Tracker`]; [`variants`] names
-//! the faithful references and the improved versions.
+//! the faithful references and the improved versions, of which
+//! [`adaptive`] (the station default) replaces the tier policy by a stable
+//! plus a blended template, a fg/bg colour model, a motion prior and a scale search.
 
 pub mod adaptive;
 pub mod config;

@@ -34,14 +34,26 @@ fn frame(obj: &Mat, side: i32, at: &[(i32, i32)]) -> Mat {
     m
 }
 
+fn variant(name: &str) -> Ttt {
+    Ttt::new(name, variants::by_name(name).unwrap()).unwrap()
+}
+
 fn adaptive() -> Ttt {
-    Ttt::new("ttt-adaptive", variants::by_name("ttt-adaptive").unwrap()).unwrap()
+    variant("ttt-adaptive")
 }
 
 #[test]
 fn a_shifted_and_growing_target_is_followed_with_its_scale() {
+    follows_shift_and_scale(adaptive());
+}
+
+#[test]
+fn the_colour_ncc_variant_follows_shift_and_scale_too() {
+    follows_shift_and_scale(variant("ttt-adaptive-bgr"));
+}
+
+fn follows_shift_and_scale(mut t: Ttt) {
     let obj = object();
-    let mut t = adaptive();
     t.init(&frame(&obj, 40, &[(100, 80)]), Rect::new(100, 80, 40, 40))
         .unwrap();
     let mut side = 40.0f64;

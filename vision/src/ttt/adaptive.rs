@@ -1,4 +1,5 @@
-//! The adaptive TTT variant (`ttt-adaptive`, the station default): the tiers
+//! The adaptive TTT variants (`ttt-adaptive`; `ttt-adaptive-bgr`, NCC on
+//! colour, is the station default): the tiers
 //! of vision.md §3 kept to the two that carry the method, with the fixes
 //! found by diagnosing where the faithful tracker loses people on real
 //! footage (see the README's tracking section):
@@ -15,8 +16,10 @@
 //! - The colour probability is a foreground/background likelihood
 //!   ([`colour`]), not the object histogram alone.
 //! - Scale: after localisation, the template is matched at ±`scale_step`
-//!   around the found position; a changed scale must beat the current one
-//!   by the scale prior (tier-2 size re-adjustment of §3.2, every frame).
+//!   around the found position (tier-2 size re-adjustment of §3.2, every
+//!   frame), scored by P plus the box's colour contrast (NCC alone lets the
+//!   box shrink onto the target's interior); a changed scale must beat the
+//!   current one by the scale prior.
 //! - While P is below `lost_below` the target is reported lost, the box and
 //!   the models are kept, and the search widens (full-frame fallback of §3.1
 //!   bounded to a neighbourhood, since a person reappears near where they were lost).

@@ -65,8 +65,12 @@ impl Ttt {
         })
     }
 
-    /// How many templates each tier holds now.
+    /// How many templates each tier holds now (the adaptive variant keeps
+    /// one stable and one blended template, tier 3 unused).
     pub fn tier_sizes(&self) -> [usize; 3] {
+        if self.adaptive.is_some() {
+            return [1, 1, 0];
+        }
         [
             self.tiers[0].len(),
             self.tiers[1].len(),

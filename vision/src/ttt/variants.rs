@@ -64,7 +64,7 @@ pub fn by_name(name: &str) -> Option<TttConfig> {
 
 /// The best measured variant (the station's default, [`TttConfig::default`]).
 pub fn best() -> TttConfig {
-    adaptive(false)
+    adaptive(true)
 }
 
 #[cfg(test)]

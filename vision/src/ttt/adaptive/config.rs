@@ -21,7 +21,8 @@ pub struct AdaptiveConfig {
     pub search_margin: f64,
     /// Run NCC on the BGR channels instead of grey (vision.md §3.1): tells
     /// apart regions of equal brightness but different colour, at about
-    /// twice the cost (variant `ttt-adaptive-bgr`).
+    /// twice the cost (variant `ttt-adaptive-bgr`, the station default:
+    /// AUC 0.640 vs 0.603 for grey on the dev sequences).
     pub colour_ncc: bool,
     /// Weight of the colour probability in P = I(1 − w) + wC (vision.md §3.1
     /// uses γ = f̄·T₁ with the object histogram; here C is the fg/bg likelihood
