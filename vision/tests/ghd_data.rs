@@ -1,15 +1,18 @@
 //! GHD on real photos, read at run time from the shared data folder
-//! (`$PURSUIT_SHARED` or `<workspace>/../shared`):
-//! - CCP: the default (best) variant finds the upper body on a handful of photos;
+//! (`$PURSUIT_SHARED` or `<workspace>/../shared`; each test is skipped with a
+//! printed reason when its data is absent):
+//! - CCP: the default (best) variant puts the template on the upper body and
+//!   beats the faithful `ghd` and the Haar upper-body baseline on
+//!   upper_hit_50 (HOG gives no upper body, so it scores 0 there);
 //! - dlib_faces group photos: the multi-person candidates include the annotated
 //!   people (recall printed; run with `--nocapture` to see it).
 
 use std::path::{Path, PathBuf};
 
-use opencv::core::Mat;
+use opencv::core::{Mat, Rect, Size, Vector};
 use opencv::imgcodecs;
 use opencv::prelude::*;
-use pursuit_vision::ghd::{Ghd, GhdConfig, Region};
+use pursuit_vision::ghd::{face::load_cascade, Ghd, GhdConfig, Region};
 
 fn shared() -> PathBuf {
     std::env::var_os("PURSUIT_SHARED")
@@ -24,8 +27,8 @@ fn read(path: &Path) -> Mat {
     m
 }
 
-fn ghd() -> Ghd {
-    match Ghd::new(GhdConfig::garment()) {
+fn ghd_with(cfg: GhdConfig) -> Ghd {
+    match Ghd::new(cfg) {
         Ok(g) => g,
         Err(e) => panic!("face cascade required: {e}"),
     }
@@ -38,17 +41,97 @@ fn upper_box(index: &serde_json::Value, id: &str) -> Option<Region> {
     (v.len() == 4).then(|| Region::new(v[0], v[1], v[2], v[3]))
 }
 
-#[test]
-fn best_variant_finds_the_upper_body_on_ccp_photos() {
+fn ghd() -> Ghd {
+    ghd_with(GhdConfig::default())
+}
+
+/// CCP's folder, index and sorted ids, or None (with the reason printed) when absent.
+fn ccp() -> Option<(PathBuf, serde_json::Value, Vec<String>)> {
     let dir = shared().join("data/persons/ccp");
-    let text = std::fs::read_to_string(dir.join("index.json")).unwrap_or_default();
+    let Ok(text) = std::fs::read_to_string(dir.join("index.json")) else {
+        println!("skipped: no CCP data under {}", dir.display());
+        return None;
+    };
     let index: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
     let mut ids: Vec<String> = index["images"]
         .as_object()
         .map(|o| o.keys().cloned().collect())
         .unwrap_or_default();
     ids.sort();
-    assert!(ids.len() >= 10, "CCP data missing under {}", dir.display());
+    assert!(
+        ids.len() >= 20,
+        "CCP index under {} has too few images",
+        dir.display()
+    );
+    Some((dir, index, ids))
+}
+
+/// The Haar upper-body baseline's most confident box (as `pursuit eval detect` runs it).
+fn haar_upper(c: &mut opencv::objdetect::CascadeClassifier, img: &Mat) -> Option<Region> {
+    let (mut rects, mut counts) = (Vector::<Rect>::new(), Vector::<i32>::new());
+    c.detect_multi_scale2(
+        img,
+        &mut rects,
+        &mut counts,
+        1.1,
+        3,
+        0,
+        Size::new(0, 0),
+        Size::new(0, 0),
+    )
+    .ok()?;
+    let best = rects.iter().zip(counts.iter()).max_by_key(|(_, n)| *n)?.0;
+    Some(Region::new(
+        best.x as f64,
+        best.y as f64,
+        best.width as f64,
+        best.height as f64,
+    ))
+}
+
+#[test]
+fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
+    let Some((dir, index, ids)) = ccp() else {
+        return;
+    };
+    let faithful = ghd_with(GhdConfig::faithful());
+    let best = ghd();
+    let cascade = "/usr/share/opencv4/haarcascades/haarcascade_upperbody.xml";
+    let mut haar = load_cascade(Path::new(cascade)).unwrap_or_else(|e| panic!("{e}"));
+    let upper_of = |g: &Ghd, img: &Mat| g.detect(img).ok()?.best.map(|c| c.parts.upper_body);
+    let mut hits = [0usize; 3]; // faithful, best, haar
+    let n = 20;
+    for id in ids.iter().take(n) {
+        let img = read(&dir.join("photos").join(format!("{id}.jpg")));
+        let truth = upper_box(&index, id).unwrap_or_default();
+        let boxes = [
+            upper_of(&faithful, &img),
+            upper_of(&best, &img),
+            haar_upper(&mut haar, &img),
+        ];
+        for (h, b) in hits.iter_mut().zip(boxes) {
+            *h += usize::from(b.is_some_and(|b| b.iou(&truth) >= 0.5));
+        }
+    }
+    println!(
+        "upper_hit_50 on the first {n} CCP photos: ghd {}/{n}, {} {}/{n}, haar {}/{n}, hog 0/{n} (no upper box)",
+        hits[0],
+        best.config().name,
+        hits[1],
+        hits[2]
+    );
+    // Measured on these 20 (release `pursuit eval detect`): ghd 3, ghd-cut 12,
+    // haar 0. The margins leave room for noise but fail if the variant loses
+    // its lead.
+    assert!(hits[1] >= hits[0] + 5, "best variant {hits:?}");
+    assert!(hits[1] > hits[2] && hits[1] >= 9, "best variant {hits:?}");
+}
+
+#[test]
+fn best_variant_puts_the_template_on_the_upper_body() {
+    let Some((dir, index, ids)) = ccp() else {
+        return;
+    };
     let g = ghd();
     let picked: Vec<&String> = ids.iter().step_by(ids.len() / 10).take(10).collect();
     let mut hits = 0;
@@ -64,10 +147,10 @@ fn best_variant_finds_the_upper_body_on_ccp_photos() {
         println!("{id}: upper IoU {iou:.3}, template inside the upper box {inside:.3}");
         hits += usize::from(inside > 0.5);
     }
-    // Measured: the IoU >= 0.5 target is not reached yet (see the eval
-    // numbers); what is checked is that most templates sit on the upper body.
+    // Measured with ghd-cut: template purity ≥ 0.5 on all 10 of these photos
+    // (faithful ghd: 6); what is checked is that most templates sit on the upper body.
     assert!(
-        hits >= 5,
+        hits >= 8,
         "template mostly inside the upper body on only {hits} of {}",
         picked.len()
     );
@@ -112,11 +195,10 @@ fn multi_person_candidates_cover_the_annotated_faces() {
             &std::fs::read_to_string(dir.join(f)).unwrap_or_default(),
         ));
     }
-    assert!(
-        !images.is_empty(),
-        "dlib_faces data missing under {}",
-        dir.display()
-    );
+    if images.is_empty() {
+        println!("skipped: no dlib_faces data under {}", dir.display());
+        return;
+    }
     let g = ghd();
     let (mut found, mut total) = (0usize, 0usize);
     for (file, faces) in &images {
@@ -136,6 +218,7 @@ fn multi_person_candidates_cover_the_annotated_faces() {
     let recall = found as f64 / total.max(1) as f64;
     println!("dlib_faces multi-person recall: {found}/{total} = {recall:.3}");
     assert!(total > 30);
-    // Measured 16/43 = 0.372 with ghd-garment; guard against regressions.
-    assert!(recall >= 0.3, "recall {recall:.3}");
+    // Measured 33/43 = 0.767 with ghd-cut (the coarse whole-image face pass;
+    // session 1: 16/43 with ghd-garment); guard against regressions.
+    assert!(recall >= 0.65, "recall {recall:.3}");
 }

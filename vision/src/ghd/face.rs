@@ -45,6 +45,9 @@ pub struct FaceConfig {
     /// then explained by background blobs; a coarse whole-image pass costs
     /// about a quarter of a full-resolution one.
     pub whole_image_min_share: Option<f64>,
+    /// Pyramid scale step of the coarse whole-image pass (a coarser step than
+    /// `scale_factor` keeps it cheap; the head searches stay fine).
+    pub coarse_scale_factor: f64,
 }
 
 impl Default for FaceConfig {
@@ -59,6 +62,7 @@ impl Default for FaceConfig {
             max_head_regions: 6,
             head_region_scale: 2.5,
             whole_image_min_share: None,
+            coarse_scale_factor: 1.1,
         }
     }
 }
@@ -178,7 +182,11 @@ impl FaceDetector {
         );
         let mut small = Mat::default();
         imgproc::resize(grey, &mut small, size, 0.0, 0.0, imgproc::INTER_AREA)?;
-        let faces = self.detect(&small, None, 24, i32::MAX)?;
+        let fine = self.cfg.scale_factor;
+        self.cfg.scale_factor = self.cfg.coarse_scale_factor;
+        let faces = self.detect(&small, None, 24, i32::MAX);
+        self.cfg.scale_factor = fine;
+        let faces = faces?;
         Ok(faces
             .into_iter()
             .map(|f| Face {

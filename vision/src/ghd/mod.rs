@@ -108,7 +108,7 @@ impl GhdConfig {
     ///
     /// Measured (`pursuit eval detect`, CCP 0001–0100, release, after the final
     /// gap-removal change): found_rate 1.0, person_hit_50 0.52, upper_hit_50 0.25,
-    /// template_purity_mean 0.407 — the best variant so far, hence the default.
+    /// template_purity_mean 0.407 (unchanged by the session-2 speed work).
     pub fn faithful() -> Self {
         Self {
             name: "ghd".into(),
@@ -143,7 +143,16 @@ impl GhdConfig {
     }
 
     /// `ghd-cut`: the faithful person plus the upper body segmented by graph
-    /// cut from body-proportion seeds ([`cut`]).
+    /// cut from body-proportion seeds ([`cut`]), a coarse whole-image face
+    /// pass ([`FaceConfig::whole_image_min_share`]) and faces first
+    /// ([`GhdConfig::prefer_faces`]).
+    ///
+    /// Measured the same way as [`GhdConfig::faithful`] (loaded machine):
+    /// found_rate 1.0, person_hit_50 0.84, upper_hit_50 0.64,
+    /// template_purity_mean 0.684 (faithful: 0.52, 0.25, 0.407). Steps: the
+    /// cut alone 0.29 / 0.39 (the anchor was wrong on half the photos); with
+    /// the face pass and faces first 0.46 / 0.53; with the mid-thigh band
+    /// ([`CutConfig::legs_from`]) 0.64 / 0.68. The best variant, hence the default.
     pub fn cut() -> Self {
         Self {
             name: "ghd-cut".into(),
@@ -169,9 +178,9 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
-    /// The best measured variant (currently the faithful `ghd`, see its measurements).
+    /// The best measured variant (currently `ghd-cut`, see its measurements).
     fn default() -> Self {
-        Self::faithful()
+        Self::cut()
     }
 }
 
