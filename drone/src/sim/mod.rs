@@ -80,10 +80,13 @@ pub struct SimHandle {
 /// Bind the ports and start the simulator. The clock runs at `cfg.time_scale` × the
 /// scenario's `time_scale` (both default to 1, so either one slows or speeds the world).
 pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
-    let scenario = match &cfg.scenario {
+    let mut scenario = match &cfg.scenario {
         Some(path) => world::Scenario::load(path).map_err(|e| SimError::Scene(e.to_string()))?,
         None => world::Scenario::default_scene(),
     };
+    if let Some(photo) = &cfg.person_photo {
+        scenario.set_target_photo(photo);
+    }
     let clock = SimClock::new(match cfg.clock {
         ClockSetting::Scaled => {
             ClockMode::Scaled(checked_scale(cfg.time_scale * scenario.time_scale)?)
