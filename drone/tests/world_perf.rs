@@ -1,12 +1,15 @@
-//! Render timing, printed only (never asserted): `cargo test --release -p pursuit-drone
-//! --test world_perf -- --ignored --nocapture`. One OpenCV thread, as on the drone loop.
+//! Render and encode timing, printed only (never asserted): `cargo test --release -p
+//! pursuit-drone --test world_perf -- --ignored --nocapture`. One OpenCV thread, as on the
+//! drone loop; the encoder is the simulator's own (openh264, drone bitrate).
 
 use opencv::core::Mat;
 use pursuit_drone::sim::world::scenario::{PersonSpec, Role, Waypoint};
 use pursuit_drone::sim::world::{Scenario, World};
+use pursuit_drone::video::{EncoderConfig, H264Encoder};
 use std::time::Instant;
 
-fn ms_per_frame(people: usize) -> (f64, f64) {
+/// Per-frame ms of: render, render + truth, render + truth + H.264 encode.
+fn ms_per_frame(people: usize) -> (f64, f64, f64) {
     let mut s = Scenario::default_scene();
     s.people.truncate(1);
     for i in 1..people {
@@ -41,7 +44,16 @@ fn ms_per_frame(people: usize) -> (f64, f64) {
         std::hint::black_box(w.truth(t, &pose));
     }
     let with_truth = t0.elapsed().as_secs_f64() * 1000.0 / f64::from(n);
-    (render, with_truth)
+    let mut enc = H264Encoder::drone(&EncoderConfig::default()).unwrap();
+    let t0 = Instant::now();
+    for i in 0..n {
+        let t = f64::from(i) / 30.0;
+        w.render_front(t, &pose, &mut out).unwrap();
+        std::hint::black_box(w.truth(t, &pose));
+        std::hint::black_box(enc.encode_bgr(&out).unwrap());
+    }
+    let with_encode = t0.elapsed().as_secs_f64() * 1000.0 / f64::from(n);
+    (render, with_truth, with_encode)
 }
 
 #[test]
@@ -49,7 +61,10 @@ fn ms_per_frame(people: usize) -> (f64, f64) {
 fn render_timing() {
     opencv::core::set_num_threads(1).unwrap();
     for people in [1, 5] {
-        let (r, t) = ms_per_frame(people);
-        println!("{{\"people\": {people}, \"render_ms\": {r:.2}, \"render_plus_truth_ms\": {t:.2}, \"fps\": {:.1}}}", 1000.0 / r);
+        let (r, t, e) = ms_per_frame(people);
+        println!(
+            "{{\"people\": {people}, \"render_ms\": {r:.2}, \"render_plus_truth_ms\": {t:.2}, \"render_truth_encode_ms\": {e:.2}, \"fps\": {:.1}}}",
+            1000.0 / e
+        );
     }
 }
