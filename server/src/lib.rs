@@ -19,5 +19,6 @@ pub mod config;
 pub mod eval;
 pub mod hud;
 pub mod launch;
+pub mod mission;
 pub mod pursuit;
 pub mod telemetry;

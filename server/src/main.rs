@@ -32,6 +32,8 @@ enum Command {
     Track(cmd::track::Args),
     /// Benchmarks: `bench pipeline` times the per-frame loop (JSON, progress bar).
     Bench(cmd::bench::Args),
+    /// Run a scored mission in the simulator (closed loop through the real protocol).
+    Mission(cmd::mission::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -50,5 +52,6 @@ fn main() -> anyhow::Result<()> {
         Command::Detect(args) => cmd::detect::run(args),
         Command::Track(args) => cmd::track::run(args),
         Command::Bench(args) => cmd::bench::run(args),
+        Command::Mission(args) => cmd::mission::run(args),
     }
 }

@@ -1,5 +1,6 @@
 //! `pursuit bench pipeline --data SEQ_DIR [--width 640] [--frames N] [--json OUT]`
-//! (evaluation.md): time the station's per-frame loop on a tracking sequence.
+//! (evaluation.md): time the station's per-frame loop on a tracking sequence;
+//! `pursuit bench latency --scenario FILE`: frame-to-PCMD latency in the simulator.
 
 use std::path::PathBuf;
 
@@ -20,6 +21,29 @@ enum What {
     /// the whole loop's fps, OpenCV on one thread. Frames are scaled to --width and
     /// centred on the drone's 640x360 frame (cropped or padded black).
     Pipeline(PipelineArgs),
+    /// Frame-to-PCMD latency in the simulator: runs a mission and times each frame from its
+    /// arrival at the link to the PCMD it caused arriving at the simulator (p50/p95/p99 ms).
+    Latency(LatencyArgs),
+}
+
+/// Arguments of `pursuit bench latency`.
+#[derive(clap::Args)]
+struct LatencyArgs {
+    /// Scenario file (TOML), e.g. drone/scenarios/standby.toml.
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Simulated seconds to fly.
+    #[arg(long, default_value_t = 30.0)]
+    duration: f64,
+    /// Simulated seconds per wall second (default: the scenario's).
+    #[arg(long)]
+    time_scale: Option<f64>,
+    /// Folder of people photos (default: $PURSUIT_SHARED/data/persons/ccp).
+    #[arg(long)]
+    persons_dir: Option<PathBuf>,
+    /// Also write the JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 /// Arguments of `pursuit bench pipeline`.
@@ -51,6 +75,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
             let out = pipeline::run(&a.data, &cfg)?;
             report::emit_json(&out, a.json.as_deref())
+        }
+        What::Latency(a) => {
+            let opts = super::mission::options(
+                a.scenario,
+                Some(a.duration),
+                a.time_scale,
+                a.persons_dir,
+            );
+            let out = super::mission::run_mission(&opts)?;
+            let latency = out
+                .latency
+                .ok_or_else(|| anyhow::anyhow!("the scenario ran no pursuit loop"))?;
+            report::emit_json(&latency, a.json.as_deref())
         }
     }
 }

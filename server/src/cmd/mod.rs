@@ -5,6 +5,7 @@ pub mod colour;
 pub mod decode;
 pub mod detect;
 pub mod eval;
+pub mod mission;
 pub mod serve;
 pub mod sim;
 pub mod track;

@@ -1,0 +1,39 @@
+//! What the mission tests share: the shipped scenarios, the shared persons folder, one run.
+
+use std::path::PathBuf;
+
+use pursuit_server::mission::{self, MissionConfig, MissionOptions, MissionReport};
+
+/// A shipped scenario (drone/scenarios/NAME.toml).
+pub fn scenario(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/drone/scenarios")).join(format!("{name}.toml"))
+}
+
+/// The people photos: `$PURSUIT_SHARED/data/persons/ccp`, else `<workspace>/../shared/...`;
+/// `None` (generated looks) when neither exists.
+pub fn persons_dir() -> Option<PathBuf> {
+    let shared = std::env::var_os("PURSUIT_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
+    let dir = shared.join("data/persons/ccp");
+    dir.is_dir().then_some(dir)
+}
+
+/// Runs `name` for `duration_s` simulated seconds at `time_scale`.
+pub fn run(name: &str, duration_s: f64, time_scale: f64) -> MissionReport {
+    let opts = MissionOptions {
+        scenario: scenario(name),
+        duration_s: Some(duration_s),
+        time_scale: Some(time_scale),
+        mode: None,
+        persons_dir: persons_dir(),
+        config: MissionConfig::default(),
+    };
+    let rt = tokio::runtime::Runtime::new().expect("runtime");
+    let report = rt.block_on(mission::run(&opts, |_, _| {})).expect("mission runs");
+    eprintln!(
+        "{}",
+        serde_json::to_string_pretty(&report).expect("report serialises")
+    );
+    report
+}
