@@ -6,7 +6,8 @@ use pursuit_server::mission::{self, MissionConfig, MissionOptions, MissionReport
 
 /// A shipped scenario (drone/scenarios/NAME.toml).
 pub fn scenario(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/drone/scenarios")).join(format!("{name}.toml"))
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/drone/scenarios"))
+        .join(format!("{name}.toml"))
 }
 
 /// The people photos: `$PURSUIT_SHARED/data/persons/ccp`, else `<workspace>/../shared/...`;
@@ -30,7 +31,9 @@ pub fn run(name: &str, duration_s: f64, time_scale: f64) -> MissionReport {
         config: MissionConfig::default(),
     };
     let rt = tokio::runtime::Runtime::new().expect("runtime");
-    let report = rt.block_on(mission::run(&opts, |_, _| {})).expect("mission runs");
+    let report = rt
+        .block_on(mission::run(&opts, |_, _| {}))
+        .expect("mission runs");
     eprintln!(
         "{}",
         serde_json::to_string_pretty(&report).expect("report serialises")

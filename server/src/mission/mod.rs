@@ -9,7 +9,7 @@
 //! that frame; [`calibration`] is the depth-calibration mission; [`report`] is the JSON.
 //!
 //! The target photo is the photo the simulator textures the target with
-//! (`World::person_photo`): the persons-folder photo when the scenario names one, else the
+//! (`SimHandle::target_photo`): the persons-folder photo when the scenario names one, else the
 //! rendered look of a generated person.
 
 pub mod calibration;

@@ -6,14 +6,12 @@
 //! flight takes four times the wall time and the loop processes more of its frames.
 
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
-use opencv::core::Mat;
-use opencv::prelude::*;
 use pursuit_drone::command::{Command, Waypoint};
 use pursuit_drone::link::{Link, LinkConfig, LinkError};
-use pursuit_drone::sim::world::{Scenario, World, WorldError};
+use pursuit_drone::sim::world::{Scenario, WorldError};
 use pursuit_drone::sim::{self, SimConfig, SimError, SimHandle, SimPorts};
 use tokio::sync::mpsc;
 
@@ -157,14 +155,6 @@ async fn calibrate(
     })
 }
 
-/// The photo the simulator textures the target with (see [`super`]).
-fn target_photo(scenario: &Scenario, persons: Option<&Path>) -> Result<Mat, MissionError> {
-    let index = scenario.target_index().ok_or(MissionError::NoTarget)?;
-    let world = World::new(scenario, persons)?;
-    let photo = world.person_photo(index).ok_or(MissionError::NoTarget)?;
-    Ok(photo.try_clone().map_err(CoreError::from)?)
-}
-
 /// The loop's settings for this scenario: the fence is the world square less the margin.
 fn pursuit_config(cfg: &MissionConfig, scenario: &Scenario) -> PursuitConfig {
     let mut p = cfg.pursuit.clone();
@@ -198,13 +188,10 @@ struct Rig {
     records: mpsc::UnboundedReceiver<FrameRecord>,
 }
 
-async fn start(
-    opts: &MissionOptions,
-    scenario: &Scenario,
-    photo: &Mat,
-) -> Result<Rig, MissionError> {
-    let mut core = PursuitCore::new(pursuit_config(&opts.config, scenario))?;
-    core.set_target(photo)?;
+async fn start(opts: &MissionOptions, scenario: &Scenario) -> Result<Rig, MissionError> {
+    if scenario.target_index().is_none() {
+        return Err(MissionError::NoTarget);
+    }
     let sim = sim::spawn(SimConfig {
         ports: SimPorts::ANY,
         scenario: Some(opts.scenario.clone()),
@@ -214,6 +201,8 @@ async fn start(
         ..SimConfig::default()
     })
     .await?;
+    let mut core = PursuitCore::new(pursuit_config(&opts.config, scenario))?;
+    core.set_target(sim.target_photo().ok_or(MissionError::NoTarget)?)?;
     let p = sim.ports();
     let relay = AtRelay::spawn(SocketAddr::new(sim.addr(), p.at)).await?;
     let link = Link::connect(LinkConfig::local(
@@ -246,8 +235,7 @@ async fn pursue(
     duration_s: f64,
     progress: &mut impl FnMut(f64, f64),
 ) -> Result<MissionReport, MissionError> {
-    let photo = target_photo(&scenario, opts.persons_dir.as_deref())?;
-    let mut rig = start(opts, &scenario, &photo).await?;
+    let mut rig = start(opts, &scenario).await?;
     let route = patrol(&opts.config, &scenario);
     let mut orders = Vec::new();
     if !route.is_empty() {
