@@ -113,12 +113,22 @@ impl Rig {
         out
     }
 
-    /// Takes off and waits until the simulated drone flies.
+    /// Takes off and waits until the simulated drone flies. The pilot refuses a take-off
+    /// without fresh navdata (drone.md §4.7), so it is repeated until the drone climbs.
     async fn take_off(&self) {
-        self.send(Command::Flight {
-            action: FlightAction::Takeoff,
-        })
-        .await;
+        let climbing = |s: &SimSnapshot| matches!(s.phase, Phase::TakingOff | Phase::Airborne);
+        let attempt = async {
+            while !climbing(&self.sim.snapshot()) {
+                self.send(Command::Flight {
+                    action: FlightAction::Takeoff,
+                })
+                .await;
+                tokio::time::sleep(Duration::from_millis(500)).await;
+            }
+        };
+        tokio::time::timeout(GUARD, attempt)
+            .await
+            .expect("the drone never took off");
         self.until_sim("airborne", |s| s.phase == Phase::Airborne)
             .await;
     }

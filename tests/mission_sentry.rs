@@ -6,7 +6,7 @@ mod mission_support;
 
 #[test]
 fn sentry_acquires_the_target_and_no_distractor() {
-    let r = mission_support::run("sentry", 32.0, 0.25);
+    let r = mission_support::run("sentry", 34.0, 0.45);
     let s = r.score.expect("a pursuit mission is scored");
     assert!(s.acquired, "{s:?}");
     assert_eq!(s.false_acquisitions, 0, "{s:?}");

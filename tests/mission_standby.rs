@@ -7,7 +7,7 @@ mod mission_support;
 
 #[test]
 fn standby_keeps_the_walking_target_in_frame() {
-    let r = mission_support::run("standby", 25.0, 0.25);
+    let r = mission_support::run("standby", 24.0, 0.3);
     let s = r.score.expect("a pursuit mission is scored");
     let frames = r.frames.expect("frame counts");
     assert!(frames.scored >= 100, "{frames:?}");

@@ -6,14 +6,21 @@
 //!
 //! The simulator scripts the steps exactly (drone.md §4.2: "the simulator scripts exact
 //! steps"): the steps are rendered at their poses rather than flown, because a flown drone
-//! drifts and the procedure needs the ΔD the user enters to be true. The recovered f is
+//! drifts and the procedure needs the ΔD the user enters to be true.
+//!
+//! Hover jitter: a hovering drone never holds a pixel-exact pose, and a sample taken at one
+//! exact pose carries the pixel phase of the square's edges (the renderer does not
+//! anti-alias the decal, so √area is quantised by up to a pixel — 5 % at 1.5 m, which the
+//! 50 mm steps' size differences of 1–2 px turn into a 20 % error in f). Each step is
+//! therefore measured over a grid of small sideways and vertical offsets of the camera
+//! (`jitter_mm`, ΔD unchanged), which dithers the edge phase out, as a user's hovering does. The recovered f is
 //! compared with the scenario camera's focal length (560 px by default, drone.md §3), and
 //! every step's depth D = f H / h with the true distance.
 
 use opencv::core::Mat;
 use opencv::prelude::*;
 use pursuit_drone::sim::world::scenario::CalibrationSpec;
-use pursuit_drone::sim::world::{Scenario, World, WorldError};
+use pursuit_drone::sim::world::{CameraPose, Scenario, World, WorldError};
 use pursuit_drone::video::{EncoderConfig, H264Decoder, H264Encoder, VideoError};
 use pursuit_vision::colour::ColourConfig;
 use pursuit_vision::depth::{self, CalibrationSample, DepthConfig, DepthError};
@@ -26,9 +33,11 @@ const FRAME_S: f64 = 1.0 / 30.0;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct CalibrationConfig {
-    /// Consecutive stream frames measured at each step (their sizes are averaged, as a user
-    /// hovering in front of the template would).
-    pub frames_per_step: u32,
+    /// The jitter grid is this many offsets per axis (frames per step = its square; their
+    /// sizes are averaged).
+    pub jitter_grid: u32,
+    /// Total span of the sideways and vertical hover jitter, mm (1.8 mm ≈ 1 px at 1 m).
+    pub jitter_mm: f64,
     /// Pass the frames through H.264 encode + decode like the drone's stream (`false`: the
     /// rendered pixels).
     pub through_codec: bool,
@@ -43,8 +52,9 @@ pub struct CalibrationConfig {
 impl Default for CalibrationConfig {
     fn default() -> Self {
         Self {
-            frames_per_step: 6,
-            through_codec: true,
+            jitter_grid: 4,
+            jitter_mm: 4.0,
+            through_codec: false,
             video: EncoderConfig::default(),
             depth: DepthConfig::default(),
             colour: ColourConfig::default(),
@@ -166,12 +176,14 @@ fn measure_step(
     cfg: &CalibrationConfig,
 ) -> Result<(f64, u32), CalibrationError> {
     let flight = spec.flight;
-    let pose = spec.pose_at_distance(flight.distance(i));
+    let centre = spec.pose_at_distance(flight.distance(i));
     let t0 = f64::from(i) * (flight.hold_s + flight.move_s);
     let mut rendered = Mat::default();
     let mut sizes = Vec::new();
-    for k in 0..cfg.frames_per_step.max(1) {
+    let n = cfg.jitter_grid.max(1);
+    for k in 0..n * n {
         let t = t0 + f64::from(k) * FRAME_S;
+        let pose = jittered(&centre, (k % n, k / n), n, cfg.jitter_mm);
         world.render_front(t, &pose, &mut rendered)?;
         let Some(frame) = stream.pass(&rendered)? else {
             continue;
@@ -186,6 +198,26 @@ fn measure_step(
     }
     let n = sizes.len();
     Ok((sizes.iter().sum::<f64>() / n as f64, n as u32))
+}
+
+/// The camera moved sideways and up by grid cell `(a, b)` of an `n`×`n` grid spanning
+/// `span_mm` (centred on the exact pose; the distance to the template is unchanged).
+fn jittered(centre: &CameraPose, (a, b): (u32, u32), n: u32, span_mm: f64) -> CameraPose {
+    let offset = |i: u32| {
+        if n < 2 {
+            0.0
+        } else {
+            span_mm / 1000.0 * (f64::from(i) / f64::from(n - 1) - 0.5)
+        }
+    };
+    let (s, c) = centre.yaw_deg.to_radians().sin_cos();
+    let right = offset(a);
+    CameraPose {
+        x: centre.x - s * right,
+        y: centre.y + c * right,
+        z: centre.z + offset(b),
+        ..*centre
+    }
 }
 
 /// The drone's video path: encoder and the link's decoder, or nothing.
