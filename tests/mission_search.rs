@@ -6,7 +6,7 @@ mod mission_support;
 
 #[test]
 fn search_reacquires_after_the_occlusion() {
-    let r = mission_support::run("search", 28.0, 0.35);
+    let r = mission_support::run("search", 40.0, 0.5);
     let s = r.score.expect("a pursuit mission is scored");
     assert!(s.acquired, "{s:?}");
     assert!(s.occlusions >= 1, "the target was never hidden after acquisition: {s:?}");

@@ -29,6 +29,7 @@ pub fn run(name: &str, duration_s: f64, time_scale: f64) -> MissionReport {
         mode: None,
         persons_dir: persons_dir(),
         config: MissionConfig::default(),
+        trace: std::env::var_os("PURSUIT_MISSION_TRACE").map(PathBuf::from),
     };
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let report = rt

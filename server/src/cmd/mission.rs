@@ -34,6 +34,9 @@ pub struct Args {
     /// Also write the JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Write one JSON line per processed frame (loop state next to the truth) here.
+    #[arg(long)]
+    trace: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -75,6 +78,7 @@ pub fn options(
         mode: None,
         persons_dir: persons_dir.or_else(default_persons_dir),
         config: MissionConfig::default(),
+        trace: None,
     }
 }
 
@@ -85,6 +89,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let opts = MissionOptions {
         mode: args.mode.map(MissionMode::from),
+        trace: args.trace,
         ..options(
             args.scenario,
             args.duration,

@@ -45,6 +45,8 @@ pub struct MissionOptions {
     pub persons_dir: Option<PathBuf>,
     /// Tunables.
     pub config: MissionConfig,
+    /// Write one JSON line per processed frame here (what the loop did next to the truth).
+    pub trace: Option<PathBuf>,
 }
 
 impl MissionOptions {
@@ -196,7 +198,9 @@ async fn start(opts: &MissionOptions, scenario: &Scenario) -> Result<Rig, Missio
         ports: SimPorts::ANY,
         scenario: Some(opts.scenario.clone()),
         persons_dir: opts.persons_dir.clone(),
-        time_scale: opts.scale(),
+        // The simulator runs at its config's scale × the scenario's: ask for the quotient so
+        // the world runs at exactly `scale` (the loop's clock below uses the same).
+        time_scale: opts.scale() / scenario.time_scale,
         seed: scenario.seed,
         ..SimConfig::default()
     })
@@ -253,7 +257,7 @@ async fn pursue(
     let t0 = rig.sim.clock().now();
     let first_frame = rig.sim.snapshot().frame_number;
     let origin = [scenario.drone.x, scenario.drone.y, scenario.drone.z];
-    let mut collected = Collected::default();
+    let mut collected = Collected::new(opts.trace.as_deref())?;
     let stopped = loop {
         let done = rig.sim.clock().now() - t0;
         progress(done.min(duration_s), duration_s);
@@ -301,13 +305,68 @@ async fn pursue(
 }
 
 /// The processed frames and their scored samples.
-#[derive(Default)]
 struct Collected {
     records: Vec<FrameRecord>,
     samples: Vec<Sample>,
+    trace: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+/// One line of `--trace`.
+#[derive(serde::Serialize)]
+struct TraceLine<'a> {
+    frame_number: u32,
+    time_s: f64,
+    phase: pursuit_drone::autopilot::Phase,
+    order: &'static str,
+    found: Option<[i32; 4]>,
+    locked_on: Option<[i32; 4]>,
+    distance_m: Option<f64>,
+    drone: [f64; 3],
+    target: Option<&'a pursuit_drone::sim::world::PersonTruth>,
+}
+
+fn rect(r: opencv::core::Rect) -> [i32; 4] {
+    [r.x, r.y, r.width, r.height]
 }
 
 impl Collected {
+    fn new(trace: Option<&std::path::Path>) -> Result<Self, MissionError> {
+        let trace = match trace {
+            Some(p) => Some(std::io::BufWriter::new(std::fs::File::create(p)?)),
+            None => None,
+        };
+        Ok(Self {
+            records: Vec::new(),
+            samples: Vec::new(),
+            trace,
+        })
+    }
+
+    fn write_trace(&mut self, r: &FrameRecord) {
+        use std::io::Write;
+        let (Some(out), Some(s)) = (&mut self.trace, self.samples.last()) else {
+            return;
+        };
+        let line = TraceLine {
+            frame_number: r.frame_number,
+            time_s: s.time_s,
+            phase: r.phase,
+            order: crate::pursuit::status::order_name(&r.order),
+            found: s.found.map(rect),
+            locked_on: s.locked_on.map(rect),
+            distance_m: s.distance_m,
+            drone: s.drone,
+            target: s.target.as_ref(),
+        };
+        let written = serde_json::to_writer(&mut *out, &line)
+            .map_err(std::io::Error::from)
+            .and_then(|()| out.write_all(b"\n"));
+        if let Err(e) = written {
+            tracing::warn!("trace not written: {e}");
+            self.trace = None;
+        }
+    }
+
     /// Pairs a record with the truth of its frame (the simulator keeps the last ~600).
     fn add(&mut self, sim: &SimHandle, r: FrameRecord, origin: [f64; 3]) {
         if let Some(t) = sim.truth_for(r.frame_number) {
@@ -320,6 +379,7 @@ impl Collected {
                 target: t.truth.target().cloned(),
                 drone: [d.x - origin[0], d.y - origin[1], d.z - origin[2]],
             });
+            self.write_trace(&r);
         }
         self.records.push(r);
     }

@@ -17,6 +17,12 @@ pub struct PursuitConfig {
     /// acquisition (every `acquire_every_frames`) while the tracker keeps searching too, so a
     /// person lost behind an occluder is re-acquired (drone.md §4.4 search mode).
     pub reacquire_after_lost_frames: u32,
+    /// A tracker output below this combined probability P is a guess (TTT's `coast`
+    /// windows fail the detection test, vision.md §3.1: P ≥ T₂ = 0.8): the tracker keeps
+    /// following it, but the pilot counts the target as not seen and acquisition searches
+    /// again, so the drone never chases a stale box (drone.md §4.7). `None`: trust every
+    /// found box.
+    pub chase_min_p: Option<f64>,
     /// Human detector (vision.md §2).
     pub ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
@@ -32,6 +38,7 @@ impl Default for PursuitConfig {
         Self {
             acquire_every_frames: 5,
             reacquire_after_lost_frames: 30,
+            chase_min_p: Some(0.8),
             ghd: GhdConfig::default(),
             acquire: AcquireConfig::default(),
             ttt: TttConfig::default(),

@@ -322,7 +322,8 @@ impl<A: Acquirer> PursuitCore<A> {
                 p: out.confidence,
                 found: out.found,
             });
-            if out.found {
+            let trusted = self.cfg.chase_min_p.is_none_or(|p| out.confidence >= p);
+            if out.found && trusted {
                 lock.lost_frames = 0;
                 seen = Some(observation(out.bbox, lock.k, frame));
                 self.acquisition = Acquisition::default();

@@ -191,6 +191,32 @@ fn a_vanished_target_is_lost_then_searched_for_again() {
 }
 
 #[test]
+fn a_found_box_below_chase_min_p_is_not_chased_and_acquisition_searches_again() {
+    let target = texture(SIDE, 7);
+    let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
+    c.cfg.chase_min_p = Some(1.01); // above any P: every tracker output is a guess
+    c.set_target(&target).unwrap();
+    let f = frame_with(&[(&target, 200, 150)]);
+    assert!(
+        c.on_frame(&f, &flying(0)).tick.target.is_some(),
+        "the acquisition itself is seen"
+    );
+    let steps: Vec<Step> = (1..=3).map(|i| c.on_frame(&f, &flying(i * 33))).collect();
+    for s in &steps[..2] {
+        assert!(
+            s.tracked.expect("still tracking").found,
+            "the tracker follows it"
+        );
+        assert!(s.tick.target.is_none(), "but the pilot does not chase it");
+        assert!(!s.acquired_this_frame);
+    }
+    // After `reacquire_after_lost_frames` (3) untrusted frames acquisition runs again and
+    // re-acquires through the full test (GHD square + template), which is chased.
+    assert!(steps[2].acquired_this_frame && steps[2].locked_on.is_some());
+    assert!(steps[2].tick.target.is_some());
+}
+
+#[test]
 fn a_candidate_is_selected_by_id_and_unknown_ids_change_nothing() {
     let target = texture(SIDE, 7);
     let squares = vec![
