@@ -67,18 +67,15 @@ impl MissionMode {
     }
 }
 
-/// The tracker of missions: the best measured variant plus TTT's ±5 % scale search
-/// (`ttt-fast-coast-scale`). In closed loop the drone flies towards and away from the
-/// person, and D = f · 0.276 H_T / h_T (drone.md §4.1) needs the tracked square to follow
-/// the person's size: without the scale search the square keeps its acquisition size, D
-/// grows as the drone approaches and the pursuit flies on into the person (measured in
-/// the search scenario: D 5.2 m at a true 0.9 m).
+/// The tracker of missions: `ttt-fast-coast-scale` (the faithful TTT made fast, with
+/// coasting and its ±5 % scale search), the variant these missions were measured with. In
+/// closed loop the drone flies towards and away from the person, and
+/// D = f · 0.276 H_T / h_T (drone.md §4.1) needs the tracked square to follow the person's
+/// size: without a scale search the square keeps its acquisition size, D grows as the drone
+/// approaches and the pursuit flies on into the person (measured in the search scenario:
+/// D 5.2 m at a true 0.9 m).
 fn mission_tracker() -> pursuit_vision::ttt::TttConfig {
-    let best = pursuit_vision::ttt::TttConfig::default();
-    pursuit_vision::ttt::TttConfig {
-        scale_search: true,
-        ..best
-    }
+    pursuit_vision::ttt::variants::by_name("ttt-fast-coast-scale").unwrap_or_default()
 }
 
 /// Every tunable of a mission run (one typed section per part).
