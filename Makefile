@@ -38,7 +38,7 @@ deps-test: deps-build
 	  cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm install --no-audit --no-fund --silent; fi
 
 build: deps-build
-	$(CARGO) build --release --bin pursuit
+	$(CARGO) build --release --workspace --bin pursuit
 
 # Start the station with the built-in simulator; prints the URL and the token.
 run: deps-build build
