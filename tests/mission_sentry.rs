@@ -11,5 +11,8 @@ fn sentry_acquires_the_target_and_no_distractor() {
     assert!(s.acquired, "{s:?}");
     assert_eq!(s.false_acquisitions, 0, "{s:?}");
     let first = s.first_visible_s.expect("the target became visible");
-    assert!(first >= 20.0, "the target only enters at 20 s, seen at {first}");
+    assert!(
+        first >= 20.0,
+        "the target only enters at 20 s, seen at {first}"
+    );
 }

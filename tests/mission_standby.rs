@@ -14,5 +14,9 @@ fn standby_keeps_the_walking_target_in_frame() {
     assert!(s.acquired, "{s:?}");
     assert_eq!(s.false_acquisitions, 0);
     assert!(s.frames_after_acquisition >= 100, "{s:?}");
-    assert!(s.in_frame_ratio >= 0.98, "in_frame_ratio {}", s.in_frame_ratio);
+    assert!(
+        s.in_frame_ratio >= 0.98,
+        "in_frame_ratio {}",
+        s.in_frame_ratio
+    );
 }

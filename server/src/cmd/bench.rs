@@ -77,12 +77,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report::emit_json(&out, a.json.as_deref())
         }
         What::Latency(a) => {
-            let opts = super::mission::options(
-                a.scenario,
-                Some(a.duration),
-                a.time_scale,
-                a.persons_dir,
-            );
+            let opts =
+                super::mission::options(a.scenario, Some(a.duration), a.time_scale, a.persons_dir);
             let out = super::mission::run_mission(&opts)?;
             let latency = out
                 .latency
