@@ -34,6 +34,11 @@ pub struct FlightConfig {
     pub battery_flight_s: f64,
     /// Drain while landed, as a fraction of the flight drain (electronics only).
     pub battery_idle_fraction: f64,
+    /// Half the side of the square surface a drone starting above the ground stands on
+    /// (a 1 m table by default, drone.md §4.4 sentry), m. Over it the ultrasound measures
+    /// from its top; beyond it, from the ground, so a drone leaving the table sees its
+    /// altitude jump by the table's height, as the real one does.
+    pub platform_half_side_m: f64,
     /// Airframe dynamics.
     pub dynamics: DynamicsConfig,
 }
@@ -51,6 +56,7 @@ impl Default for FlightConfig {
             battery_start_pct: 100.0,
             battery_flight_s: 720.0,
             battery_idle_fraction: 0.05,
+            platform_half_side_m: 0.5,
             dynamics: DynamicsConfig::default(),
         }
     }
@@ -103,7 +109,8 @@ pub struct Flight {
     pub wind: (f64, f64),
     /// Battery drain while flying (%/min) set by a fault; `None` = `battery_flight_s`.
     pub drain_pct_per_min: Option<f64>,
-    floor: f64,
+    /// The start surface: (north, east, height) of the centre of its top, m.
+    platform: (f64, f64, f64),
     last_ref_bit8: bool,
     rng: ChaCha8Rng,
     drift: (f64, f64),
@@ -122,7 +129,7 @@ impl Flight {
             pcmd: None,
             wind: (0.0, 0.0),
             drain_pct_per_min: None,
-            floor: body.z.max(0.0),
+            platform: (body.x, body.y, body.z.max(0.0)),
             last_ref_bit8: false,
             rng,
             drift: (0.0, 0.0),
@@ -188,17 +195,17 @@ impl Flight {
             wind: self.wind,
         };
         self.body
-            .step(&sp, &self.cfg.dynamics, tilt, self.floor, env);
+            .step(&sp, &self.cfg.dynamics, tilt, self.floor(), env);
         self.advance_phase();
     }
 
     fn fall_or_rest(&mut self) {
-        if self.body.z > self.floor + 1e-3 {
+        if self.body.z > self.floor() + 1e-3 {
             // Motors cut: free fall onto the floor.
             self.body.vz -= 9.81 * STEP_S;
-            self.body.z = (self.body.z + self.body.vz * STEP_S).max(self.floor);
+            self.body.z = (self.body.z + self.body.vz * STEP_S).max(self.floor());
         } else {
-            self.body.rest(self.floor);
+            self.body.rest(self.floor());
         }
     }
 
@@ -208,7 +215,7 @@ impl Flight {
         match self.phase {
             Phase::TakingOff => {
                 // Slow down on approach so the climb does not overshoot the hover height.
-                let left = self.floor + self.cfg.takeoff_altitude_m - self.body.z;
+                let left = self.floor() + self.cfg.takeoff_altitude_m - self.body.z;
                 Setpoint {
                     vz: (left * 3.0).clamp(0.1, self.cfg.takeoff_speed),
                     hold: true,
@@ -239,8 +246,8 @@ impl Flight {
 
     /// Keep the altitude ≤ `altitude_max` and at least 0.2 m above the floor while flying.
     fn limit_climb(&self, vz: f64) -> f64 {
-        let max = self.floor + self.cfg.altitude_max / 1000.0;
-        let min = self.floor + 0.2;
+        let max = self.floor() + self.cfg.altitude_max / 1000.0;
+        let min = self.floor() + 0.2;
         if self.body.z >= max {
             vz.min((max - self.body.z) * 2.0)
         } else if self.body.z <= min {
@@ -254,13 +261,13 @@ impl Flight {
         match self.phase {
             Phase::TakingOff
                 if self.body.z
-                    >= self.floor + self.cfg.takeoff_altitude_m - TAKEOFF_TOLERANCE_M =>
+                    >= self.floor() + self.cfg.takeoff_altitude_m - TAKEOFF_TOLERANCE_M =>
             {
                 self.phase = Phase::Airborne;
             }
-            Phase::Landing if self.body.z <= self.floor + 1e-3 => {
+            Phase::Landing if self.body.z <= self.floor() + 1e-3 => {
                 self.phase = Phase::Landed;
-                self.body.rest(self.floor);
+                self.body.rest(self.floor());
             }
             Phase::Airborne if self.battery_pct <= 0.0 => self.phase = Phase::Landing,
             _ => {}
@@ -295,7 +302,7 @@ impl Flight {
     pub fn ctrl_state(&self) -> (u16, u16) {
         match self.phase {
             _ if self.emergency => (
-                if self.body.z > self.floor + 1e-3 {
+                if self.body.z > self.floor() + 1e-3 {
                     0
                 } else {
                     2
@@ -316,9 +323,22 @@ impl Flight {
         !self.emergency && self.phase != Phase::Landed
     }
 
-    /// Altitude reported by the ultrasound, m above what the drone took off from.
+    /// Altitude reported by the ultrasound: m above the surface under the drone.
     pub fn altitude(&self) -> f64 {
-        (self.body.z - self.floor).max(0.0)
+        (self.body.z - self.floor()).max(0.0)
+    }
+
+    /// Height of the surface under the drone: the platform's top over its footprint, else
+    /// the ground (z = 0).
+    fn floor(&self) -> f64 {
+        let (x, y, height) = self.platform;
+        let half = self.cfg.platform_half_side_m;
+        let over = (self.body.x - x).abs() <= half && (self.body.y - y).abs() <= half;
+        if over {
+            height
+        } else {
+            0.0
+        }
     }
 }
 
@@ -365,6 +385,37 @@ mod tests {
         run(&mut f, 5.0);
         assert_eq!(f.ctrl_state(), (2, 0));
         assert_eq!(f.altitude(), 0.0);
+    }
+
+    #[test]
+    fn the_ultrasound_measures_from_the_platform_only_over_it() {
+        let on_table = Body {
+            z: 1.0,
+            ..Body::default()
+        };
+        let mut f = Flight::new(
+            FlightConfig::default(),
+            on_table,
+            ChaCha8Rng::seed_from_u64(1),
+        );
+        f.apply_ref(TAKEOFF);
+        run(&mut f, 4.0);
+        assert!(
+            (f.altitude() - 1.0).abs() < 0.15,
+            "over the table {}",
+            f.altitude()
+        );
+        f.apply_pcmd(Some(Pcmd {
+            pitch: -0.5,
+            ..Pcmd::default()
+        }));
+        run(&mut f, 3.0);
+        assert!(f.body.x > 1.0, "flew off the table: x = {}", f.body.x);
+        let alt = f.altitude();
+        assert!(
+            (alt - f.body.z).abs() < 1e-9 && alt > 1.7,
+            "beyond the table {alt}"
+        );
     }
 
     #[test]

@@ -67,17 +67,6 @@ impl MissionMode {
     }
 }
 
-/// The tracker of missions: `ttt-fast-coast-scale` (the faithful TTT made fast, with
-/// coasting and its ±5 % scale search), the variant these missions were measured with. In
-/// closed loop the drone flies towards and away from the person, and
-/// D = f · 0.276 H_T / h_T (drone.md §4.1) needs the tracked square to follow the person's
-/// size: without a scale search the square keeps its acquisition size, D grows as the drone
-/// approaches and the pursuit flies on into the person (measured in the search scenario:
-/// D 5.2 m at a true 0.9 m).
-fn mission_tracker() -> pursuit_vision::ttt::TttConfig {
-    pursuit_vision::ttt::variants::by_name("ttt-fast-coast-scale").unwrap_or_default()
-}
-
 /// Every tunable of a mission run (one typed section per part).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -102,10 +91,7 @@ pub struct MissionConfig {
 impl Default for MissionConfig {
     fn default() -> Self {
         Self {
-            pursuit: PursuitConfig {
-                ttt: mission_tracker(),
-                ..PursuitConfig::default()
-            },
+            pursuit: PursuitConfig::default(),
             task: TaskConfig::default(),
             scoring: score::ScoringConfig::default(),
             calibration: calibration::CalibrationConfig::default(),

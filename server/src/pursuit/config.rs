@@ -23,6 +23,14 @@ pub struct PursuitConfig {
     /// again, so the drone never chases a stale box (drone.md §4.7). `None`: trust every
     /// found box.
     pub chase_min_p: Option<f64>,
+    /// While a target is tracked and seen, acquisition re-runs on one frame in this many,
+    /// and a match overlapping the tracked box re-seeds the tracker at the match's size and
+    /// k (vision.md §4: the matched region becomes the tracker's template). Why: in closed
+    /// loop the person's size changes with the pursuit, and a tracker whose square does not
+    /// follow it biases D = f · 0.276 H_T / h_T (drone.md §4.1) so the drone falls behind;
+    /// the fresh match also pulls a drifting box back onto the person. Measured in the
+    /// standby mission (180 s): see the README. `None`: never refresh.
+    pub refresh_every_frames: Option<u32>,
     /// Human detector (vision.md §2).
     pub ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
@@ -39,6 +47,7 @@ impl Default for PursuitConfig {
             acquire_every_frames: 5,
             reacquire_after_lost_frames: 30,
             chase_min_p: Some(0.8),
+            refresh_every_frames: Some(30),
             ghd: GhdConfig::default(),
             acquire: AcquireConfig::default(),
             ttt: TttConfig::default(),

@@ -130,6 +130,8 @@ pub struct PursuitCore<A: Acquirer = Ghd> {
     acquisition: Acquisition,
     acquisition_frame: Mat,
     countdown: u32,
+    /// Frames until the next refresh of a tracked target.
+    refresh_countdown: u32,
     frames: u64,
 }
 
@@ -153,6 +155,7 @@ impl<A: Acquirer> PursuitCore<A> {
             acquisition: Acquisition::default(),
             acquisition_frame: Mat::default(),
             countdown: 0,
+            refresh_countdown: 0,
             frames: 0,
             cfg,
         })
@@ -259,8 +262,14 @@ impl<A: Acquirer> PursuitCore<A> {
             let side = f64::from(c.score.square.height.max(1));
             (c.score.square, f64::from(c.upper_body.height) / side)
         };
+        self.seed(frame, seed, k)
+    }
+
+    /// (Re-)starts the tracker on `seed` with the distance ratio `k`.
+    fn seed(&mut self, frame: &Mat, seed: Rect, k: f64) -> Result<(), CoreError> {
         self.tracker.init(frame, seed)?;
         self.lock = Some(Lock { k, lost_frames: 0 });
+        self.refresh_countdown = self.cfg.refresh_every_frames.unwrap_or(1).saturating_sub(1);
         Ok(())
     }
 
@@ -310,9 +319,9 @@ impl<A: Acquirer> PursuitCore<A> {
         frame: &Mat,
         sight: &mut Sight,
     ) -> Result<Option<TargetObservation>, CoreError> {
-        let Some(target) = &self.target else {
+        if self.target.is_none() {
             return Ok(None);
-        };
+        }
         let mut seen = None;
         if let Some(lock) = &mut self.lock {
             let out = self.tracker.update(frame)?;
@@ -327,6 +336,11 @@ impl<A: Acquirer> PursuitCore<A> {
                 lock.lost_frames = 0;
                 seen = Some(observation(out.bbox, lock.k, frame));
                 self.acquisition = Acquisition::default();
+                if self.refresh_due() {
+                    if let Some(obs) = self.refresh(frame, out.bbox, sight)? {
+                        seen = Some(obs);
+                    }
+                }
             } else {
                 lock.lost_frames = lock.lost_frames.saturating_add(1);
             }
@@ -342,6 +356,9 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(seen);
         }
         self.countdown = self.cfg.acquire_every_frames.saturating_sub(1);
+        let Some(target) = &self.target else {
+            return Ok(seen);
+        };
         self.acquisition = self.acquirer.acquire(frame, target, &self.cfg.acquire)?;
         sight.acquired = true;
         frame.copy_to(&mut self.acquisition_frame)?;
@@ -358,6 +375,61 @@ impl<A: Acquirer> PursuitCore<A> {
         });
         Ok(Some(observation(c.score.matched, c.k_ratio(), frame)))
     }
+}
+
+impl<A: Acquirer> PursuitCore<A> {
+    /// Whether this tracked frame is one for a refresh ([`PursuitConfig::refresh_every_frames`]).
+    fn refresh_due(&mut self) -> bool {
+        let Some(every) = self.cfg.refresh_every_frames else {
+            return false;
+        };
+        if self.refresh_countdown > 0 {
+            self.refresh_countdown -= 1;
+            return false;
+        }
+        self.refresh_countdown = every.saturating_sub(1);
+        true
+    }
+
+    /// Re-verifies the tracked target: the acquired match that overlaps the tracked box
+    /// (either centre inside the other box) re-seeds the tracker, keeping k; any other
+    /// match, or none, leaves the track alone (a distractor never takes over a good track).
+    fn refresh(
+        &mut self,
+        frame: &Mat,
+        tracked: Rect,
+        sight: &mut Sight,
+    ) -> Result<Option<TargetObservation>, CoreError> {
+        let Some(target) = &self.target else {
+            return Ok(None);
+        };
+        let found = self.acquirer.acquire(frame, target, &self.cfg.acquire)?;
+        let Some(c) = found.acquired().copied() else {
+            return Ok(None);
+        };
+        let m = c.score.matched;
+        if !(centre_inside(m, tracked) || centre_inside(tracked, m)) {
+            return Ok(None);
+        }
+        // k stays the one recorded at acquisition (drone.md §4.0): GHD's upper-body box on a
+        // live frame is noisier than the tracked square, and a new k would jump D.
+        let k = self.lock.as_ref().map_or_else(|| c.k_ratio(), |l| l.k);
+        self.seed(frame, m, k)?;
+        sight.locked_on = Some(m);
+        sight.tracked = Some(Tracked {
+            bbox: m,
+            tier: Some(1),
+            p: c.score.p,
+            found: true,
+        });
+        Ok(Some(observation(m, k, frame)))
+    }
+}
+
+/// Whether the centre of `a` lies inside `b`.
+fn centre_inside(a: Rect, b: Rect) -> bool {
+    let (cx, cy) = (a.x + a.width / 2, a.y + a.height / 2);
+    cx >= b.x && cx < b.x + b.width && cy >= b.y && cy < b.y + b.height
 }
 
 /// What vision produced on one frame besides the observation.

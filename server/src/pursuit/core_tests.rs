@@ -170,6 +170,51 @@ fn the_acquired_square_is_tracked_as_it_moves_and_acquisition_stops() {
     }
 }
 
+/// Frames 1..=8 after an acquisition on frame 0 with a refresh every 4 tracked frames:
+/// which of them re-locked, and the tracked boxes.
+fn refreshed(squares: Vec<Rect>, patches: &[(&Mat, i32, i32)]) -> (Vec<u64>, Vec<Rect>) {
+    let target = texture(SIDE, 7);
+    let mut c = core(squares, 1);
+    c.cfg.refresh_every_frames = Some(4);
+    c.set_target(&target).unwrap();
+    let first = frame_with(&[(&target, 200, 150)]);
+    assert!(c.on_frame(&first, &flying(0)).locked_on.is_some());
+    let f = frame_with(patches);
+    let steps: Vec<Step> = (1..=8).map(|i| c.on_frame(&f, &flying(i * 33))).collect();
+    assert!(steps.iter().all(|s| !s.acquired_this_frame));
+    let relocked = (1..=8).filter(|&i| steps[i as usize - 1].locked_on.is_some());
+    let boxes = steps.iter().map(|s| s.tracked.expect("tracked").bbox);
+    (relocked.collect(), boxes.collect())
+}
+
+#[test]
+fn a_tracked_target_is_reverified_every_n_frames_and_relocked_on_its_match() {
+    let target = texture(SIDE, 7);
+    let (relocked, boxes) = refreshed(
+        vec![Rect::new(200, 150, SIDE, SIDE)],
+        &[(&target, 200, 150)],
+    );
+    assert_eq!(relocked, vec![4, 8]);
+    assert!(boxes.iter().all(|b| *b == Rect::new(200, 150, SIDE, SIDE)));
+}
+
+#[test]
+fn a_match_away_from_the_track_never_takes_it_over() {
+    let target = texture(SIDE, 7);
+    // The far copy is the acquirer's pick (equal scores, the last wins): no re-lock.
+    let (relocked, boxes) = refreshed(
+        vec![
+            Rect::new(200, 150, SIDE, SIDE),
+            Rect::new(450, 40, SIDE, SIDE),
+        ],
+        &[(&target, 200, 150), (&target, 450, 40)],
+    );
+    assert!(relocked.is_empty(), "re-locked on {relocked:?}");
+    assert!(boxes
+        .iter()
+        .all(|b| (b.x - 200).abs() <= 4 && (b.y - 150).abs() <= 4));
+}
+
 #[test]
 fn a_vanished_target_is_lost_then_searched_for_again() {
     let target = texture(SIDE, 7);
