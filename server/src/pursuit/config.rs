@@ -31,6 +31,14 @@ pub struct PursuitConfig {
     /// the fresh match also pulls a drifting box back onto the person. Measured in the
     /// standby mission (180 s): see the README. `None`: never refresh.
     pub refresh_every_frames: Option<u32>,
+    /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
+    /// acquisition. Why: the template is the largest square centred in the upper body, and
+    /// by the body model the upper body is 0.276 H_T tall and about as wide (shoulders
+    /// ≈ 0.25 H_T), so the square's side is the upper body's height or a little less and k
+    /// lies near [1, 1.25]. GHD's upper-body box on a live 640x360 frame is noisier: in the
+    /// standby mission it gave k ≈ 1.5 with the matched square already the upper body's
+    /// height (truth), so D read 30 % short and the drone fell behind.
+    pub k_range: [f64; 2],
     /// Human detector (vision.md §2).
     pub ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
@@ -48,6 +56,7 @@ impl Default for PursuitConfig {
             reacquire_after_lost_frames: 30,
             chase_min_p: Some(0.8),
             refresh_every_frames: Some(30),
+            k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
             acquire: AcquireConfig::default(),
             ttt: TttConfig::default(),

@@ -75,6 +75,9 @@ pub enum CoreError {
     /// An OpenCV call failed.
     #[error("opencv: {0}")]
     Cv(#[from] opencv::Error),
+    /// A setting of [`PursuitConfig`] is out of its range.
+    #[error("invalid pursuit setting: {0}")]
+    Config(String),
 }
 
 /// The tracked target in one frame (telemetry `target`, gcs.md §1.1).
@@ -146,6 +149,12 @@ impl PursuitCore<Ghd> {
 impl<A: Acquirer> PursuitCore<A> {
     /// A mission with a given person finder.
     pub fn with_acquirer(cfg: PursuitConfig, acquirer: A) -> Result<Self, CoreError> {
+        let [lo, hi] = cfg.k_range;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
+            return Err(CoreError::Config(format!(
+                "k_range must be [lo, hi] with 0 < lo <= hi, got [{lo}, {hi}]"
+            )));
+        }
         Ok(Self {
             tracker: Ttt::new("ttt", cfg.ttt.clone())?,
             pilot: Pilot::new(cfg.flight),
@@ -262,7 +271,13 @@ impl<A: Acquirer> PursuitCore<A> {
             let side = f64::from(c.score.square.height.max(1));
             (c.score.square, f64::from(c.upper_body.height) / side)
         };
-        self.seed(frame, seed, k)
+        let [lo, hi] = self.cfg.k_range;
+        self.seed(frame, seed, k.clamp(lo, hi))
+    }
+
+    /// The k of the current lock (1 without one).
+    fn lock_k(&self) -> f64 {
+        self.lock.as_ref().map_or(1.0, |l| l.k)
     }
 
     /// (Re-)starts the tracker on `seed` with the distance ratio `k`.
@@ -373,7 +388,7 @@ impl<A: Acquirer> PursuitCore<A> {
             p: c.score.p,
             found: true,
         });
-        Ok(Some(observation(c.score.matched, c.k_ratio(), frame)))
+        Ok(Some(observation(c.score.matched, self.lock_k(), frame)))
     }
 }
 
@@ -413,7 +428,7 @@ impl<A: Acquirer> PursuitCore<A> {
         }
         // k stays the one recorded at acquisition (drone.md §4.0): GHD's upper-body box on a
         // live frame is noisier than the tracked square, and a new k would jump D.
-        let k = self.lock.as_ref().map_or_else(|| c.k_ratio(), |l| l.k);
+        let k = self.lock_k();
         self.seed(frame, m, k)?;
         sight.locked_on = Some(m);
         sight.tracked = Some(Tracked {

@@ -216,6 +216,35 @@ fn a_match_away_from_the_track_never_takes_it_over() {
 }
 
 #[test]
+fn k_is_clamped_to_its_range_and_a_bad_range_is_refused() {
+    // The test acquirer's upper body is 1.5 × the square: clamped to 1.25, D follows.
+    let target = texture(SIDE, 7);
+    let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
+    c.set_target(&target).unwrap();
+    let s = c.on_frame(&frame_with(&[(&target, 200, 150)]), &flying(0));
+    assert_eq!(c.lock_k(), 1.25);
+    let est = s.tick.target.expect("estimate");
+    let d = |k: f64| 560.0 * 0.276_393 * 1.75 / (k * f64::from(SIDE));
+    assert!(
+        (est.distance_m - d(1.25)).abs() < 0.05,
+        "{} vs {}",
+        est.distance_m,
+        d(1.25)
+    );
+    for bad in [[1.3, 1.2], [0.0, 1.0], [f64::NAN, 1.0]] {
+        let cfg = PursuitConfig {
+            k_range: bad,
+            ..PursuitConfig::default()
+        };
+        let err = PursuitCore::with_acquirer(cfg, Squares(vec![])).err();
+        assert!(
+            matches!(err, Some(CoreError::Config(_))),
+            "{bad:?}: {err:?}"
+        );
+    }
+}
+
+#[test]
 fn a_vanished_target_is_lost_then_searched_for_again() {
     let target = texture(SIDE, 7);
     let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
