@@ -121,8 +121,8 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
         hits[2]
     );
     // Measured on these 20 (release `pursuit eval detect`): ghd 3, ghd-cut 12,
-    // haar 0. The margins leave room for noise but fail if the variant loses
-    // its lead.
+    // ghd-cut-faces 13, haar 0. The margins leave room for noise but fail if
+    // the variant loses its lead.
     assert!(hits[1] >= hits[0] + 5, "best variant {hits:?}");
     assert!(hits[1] > hits[2] && hits[1] >= 9, "best variant {hits:?}");
 }
@@ -218,7 +218,8 @@ fn multi_person_candidates_cover_the_annotated_faces() {
     let recall = found as f64 / total.max(1) as f64;
     println!("dlib_faces multi-person recall: {found}/{total} = {recall:.3}");
     assert!(total > 30);
-    // Measured 33/43 = 0.767 with ghd-cut (the coarse whole-image face pass;
-    // session 1: 16/43 with ghd-garment); guard against regressions.
+    // Measured 34/43 = 0.791 with ghd-cut-faces, 33/43 = 0.767 with ghd-cut
+    // (the coarse whole-image face pass; session 1: 16/43 with ghd-garment);
+    // guard against regressions.
     assert!(recall >= 0.65, "recall {recall:.3}");
 }

@@ -48,6 +48,14 @@ pub struct FaceConfig {
     /// Pyramid scale step of the coarse whole-image pass (a coarser step than
     /// `scale_factor` keeps it cheap; the head searches stay fine).
     pub coarse_scale_factor: f64,
+    /// Run the coarse whole-image pass only when the searches around the
+    /// head candidates found no face (false = always, as `ghd-cut`). Why:
+    /// the coarse pass is most of the face time (CCP medians: heads only
+    /// 33 ms, with the pass 118–135 ms). Measured on `ghd-cut-faces`'s
+    /// settings (CCP, release, same run): upper_hit_50 0.68, template
+    /// purity 0.706, faces 106 ms, total 156 ms (always: 0.69, 0.713,
+    /// 140 ms, 194 ms) — a speed option, off in the default.
+    pub coarse_only_without_faces: bool,
 }
 
 impl Default for FaceConfig {
@@ -63,6 +71,7 @@ impl Default for FaceConfig {
             head_region_scale: 2.5,
             whole_image_min_share: None,
             coarse_scale_factor: 1.1,
+            coarse_only_without_faces: false,
         }
     }
 }

@@ -152,7 +152,8 @@ impl GhdConfig {
     /// template_purity_mean 0.684 (faithful: 0.52, 0.25, 0.407). Steps: the
     /// cut alone 0.29 / 0.39 (the anchor was wrong on half the photos); with
     /// the face pass and faces first 0.46 / 0.53; with the mid-thigh band
-    /// ([`CutConfig::legs_from`]) 0.64 / 0.68. The best variant, hence the default.
+    /// ([`CutConfig::legs_from`]) 0.64 / 0.68. Superseded as the default by
+    /// [`GhdConfig::cut_faces`].
     pub fn cut() -> Self {
         Self {
             name: "ghd-cut".into(),
@@ -166,9 +167,51 @@ impl GhdConfig {
         }
     }
 
+    /// `ghd-cut-faces`: [`GhdConfig::cut`] with a face search that reaches
+    /// smaller faces: the coarse whole-image pass from 5 % of the short side
+    /// (`ghd-cut`: 8 %), a pyramid step of 1.15 in both passes (1.1) and the
+    /// three best head candidates searched (6). Why: on CCP `ghd-cut` found
+    /// no face, or only a false one, on 14 of 100 photos and then explained
+    /// the person by background blobs (head IoU < 0.1); most of the missed
+    /// faces were frontal but just under the 8 % floor. The coarser steps
+    /// pay for the larger coarse image (vision.md §2.2: the cascade may run
+    /// where it is cheap, tuned for precision).
+    ///
+    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, loaded
+    /// 2-core machine, three runs): found_rate 1.0, person_hit_50 0.85,
+    /// upper_hit_50 0.69, template_purity_mean 0.713–0.719, ms_median
+    /// 183–211 (`ghd-cut` in the same runs: 0.84, 0.64, 0.684, 168–184 ms);
+    /// wrong person (head IoU < 0.1) on 9 photos instead of 14. Tried and
+    /// not better: min_neighbors 4 (0.67 / 0.696), histogram equalisation
+    /// before the cascade (0.69 / 0.701, more false faces; at 8 %: 0.62 /
+    /// 0.644), the alt2 cascade (0.71 / 0.722 but person_hit_50 0.77),
+    /// the LBP cascade (0.25 / 0.41), a 4 % floor (0.70 / 0.708, slower),
+    /// a smaller cut (cut_height 96: 0.61 / 0.706, 64: 0.54 / 0.719) and a
+    /// morphological closing of the cut's foreground (±0.01). The best
+    /// variant, hence the default.
+    pub fn cut_faces() -> Self {
+        let cut = Self::cut();
+        Self {
+            name: "ghd-cut-faces".into(),
+            face: FaceConfig {
+                whole_image_min_share: Some(0.05),
+                coarse_scale_factor: 1.15,
+                scale_factor: 1.15,
+                max_head_regions: 3,
+                ..cut.face
+            },
+            ..cut
+        }
+    }
+
     /// Every named variant the evaluation knows, the faithful one first.
     pub fn variants() -> Vec<GhdConfig> {
-        vec![Self::faithful(), Self::garment(), Self::cut()]
+        vec![
+            Self::faithful(),
+            Self::garment(),
+            Self::cut(),
+            Self::cut_faces(),
+        ]
     }
 
     /// The variant called `name`, if any.
@@ -178,9 +221,9 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
-    /// The best measured variant (currently `ghd-cut`, see its measurements).
+    /// The best measured variant (currently `ghd-cut-faces`, see its measurements).
     fn default() -> Self {
-        Self::cut()
+        Self::cut_faces()
     }
 }
 
@@ -485,18 +528,55 @@ impl Ghd {
         if !heads_only {
             faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
-        } else if let Some(share) = fc.whole_image_min_share {
+            return Ok((regions, face::dedupe(faces)));
+        }
+        for head in heads {
+            let r = face::head_search_region(&head, fc.head_region_scale);
+            let w = head.w.max(head.h);
+            faces.extend(det.detect(grey, Some(r), (w * 0.35) as i32, (w * 1.5) as i32)?);
+            regions.push(r);
+        }
+        let coarse_needed = !fc.coarse_only_without_faces || faces.is_empty();
+        if let Some(share) = fc.whole_image_min_share.filter(|_| coarse_needed) {
             faces.extend(det.detect_coarse(grey, share)?);
             regions.push(whole);
         }
-        if heads_only {
-            for head in heads {
-                let r = face::head_search_region(&head, fc.head_region_scale);
-                let w = head.w.max(head.h);
-                faces.extend(det.detect(grey, Some(r), (w * 0.35) as i32, (w * 1.5) as i32)?);
-                regions.push(r);
-            }
-        }
         Ok((regions, face::dedupe(faces)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_the_cut_with_the_wider_face_search() {
+        let (d, cut) = (GhdConfig::default(), GhdConfig::cut());
+        assert_eq!(d, GhdConfig::cut_faces());
+        assert_eq!(GhdConfig::by_name("ghd-cut-faces"), Some(d.clone()));
+        // Only the face search differs from `ghd-cut`, and it reaches smaller faces.
+        assert_eq!(
+            GhdConfig {
+                name: cut.name.clone(),
+                face: cut.face.clone(),
+                ..d.clone()
+            },
+            cut
+        );
+        let share = |c: &GhdConfig| c.face.whole_image_min_share.unwrap_or(f64::MAX);
+        assert!(share(&d) < share(&cut));
+        assert!(d.face.max_head_regions >= 1 && d.face.scale_factor > 1.0);
+    }
+
+    #[test]
+    fn faithful_stays_as_specified_and_names_are_unique() {
+        let f = GhdConfig::faithful();
+        assert_eq!(f.name, "ghd");
+        assert!(f.cut.is_none() && f.refine.is_none() && !f.prefer_faces);
+        assert_eq!(f.face, FaceConfig::default());
+        let names: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
+        let unique: std::collections::HashSet<&String> = names.iter().collect();
+        assert_eq!(unique.len(), names.len(), "{names:?}");
+        assert_eq!(names[0], "ghd");
     }
 }
