@@ -92,6 +92,37 @@ fn follows_shift_and_scale(mut t: Ttt) {
     );
 }
 
+/// The final box side / true side after the 80 px target shrinks 1 % a frame for 60
+/// frames about a fixed centre (a person walking away from the camera).
+fn side_ratio_after_a_slow_recession(name: &str) -> f64 {
+    let mut t = variant(name);
+    let obj = object();
+    let centre = 160.0;
+    let at = |side: f64| (centre - side / 2.0).round() as i32;
+    t.init(&frame(&obj, 80, &[(120, 80)]), Rect::new(120, 80, 80, 80))
+        .unwrap();
+    let mut side = 80.0f64;
+    let mut last = Rect::default();
+    for _ in 0..60 {
+        side *= 0.99;
+        let s = side.round() as i32;
+        let (x, y) = (at(side), at(side) - 40);
+        let out = t.update(&frame(&obj, s, &[(x, y)])).unwrap();
+        assert!(out.found, "{name}: lost at side {side:.1}: {out:?}");
+        last = out.bbox;
+    }
+    f64::from(last.width) / side
+}
+
+#[test]
+fn the_closed_loop_variant_follows_a_slowly_receding_target() {
+    let ratio = side_ratio_after_a_slow_recession("ttt-adaptive-bgr-stable");
+    assert!(
+        (0.85..=1.15).contains(&ratio),
+        "box / true side = {ratio:.2} after shrinking from 80 to 44 px"
+    );
+}
+
 #[test]
 fn the_motion_prior_prefers_the_nearer_of_two_identical_targets() {
     let obj = object();

@@ -43,7 +43,9 @@ pub struct PursuitConfig {
     pub ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
     pub acquire: AcquireConfig,
-    /// The tracker: the best measured TTT variant by default (vision.md §3, issue 9).
+    /// The tracker: `ttt-adaptive-bgr-stable` by default, the best benchmark variant with
+    /// its scale chosen by the acquisition template (vision.md §3, issue 9; see
+    /// `pursuit_vision::ttt::variants::closed_loop` for why and the measurements).
     pub ttt: TttConfig,
     /// Flight logic (drone.md §4).
     pub flight: FlightConfig,
@@ -59,7 +61,7 @@ impl Default for PursuitConfig {
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
             acquire: AcquireConfig::default(),
-            ttt: TttConfig::default(),
+            ttt: pursuit_vision::ttt::variants::closed_loop(),
             flight: FlightConfig::default(),
         }
     }

@@ -182,7 +182,8 @@ impl Adaptive {
     }
 
     /// Search a window with `margin` around `centre` at `scale`, penalising
-    /// distance from the window's middle by `penalty`.
+    /// distance from the window's middle by `penalty`; `stable_only` scores with the
+    /// tier-1 template alone (else the better of both tiers per position).
     fn search(
         &mut self,
         frame: &Mat,
@@ -190,6 +191,7 @@ impl Adaptive {
         scale: Scale,
         margin: i32,
         penalty: f64,
+        stable_only: bool,
     ) -> Result<Option<Found>, TrackError> {
         let f = self.factor(scale);
         let size = Size::new(
@@ -202,7 +204,11 @@ impl Adaptive {
         let method = imgproc::TM_CCOEFF_NORMED;
         imgproc::match_template_def(&b.grey, &self.stable, &mut b.ncc_stable, method)?;
         imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
-        core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
+        if stable_only {
+            b.ncc_stable.copy_to(&mut b.ncc)?;
+        } else {
+            core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
+        }
         self.colour.integral(&b.bgr, &mut b.integral)?;
         let radius = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
             * self.cfg.search_margin;
@@ -251,8 +257,14 @@ impl Adaptive {
             self.centre.1 + d * self.velocity.1,
         );
         let margin = self.margin();
-        let Some(mut best) =
-            self.search(frame, predicted, UNIT, margin, self.cfg.motion_penalty)?
+        let Some(mut best) = self.search(
+            frame,
+            predicted,
+            UNIT,
+            margin,
+            self.cfg.motion_penalty,
+            false,
+        )?
         else {
             return Ok(self.output(None));
         };
@@ -284,12 +296,13 @@ impl Adaptive {
         let (up, down) = (1.0 + self.cfg.scale_step, 1.0 / (1.0 + self.cfg.scale_step));
         let colour = self.cfg.scale_colour;
         let score = |f: &Found, prior: f64| f.peak.p * prior + colour * f.contrast;
-        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0)? else {
+        let stable = self.cfg.scale_by_stable;
+        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0, stable)? else {
             return Ok(None);
         };
         let mut top = (score(&here, 1.0), None);
         for scale in [(up, up), (down, down)] {
-            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0)? else {
+            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0, stable)? else {
                 continue;
             };
             let s = score(&found, self.cfg.scale_prior);

@@ -30,13 +30,28 @@ fn with(parts: &[&str]) -> TttConfig {
 
 /// The adaptive variant (see [`super::adaptive`]), NCC on colour with `bgr`.
 fn adaptive(bgr: bool) -> TttConfig {
+    adaptive_with(AdaptiveConfig {
+        colour_ncc: bgr,
+        ..AdaptiveConfig::default()
+    })
+}
+
+fn adaptive_with(a: AdaptiveConfig) -> TttConfig {
     TttConfig {
-        adaptive: Some(AdaptiveConfig {
-            colour_ncc: bgr,
-            ..AdaptiveConfig::default()
-        }),
+        adaptive: Some(a),
         ..TttConfig::faithful()
     }
+}
+
+/// The pursuit loop's tracker, `ttt-adaptive-bgr-stable`: the best benchmark variant with
+/// its scale chosen by the stable template ([`AdaptiveConfig::scale_by_stable`]), because
+/// in closed loop the person's size drifts slowly with the distance.
+pub fn closed_loop() -> TttConfig {
+    adaptive_with(AdaptiveConfig {
+        colour_ncc: true,
+        scale_by_stable: true,
+        ..AdaptiveConfig::default()
+    })
 }
 
 /// Every variant, by name, in report order.
@@ -54,6 +69,7 @@ pub fn all() -> Vec<(&'static str, TttConfig)> {
         ),
         ("ttt-adaptive", adaptive(false)),
         ("ttt-adaptive-bgr", adaptive(true)),
+        ("ttt-adaptive-bgr-stable", closed_loop()),
     ]
 }
 

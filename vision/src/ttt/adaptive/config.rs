@@ -51,6 +51,14 @@ pub struct AdaptiveConfig {
     /// shrink onto the object's interior, the contrast drops when the box
     /// leaves object pixels outside.
     pub scale_colour: f64,
+    /// Choose the scale by the stable (tier-1, acquisition) template alone. Why: the
+    /// adaptive template is learned from the current box, so a person receding slowly
+    /// (≈ 1 %/s in the standby mission) is absorbed into it — a small person in a big box —
+    /// and it keeps preferring the current scale; the stable template still has the
+    /// person's proportions. Measured in the 180 s standby mission: with it the tracked
+    /// square follows the person and the drone keeps ≈ 4–5 m through every turn; without
+    /// it the square stayed ≈ 65 px while the person shrank to ≈ 35 px (README).
+    pub scale_by_stable: bool,
     /// Learning rate of the blended tier-2 template and of the colour model
     /// (0.08–0.12 measured alike; slower rates lag behind pose changes,
     /// faster ones drift onto the background).
@@ -78,6 +86,7 @@ impl Default for AdaptiveConfig {
             scale_step: 0.05,
             scale_prior: 0.98,
             scale_colour: 0.3,
+            scale_by_stable: false,
             learning_rate: 0.1,
             update_min: 0.7,
             lost_below: 0.6,
