@@ -33,8 +33,8 @@ pub struct PursuitConfig {
     pub refresh_every_frames: Option<u32>,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
-    /// by the body model the upper body is 0.276 H_T tall and about as wide (shoulders
-    /// ≈ 0.25 H_T), so the square's side is the upper body's height or a little less and k
+    /// by the body model the upper body is 0.276 H_T tall (drone.md §4.0) and about as wide
+    /// (shoulders ≈ 0.25 H_T — an anthropometric estimate, not from the spec), so the square's side is the upper body's height or a little less and k
     /// lies near [1, 1.25]. GHD's upper-body box on a live 640x360 frame is noisier: in the
     /// standby mission it gave k ≈ 1.5 with the matched square already the upper body's
     /// height (truth), so D read 30 % short and the drone fell behind.

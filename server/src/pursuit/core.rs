@@ -284,7 +284,7 @@ impl<A: Acquirer> PursuitCore<A> {
     fn seed(&mut self, frame: &Mat, seed: Rect, k: f64) -> Result<(), CoreError> {
         self.tracker.init(frame, seed)?;
         self.lock = Some(Lock { k, lost_frames: 0 });
-        self.refresh_countdown = self.cfg.refresh_every_frames.unwrap_or(1).saturating_sub(1);
+        self.restart_refresh_countdown();
         Ok(())
     }
 
@@ -381,29 +381,40 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(seen);
         };
         self.lock_on(frame, &c)?;
-        sight.locked_on = Some(c.score.matched);
+        Ok(Some(self.show_lock(frame, &c, sight)))
+    }
+
+    /// What a fresh lock on `c` shows: its matched square, tier 1, the lock's k.
+    fn show_lock(&self, frame: &Mat, c: &ScoredCandidate, sight: &mut Sight) -> TargetObservation {
+        let m = c.score.matched;
+        sight.locked_on = Some(m);
         sight.tracked = Some(Tracked {
-            bbox: c.score.matched,
+            bbox: m,
             tier: Some(1),
             p: c.score.p,
             found: true,
         });
-        Ok(Some(observation(c.score.matched, self.lock_k(), frame)))
+        observation(m, self.lock_k(), frame)
     }
 }
 
 impl<A: Acquirer> PursuitCore<A> {
     /// Whether this tracked frame is one for a refresh ([`PursuitConfig::refresh_every_frames`]).
     fn refresh_due(&mut self) -> bool {
-        let Some(every) = self.cfg.refresh_every_frames else {
+        if self.cfg.refresh_every_frames.is_none() {
             return false;
-        };
+        }
         if self.refresh_countdown > 0 {
             self.refresh_countdown -= 1;
             return false;
         }
-        self.refresh_countdown = every.saturating_sub(1);
+        self.restart_refresh_countdown();
         true
+    }
+
+    /// The next refresh comes `refresh_every_frames` tracked frames from now.
+    fn restart_refresh_countdown(&mut self) {
+        self.refresh_countdown = self.cfg.refresh_every_frames.unwrap_or(1).saturating_sub(1);
     }
 
     /// Re-verifies the tracked target: the acquired match that overlaps the tracked box
@@ -428,16 +439,8 @@ impl<A: Acquirer> PursuitCore<A> {
         }
         // k stays the one recorded at acquisition (drone.md §4.0): GHD's upper-body box on a
         // live frame is noisier than the tracked square, and a new k would jump D.
-        let k = self.lock_k();
-        self.seed(frame, m, k)?;
-        sight.locked_on = Some(m);
-        sight.tracked = Some(Tracked {
-            bbox: m,
-            tier: Some(1),
-            p: c.score.p,
-            found: true,
-        });
-        Ok(Some(observation(m, k, frame)))
+        self.seed(frame, m, self.lock_k())?;
+        Ok(Some(self.show_lock(frame, &c, sight)))
     }
 }
 

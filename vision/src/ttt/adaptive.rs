@@ -203,12 +203,11 @@ impl Adaptive {
         features(&b.bgr, self.cfg.colour_ncc, &mut b.grey_u8, &mut b.grey)?;
         let method = imgproc::TM_CCOEFF_NORMED;
         imgproc::match_template_def(&b.grey, &self.stable, &mut b.ncc_stable, method)?;
-        imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
-        if stable_only {
-            b.ncc_stable.copy_to(&mut b.ncc)?;
-        } else {
+        if !stable_only {
+            imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
             core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
         }
+        let ncc = if stable_only { &b.ncc_stable } else { &b.ncc };
         self.colour.integral(&b.bgr, &mut b.integral)?;
         let radius = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
             * self.cfg.search_margin;
@@ -223,13 +222,23 @@ impl Adaptive {
         let weight = self.cfg.colour_weight;
         let Some(peak) = b
             .response
-            .peak(&b.ncc, &b.integral, stride, tsize, weight, &prior)?
+            .peak(ncc, &b.integral, stride, tsize, weight, &prior)?
         else {
             return Ok(None);
         };
         let (x, y) = (peak.at.0 as i32, peak.at.1 as i32);
         let contrast = contrast(&b.integral, size, self.tsize, peak.at);
-        let tier = if b.ncc_stable.at_2d::<f32>(y, x)? >= b.ncc_adaptive.at_2d::<f32>(y, x)? {
+        let adaptive_here = if stable_only {
+            // Scored by the stable template alone: the adaptive one only names the tier,
+            // so it is matched at the peak, not over the whole window.
+            let at = Rect::new(x, y, self.tsize.width, self.tsize.height);
+            let window = Mat::roi(&b.grey, at)?;
+            imgproc::match_template_def(&window, &self.adaptive, &mut b.ncc_adaptive, method)?;
+            *b.ncc_adaptive.at_2d::<f32>(0, 0)?
+        } else {
+            *b.ncc_adaptive.at_2d::<f32>(y, x)?
+        };
+        let tier = if *b.ncc_stable.at_2d::<f32>(y, x)? >= adaptive_here {
             1
         } else {
             2
