@@ -57,6 +57,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "omega": det.debug.blobs.omega,
         "blobs": det.debug.blobs.blobs.len(),
         "faces": det.debug.faces,
+        "face_regions": det.debug.face_regions,
         "times": det.times,
     });
     emit_json(&summary, Some(&args.out.join("detection.json")))

@@ -467,7 +467,12 @@ pub fn evaluate(dir: &Path, detectors: &[String], extra: &[GhdConfig]) -> anyhow
     } else {
         detectors.to_vec()
     };
-    names.extend(extra.iter().map(|c| c.name.clone()));
+    // A config also named in `detectors` runs once.
+    for c in extra {
+        if !names.contains(&c.name) {
+            names.push(c.name.clone());
+        }
+    }
     let mut results = Vec::new();
     let mut summary = Vec::new();
     for name in &names {

@@ -18,9 +18,10 @@
 //!   the chin down; probably not: the rest.
 //!
 //! The upper body is the robust bounding box of the garment component that
-//! holds the chest seed, and the template is the largest square centred on
-//! the garment (its centroid) whose pixels lie at least `template_fill`
-//! inside the garment — so it holds clothing, not background or arms.
+//! holds the chest seed, and the template is a square whose pixels lie at
+//! least `template_fill` inside the garment — centred on its centroid, or the
+//! largest such square above the chest limit ([`CutConfig::template_placement`])
+//! — so it holds clothing, not background or arms.
 //! When the crop is degenerate the faithful boxes stay.
 
 use opencv::core::{Mat, Rect, Scalar, Size, CV_8UC1};
@@ -29,6 +30,7 @@ use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::geom::{Mask, Region, PHI};
+use super::template::{template_in, Placement};
 use super::GhdError;
 
 /// Tunables of the graph-cut upper body. Lengths are in head units `u`
@@ -64,6 +66,12 @@ pub struct CutConfig {
     pub coverage: f64,
     /// The template shrinks until at least this share of it is garment.
     pub template_fill: f64,
+    /// Where the template goes in the garment.
+    pub template_placement: Placement,
+    /// With [`Placement::Largest`], the template's centre is at most this
+    /// many head units below the chin (the chest; the labelled garment
+    /// ends 3.2 u below the chin on the median CCP photo, see `legs_from`).
+    pub template_max_below_chin: f64,
     /// Only the most probable this many people get a cut (each costs a few ms).
     pub max_people: usize,
 }
@@ -81,6 +89,8 @@ impl Default for CutConfig {
             legs_from: 4.6,
             coverage: 0.2,
             template_fill: 0.9,
+            template_placement: Placement::Centroid,
+            template_max_below_chin: 2.0,
             max_people: 2,
         }
     }
@@ -226,54 +236,6 @@ pub fn robust_box(
     Some((x0, y0, x1, y1))
 }
 
-/// Share of the pixels of the square (cx, cy, side) that are set in `m`.
-fn fill_share(m: &[u8], w: usize, h: usize, cx: f64, cy: f64, side: f64) -> f64 {
-    let (x0, y0, x1, y1) = Region::centred(cx, cy, side, side).pixel_bounds(w, h);
-    let total = ((x1 - x0) * (y1 - y0)).max(1);
-    let on: usize = (y0..y1)
-        .map(|y| {
-            m[y * w + x0..y * w + x1]
-                .iter()
-                .filter(|&&v| v != 0)
-                .count()
-        })
-        .sum();
-    on as f64 / total as f64
-}
-
-/// The largest square centred on the garment's centroid inside `upper`
-/// (side ≤ min(w, h)) that is at least `fill` garment; shrinks by 10 % steps.
-pub fn template_in(
-    m: &[u8],
-    w: usize,
-    h: usize,
-    upper: (usize, usize, usize, usize),
-    fill: f64,
-) -> Region {
-    let (x0, y0, x1, y1) = upper;
-    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
-    for y in y0..y1 {
-        for x in x0..x1 {
-            if m[y * w + x] != 0 {
-                sx += x as f64 + 0.5;
-                sy += y as f64 + 0.5;
-                n += 1.0;
-            }
-        }
-    }
-    let (bw, bh) = ((x1 - x0) as f64, (y1 - y0) as f64);
-    let (cx, cy) = if n > 0.0 {
-        (sx / n, sy / n)
-    } else {
-        (x0 as f64 + bw / 2.0, y0 as f64 + bh / 2.0)
-    };
-    let mut side = bw.min(bh);
-    while side > 4.0 && fill_share(m, w, h, cx, cy, side) < fill {
-        side *= 0.9;
-    }
-    Region::centred(cx, cy, side, side)
-}
-
 /// Segment the upper garment of the person anchored at `a` in `bgr`
 /// (working image) and return its box and template, or None when the crop
 /// is degenerate (too small, off the image).
@@ -366,7 +328,14 @@ pub fn cut_upper_body(
     )
     .clipped(iw as f64, ih as f64);
     let ub = upper.pixel_bounds(iw, ih);
-    let template = template_in(&garment.data, iw, ih, ub, cfg.template_fill);
+    let template = template_in(
+        &garment.data,
+        (iw, ih),
+        ub,
+        cfg.template_fill,
+        cfg.template_placement,
+        a.chin + cfg.template_max_below_chin * u,
+    );
     Ok(Some(CutResult {
         upper_body: upper,
         template,
@@ -391,20 +360,6 @@ mod tests {
         m[19 * w + 19] = 1;
         assert_eq!(robust_box(&m, w, h, 0.2), Some((4, 5, 12, 15)));
         assert_eq!(robust_box(&[0; 4], 2, 2, 0.2), None);
-    }
-
-    #[test]
-    fn template_shrinks_until_it_is_mostly_garment() {
-        // A 20-wide garment column inside a 60 × 60 box: the square must shrink to ≤ ~22 px.
-        let (w, h) = (60, 60);
-        let mut m = vec![0u8; w * h];
-        for y in 0..h {
-            m[y * w + 20..y * w + 40].fill(255);
-        }
-        let t = template_in(&m, w, h, (0, 0, 60, 60), 0.9);
-        assert!((t.cx() - 30.0).abs() < 1e-9, "{t:?}");
-        assert!(t.w <= 22.3 && t.w >= 17.0, "{t:?}");
-        assert!(fill_share(&m, w, h, t.cx(), t.cy(), t.w) >= 0.9);
     }
 
     #[test]

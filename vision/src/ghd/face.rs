@@ -56,6 +56,22 @@ pub struct FaceConfig {
     /// purity 0.706, faces 106 ms, total 156 ms (always: 0.69, 0.713,
     /// 140 ms, 194 ms) — a speed option, off in the default.
     pub coarse_only_without_faces: bool,
+    /// Faces whose inner part holds less than this share of skin-coloured
+    /// pixels are dropped ([`super::skin`]; None = faithful: every face
+    /// the cascade reports is kept).
+    pub min_skin_share: Option<f64>,
+    /// Faces whose chin has less than this many face widths of image below
+    /// it are dropped (None = faithful). Why: a person whose chest is not
+    /// in the image yields no template (the cut's chest seed lies 0.7–1.8
+    /// face widths below the chin), while false faces on knees and shoes
+    /// sit at the bottom of a photo.
+    pub min_room_below: Option<f64>,
+    /// A second cascade (in `cascade_dir`) run over the whole image, as is
+    /// and mirrored, when no plausible frontal face was found (None =
+    /// faithful). Why: turned heads — street photos catch people looking
+    /// aside — are invisible to the frontal cascade; the profile cascade
+    /// covers one side, the mirror the other.
+    pub fallback_cascade_file: Option<String>,
 }
 
 impl Default for FaceConfig {
@@ -72,6 +88,9 @@ impl Default for FaceConfig {
             whole_image_min_share: None,
             coarse_scale_factor: 1.1,
             coarse_only_without_faces: false,
+            min_skin_share: None,
+            min_room_below: None,
+            fallback_cascade_file: None,
         }
     }
 }
@@ -203,6 +222,28 @@ impl FaceDetector {
                 ..f
             })
             .collect())
+    }
+
+    /// [`FaceDetector::detect_coarse`] on `grey` and on its mirror image
+    /// (boxes mirrored back): for one-sided cascades such as profiles.
+    pub fn detect_coarse_both_sides(
+        &mut self,
+        grey: &Mat,
+        share: f64,
+    ) -> Result<Vec<Face>, GhdError> {
+        let mut faces = self.detect_coarse(grey, share)?;
+        let mut mirror = Mat::default();
+        opencv::core::flip(grey, &mut mirror, 1)?;
+        let w = grey.cols() as f64;
+        faces.extend(
+            self.detect_coarse(&mirror, share)?
+                .into_iter()
+                .map(|f| Face {
+                    region: Region::new(w - f.region.right(), f.region.y, f.region.w, f.region.h),
+                    ..f
+                }),
+        );
+        Ok(faces)
     }
 
     /// The configuration it was built with.

@@ -25,6 +25,7 @@ pub mod geom;
 pub mod gradients;
 pub mod person;
 pub mod refine;
+pub mod skin;
 pub mod template;
 
 use std::path::PathBuf;
@@ -49,6 +50,7 @@ use figure::FigureConfig;
 use gradients::{Gradients, ScaledMap};
 use person::Person;
 use refine::RefineConfig;
+use template::Placement;
 
 /// Why GHD could not run.
 #[derive(Debug, thiserror::Error)]
@@ -204,6 +206,52 @@ impl GhdConfig {
         }
     }
 
+    /// `ghd-cut-skin`: [`GhdConfig::cut_faces`] with plausible faces only
+    /// (skin on the cheeks, [`FaceConfig::min_skin_share`]; room for a chest
+    /// below the chin, [`FaceConfig::min_room_below`]), the profile cascade
+    /// when no frontal face remains ([`FaceConfig::fallback_cascade_file`])
+    /// and the template as the largest square of nearly pure garment above
+    /// the chest limit ([`Placement::Largest`]), with thin garment rows and
+    /// columns kept down to 10 % of the fullest (sleeves; 20 % before).
+    ///
+    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2-core
+    /// machine, 2026-12-17), each step added to `ghd-cut-faces` (0.86 /
+    /// 0.69 / 0.713, 221 ms; person_hit_50 / upper_hit_50 / purity):
+    /// template as the largest square, fill 0.9 → 0.69 / 0.732, fill 0.95 →
+    /// 0.765, fill 0.99 → 0.785 (centroid square at 0.95: 0.744, at 0.99:
+    /// 0.766); skin share ≥ 0.4 → 0.87 / 0.72 / 0.821 (0.2: 0.801); room
+    /// below → unchanged; profile fallback → 0.87 / 0.73 / 0.820, head
+    /// wrong (IoU < 0.1) on 7 photos instead of 9; coverage 0.1 → 0.87 /
+    /// 0.76 / 0.816, 216 ms (0.05: 0.88 / 0.76 / 0.817). Tried and not
+    /// better: torso zone ±2.2 u (0.68), legs_from 5.5 (0.69 / 0.811),
+    /// 5 iterations on a 160-px cut (0.88 / 0.78 / 0.808 at 272 ms), a
+    /// 160-px cut (0.77 / 0.810, 245 ms), a chest limit of 1.5 u (0.773 vs
+    /// 0.765 at fill 0.95, not kept: smaller templates); searching faces
+    /// only around skin blobs (skin-coloured walls and streets made the
+    /// blobs cover the image: no faster). The graph cut's random seeding
+    /// moves these by ±0.01–0.03 between runs.
+    pub fn cut_skin() -> Self {
+        let base = Self::cut_faces();
+        let cut = base.cut.clone().unwrap_or_default();
+        Self {
+            name: "ghd-cut-skin".into(),
+            face: FaceConfig {
+                min_skin_share: Some(0.4),
+                min_room_below: Some(1.8),
+                fallback_cascade_file: Some("haarcascade_profileface.xml".into()),
+                ..base.face.clone()
+            },
+            cut: Some(CutConfig {
+                template_fill: 0.99,
+                template_placement: Placement::Largest,
+                template_max_below_chin: 2.0,
+                coverage: 0.1,
+                ..cut
+            }),
+            ..base
+        }
+    }
+
     /// Every named variant the evaluation knows, the faithful one first.
     pub fn variants() -> Vec<GhdConfig> {
         vec![
@@ -211,6 +259,7 @@ impl GhdConfig {
             Self::garment(),
             Self::cut(),
             Self::cut_faces(),
+            Self::cut_skin(),
         ]
     }
 
@@ -221,9 +270,9 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
-    /// The best measured variant (currently `ghd-cut-faces`, see its measurements).
+    /// The best measured variant (currently `ghd-cut-skin`, see its measurements).
     fn default() -> Self {
-        Self::cut_faces()
+        Self::cut_skin()
     }
 }
 
@@ -304,6 +353,8 @@ pub struct Detection {
 pub struct Ghd {
     cfg: GhdConfig,
     faces: Mutex<FaceDetector>,
+    /// The fallback cascade ([`FaceConfig::fallback_cascade_file`]), if configured.
+    fallback: Option<Mutex<FaceDetector>>,
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -390,11 +441,50 @@ fn suppress(mut hs: Vec<Hypothesis>, max: usize, prefer_faces: Option<f64>) -> V
     kept
 }
 
+/// The faces that pass the plausibility tests of `fc`
+/// ([`FaceConfig::min_skin_share`], [`FaceConfig::min_room_below`]).
+fn plausible(
+    bgr: &Mat,
+    faces: Vec<face::Face>,
+    fc: &FaceConfig,
+) -> Result<Vec<face::Face>, GhdError> {
+    let image_h = bgr.rows() as f64;
+    let mut kept = Vec::with_capacity(faces.len());
+    for f in faces {
+        let r = &f.region;
+        let room = fc
+            .min_room_below
+            .is_none_or(|k| r.bottom() + k * r.w <= image_h);
+        let skin = match fc.min_skin_share {
+            Some(min) if room => skin::skin_share(bgr, r)? >= min,
+            _ => true,
+        };
+        if room && skin {
+            kept.push(f);
+        }
+    }
+    Ok(kept)
+}
+
 impl Ghd {
     /// A detector with `cfg`; fails with [`GhdError::CascadeMissing`] when the face cascade is absent.
     pub fn new(cfg: GhdConfig) -> Result<Self, GhdError> {
         let faces = Mutex::new(FaceDetector::new(&cfg.face)?);
-        Ok(Self { cfg, faces })
+        let fallback = match &cfg.face.fallback_cascade_file {
+            Some(file) => {
+                let fc = FaceConfig {
+                    cascade_file: file.clone(),
+                    ..cfg.face.clone()
+                };
+                Some(Mutex::new(FaceDetector::new(&fc)?))
+            }
+            None => None,
+        };
+        Ok(Self {
+            cfg,
+            faces,
+            fallback,
+        })
     }
 
     /// The configuration in use.
@@ -430,7 +520,7 @@ impl Ghd {
         let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
 
         let t = Instant::now();
-        let (face_regions, faces) = self.find_faces(&grey_mat, &pairs)?;
+        let (face_regions, faces) = self.find_faces(&bgr, &grey_mat, &pairs)?;
         times.faces_ms = ms_since(t);
 
         let t = Instant::now();
@@ -509,6 +599,7 @@ impl Ghd {
     /// the whole image when configured so or when no head candidate exists).
     fn find_faces(
         &self,
+        bgr: &Mat,
         grey: &Mat,
         pairs: &[Hypothesis],
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
@@ -528,7 +619,8 @@ impl Ghd {
         if !heads_only {
             faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
-            return Ok((regions, face::dedupe(faces)));
+            let faces = plausible(bgr, face::dedupe(faces), fc)?;
+            return self.with_fallback(bgr, grey, regions, faces);
         }
         for head in heads {
             let r = face::head_search_region(&head, fc.head_region_scale);
@@ -541,7 +633,35 @@ impl Ghd {
             faces.extend(det.detect_coarse(grey, share)?);
             regions.push(whole);
         }
-        Ok((regions, face::dedupe(faces)))
+        let faces = plausible(bgr, face::dedupe(faces), fc)?;
+        self.with_fallback(bgr, grey, regions, faces)
+    }
+
+    /// When `faces` is empty and a fallback cascade is configured, the
+    /// plausible faces it finds over the whole image, both sides.
+    fn with_fallback(
+        &self,
+        bgr: &Mat,
+        grey: &Mat,
+        mut regions: Vec<Region>,
+        faces: Vec<face::Face>,
+    ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
+        let fc = &self.cfg.face;
+        let Some(fallback) = self.fallback.as_ref().filter(|_| faces.is_empty()) else {
+            return Ok((regions, faces));
+        };
+        let mut det = fallback
+            .lock()
+            .map_err(|_| GhdError::InvalidImage("fallback face detector poisoned".into()))?;
+        let share = fc.whole_image_min_share.unwrap_or(0.05);
+        let found = det.detect_coarse_both_sides(grey, share)?;
+        regions.push(Region::new(
+            0.0,
+            0.0,
+            grey.cols() as f64,
+            grey.rows() as f64,
+        ));
+        Ok((regions, plausible(bgr, face::dedupe(found), fc)?))
     }
 }
 
@@ -550,9 +670,67 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_is_the_cut_with_the_wider_face_search() {
-        let (d, cut) = (GhdConfig::default(), GhdConfig::cut());
-        assert_eq!(d, GhdConfig::cut_faces());
+    fn default_is_the_cut_with_plausible_faces() {
+        let (d, faces) = (GhdConfig::default(), GhdConfig::cut_faces());
+        assert_eq!(d, GhdConfig::cut_skin());
+        assert_eq!(GhdConfig::by_name("ghd-cut-skin"), Some(d.clone()));
+        assert!(d.face.min_skin_share.is_some() && d.face.min_room_below.is_some());
+        assert_eq!(
+            d.face.whole_image_min_share,
+            faces.face.whole_image_min_share
+        );
+        let cut = d.cut.clone().unwrap_or_default();
+        assert_eq!(cut.template_placement, Placement::Largest);
+        assert!(cut.template_fill > faces.cut.clone().unwrap_or_default().template_fill);
+    }
+
+    #[test]
+    fn plausible_faces_show_skin_and_have_room_for_a_chest() {
+        use opencv::core::{Scalar, CV_8UC3};
+        // Left half skin-coloured, right half blue cloth; 200 rows.
+        let mut img =
+            Mat::new_rows_cols_with_default(200, 200, CV_8UC3, Scalar::new(200.0, 80.0, 30.0, 0.0))
+                .unwrap_or_default();
+        let skin = opencv::core::Rect::new(0, 0, 100, 200);
+        imgproc::rectangle(
+            &mut img,
+            skin,
+            Scalar::new(150.0, 180.0, 230.0, 0.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap_or_default();
+        let face = |x: f64, y: f64| face::Face {
+            region: Region::new(x, y, 30.0, 30.0),
+            confidence: 5.0,
+        };
+        let (on_skin, on_cloth, at_bottom) =
+            (face(20.0, 20.0), face(130.0, 20.0), face(20.0, 150.0));
+        let all = vec![on_skin, on_cloth, at_bottom];
+        let fc = GhdConfig::cut_skin().face;
+        let kept = plausible(&img, all.clone(), &fc).unwrap_or_default();
+        assert_eq!(kept, vec![on_skin]);
+        // The faithful settings keep every face.
+        let kept = plausible(&img, all.clone(), &FaceConfig::default()).unwrap_or_default();
+        assert_eq!(kept, all);
+    }
+
+    #[test]
+    fn a_missing_fallback_cascade_is_a_typed_error() {
+        let mut cfg = GhdConfig::cut_skin();
+        cfg.face.fallback_cascade_file = Some("no_such_cascade.xml".into());
+        match Ghd::new(cfg) {
+            Err(GhdError::CascadeMissing { path }) => {
+                assert!(path.ends_with("no_such_cascade.xml"))
+            }
+            other => panic!("expected CascadeMissing, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn default_was_the_cut_with_the_wider_face_search() {
+        let (d, cut) = (GhdConfig::cut_faces(), GhdConfig::cut());
         assert_eq!(GhdConfig::by_name("ghd-cut-faces"), Some(d.clone()));
         // Only the face search differs from `ghd-cut`, and it reaches smaller faces.
         assert_eq!(
