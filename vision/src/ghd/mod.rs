@@ -230,6 +230,15 @@ impl GhdConfig {
     /// only around skin blobs (skin-coloured walls and streets made the
     /// blobs cover the image: no faster). The graph cut's random seeding
     /// moves these by ±0.01–0.03 between runs.
+    ///
+    /// Not yet the station's default: measured in the closed loop once
+    /// (`pursuit mission`, CCP people, release, 2026-12-17) it did better on
+    /// standby (60 s @0.5: in_frame 1.000, lock 1.000, distance error 0.26 m,
+    /// frame→PCMD p95 109 ms) but worse on sentry (60 s @0.45: in_frame
+    /// 0.892 vs 1.000, distance error 1.08 vs 0.65 m, min D 0.96 vs 1.23 m)
+    /// than `ghd-cut-faces`, and search was not run. With generated looks
+    /// (no CCP photos) the sentry photo gave a 13-px template and was refused
+    /// — `ghd-cut-faces` too.
     pub fn cut_skin() -> Self {
         let base = Self::cut_faces();
         let cut = base.cut.clone().unwrap_or_default();
@@ -270,9 +279,11 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
-    /// The best measured variant (currently `ghd-cut-skin`, see its measurements).
+    /// The variant the station uses: the best one measured both on photos and
+    /// in every mission (currently `ghd-cut-faces`). `ghd-cut-skin` scores
+    /// higher on CCP; its mission record is mixed (see [`GhdConfig::cut_skin`]).
     fn default() -> Self {
-        Self::cut_skin()
+        Self::cut_faces()
     }
 }
 
@@ -670,9 +681,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_is_the_cut_with_plausible_faces() {
-        let (d, faces) = (GhdConfig::default(), GhdConfig::cut_faces());
-        assert_eq!(d, GhdConfig::cut_skin());
+    fn the_skin_variant_adds_plausible_faces_and_pure_templates() {
+        let (d, faces) = (GhdConfig::cut_skin(), GhdConfig::cut_faces());
         assert_eq!(GhdConfig::by_name("ghd-cut-skin"), Some(d.clone()));
         assert!(d.face.min_skin_share.is_some() && d.face.min_room_below.is_some());
         assert_eq!(
@@ -729,8 +739,9 @@ mod tests {
     }
 
     #[test]
-    fn default_was_the_cut_with_the_wider_face_search() {
-        let (d, cut) = (GhdConfig::cut_faces(), GhdConfig::cut());
+    fn default_is_the_cut_with_the_wider_face_search() {
+        let (d, cut) = (GhdConfig::default(), GhdConfig::cut());
+        assert_eq!(d, GhdConfig::cut_faces());
         assert_eq!(GhdConfig::by_name("ghd-cut-faces"), Some(d.clone()));
         // Only the face search differs from `ghd-cut`, and it reaches smaller faces.
         assert_eq!(
