@@ -11,6 +11,7 @@ use opencv::imgcodecs;
 use opencv::imgproc;
 use opencv::prelude::*;
 use pursuit_server::eval::report::emit_json;
+use pursuit_server::pursuit::PursuitConfig;
 use pursuit_vision::ghd::{Candidate, Detection, Ghd, GhdConfig, Mask, Plane, Region};
 use serde_json::json;
 
@@ -22,7 +23,7 @@ pub struct Args {
     /// Output folder (created): panel.png and detection.json.
     #[arg(long)]
     out: PathBuf,
-    /// GHD variant (default: the best one; `ghd` = faithful).
+    /// GHD variant (default: the station's photo detector, `ghd-cut-skin`; `ghd` = faithful).
     #[arg(long)]
     variant: Option<String>,
 }
@@ -31,7 +32,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = match &args.variant {
         Some(v) => GhdConfig::by_name(v).ok_or_else(|| anyhow!("unknown GHD variant {v:?}"))?,
-        None => GhdConfig::default(),
+        None => PursuitConfig::default().photo_ghd,
     };
     let ghd = Ghd::new(cfg)?;
     let name = args

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use pursuit_server::eval::report;
 use pursuit_server::mission::{self, MissionConfig, MissionMode, MissionOptions};
+use pursuit_vision::ghd::GhdConfig;
 
 /// Arguments of `pursuit mission`.
 #[derive(clap::Args)]
@@ -37,6 +38,13 @@ pub struct Args {
     /// Write one JSON line per processed frame (loop state next to the truth) here.
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// GHD variant for the live frames' candidates (default: the station's,
+    /// `ghd-cut-faces`), to measure a detector in the closed loop.
+    #[arg(long)]
+    ghd_variant: Option<String>,
+    /// GHD variant for the target's photo (default: the station's, `ghd-cut-skin`).
+    #[arg(long)]
+    photo_ghd_variant: Option<String>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -82,12 +90,20 @@ pub fn options(
     }
 }
 
+/// The GHD variant called `name`, or an error that lists the known ones.
+fn ghd_variant(name: &str) -> anyhow::Result<GhdConfig> {
+    GhdConfig::by_name(name).ok_or_else(|| {
+        let known: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
+        anyhow::anyhow!("unknown GHD variant {name:?}; known: {}", known.join(","))
+    })
+}
+
 /// Run the mission and print its JSON.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.headless {
         eprintln!("note: missions always run headless (watch one live with `pursuit serve`)");
     }
-    let opts = MissionOptions {
+    let mut opts = MissionOptions {
         mode: args.mode.map(MissionMode::from),
         trace: args.trace,
         ..options(
@@ -97,6 +113,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.persons_dir,
         )
     };
+    if let Some(name) = &args.ghd_variant {
+        opts.config.pursuit.ghd = ghd_variant(name)?;
+    }
+    if let Some(name) = &args.photo_ghd_variant {
+        opts.config.pursuit.photo_ghd = ghd_variant(name)?;
+    }
     let out = run_mission(&opts)?;
     report::emit_json(&out, args.json.as_deref())
 }

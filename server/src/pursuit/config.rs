@@ -39,8 +39,11 @@ pub struct PursuitConfig {
     /// standby mission it gave k ≈ 1.5 with the matched square already the upper body's
     /// height (truth), so D read 30 % short and the drone fell behind.
     pub k_range: [f64; 2],
-    /// Human detector (vision.md §2).
+    /// Human detector on live frames (vision.md §2): `ghd-cut-faces`.
     pub ghd: GhdConfig,
+    /// Human detector on the target's photo: `ghd-cut-skin`, which checks its faces
+    /// (see `StationGhd` for why the two differ).
+    pub photo_ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
     pub acquire: AcquireConfig,
     /// The tracker: `ttt-adaptive-bgr-stable` by default, the best benchmark variant with
@@ -60,6 +63,7 @@ impl Default for PursuitConfig {
             refresh_every_frames: Some(30),
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
+            photo_ghd: GhdConfig::cut_skin(),
             acquire: AcquireConfig::default(),
             ttt: pursuit_vision::ttt::variants::closed_loop(),
             flight: FlightConfig::default(),

@@ -54,6 +54,43 @@ impl Acquirer for Ghd {
     }
 }
 
+/// The station's person finder: one GHD variant for the target's photo and
+/// another for live frames ([`PursuitConfig::photo_ghd`], [`PursuitConfig::ghd`]).
+/// Why two: a photo is one large person whose wrong detection loses the
+/// mission before it starts, so the photo detector checks its faces
+/// (`ghd-cut-skin`: wrong person on 6 of 100 CCP photos instead of 9); on
+/// live frames people are small and those checks cost in_frame on the
+/// sentry mission (README), so frames keep `ghd-cut-faces`.
+#[derive(Debug)]
+pub struct StationGhd {
+    photo: Ghd,
+    frames: Ghd,
+}
+
+impl StationGhd {
+    /// Both detectors of `cfg`; fails when a cascade is missing.
+    pub fn new(cfg: &PursuitConfig) -> Result<Self, GhdError> {
+        Ok(Self {
+            photo: Ghd::new(cfg.photo_ghd.clone())?,
+            frames: Ghd::new(cfg.ghd.clone())?,
+        })
+    }
+}
+
+impl Acquirer for StationGhd {
+    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
+        self.photo.photo_target(photo, cfg)
+    }
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        self.frames.acquire(frame, target, cfg)
+    }
+}
+
 /// Why a core operation failed (nothing changed).
 #[derive(Debug, thiserror::Error)]
 pub enum CoreError {
@@ -123,7 +160,7 @@ struct Lock {
 }
 
 /// One mission: pilot, photo target, tracker, last acquisition.
-pub struct PursuitCore<A: Acquirer = Ghd> {
+pub struct PursuitCore<A: Acquirer = StationGhd> {
     cfg: PursuitConfig,
     acquirer: A,
     pilot: Pilot,
@@ -138,10 +175,10 @@ pub struct PursuitCore<A: Acquirer = Ghd> {
     frames: u64,
 }
 
-impl PursuitCore<Ghd> {
-    /// A mission with the GHD person finder.
+impl PursuitCore<StationGhd> {
+    /// A mission with the station's GHD person finders.
     pub fn new(cfg: PursuitConfig) -> Result<Self, CoreError> {
-        let ghd = Ghd::new(cfg.ghd.clone())?;
+        let ghd = StationGhd::new(&cfg)?;
         Self::with_acquirer(cfg, ghd)
     }
 }

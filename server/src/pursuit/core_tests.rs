@@ -375,3 +375,27 @@ fn a_stale_navdata_sample_makes_the_order_a_hover() {
     assert_eq!(s.order, Order::Hover);
     assert!(!s.tick.alerts.is_empty());
 }
+
+#[test]
+fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
+    let cfg = PursuitConfig::default();
+    assert_eq!(cfg.photo_ghd.name, "ghd-cut-skin");
+    assert_eq!(cfg.ghd.name, "ghd-cut-faces");
+    assert!(StationGhd::new(&cfg).is_ok());
+    // Each detector is built from its own config: a missing cascade in either is named.
+    for photo in [true, false] {
+        let mut cfg = PursuitConfig::default();
+        let broken = if photo {
+            &mut cfg.photo_ghd
+        } else {
+            &mut cfg.ghd
+        };
+        broken.face.cascade_dir = "/nonexistent/cascades".into();
+        match StationGhd::new(&cfg) {
+            Err(GhdError::CascadeMissing { path }) => {
+                assert!(path.starts_with("/nonexistent/cascades"), "{path:?}")
+            }
+            other => panic!("photo {photo}: expected CascadeMissing, got {other:?}"),
+        }
+    }
+}

@@ -14,4 +14,4 @@ pub mod status;
 pub mod task;
 
 pub use self::config::PursuitConfig;
-pub use self::core::{Acquirer, CoreError, PursuitCore, Step, Tracked};
+pub use self::core::{Acquirer, CoreError, PursuitCore, StationGhd, Step, Tracked};

@@ -32,13 +32,12 @@ use pursuit_drone::protocol::navdata::Navdata;
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
 
-use super::core::{Acquirer, PursuitCore, Step};
+use super::core::{Acquirer, PursuitCore, StationGhd, Step};
 use super::inputs;
 use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 use crate::hud;
 use crate::telemetry::Telemetry;
-use pursuit_vision::ghd::Ghd;
 
 /// Settings of the loop task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -88,13 +87,13 @@ impl Default for TaskConfig {
 
 /// Work run on the loop thread with the mission and the loop clock (ms): answers travel back
 /// through a channel the closure captures.
-pub type CoreJob<A = Ghd> = Box<dyn FnOnce(&mut PursuitCore<A>, u64) + Send>;
+pub type CoreJob<A = StationGhd> = Box<dyn FnOnce(&mut PursuitCore<A>, u64) + Send>;
 
 /// Core jobs queued before a sender is told "busy".
 pub const CORE_JOB_QUEUE: usize = 16;
 
 /// The app's ends of the loop.
-pub struct PursuitChannels<A: Acquirer = Ghd> {
+pub struct PursuitChannels<A: Acquirer = StationGhd> {
     /// Every input of the loop.
     pub commands: mpsc::Sender<Command>,
     /// Requests that need the mission (target, map, trajectory), run between ticks.

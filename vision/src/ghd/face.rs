@@ -72,6 +72,11 @@ pub struct FaceConfig {
     /// aside — are invisible to the frontal cascade; the profile cascade
     /// covers one side, the mirror the other.
     pub fallback_cascade_file: Option<String>,
+    /// A face on the body of a higher face is dropped
+    /// ([`super::plausible::on_the_body_of`]; false = faithful). Why: the
+    /// false faces that survive the skin test sit on the person's own
+    /// clothes and skin (a lace skirt, knees, a beige wall beside the arms).
+    pub one_face_per_body: bool,
 }
 
 impl Default for FaceConfig {
@@ -91,6 +96,7 @@ impl Default for FaceConfig {
             min_skin_share: None,
             min_room_below: None,
             fallback_cascade_file: None,
+            one_face_per_body: false,
         }
     }
 }

@@ -24,6 +24,7 @@ pub mod figure;
 pub mod geom;
 pub mod gradients;
 pub mod person;
+pub mod plausible;
 pub mod refine;
 pub mod skin;
 pub mod template;
@@ -207,49 +208,69 @@ impl GhdConfig {
     }
 
     /// `ghd-cut-skin`: [`GhdConfig::cut_faces`] with plausible faces only
-    /// (skin on the cheeks, [`FaceConfig::min_skin_share`]; room for a chest
-    /// below the chin, [`FaceConfig::min_room_below`]), the profile cascade
-    /// when no frontal face remains ([`FaceConfig::fallback_cascade_file`])
-    /// and the template as the largest square of nearly pure garment above
-    /// the chest limit ([`Placement::Largest`]), with thin garment rows and
-    /// columns kept down to 10 % of the fullest (sleeves; 20 % before).
+    /// ([`plausible`]: skin on the cheeks, [`FaceConfig::min_skin_share`];
+    /// room for a chest below the chin, [`FaceConfig::min_room_below`]; no
+    /// face on the body of a higher face, [`FaceConfig::one_face_per_body`]),
+    /// the profile cascade when no frontal face remains
+    /// ([`FaceConfig::fallback_cascade_file`]), and garment rows and columns
+    /// kept down to 10 % of the fullest one (sleeves; 20 % before). The
+    /// template is still centred on the garment at fill 0.9, as the body
+    /// model of the depth estimate expects (drone.md §4.0; see
+    /// [`GhdConfig::cut_skin_pure`] for why that matters).
     ///
     /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2-core
-    /// machine, 2026-12-17), each step added to `ghd-cut-faces` (0.86 /
-    /// 0.69 / 0.713, 221 ms; person_hit_50 / upper_hit_50 / purity):
-    /// template as the largest square, fill 0.9 → 0.69 / 0.732, fill 0.95 →
-    /// 0.765, fill 0.99 → 0.785 (centroid square at 0.95: 0.744, at 0.99:
-    /// 0.766); skin share ≥ 0.4 → 0.87 / 0.72 / 0.821 (0.2: 0.801); room
-    /// below → unchanged; profile fallback → 0.87 / 0.73 / 0.820, head
-    /// wrong (IoU < 0.1) on 7 photos instead of 9; coverage 0.1 → 0.87 /
-    /// 0.76 / 0.816, 216 ms (0.05: 0.88 / 0.76 / 0.817). Tried and not
-    /// better: torso zone ±2.2 u (0.68), legs_from 5.5 (0.69 / 0.811),
-    /// 5 iterations on a 160-px cut (0.88 / 0.78 / 0.808 at 272 ms), a
-    /// 160-px cut (0.77 / 0.810, 245 ms), a chest limit of 1.5 u (0.773 vs
-    /// 0.765 at fill 0.95, not kept: smaller templates); searching faces
-    /// only around skin blobs (skin-coloured walls and streets made the
-    /// blobs cover the image: no faster). The graph cut's random seeding
-    /// moves these by ±0.01–0.03 between runs.
-    ///
-    /// Not yet the station's default: measured in the closed loop once
-    /// (`pursuit mission`, CCP people, release, 2026-12-17) it did better on
-    /// standby (60 s @0.5: in_frame 1.000, lock 1.000, distance error 0.26 m,
-    /// frame→PCMD p95 109 ms) but worse on sentry (60 s @0.45: in_frame
-    /// 0.892 vs 1.000, distance error 1.08 vs 0.65 m, min D 0.96 vs 1.23 m)
-    /// than `ghd-cut-faces`, and search was not run. With generated looks
-    /// (no CCP photos) the sentry photo gave a 13-px template and was refused
-    /// — `ghd-cut-faces` too.
+    /// machine, 2026-12-17; person_hit_50 / upper_hit_50 / purity, ms), each
+    /// step added to `ghd-cut-faces` (0.86 / 0.69 / 0.713, 221 ms) with the
+    /// pure template of [`GhdConfig::cut_skin_pure`] on: skin share ≥ 0.4
+    /// → 0.87 / 0.72 / 0.821 (≥ 0.2: 0.801); room below → unchanged; profile
+    /// fallback → 0.87 / 0.73 / 0.820 (wrong head, IoU < 0.1, on 7 photos
+    /// instead of 9); coverage 0.1 → 0.87 / 0.76 / 0.816 (0.05: 0.88 / 0.76
+    /// / 0.817); one face per body → 0.88 / 0.77 / 0.825, wrong head on 6.
+    /// This variant (centroid template): 0.88 / 0.77 / 0.742, 206 ms.
+    /// Tried and not better: torso zone ±2.2 u (upper 0.68), legs_from 5.5
+    /// (0.69), 5 GrabCut iterations on a 160-px cut (0.88 / 0.78 / 0.808 at
+    /// 272 ms), a 160-px cut (0.77 / 0.810, 245 ms), CLAHE before a second
+    /// frontal pass when no face was found (no change), searching faces only
+    /// around skin blobs (skin-coloured walls and streets made the blobs
+    /// cover most photos: no faster). The graph cut's random seeding moves
+    /// these by ±0.01–0.03 between runs.
     pub fn cut_skin() -> Self {
         let base = Self::cut_faces();
-        let cut = base.cut.clone().unwrap_or_default();
         Self {
             name: "ghd-cut-skin".into(),
             face: FaceConfig {
                 min_skin_share: Some(0.4),
                 min_room_below: Some(1.8),
                 fallback_cascade_file: Some("haarcascade_profileface.xml".into()),
+                one_face_per_body: true,
                 ..base.face.clone()
             },
+            ..base
+        }
+    }
+
+    /// `ghd-cut-skin-pure`: [`GhdConfig::cut_skin`] with the template as the
+    /// largest square of nearly pure garment (fill 0.99) whose centre is at
+    /// most 2 head units below the chin ([`Placement::Largest`]) — the best
+    /// variant on CCP, for a photo whose template must hold clothing only.
+    ///
+    /// Measured like [`GhdConfig::cut_skin`]: 0.88 / 0.77 / 0.825, 202 ms.
+    /// The template alone, on `ghd-cut-faces`: largest square at fill 0.9 →
+    /// purity 0.732, 0.95 → 0.765, 0.99 → 0.785 (centroid square at 0.95:
+    /// 0.744, 0.99: 0.766); a chest limit of 1.5 u: 0.773 at 0.95.
+    ///
+    /// Not for the pursuit loop: the depth estimate takes the target's
+    /// height as k × the template side with k clamped to the body model's
+    /// [1, 1.25] (drone.md §4.0), so a smaller template reads as a farther
+    /// person and the drone closes in. Measured (`pursuit mission
+    /// --ghd-variant`, CCP people, release): sentry 60 s @0.45 in_frame
+    /// 0.835 and 0.892 in two runs, min D 0.77 / 0.96 m (`ghd-cut-faces`:
+    /// 1.000, 1.23 m).
+    pub fn cut_skin_pure() -> Self {
+        let base = Self::cut_skin();
+        let cut = base.cut.clone().unwrap_or_default();
+        Self {
+            name: "ghd-cut-skin-pure".into(),
             cut: Some(CutConfig {
                 template_fill: 0.99,
                 template_placement: Placement::Largest,
@@ -269,6 +290,7 @@ impl GhdConfig {
             Self::cut(),
             Self::cut_faces(),
             Self::cut_skin(),
+            Self::cut_skin_pure(),
         ]
     }
 
@@ -452,31 +474,6 @@ fn suppress(mut hs: Vec<Hypothesis>, max: usize, prefer_faces: Option<f64>) -> V
     kept
 }
 
-/// The faces that pass the plausibility tests of `fc`
-/// ([`FaceConfig::min_skin_share`], [`FaceConfig::min_room_below`]).
-fn plausible(
-    bgr: &Mat,
-    faces: Vec<face::Face>,
-    fc: &FaceConfig,
-) -> Result<Vec<face::Face>, GhdError> {
-    let image_h = bgr.rows() as f64;
-    let mut kept = Vec::with_capacity(faces.len());
-    for f in faces {
-        let r = &f.region;
-        let room = fc
-            .min_room_below
-            .is_none_or(|k| r.bottom() + k * r.w <= image_h);
-        let skin = match fc.min_skin_share {
-            Some(min) if room => skin::skin_share(bgr, r)? >= min,
-            _ => true,
-        };
-        if room && skin {
-            kept.push(f);
-        }
-    }
-    Ok(kept)
-}
-
 impl Ghd {
     /// A detector with `cfg`; fails with [`GhdError::CascadeMissing`] when the face cascade is absent.
     pub fn new(cfg: GhdConfig) -> Result<Self, GhdError> {
@@ -630,7 +627,7 @@ impl Ghd {
         if !heads_only {
             faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
-            let faces = plausible(bgr, face::dedupe(faces), fc)?;
+            let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
             return self.with_fallback(bgr, grey, regions, faces);
         }
         for head in heads {
@@ -644,7 +641,7 @@ impl Ghd {
             faces.extend(det.detect_coarse(grey, share)?);
             regions.push(whole);
         }
-        let faces = plausible(bgr, face::dedupe(faces), fc)?;
+        let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
         self.with_fallback(bgr, grey, regions, faces)
     }
 
@@ -672,7 +669,7 @@ impl Ghd {
             grey.cols() as f64,
             grey.rows() as f64,
         ));
-        Ok((regions, plausible(bgr, face::dedupe(found), fc)?))
+        Ok((regions, plausible::plausible(bgr, face::dedupe(found), fc)?))
     }
 }
 
@@ -681,49 +678,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_skin_variant_adds_plausible_faces_and_pure_templates() {
-        let (d, faces) = (GhdConfig::cut_skin(), GhdConfig::cut_faces());
-        assert_eq!(GhdConfig::by_name("ghd-cut-skin"), Some(d.clone()));
-        assert!(d.face.min_skin_share.is_some() && d.face.min_room_below.is_some());
-        assert_eq!(
-            d.face.whole_image_min_share,
-            faces.face.whole_image_min_share
+    fn the_skin_variants_add_plausible_faces_and_the_pure_one_a_pure_template() {
+        let (skin, pure, faces) = (
+            GhdConfig::cut_skin(),
+            GhdConfig::cut_skin_pure(),
+            GhdConfig::cut_faces(),
         );
-        let cut = d.cut.clone().unwrap_or_default();
-        assert_eq!(cut.template_placement, Placement::Largest);
-        assert!(cut.template_fill > faces.cut.clone().unwrap_or_default().template_fill);
-    }
-
-    #[test]
-    fn plausible_faces_show_skin_and_have_room_for_a_chest() {
-        use opencv::core::{Scalar, CV_8UC3};
-        // Left half skin-coloured, right half blue cloth; 200 rows.
-        let mut img =
-            Mat::new_rows_cols_with_default(200, 200, CV_8UC3, Scalar::new(200.0, 80.0, 30.0, 0.0))
-                .unwrap_or_default();
-        let skin = opencv::core::Rect::new(0, 0, 100, 200);
-        imgproc::rectangle(
-            &mut img,
-            skin,
-            Scalar::new(150.0, 180.0, 230.0, 0.0),
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap_or_default();
-        let face = |x: f64, y: f64| face::Face {
-            region: Region::new(x, y, 30.0, 30.0),
-            confidence: 5.0,
-        };
-        let (on_skin, on_cloth, at_bottom) =
-            (face(20.0, 20.0), face(130.0, 20.0), face(20.0, 150.0));
-        let all = vec![on_skin, on_cloth, at_bottom];
-        let fc = GhdConfig::cut_skin().face;
-        let kept = plausible(&img, all.clone(), &fc).unwrap_or_default();
-        assert_eq!(kept, vec![on_skin]);
-        // The faithful settings keep every face.
-        let kept = plausible(&img, all.clone(), &FaceConfig::default()).unwrap_or_default();
-        assert_eq!(kept, all);
+        assert_eq!(GhdConfig::by_name("ghd-cut-skin"), Some(skin.clone()));
+        assert_eq!(GhdConfig::by_name("ghd-cut-skin-pure"), Some(pure.clone()));
+        let f = &skin.face;
+        assert!(f.min_skin_share.is_some() && f.min_room_below.is_some() && f.one_face_per_body);
+        assert_eq!(f.whole_image_min_share, faces.face.whole_image_min_share);
+        // The station's template stays the body-model one; only the pure variant changes it.
+        let cut_of = |c: &GhdConfig| c.cut.clone().unwrap_or_default();
+        assert_eq!(cut_of(&skin).template_placement, Placement::Centroid);
+        assert_eq!(cut_of(&skin).template_fill, cut_of(&faces).template_fill);
+        assert_eq!(cut_of(&pure).template_placement, Placement::Largest);
+        assert!(cut_of(&pure).template_fill > cut_of(&skin).template_fill);
+        assert_eq!(pure.face, skin.face);
     }
 
     #[test]
