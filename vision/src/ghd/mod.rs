@@ -211,12 +211,14 @@ impl GhdConfig {
     /// ([`plausible`]: skin on the cheeks, [`FaceConfig::min_skin_share`];
     /// room for a chest below the chin, [`FaceConfig::min_room_below`]; no
     /// face on the body of a higher face, [`FaceConfig::one_face_per_body`]),
-    /// the profile cascade when no frontal face remains
-    /// ([`FaceConfig::fallback_cascade_file`]), and garment rows and columns
-    /// kept down to 10 % of the fullest one (sleeves; 20 % before). The
-    /// template is still centred on the garment at fill 0.9, as the body
-    /// model of the depth estimate expects (drone.md §4.0; see
-    /// [`GhdConfig::cut_skin_pure`] for why that matters).
+    /// and the profile cascade when no frontal face remains
+    /// ([`FaceConfig::fallback_cascade_file`]). The garment box and the
+    /// template are `ghd-cut-faces`' (coverage 0.2, centred at fill 0.9), as
+    /// the body model of the depth estimate expects (drone.md §4.0; see
+    /// [`GhdConfig::cut_skin_pure`] for why that matters). The station's
+    /// photo detector (`pursuit.photo_ghd`); too slow for live frames: with
+    /// no plausible face the profile pass scans the whole frame twice
+    /// (criterion, 640x360 pedestrian frame, one thread: 336 ms vs 142 ms).
     ///
     /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2-core
     /// machine, 2026-12-17; person_hit_50 / upper_hit_50 / purity, ms), each
@@ -226,7 +228,9 @@ impl GhdConfig {
     /// fallback → 0.87 / 0.73 / 0.820 (wrong head, IoU < 0.1, on 7 photos
     /// instead of 9); coverage 0.1 → 0.87 / 0.76 / 0.816 (0.05: 0.88 / 0.76
     /// / 0.817); one face per body → 0.88 / 0.77 / 0.825, wrong head on 6.
-    /// This variant (centroid template): 0.88 / 0.77 / 0.742, 206 ms.
+    /// The same with the centroid template: 0.88 / 0.77 / 0.742, 206 ms;
+    /// this variant (also coverage 0.2, final run): 0.88 / 0.73 / 0.749,
+    /// 191 ms.
     /// Tried and not better: torso zone ±2.2 u (upper 0.68), legs_from 5.5
     /// (0.69), 5 GrabCut iterations on a 160-px cut (0.88 / 0.78 / 0.808 at
     /// 272 ms), a 160-px cut (0.77 / 0.810, 245 ms), CLAHE before a second
@@ -251,10 +255,13 @@ impl GhdConfig {
 
     /// `ghd-cut-skin-pure`: [`GhdConfig::cut_skin`] with the template as the
     /// largest square of nearly pure garment (fill 0.99) whose centre is at
-    /// most 2 head units below the chin ([`Placement::Largest`]) — the best
-    /// variant on CCP, for a photo whose template must hold clothing only.
+    /// most 2 head units below the chin ([`Placement::Largest`]) and garment
+    /// rows and columns kept down to 10 % of the fullest one (sleeves;
+    /// coverage 0.2 before) — the best variant on CCP, for a photo whose
+    /// template must hold clothing only.
     ///
-    /// Measured like [`GhdConfig::cut_skin`]: 0.88 / 0.77 / 0.825, 202 ms.
+    /// Measured like [`GhdConfig::cut_skin`]: 0.88 / 0.77 / 0.825, 202 ms
+    /// (final run: 0.87 / 0.77 / 0.823, 196 ms).
     /// The template alone, on `ghd-cut-faces`: largest square at fill 0.9 →
     /// purity 0.732, 0.95 → 0.765, 0.99 → 0.785 (centroid square at 0.95:
     /// 0.744, 0.99: 0.766); a chest limit of 1.5 u: 0.773 at 0.95.
@@ -265,7 +272,9 @@ impl GhdConfig {
     /// person and the drone closes in. Measured (`pursuit mission
     /// --ghd-variant`, CCP people, release): sentry 60 s @0.45 in_frame
     /// 0.835 and 0.892 in two runs, min D 0.77 / 0.96 m (`ghd-cut-faces`:
-    /// 1.000, 1.23 m).
+    /// 1.000, 1.23 m). With coverage 0.1 but the centroid template the
+    /// photo's square still moved (108 vs 115 px on the sentry photo) and
+    /// sentry gave in_frame 0.857 / 0.900, min D 0.89 / 1.03 m.
     pub fn cut_skin_pure() -> Self {
         let base = Self::cut_skin();
         let cut = base.cut.clone().unwrap_or_default();
