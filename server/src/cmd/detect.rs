@@ -12,7 +12,7 @@ use opencv::imgproc;
 use opencv::prelude::*;
 use pursuit_server::eval::report::emit_json;
 use pursuit_server::pursuit::PursuitConfig;
-use pursuit_vision::ghd::{Candidate, Detection, Ghd, GhdConfig, Mask, Plane, Region};
+use pursuit_vision::ghd::{Candidate, Detection, Ghd, Mask, Plane, Region};
 use serde_json::json;
 
 /// Arguments of `pursuit detect`.
@@ -31,7 +31,7 @@ pub struct Args {
 /// Run GHD on the photo and write the panel and the JSON.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = match &args.variant {
-        Some(v) => GhdConfig::by_name(v).ok_or_else(|| anyhow!("unknown GHD variant {v:?}"))?,
+        Some(v) => super::ghd_variant(v)?,
         None => PursuitConfig::default().photo_ghd,
     };
     let ghd = Ghd::new(cfg)?;

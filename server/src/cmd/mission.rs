@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use pursuit_server::eval::report;
 use pursuit_server::mission::{self, MissionConfig, MissionMode, MissionOptions};
-use pursuit_vision::ghd::GhdConfig;
 
 /// Arguments of `pursuit mission`.
 #[derive(clap::Args)]
@@ -90,14 +89,6 @@ pub fn options(
     }
 }
 
-/// The GHD variant called `name`, or an error that lists the known ones.
-fn ghd_variant(name: &str) -> anyhow::Result<GhdConfig> {
-    GhdConfig::by_name(name).ok_or_else(|| {
-        let known: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
-        anyhow::anyhow!("unknown GHD variant {name:?}; known: {}", known.join(","))
-    })
-}
-
 /// Run the mission and print its JSON.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.headless {
@@ -114,10 +105,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
     };
     if let Some(name) = &args.ghd_variant {
-        opts.config.pursuit.ghd = ghd_variant(name)?;
+        opts.config.pursuit.ghd = super::ghd_variant(name)?;
     }
     if let Some(name) = &args.photo_ghd_variant {
-        opts.config.pursuit.photo_ghd = ghd_variant(name)?;
+        opts.config.pursuit.photo_ghd = super::ghd_variant(name)?;
     }
     let out = run_mission(&opts)?;
     report::emit_json(&out, args.json.as_deref())

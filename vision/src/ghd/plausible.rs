@@ -14,7 +14,8 @@ use super::geom::Region;
 use super::{skin, GhdError};
 
 /// The faces that pass the plausibility tests of `fc`
-/// ([`FaceConfig::min_skin_share`], [`FaceConfig::min_room_below`]).
+/// ([`FaceConfig::min_skin_share`], [`FaceConfig::min_room_below`],
+/// [`FaceConfig::one_face_per_body`]).
 pub fn plausible(
     bgr: &Mat,
     faces: Vec<face::Face>,

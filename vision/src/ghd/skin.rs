@@ -40,14 +40,14 @@ pub fn skin_share(bgr: &Mat, face: &Region) -> Result<f64, GhdError> {
         return Ok(0.0);
     }
     let rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
-    let roi = Mat::roi(bgr, rect)?.try_clone()?;
+    let roi = Mat::roi(bgr, rect)?;
     let skin = skin_mask(&roi)?;
     let on = core::count_non_zero(&skin)?;
     Ok(f64::from(on) / (rect.width * rect.height) as f64)
 }
 
 /// The skin mask of `bgr` (8-bit BGR): 255 where the colour is in the skin box.
-fn skin_mask(bgr: &Mat) -> Result<Mat, GhdError> {
+fn skin_mask(bgr: &impl core::ToInputArray) -> Result<Mat, GhdError> {
     let mut ycc = Mat::default();
     imgproc::cvt_color_def(bgr, &mut ycc, imgproc::COLOR_BGR2YCrCb)?;
     let mut skin = Mat::default();
