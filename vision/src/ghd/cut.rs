@@ -24,14 +24,23 @@
 //! — so it holds clothing, not background or arms.
 //! When the crop is degenerate the faithful boxes stay.
 
-use opencv::core::{Mat, Rect, Scalar, Size, CV_8UC1};
+use std::borrow::Cow;
+
+use opencv::core::{self, Mat, Rect, Scalar, Size, CV_8UC1};
 use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::geom::{Mask, Region, PHI};
+use super::skin::skin_in;
 use super::template::{template_in, Placement};
 use super::GhdError;
+
+/// GrabCut starts its colour mixtures with k-means drawn from OpenCV's
+/// per-thread RNG. Seeding it before every cut makes a photo's cut the same
+/// whatever ran before it on the thread (without it one CCP photo's upper
+/// IoU moved between 0.50 and 0.64 from run to run).
+const GRABCUT_SEED: i32 = 0x6863;
 
 /// Tunables of the graph-cut upper body. Lengths are in head units `u`
 /// (the face box width, or 0.85 head-blob widths without a face).
@@ -74,6 +83,57 @@ pub struct CutConfig {
     pub template_max_below_chin: f64,
     /// Only the most probable this many people get a cut (each costs a few ms).
     pub max_people: usize,
+    /// The template avoids skin-coloured pixels (the fixed skin box of [`super::skin`], unless the chest itself is skin-coloured):
+    /// arms, a neckline and hands inside the cut's garment are not clothing.
+    pub template_avoids_skin: bool,
+    /// The reported upper body is at least the body model's (see
+    /// [`MinExtent`]); None = the cut's box as it is. The template is placed
+    /// before this, inside the cut's own box, so it does not move.
+    pub min_extent: Option<MinExtent>,
+}
+
+/// The least upper body a person's head implies, in head units `u` about the
+/// body axis and below the chin. Why: the cut's box misses what the garment
+/// model cannot separate — sleeves and arms in the background's colour, a
+/// long top whose lower half matches the legs' colour model — while the
+/// labelled upper body still spans the shoulders and reaches the waist.
+///
+/// Measured (`pursuit eval detect`, CCP, release, seeded cut, 2026-12-18):
+/// `ghd-cut-skin-pure` upper_hit_50 0.74 without, 0.82 with (purity
+/// unchanged, the template is placed first); `ghd-cut-skin` 0.78 with.
+/// Choosing the two parts, by re-scoring the boxes that `pursuit detect`
+/// wrote (an earlier, unseeded run; 0.77 as they were): at least the
+/// shoulders (half-width φ²/2) 0.79, at least the waist (2φ) 0.80, both
+/// 0.84; half-width 1.2 with 2φ 0.84, 3.0 or 2.8 below the chin with φ²/2
+/// 0.84 and 0.82. Neither a cap on the bottom nor the person's true
+/// mid-height as the bottom did better.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MinExtent {
+    /// Half-width about the body axis, head units.
+    pub half_width: f64,
+    /// Reach below the chin, head units.
+    pub below_chin: f64,
+}
+
+impl MinExtent {
+    /// The body model of vision.md §2.2–2.3: shoulders φ² head widths wide
+    /// (table D, δ = φ²), the waist two head heights (head height = φ head
+    /// widths, table C) below the chin.
+    pub fn body_model() -> Self {
+        Self {
+            half_width: PHI * PHI / 2.0,
+            below_chin: 2.0 * PHI,
+        }
+    }
+
+    /// `upper` grown to this extent about anchor `a`, clipped to `iw × ih`.
+    pub fn apply(&self, upper: &Region, a: &HeadAnchor, iw: f64, ih: f64) -> Region {
+        let hw = self.half_width * a.unit;
+        let x0 = upper.x.min(a.axis - hw);
+        let x1 = upper.right().max(a.axis + hw);
+        let y1 = upper.bottom().max(a.chin + self.below_chin * a.unit);
+        Region::new(x0, upper.y, x1 - x0, y1 - upper.y).clipped(iw, ih)
+    }
 }
 
 impl Default for CutConfig {
@@ -92,6 +152,8 @@ impl Default for CutConfig {
             template_placement: Placement::Centroid,
             template_max_below_chin: 2.0,
             max_people: 2,
+            template_avoids_skin: false,
+            min_extent: None,
         }
     }
 }
@@ -236,6 +298,56 @@ pub fn robust_box(
     Some((x0, y0, x1, y1))
 }
 
+/// The certain-garment chest patch of `seed_mask`, in working pixels.
+fn chest_seed(a: &HeadAnchor, cfg: &CutConfig) -> Region {
+    let (r0, r1) = cfg.chest_rows;
+    let ch = cfg.chest_half_width * a.unit;
+    Region::new(
+        a.axis - ch,
+        a.chin + r0 * a.unit,
+        2.0 * ch,
+        (r1 - r0) * a.unit,
+    )
+}
+
+/// The garment mask `m` (`w` wide) without its skin-coloured pixels inside
+/// `rect` — arms, a neckline and hands are not clothing. When most of the
+/// `chest` is skin-coloured the garment itself is (reds, beiges, browns fall
+/// in the skin box) and `m` is kept: clearing would leave no template.
+/// Measured (CCP, `ghd-cut-skin-pure`, template_purity_mean): 0.823 →
+/// 0.876 (seeded cut); clearing even a skin-coloured garment gave 0.860,
+/// with five red, beige and brown garments falling from ≥ 0.65 to ≤ 0.17.
+fn without_skin(
+    bgr: &Mat,
+    rect: Rect,
+    m: &[u8],
+    w: usize,
+    chest: &Region,
+) -> Result<Vec<u8>, GhdError> {
+    let skin = skin_in(bgr, rect)?;
+    let (rx, ry, rw) = (rect.x as usize, rect.y as usize, rect.width as usize);
+    let is_skin = |x: usize, y: usize| skin[(y - ry) * rw + (x - rx)] != 0;
+    let (cx0, cy0, cx1, cy1) = chest.pixel_bounds(rx + rw, ry + rect.height as usize);
+    let (cx0, cy0) = (cx0.max(rx), cy0.max(ry));
+    let total = (cx1.saturating_sub(cx0) * cy1.saturating_sub(cy0)).max(1);
+    let on = (cy0..cy1)
+        .flat_map(|y| (cx0..cx1).map(move |x| (x, y)))
+        .filter(|&(x, y)| is_skin(x, y))
+        .count();
+    let mut out = m.to_vec();
+    if on * 2 > total {
+        return Ok(out);
+    }
+    for y in ry..ry + rect.height as usize {
+        for x in rx..rx + rw {
+            if is_skin(x, y) {
+                out[y * w + x] = 0;
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Segment the upper garment of the person anchored at `a` in `bgr`
 /// (working image) and return its box and template, or None when the crop
 /// is degenerate (too small, off the image).
@@ -286,6 +398,7 @@ pub fn cut_upper_body(
         Mat::new_rows_cols_with_default(ch as i32, cw as i32, CV_8UC1, Scalar::all(0.0))?;
     mask.data_bytes_mut()?.copy_from_slice(&seeds);
     let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
+    core::set_rng_seed(GRABCUT_SEED)?;
     imgproc::grab_cut(
         &small,
         &mut mask,
@@ -328,14 +441,25 @@ pub fn cut_upper_body(
     )
     .clipped(iw as f64, ih as f64);
     let ub = upper.pixel_bounds(iw, ih);
+    let clothing = if cfg.template_avoids_skin {
+        let rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
+        let chest = chest_seed(a, cfg);
+        Cow::Owned(without_skin(bgr, rect, &garment.data, iw, &chest)?)
+    } else {
+        Cow::Borrowed(&garment.data)
+    };
     let template = template_in(
-        &garment.data,
+        &clothing,
         (iw, ih),
         ub,
         cfg.template_fill,
         cfg.template_placement,
         a.chin + cfg.template_max_below_chin * u,
     );
+    let upper = match &cfg.min_extent {
+        Some(m) => m.apply(&upper, a, iw as f64, ih as f64),
+        None => upper,
+    };
     Ok(Some(CutResult {
         upper_body: upper,
         template,
@@ -347,6 +471,49 @@ pub fn cut_upper_body(
 mod tests {
     use super::*;
     use opencv::core::CV_8UC3;
+
+    #[test]
+    fn min_extent_grows_a_narrow_short_box_and_keeps_a_large_one() {
+        let a = HeadAnchor {
+            axis: 100.0,
+            chin: 50.0,
+            unit: 20.0,
+        };
+        let m = MinExtent::body_model();
+        let grown = m.apply(&Region::new(90.0, 55.0, 20.0, 45.0), &a, 400.0, 400.0);
+        let hw = PHI * PHI / 2.0 * 20.0;
+        assert!((grown.x - (100.0 - hw)).abs() < 1e-9, "{grown:?}");
+        assert!((grown.right() - (100.0 + hw)).abs() < 1e-9, "{grown:?}");
+        assert!((grown.bottom() - (50.0 + 2.0 * PHI * 20.0)).abs() < 1e-9);
+        assert_eq!(grown.y, 55.0, "the top is the cut's");
+        let large = Region::new(50.0, 55.0, 100.0, 145.0);
+        assert_eq!(m.apply(&large, &a, 400.0, 400.0), large);
+        let clipped = m.apply(&Region::new(90.0, 55.0, 20.0, 45.0), &a, 120.0, 100.0);
+        assert_eq!((clipped.right(), clipped.bottom()), (120.0, 100.0));
+    }
+
+    /// BGR (120, 160, 220): Cr ≈ 161, Cb ≈ 98, inside the skin box.
+    const SKIN: Scalar = Scalar::new(120.0, 160.0, 220.0, 0.0);
+
+    #[test]
+    fn skin_leaves_the_template_mask_unless_the_chest_is_skin_coloured() {
+        let mut img =
+            Mat::new_rows_cols_with_default(40, 40, CV_8UC3, Scalar::new(200.0, 60.0, 20.0, 0.0))
+                .unwrap_or_default();
+        let arm = Rect::new(0, 0, 10, 40);
+        imgproc::rectangle(&mut img, arm, SKIN, -1, imgproc::LINE_8, 0).unwrap_or_default();
+        let garment = vec![255u8; 40 * 40];
+        let all = Rect::new(0, 0, 40, 40);
+        let cloth_chest = Region::new(20.0, 10.0, 10.0, 10.0);
+        let out = without_skin(&img, all, &garment, 40, &cloth_chest).unwrap_or_default();
+        assert!(out
+            .iter()
+            .enumerate()
+            .all(|(i, &v)| (v == 0) == (i % 40 < 10)));
+        let skin_chest = Region::new(0.0, 10.0, 10.0, 10.0);
+        let kept = without_skin(&img, all, &garment, 40, &skin_chest).unwrap_or_default();
+        assert_eq!(kept, garment, "a skin-coloured garment keeps its pixels");
+    }
 
     #[test]
     fn robust_box_ignores_thin_leaks() {

@@ -45,7 +45,7 @@ pub use person::Parts;
 use blobs::{BlobConfig, BlobResult};
 use body::BodyConfig;
 use cases::{face_cases, head_shoulder, Hypothesis, PairTable, Scene};
-use cut::{CutConfig, HeadAnchor};
+use cut::{CutConfig, HeadAnchor, MinExtent};
 use face::{FaceConfig, FaceDetector};
 use figure::FigureConfig;
 use gradients::{Gradients, ScaledMap};
@@ -212,9 +212,10 @@ impl GhdConfig {
     /// room for a chest below the chin, [`FaceConfig::min_room_below`]; no
     /// face on the body of a higher face, [`FaceConfig::one_face_per_body`]),
     /// and the profile cascade when no frontal face remains
-    /// ([`FaceConfig::fallback_cascade_file`]). The garment box and the
-    /// template are `ghd-cut-faces`' (coverage 0.2, centred at fill 0.9), as
-    /// the body model of the depth estimate expects (drone.md §4.0; see
+    /// ([`FaceConfig::fallback_cascade_file`]). The reported upper body is
+    /// at least the body model's ([`MinExtent::body_model`]). The template
+    /// is `ghd-cut-faces`' (coverage 0.2, centred at fill 0.9), as the body
+    /// model of the depth estimate expects (drone.md §4.0; see
     /// [`GhdConfig::cut_skin_pure`] for why that matters). The station's
     /// photo detector (`pursuit.photo_ghd`); too slow for live frames: with
     /// no plausible face the profile pass scans the whole frame twice
@@ -240,8 +241,13 @@ impl GhdConfig {
     /// these by ±0.01–0.03 between runs.
     pub fn cut_skin() -> Self {
         let base = Self::cut_faces();
+        let cut = base.cut.clone().unwrap_or_default();
         Self {
             name: "ghd-cut-skin".into(),
+            cut: Some(CutConfig {
+                min_extent: Some(MinExtent::body_model()),
+                ..cut
+            }),
             face: FaceConfig {
                 min_skin_share: Some(0.4),
                 min_room_below: Some(1.8),
@@ -257,11 +263,15 @@ impl GhdConfig {
     /// largest square of nearly pure garment (fill 0.99) whose centre is at
     /// most 2 head units below the chin ([`Placement::Largest`]) and garment
     /// rows and columns kept down to 10 % of the fullest one (sleeves;
-    /// coverage 0.2 before) — the best variant on CCP, for a photo whose
-    /// template must hold clothing only.
+    /// coverage 0.2 before), and no skin-coloured pixel in the template
+    /// ([`CutConfig::template_avoids_skin`]) — the best variant on CCP, for a
+    /// photo whose template must hold clothing only.
     ///
     /// Measured like [`GhdConfig::cut_skin`]: 0.88 / 0.77 / 0.825, 202 ms
-    /// (final run: 0.87 / 0.77 / 0.823, 196 ms).
+    /// (final run: 0.87 / 0.77 / 0.823, 196 ms). 2026-12-18, GrabCut seeded
+    /// (so runs repeat exactly): 0.88 / 0.74 / 0.823 before, body-model
+    /// extent → 0.88 / 0.82 / 0.823, skin-free template → 0.88 / 0.74 /
+    /// 0.876, both → 0.88 / 0.82 / 0.876 (206–216 ms).
     /// The template alone, on `ghd-cut-faces`: largest square at fill 0.9 →
     /// purity 0.732, 0.95 → 0.765, 0.99 → 0.785 (centroid square at 0.95:
     /// 0.744, 0.99: 0.766); a chest limit of 1.5 u: 0.773 at 0.95.
@@ -285,6 +295,7 @@ impl GhdConfig {
                 template_placement: Placement::Largest,
                 template_max_below_chin: 2.0,
                 coverage: 0.1,
+                template_avoids_skin: true,
                 ..cut
             }),
             ..base
@@ -704,6 +715,11 @@ mod tests {
         assert_eq!(cut_of(&skin).template_fill, cut_of(&faces).template_fill);
         assert_eq!(cut_of(&pure).template_placement, Placement::Largest);
         assert!(cut_of(&pure).template_fill > cut_of(&skin).template_fill);
+        assert!(cut_of(&pure).template_avoids_skin && !cut_of(&skin).template_avoids_skin);
+        // The body-model extent is the photo detectors' only; live frames keep the cut's box.
+        assert_eq!(cut_of(&skin).min_extent, Some(MinExtent::body_model()));
+        assert_eq!(cut_of(&pure).min_extent, Some(MinExtent::body_model()));
+        assert_eq!(cut_of(&faces).min_extent, None);
         assert_eq!(pure.face, skin.face);
     }
 

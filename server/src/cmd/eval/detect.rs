@@ -11,8 +11,8 @@ use pursuit_vision::ghd::GhdConfig;
 #[derive(clap::Args)]
 pub struct Args {
     /// Folder laid out like `persons/ccp` (photos/, labels/, labels.json, index.json).
-    #[arg(long)]
-    data: PathBuf,
+    #[arg(long, required_unless_present = "print_config")]
+    data: Option<PathBuf>,
     /// Detectors to run, comma separated (default: all — ghd, ghd-..., hog, haar).
     #[arg(long, value_delimiter = ',')]
     detectors: Vec<String>,
@@ -26,10 +26,22 @@ pub struct Args {
     /// Write a bar chart of the hit rates (SVG) to this file.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Print the JSON config of a named GHD variant and exit: a starting point
+    /// for a `--ghd-config` file (rename it and change what you test).
+    #[arg(long, value_name = "VARIANT")]
+    print_config: Option<String>,
 }
 
 /// Run the evaluation, print the JSON and write the optional files.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(name) = &args.print_config {
+        let cfg = crate::cmd::ghd_variant(name)?;
+        println!("{}", serde_json::to_string_pretty(&cfg)?);
+        return Ok(());
+    }
+    let Some(data) = &args.data else {
+        anyhow::bail!("--data is required");
+    };
     opencv::core::set_num_threads(1)?;
     let extra = args
         .ghd_config
@@ -41,7 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .with_context(|| format!("{} is not a GHD config", p.display()))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let report = detect::evaluate(&args.data, &args.detectors, &extra)?;
+    let report = detect::evaluate(data, &args.detectors, &extra)?;
     if let Some(plot) = &args.plot {
         detect::plot(&report, plot)?;
         eprintln!("wrote {}", plot.display());
