@@ -83,8 +83,9 @@ pub struct CutConfig {
     pub template_max_below_chin: f64,
     /// Only the most probable this many people get a cut (each costs a few ms).
     pub max_people: usize,
-    /// The template avoids skin-coloured pixels (the fixed skin box of [`super::skin`], unless the chest itself is skin-coloured):
-    /// arms, a neckline and hands inside the cut's garment are not clothing.
+    /// The template avoids skin-coloured pixels (the fixed skin box of
+    /// [`super::skin`]; not when the chest itself is skin-coloured): arms, a
+    /// neckline and hands inside the cut's garment are not clothing.
     pub template_avoids_skin: bool,
     /// The reported upper body is at least the body model's (see
     /// [`MinExtent`]); None = the cut's box as it is. The template is placed
