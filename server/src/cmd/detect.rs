@@ -24,15 +24,19 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// GHD variant (default: the station's photo detector, `ghd-cut-skin`; `ghd` = faithful).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "ghd_config")]
     variant: Option<String>,
+    /// A GHD config as JSON instead of a named variant (see `pursuit eval detect --print-config`).
+    #[arg(long = "ghd-config")]
+    ghd_config: Option<PathBuf>,
 }
 
 /// Run GHD on the photo and write the panel and the JSON.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let cfg = match &args.variant {
-        Some(v) => super::ghd_variant(v)?,
-        None => PursuitConfig::default().photo_ghd,
+    let cfg = match (&args.variant, &args.ghd_config) {
+        (Some(v), _) => super::ghd_variant(v)?,
+        (None, Some(path)) => super::ghd_config_file(path)?,
+        (None, None) => PursuitConfig::default().photo_ghd,
     };
     let ghd = Ghd::new(cfg)?;
     let name = args

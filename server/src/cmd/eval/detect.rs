@@ -3,9 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
 use pursuit_server::eval::{detect, report::emit_json};
-use pursuit_vision::ghd::GhdConfig;
 
 /// Arguments of `pursuit eval detect`.
 #[derive(clap::Args)]
@@ -46,12 +44,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let extra = args
         .ghd_config
         .iter()
-        .map(|p| {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read {}", p.display()))?;
-            serde_json::from_str::<GhdConfig>(&text)
-                .with_context(|| format!("{} is not a GHD config", p.display()))
-        })
+        .map(|p| crate::cmd::ghd_config_file(p))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let report = detect::evaluate(data, &args.detectors, &extra)?;
     if let Some(plot) = &args.plot {
