@@ -72,6 +72,10 @@ pub struct FaceConfig {
     /// aside — are invisible to the frontal cascade; the profile cascade
     /// covers one side, the mirror the other.
     pub fallback_cascade_file: Option<String>,
+    /// Smallest face of the fallback pass as a share of the image's short
+    /// side, as in `whole_image_min_share` (0.05: `ghd-cut-faces`' whole-image
+    /// pass, which found the faces the 8 % of `ghd-cut` missed).
+    pub fallback_min_share: f64,
     /// A face on the body of a higher face is dropped
     /// ([`super::plausible::on_the_body_of`]; false = faithful). Why: the
     /// false faces that survive the skin test sit on the person's own
@@ -96,6 +100,7 @@ impl Default for FaceConfig {
             min_skin_share: None,
             min_room_below: None,
             fallback_cascade_file: None,
+            fallback_min_share: 0.05,
             one_face_per_body: false,
         }
     }

@@ -648,7 +648,7 @@ impl Ghd {
             faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
             let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-            return self.with_fallback(bgr, grey, regions, faces);
+            return self.with_fallback(bgr, grey, whole, regions, faces);
         }
         for head in heads {
             let r = face::head_search_region(&head, fc.head_region_scale);
@@ -662,15 +662,16 @@ impl Ghd {
             regions.push(whole);
         }
         let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-        self.with_fallback(bgr, grey, regions, faces)
+        self.with_fallback(bgr, grey, whole, regions, faces)
     }
 
     /// When `faces` is empty and a fallback cascade is configured, the
-    /// plausible faces it finds over the whole image, both sides.
+    /// plausible faces it finds over the `whole` image, both sides.
     fn with_fallback(
         &self,
         bgr: &Mat,
         grey: &Mat,
+        whole: Region,
         mut regions: Vec<Region>,
         faces: Vec<face::Face>,
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
@@ -681,14 +682,8 @@ impl Ghd {
         let mut det = fallback
             .lock()
             .map_err(|_| GhdError::InvalidImage("fallback face detector poisoned".into()))?;
-        let share = fc.whole_image_min_share.unwrap_or(0.05);
-        let found = det.detect_coarse_both_sides(grey, share)?;
-        regions.push(Region::new(
-            0.0,
-            0.0,
-            grey.cols() as f64,
-            grey.rows() as f64,
-        ));
+        let found = det.detect_coarse_both_sides(grey, fc.fallback_min_share)?;
+        regions.push(whole);
         Ok((regions, plausible::plausible(bgr, face::dedupe(found), fc)?))
     }
 }

@@ -43,18 +43,29 @@ pub fn plausible(
     Ok(kept)
 }
 
+/// How far a person's body reaches from the face, in face widths `w` of
+/// that face: the shoulders are φ² ≈ 2.6 head widths wide (vision.md §2.3),
+/// so ±2 w about the axis holds them and the arms.
+const BODY_HALF_WIDTH: f64 = 2.0;
+/// The body starts half a face width below the chin (the neck) …
+const BODY_FROM_CHIN: f64 = 0.5;
+/// … and ends about eight face widths below it (a standing adult is ≈ 7.5
+/// heads tall; an anthropometric estimate, not from the spec).
+const BODY_TO_CHIN: f64 = 8.0;
+/// A face more than this much larger than `a` would be nearer the camera,
+/// another person in front, not a print on `a`'s clothes.
+const MAX_SIZE_RATIO: f64 = 1.5;
+
 /// Whether face `b` lies on the body of the person whose face is `a`: its
-/// centre within ±2 face widths of `a`'s axis (shoulders φ² ≈ 2.6 head
-/// widths wide, plus arms; vision.md §2.3), between half a face width and
-/// eight face widths below `a`'s chin (a standing body is ≈ 7.5 heads), and
-/// `b` not much larger than `a` (a larger face below would be nearer the
-/// camera, not on `a`'s clothes).
+/// centre within [`BODY_HALF_WIDTH`] face widths of `a`'s axis, between
+/// [`BODY_FROM_CHIN`] and [`BODY_TO_CHIN`] face widths below `a`'s chin, and
+/// `b` at most [`MAX_SIZE_RATIO`] times as wide as `a`.
 pub fn on_the_body_of(b: &Region, a: &Region) -> bool {
     let (cx, cy) = (b.cx(), b.cy());
-    (cx - a.cx()).abs() <= 2.0 * a.w
-        && cy >= a.bottom() + 0.5 * a.w
-        && cy <= a.bottom() + 8.0 * a.w
-        && b.w <= 1.5 * a.w
+    (cx - a.cx()).abs() <= BODY_HALF_WIDTH * a.w
+        && cy >= a.bottom() + BODY_FROM_CHIN * a.w
+        && cy <= a.bottom() + BODY_TO_CHIN * a.w
+        && b.w <= MAX_SIZE_RATIO * a.w
 }
 
 #[cfg(test)]

@@ -33,6 +33,7 @@ pub enum Placement {
 /// A 0/non-zero mask of `w × h` with its summed-area table for O(1) box counts.
 pub struct MaskCounts {
     w: usize,
+    h: usize,
     sums: Vec<u32>,
 }
 
@@ -48,7 +49,7 @@ impl MaskCounts {
                 sums[(y + 1) * stride + x + 1] = sums[y * stride + x + 1] + row;
             }
         }
-        Self { w, sums }
+        Self { w, h, sums }
     }
 
     /// Set pixels in the half-open box [x0, x1) × [y0, y1) (inside the mask).
@@ -59,8 +60,8 @@ impl MaskCounts {
     }
 
     /// Share of the square (cx, cy, side), clipped to the mask, that is set.
-    pub fn share(&self, h: usize, cx: f64, cy: f64, side: f64) -> f64 {
-        let (x0, y0, x1, y1) = Region::centred(cx, cy, side, side).pixel_bounds(self.w, h);
+    pub fn share(&self, cx: f64, cy: f64, side: f64) -> f64 {
+        let (x0, y0, x1, y1) = Region::centred(cx, cy, side, side).pixel_bounds(self.w, self.h);
         let total = ((x1 - x0) * (y1 - y0)).max(1);
         f64::from(self.count(x0, y0, x1, y1)) / total as f64
     }
@@ -79,9 +80,9 @@ pub fn template_in(
 ) -> Region {
     let counts = MaskCounts::new(m, w, h);
     match placement {
-        Placement::Centroid => centroid_square(m, w, h, &counts, upper, fill),
-        Placement::Largest => largest_square(h, &counts, upper, fill, max_cy)
-            .unwrap_or_else(|| centroid_square(m, w, h, &counts, upper, fill)),
+        Placement::Centroid => centroid_square(m, w, &counts, upper, fill),
+        Placement::Largest => largest_square(&counts, upper, fill, max_cy)
+            .unwrap_or_else(|| centroid_square(m, w, &counts, upper, fill)),
     }
 }
 
@@ -89,7 +90,6 @@ pub fn template_in(
 fn centroid_square(
     m: &[u8],
     w: usize,
-    h: usize,
     counts: &MaskCounts,
     upper: (usize, usize, usize, usize),
     fill: f64,
@@ -112,7 +112,7 @@ fn centroid_square(
         (x0 as f64 + bw / 2.0, y0 as f64 + bh / 2.0)
     };
     let mut side = bw.min(bh);
-    while side > 4.0 && counts.share(h, cx, cy, side) < fill {
+    while side > 4.0 && counts.share(cx, cy, side) < fill {
         side *= 0.9;
     }
     Region::centred(cx, cy, side, side)
@@ -122,7 +122,6 @@ fn centroid_square(
 /// least `fill` set (sides shrink by 5 % steps, centres on a grid of side/8),
 /// the purest among equals; None when not even a 4-px square qualifies.
 fn largest_square(
-    h: usize,
     counts: &MaskCounts,
     upper: (usize, usize, usize, usize),
     fill: f64,
@@ -139,7 +138,7 @@ fn largest_square(
         while cy <= y1 as f64 - half + 1e-9 && cy <= max_cy {
             let mut cx = x0 as f64 + half;
             while cx <= x1 as f64 - half + 1e-9 {
-                let s = counts.share(h, cx, cy, side);
+                let s = counts.share(cx, cy, side);
                 if s >= fill && best.is_none_or(|b| s > b.0) {
                     best = Some((s, cx, cy));
                 }
@@ -199,7 +198,7 @@ mod tests {
         let t = template_in(&m, (w, h), (0, 0, 60, 60), 0.9, Placement::Centroid, 0.0);
         assert!((t.cx() - 30.0).abs() < 1e-9, "{t:?}");
         assert!(t.w <= 22.3 && t.w >= 17.0, "{t:?}");
-        assert!(MaskCounts::new(&m, w, h).share(h, t.cx(), t.cy(), t.w) >= 0.9);
+        assert!(MaskCounts::new(&m, w, h).share(t.cx(), t.cy(), t.w) >= 0.9);
     }
 
     #[test]
