@@ -1,7 +1,7 @@
 //! GHD on real photos, read at run time from the shared data folder
 //! (`$PURSUIT_SHARED` or `<workspace>/../shared`; each test is skipped with a
 //! printed reason when its data is absent):
-//! - CCP: the default (best) variant puts the template on the upper body and
+//! - CCP: the best variant (`ghd-cut-skin-pure`) puts the template on the upper body and
 //!   beats the faithful `ghd` and the Haar upper-body baseline on
 //!   upper_hit_50 (HOG gives no upper body, so it scores 0 there);
 //! - dlib_faces group photos: the multi-person candidates include the annotated
@@ -41,8 +41,14 @@ fn upper_box(index: &serde_json::Value, id: &str) -> Option<Region> {
     (v.len() == 4).then(|| Region::new(v[0], v[1], v[2], v[3]))
 }
 
+/// The live-frame detector (the default config, `ghd-cut-faces`).
 fn ghd() -> Ghd {
     ghd_with(GhdConfig::default())
+}
+
+/// The best variant on CCP (`pursuit eval detect`), a photo detector.
+fn best() -> Ghd {
+    ghd_with(GhdConfig::cut_skin_pure())
 }
 
 /// CCP's folder, index and sorted ids, or None (with the reason printed) when absent.
@@ -95,7 +101,7 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
         return;
     };
     let faithful = ghd_with(GhdConfig::faithful());
-    let best = ghd();
+    let best = best();
     let cascade = "/usr/share/opencv4/haarcascades/haarcascade_upperbody.xml";
     let mut haar = load_cascade(Path::new(cascade)).unwrap_or_else(|e| panic!("{e}"));
     let upper_of = |g: &Ghd, img: &Mat| g.detect(img).ok()?.best.map(|c| c.parts.upper_body);
@@ -120,11 +126,12 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
         hits[1],
         hits[2]
     );
-    // Measured on these 20 (release `pursuit eval detect`): ghd 3, ghd-cut 12,
-    // ghd-cut-faces 13, haar 0. The margins leave room for noise but fail if
-    // the variant loses its lead.
-    assert!(hits[1] >= hits[0] + 5, "best variant {hits:?}");
-    assert!(hits[1] > hits[2] && hits[1] >= 9, "best variant {hits:?}");
+    // Measured on these 20: ghd 3, ghd-cut 12, ghd-cut-faces 13, haar 0
+    // (release `pursuit eval detect`); ghd-cut-skin-pure 15 (this test,
+    // 2026-12-18; the cut is seeded, so it repeats). The margins leave room
+    // for another OpenCV build but fail if the variant loses its lead.
+    assert!(hits[1] >= hits[0] + 8, "best variant {hits:?}");
+    assert!(hits[1] > hits[2] && hits[1] >= 12, "best variant {hits:?}");
 }
 
 #[test]
@@ -132,7 +139,7 @@ fn best_variant_puts_the_template_on_the_upper_body() {
     let Some((dir, index, ids)) = ccp() else {
         return;
     };
-    let g = ghd();
+    let g = best();
     let picked: Vec<&String> = ids.iter().step_by(ids.len() / 10).take(10).collect();
     let mut hits = 0;
     for id in &picked {
@@ -148,9 +155,11 @@ fn best_variant_puts_the_template_on_the_upper_body() {
         hits += usize::from(inside > 0.5);
     }
     // Measured with ghd-cut: template purity ≥ 0.5 on all 10 of these photos
-    // (faithful ghd: 6); what is checked is that most templates sit on the upper body.
+    // (faithful ghd: 6); with ghd-cut-skin-pure every template lies ≥ 0.99
+    // inside the upper box (this test, 2026-12-18). What is checked is that
+    // nearly all templates sit on the upper body.
     assert!(
-        hits >= 8,
+        hits >= 9,
         "template mostly inside the upper body on only {hits} of {}",
         picked.len()
     );
