@@ -279,6 +279,32 @@ pub fn acquire(
     score_detection(frame, &detection, target, cfg)
 }
 
+/// [`acquire`] with GHD run on `region` of `frame` only — the surroundings
+/// of a tracked person, when the loop re-verifies its track — and the
+/// candidates scored on the whole frame (so the search margin around each
+/// square is not cut by the crop). GHD's cost grows with the pixels it
+/// sees; its face cut-offs do not change below 500 px (vision.md §2.2).
+/// A region with no usable area gives an acquisition without candidates.
+pub fn acquire_in(
+    ghd: &Ghd,
+    frame: &Mat,
+    region: Rect,
+    target: &PhotoTarget,
+    cfg: &AcquireConfig,
+) -> Result<Acquisition, AcquireError> {
+    let region = region & Rect::new(0, 0, frame.cols(), frame.rows());
+    if region.width < cfg.min_side || region.height < cfg.min_side {
+        return Ok(Acquisition::default());
+    }
+    let crop = Mat::roi(frame, region)?.try_clone()?;
+    let mut detection = ghd.detect(&crop)?;
+    let (dx, dy) = (f64::from(region.x), f64::from(region.y));
+    for c in &mut detection.candidates {
+        c.parts = c.parts.shifted(dx, dy);
+    }
+    score_detection(frame, &detection, target, cfg)
+}
+
 /// A GHD region rounded to integer pixels.
 pub fn to_rect(r: &Region) -> Rect {
     let x = r.x.round() as i32;

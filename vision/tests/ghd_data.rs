@@ -232,3 +232,42 @@ fn multi_person_candidates_cover_the_annotated_faces() {
     // guard against regressions.
     assert!(recall >= 0.65, "recall {recall:.3}");
 }
+
+#[test]
+fn acquisition_in_a_window_around_the_person_finds_what_the_whole_frame_finds() {
+    use pursuit_vision::acquire::{acquire, acquire_in, AcquireConfig, PhotoTarget};
+    let Some((dir, _, _)) = ccp() else {
+        return;
+    };
+    // 0010: one person standing in the middle third of an empty street.
+    let photo = read(&dir.join("photos/0010.jpg"));
+    let (g, cfg) = (ghd(), AcquireConfig::default());
+    let target = PhotoTarget::from_photo(&g, &photo, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    let whole = acquire(&g, &photo, &target, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    let m = whole
+        .acquired()
+        .unwrap_or_else(|| panic!("the whole photo: not acquired"))
+        .score
+        .matched;
+    let s = m.width;
+    let window = Rect::new(m.x - 2 * s, m.y - 2 * s, 5 * s, 6 * s);
+    let near = acquire_in(&g, &photo, window, &target, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    let n = near
+        .acquired()
+        .unwrap_or_else(|| panic!("window {window:?}: not acquired"))
+        .score
+        .matched;
+    let centre = |r: Rect| (r.x + r.width / 2, r.y + r.height / 2);
+    let (a, b) = (centre(m), centre(n));
+    assert!(
+        (a.0 - b.0).abs() <= s / 4 && (a.1 - b.1).abs() <= s / 4,
+        "whole {m:?} vs window {n:?}"
+    );
+    // A window beside the person holds nobody; one off the photo holds nothing.
+    let beside = Rect::new(0, 0, photo.cols() / 4, photo.rows());
+    let empty = acquire_in(&g, &photo, beside, &target, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    assert!(empty.acquired().is_none(), "{:?}", empty.acquired());
+    let off = Rect::new(-500, -500, 100, 100);
+    let none = acquire_in(&g, &photo, off, &target, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    assert!(none.candidates.is_empty());
+}

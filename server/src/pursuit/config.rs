@@ -31,6 +31,15 @@ pub struct PursuitConfig {
     /// the fresh match also pulls a drifting box back onto the person. Measured in the
     /// standby mission (180 s): see the README. `None`: never refresh.
     pub refresh_every_frames: Option<u32>,
+    /// The refresh runs GHD only on this window around the tracked square (in its sides;
+    /// the candidates are still scored on the whole frame). Why: the refresh runs on the
+    /// loop's vision thread, and GHD on the whole 640x360 frame (≈ 150–200 ms) is what
+    /// delayed the PCMDs of the refresh frames; GHD's cost grows with the pixels it sees.
+    /// Measured (standby mission 180 s @0.5, run alone, release, 2026-12-18): frame→PCMD
+    /// p50 / p95 / p99 21.7 / 142.7 / 185.9 ms on the whole frame, 20.5 / 95.3 / 125.9 ms
+    /// with the default window; in_frame 1.000 and lock 1.000 in both, distance error
+    /// 0.90 → 0.79 m. `None`: the whole frame.
+    pub refresh_window: Option<RefreshWindow>,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
     /// by the body model the upper body is 0.276 H_T tall (drone.md §4.0) and about as wide
@@ -61,6 +70,7 @@ impl Default for PursuitConfig {
             reacquire_after_lost_frames: 30,
             chase_min_p: Some(0.8),
             refresh_every_frames: Some(30),
+            refresh_window: Some(RefreshWindow::default()),
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
             photo_ghd: GhdConfig::cut_skin(),
@@ -68,5 +78,69 @@ impl Default for PursuitConfig {
             ttt: pursuit_vision::ttt::variants::closed_loop(),
             flight: FlightConfig::default(),
         }
+    }
+}
+
+/// A window around a tracked square of side `s`, in units of `s`: `half_width` on either side
+/// of its centre, `above` its top and `below` its bottom.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RefreshWindow {
+    /// Half-width about the square's centre.
+    pub half_width: f64,
+    /// Reach above the square's top.
+    pub above: f64,
+    /// Reach below the square's bottom.
+    pub below: f64,
+}
+
+impl Default for RefreshWindow {
+    /// The tracked square is the upper-body template (vision.md §2.4), about 1.3–2.6 face
+    /// widths wide with its top near the chin. GHD needs the whole head and the shoulders
+    /// around it (its head–shoulder blobs and the face search around the head, §2.1–2.2)
+    /// plus the garment below for the cut: the head reaches ≈ 1.2 sides above the square,
+    /// the shoulders ≈ 1 side to each side. The margins add a step of the person's motion
+    /// between refreshes.
+    fn default() -> Self {
+        Self {
+            half_width: 2.5,
+            above: 2.0,
+            below: 3.0,
+        }
+    }
+}
+
+impl RefreshWindow {
+    /// The window around `square` (frame pixels; not clipped).
+    pub fn around(&self, square: opencv::core::Rect) -> opencv::core::Rect {
+        let s = f64::from(square.width.max(square.height));
+        let cx = f64::from(square.x) + f64::from(square.width) / 2.0;
+        let x0 = (cx - self.half_width * s).round() as i32;
+        let y0 = (f64::from(square.y) - self.above * s).round() as i32;
+        let x1 = (cx + self.half_width * s).round() as i32;
+        let y1 = (f64::from(square.y + square.height) + self.below * s).round() as i32;
+        opencv::core::Rect::new(x0, y0, x1 - x0, y1 - y0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::Rect;
+
+    #[test]
+    fn the_refresh_window_is_measured_in_square_sides() {
+        let w = RefreshWindow {
+            half_width: 2.0,
+            above: 1.0,
+            below: 3.0,
+        };
+        // Side 40 centred at x = 120: 80 px either side, 40 above, 120 below.
+        assert_eq!(
+            w.around(Rect::new(100, 50, 40, 40)),
+            Rect::new(40, 10, 160, 200)
+        );
+        let d = RefreshWindow::default().around(Rect::new(0, 0, 10, 10));
+        assert_eq!((d.width, d.height), (50, 60));
     }
 }

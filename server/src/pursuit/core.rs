@@ -38,6 +38,17 @@ pub trait Acquirer: Send {
         target: &PhotoTarget,
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError>;
+    /// Scores the persons found in `region` of `frame` (a tracked target's surroundings)
+    /// against `target`; by default it looks at the whole frame.
+    fn acquire_near(
+        &self,
+        frame: &Mat,
+        _region: Rect,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        self.acquire(frame, target, cfg)
+    }
 }
 
 impl Acquirer for Ghd {
@@ -51,6 +62,15 @@ impl Acquirer for Ghd {
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError> {
         acquire::acquire(self, frame, target, cfg)
+    }
+    fn acquire_near(
+        &self,
+        frame: &Mat,
+        region: Rect,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        acquire::acquire_in(self, frame, region, target, cfg)
     }
 }
 
@@ -88,6 +108,15 @@ impl Acquirer for StationGhd {
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError> {
         self.frames.acquire(frame, target, cfg)
+    }
+    fn acquire_near(
+        &self,
+        frame: &Mat,
+        region: Rect,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        self.frames.acquire_near(frame, region, target, cfg)
     }
 }
 
@@ -466,7 +495,13 @@ impl<A: Acquirer> PursuitCore<A> {
         let Some(target) = &self.target else {
             return Ok(None);
         };
-        let found = self.acquirer.acquire(frame, target, &self.cfg.acquire)?;
+        let found = match self.cfg.refresh_window {
+            Some(w) => {
+                self.acquirer
+                    .acquire_near(frame, w.around(tracked), target, &self.cfg.acquire)?
+            }
+            None => self.acquirer.acquire(frame, target, &self.cfg.acquire)?,
+        };
         let Some(c) = found.acquired().copied() else {
             return Ok(None);
         };

@@ -13,5 +13,5 @@ pub mod record;
 pub mod status;
 pub mod task;
 
-pub use self::config::PursuitConfig;
+pub use self::config::{PursuitConfig, RefreshWindow};
 pub use self::core::{Acquirer, CoreError, PursuitCore, StationGhd, Step, Tracked};

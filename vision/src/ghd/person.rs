@@ -44,15 +44,24 @@ impl Parts {
 
     /// Every box multiplied by `s` (working → original pixels).
     pub fn scaled(&self, s: f64) -> Parts {
+        self.map(|r| r.scaled(s))
+    }
+
+    /// Every box moved by `(dx, dy)` (crop → frame pixels).
+    pub fn shifted(&self, dx: f64, dy: f64) -> Parts {
+        self.map(|r| Region::new(r.x + dx, r.y + dy, r.w, r.h))
+    }
+
+    fn map(&self, f: impl Fn(&Region) -> Region) -> Parts {
         Parts {
-            head: self.head.scaled(s),
-            neck: self.neck.scaled(s),
-            shoulders: self.shoulders.scaled(s),
-            upper_body: self.upper_body.scaled(s),
-            lower_body: self.lower_body.scaled(s),
-            person: self.person.scaled(s),
-            template: self.template.scaled(s),
-            face: self.face.map(|f| f.scaled(s)),
+            head: f(&self.head),
+            neck: f(&self.neck),
+            shoulders: f(&self.shoulders),
+            upper_body: f(&self.upper_body),
+            lower_body: f(&self.lower_body),
+            person: f(&self.person),
+            template: f(&self.template),
+            face: self.face.as_ref().map(f),
         }
     }
 }
