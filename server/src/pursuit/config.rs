@@ -38,7 +38,9 @@ pub struct PursuitConfig {
     /// Measured (standby mission 180 s @0.5, run alone, release, 2026-12-18): frame→PCMD
     /// p50 / p95 / p99 21.7 / 142.7 / 185.9 ms on the whole frame, 20.5 / 95.3 / 125.9 ms
     /// with the default window; in_frame 1.000 and lock 1.000 in both, distance error
-    /// 0.90 → 0.79 m. `None`: the whole frame.
+    /// 0.90 → 0.79 m. A smaller window (2, 1.5, 2.5 sides) gave 82.4 / 106.4 ms p95 / p99
+    /// in standby, but sentry in_frame 0.910 (1.000) and search 0.810 (0.942): too little
+    /// room for a person who moves between refreshes. `None`: the whole frame.
     pub refresh_window: Option<RefreshWindow>,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
