@@ -40,7 +40,11 @@ pub struct PursuitConfig {
     /// with the default window; in_frame 1.000 and lock 1.000 in both, distance error
     /// 0.90 → 0.79 m. A smaller window (2, 1.5, 2.5 sides) gave 82.4 / 106.4 ms p95 / p99
     /// in standby, but sentry in_frame 0.910 (1.000) and search 0.810 (0.942): too little
-    /// room for a person who moves between refreshes. `None`: the whole frame.
+    /// room for a person who moves between refreshes. Off (`None`, the whole frame) by
+    /// default: in one of two clean-clone CI runs the search mission test then lost the
+    /// target for good (lock 0.41, min D 0.41 m, not reacquired), which the whole-frame
+    /// refresh has not done; why is not yet known (a crop's template square may differ in
+    /// size from the whole frame's, which biases D; drone.md §4.0).
     pub refresh_window: Option<RefreshWindow>,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
@@ -72,7 +76,7 @@ impl Default for PursuitConfig {
             reacquire_after_lost_frames: 30,
             chase_min_p: Some(0.8),
             refresh_every_frames: Some(30),
-            refresh_window: Some(RefreshWindow::default()),
+            refresh_window: None,
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
             photo_ghd: GhdConfig::cut_skin(),
