@@ -1,5 +1,6 @@
 //! The pursuit loop's settings, one typed section per library (gcs.md §1.2 aggregation).
 
+use opencv::core::Rect;
 use pursuit_drone::autopilot::FlightConfig;
 use pursuit_vision::acquire::AcquireConfig;
 use pursuit_vision::ghd::GhdConfig;
@@ -37,7 +38,7 @@ pub struct PursuitConfig {
     /// delayed the PCMDs of the refresh frames; GHD's cost grows with the pixels it sees.
     /// Measured (standby mission 180 s @0.5, run alone, release, 2026-12-18): frame→PCMD
     /// p50 / p95 / p99 21.7 / 142.7 / 185.9 ms on the whole frame, 20.5 / 95.3 / 125.9 ms
-    /// with the default window; in_frame 1.000 and lock 1.000 in both, distance error
+    /// with `RefreshWindow::default()`; in_frame 1.000 and lock 1.000 in both, distance error
     /// 0.90 → 0.79 m. A smaller window (2, 1.5, 2.5 sides) gave 82.4 / 106.4 ms p95 / p99
     /// in standby, but sentry in_frame 0.910 (1.000) and search 0.810 (0.942): too little
     /// room for a person who moves between refreshes. Off (`None`, the whole frame) by
@@ -118,21 +119,20 @@ impl Default for RefreshWindow {
 
 impl RefreshWindow {
     /// The window around `square` (frame pixels; not clipped).
-    pub fn around(&self, square: opencv::core::Rect) -> opencv::core::Rect {
+    pub fn around(&self, square: Rect) -> Rect {
         let s = f64::from(square.width.max(square.height));
         let cx = f64::from(square.x) + f64::from(square.width) / 2.0;
         let x0 = (cx - self.half_width * s).round() as i32;
         let y0 = (f64::from(square.y) - self.above * s).round() as i32;
         let x1 = (cx + self.half_width * s).round() as i32;
         let y1 = (f64::from(square.y + square.height) + self.below * s).round() as i32;
-        opencv::core::Rect::new(x0, y0, x1 - x0, y1 - y0)
+        Rect::new(x0, y0, x1 - x0, y1 - y0)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use opencv::core::Rect;
 
     #[test]
     fn the_refresh_window_is_measured_in_square_sides() {

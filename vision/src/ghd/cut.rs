@@ -24,8 +24,6 @@
 //! — so it holds clothing, not background or arms.
 //! When the crop is degenerate the faithful boxes stay.
 
-use std::borrow::Cow;
-
 use opencv::core::{self, Mat, Rect, Scalar, Size, CV_8UC1};
 use opencv::imgproc;
 use opencv::prelude::*;
@@ -229,15 +227,13 @@ fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) 
         h as f64,
         imgproc::GC_BGD,
     );
-    let ch = cfg.chest_half_width * u;
-    let (r0, r1) = cfg.chest_rows;
-    put(
-        axis - ch,
-        axis + ch,
-        chin + r0 * u,
-        chin + r1 * u,
-        imgproc::GC_FGD,
-    );
+    let a = HeadAnchor {
+        axis,
+        chin,
+        unit: u,
+    };
+    let c = chest_seed(&a, cfg);
+    put(c.x, c.right(), c.y, c.bottom(), imgproc::GC_FGD);
     m
 }
 
@@ -299,7 +295,7 @@ pub fn robust_box(
     Some((x0, y0, x1, y1))
 }
 
-/// The certain-garment chest patch of `seed_mask`, in working pixels.
+/// The certain-garment chest patch below anchor `a` (in `a`'s pixels).
 fn chest_seed(a: &HeadAnchor, cfg: &CutConfig) -> Region {
     let (r0, r1) = cfg.chest_rows;
     let ch = cfg.chest_half_width * a.unit;
@@ -312,9 +308,10 @@ fn chest_seed(a: &HeadAnchor, cfg: &CutConfig) -> Region {
 }
 
 /// The garment mask `m` (`w` wide) without its skin-coloured pixels inside
-/// `rect` — arms, a neckline and hands are not clothing. When most of the
-/// `chest` is skin-coloured the garment itself is (reds, beiges, browns fall
-/// in the skin box) and `m` is kept: clearing would leave no template.
+/// `rect` — arms, a neckline and hands are not clothing — or None when most
+/// of the `chest` is skin-coloured: then the garment itself is (reds, beiges,
+/// browns fall in the skin box) and `m` stays as it is, since clearing would
+/// leave no template.
 /// Measured (CCP, `ghd-cut-skin-pure`, template_purity_mean): 0.823 →
 /// 0.876 (seeded cut); clearing even a skin-coloured garment gave 0.860,
 /// with five red, beige and brown garments falling from ≥ 0.65 to ≤ 0.17.
@@ -324,8 +321,9 @@ fn without_skin(
     m: &[u8],
     w: usize,
     chest: &Region,
-) -> Result<Vec<u8>, GhdError> {
-    let skin = skin_in(bgr, rect)?;
+) -> Result<Option<Vec<u8>>, GhdError> {
+    let skin_mat = skin_in(bgr, rect)?;
+    let skin = skin_mat.data_bytes()?;
     let (rx, ry, rw) = (rect.x as usize, rect.y as usize, rect.width as usize);
     let is_skin = |x: usize, y: usize| skin[(y - ry) * rw + (x - rx)] != 0;
     let (cx0, cy0, cx1, cy1) = chest.pixel_bounds(rx + rw, ry + rect.height as usize);
@@ -335,10 +333,10 @@ fn without_skin(
         .flat_map(|y| (cx0..cx1).map(move |x| (x, y)))
         .filter(|&(x, y)| is_skin(x, y))
         .count();
-    let mut out = m.to_vec();
     if on * 2 > total {
-        return Ok(out);
+        return Ok(None);
     }
+    let mut out = m.to_vec();
     for y in ry..ry + rect.height as usize {
         for x in rx..rx + rw {
             if is_skin(x, y) {
@@ -346,7 +344,7 @@ fn without_skin(
             }
         }
     }
-    Ok(out)
+    Ok(Some(out))
 }
 
 /// Segment the upper garment of the person anchored at `a` in `bgr`
@@ -370,10 +368,8 @@ pub fn cut_upper_body(
     if x1 - x0 < 16 || y1 - y0 < 16 || u < 4.0 || a.chin >= ih as f64 {
         return Ok(None);
     }
-    let roi = Mat::roi(
-        bgr,
-        Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32),
-    )?;
+    let crop_rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
+    let roi = Mat::roi(bgr, crop_rect)?;
     let q = (cfg.cut_height.max(16) as f64 / (y1 - y0) as f64).min(1.0);
     let (cw, ch) = (
         (((x1 - x0) as f64 * q).round() as usize).max(8),
@@ -442,15 +438,13 @@ pub fn cut_upper_body(
     )
     .clipped(iw as f64, ih as f64);
     let ub = upper.pixel_bounds(iw, ih);
-    let clothing = if cfg.template_avoids_skin {
-        let rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
-        let chest = chest_seed(a, cfg);
-        Cow::Owned(without_skin(bgr, rect, &garment.data, iw, &chest)?)
+    let cleared = if cfg.template_avoids_skin {
+        without_skin(bgr, crop_rect, &garment.data, iw, &chest_seed(a, cfg))?
     } else {
-        Cow::Borrowed(&garment.data)
+        None
     };
     let template = template_in(
-        &clothing,
+        cleared.as_deref().unwrap_or(&garment.data),
         (iw, ih),
         ub,
         cfg.template_fill,
@@ -506,14 +500,17 @@ mod tests {
         let garment = vec![255u8; 40 * 40];
         let all = Rect::new(0, 0, 40, 40);
         let cloth_chest = Region::new(20.0, 10.0, 10.0, 10.0);
-        let out = without_skin(&img, all, &garment, 40, &cloth_chest).unwrap_or_default();
+        let out = without_skin(&img, all, &garment, 40, &cloth_chest)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unwrap_or_else(|| panic!("a cloth chest clears the skin"));
         assert!(out
             .iter()
             .enumerate()
             .all(|(i, &v)| (v == 0) == (i % 40 < 10)));
         let skin_chest = Region::new(0.0, 10.0, 10.0, 10.0);
-        let kept = without_skin(&img, all, &garment, 40, &skin_chest).unwrap_or_default();
-        assert_eq!(kept, garment, "a skin-coloured garment keeps its pixels");
+        let kept =
+            without_skin(&img, all, &garment, 40, &skin_chest).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(kept, None, "a skin-coloured garment keeps its pixels");
     }
 
     #[test]

@@ -46,10 +46,10 @@ pub fn skin_share(bgr: &Mat, face: &Region) -> Result<f64, GhdError> {
     Ok(f64::from(on) / (rect.width * rect.height) as f64)
 }
 
-/// The skin-coloured pixels of `bgr` inside `rect` as a 0/255 mask of `rect`'s size
-/// (`rect.width` bytes per row).
-pub fn skin_in(bgr: &Mat, rect: Rect) -> Result<Vec<u8>, GhdError> {
-    Ok(skin_mask(&Mat::roi(bgr, rect)?)?.data_bytes()?.to_vec())
+/// The skin-coloured pixels of `bgr` inside `rect` as a continuous 0/255 mask
+/// of `rect`'s size (`rect.width` bytes per row).
+pub fn skin_in(bgr: &Mat, rect: Rect) -> Result<Mat, GhdError> {
+    skin_mask(&Mat::roi(bgr, rect)?)
 }
 
 /// The skin mask of `bgr` (8-bit BGR): 255 where the colour is in the skin box.
