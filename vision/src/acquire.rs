@@ -275,7 +275,7 @@ pub fn acquire(
     target: &PhotoTarget,
     cfg: &AcquireConfig,
 ) -> Result<Acquisition, AcquireError> {
-    let detection = ghd.detect(frame)?;
+    let detection = ghd.detect_candidates(frame)?;
     score_detection(frame, &detection, target, cfg)
 }
 
@@ -297,7 +297,7 @@ pub fn acquire_in(
         return Ok(Acquisition::default());
     }
     let crop = Mat::roi(frame, region)?.try_clone()?;
-    let mut detection = ghd.detect(&crop)?;
+    let mut detection = ghd.detect_candidates(&crop)?;
     let (dx, dy) = (f64::from(region.x), f64::from(region.y));
     for c in &mut detection.candidates {
         c.parts = c.parts.shifted(dx, dy);

@@ -271,3 +271,20 @@ fn acquisition_in_a_window_around_the_person_finds_what_the_whole_frame_finds() 
     let none = acquire_in(&g, &photo, off, &target, &cfg).unwrap_or_else(|e| panic!("{e}"));
     assert!(none.candidates.is_empty());
 }
+
+#[test]
+fn a_candidates_only_detection_keeps_every_candidate() {
+    let Some((dir, _, ids)) = ccp() else {
+        return;
+    };
+    let g = ghd();
+    for id in ids.iter().take(5) {
+        let photo = read(&dir.join(format!("photos/{id}.jpg")));
+        let all = g.detect(&photo).unwrap_or_else(|e| panic!("{id}: {e}"));
+        let only = g
+            .detect_candidates(&photo)
+            .unwrap_or_else(|e| panic!("{id}: {e}"));
+        assert_eq!(only.candidates, all.candidates, "{id}");
+        assert_eq!(only.best, all.candidates.first().cloned(), "{id}");
+    }
+}

@@ -93,3 +93,25 @@ fn unsupported_images_are_typed_errors() {
         Err(GhdError::InvalidImage(_))
     ));
 }
+
+#[test]
+fn a_candidates_only_detection_leaves_out_an_unlikely_best() {
+    let g = ghd();
+    let img = noise(360, 640);
+    let (all, only) = match (g.detect(&img), g.detect_candidates(&img)) {
+        (Ok(a), Ok(o)) => (a, o),
+        (a, o) => panic!("{:?} / {:?}", a.err(), o.err()),
+    };
+    // Noise has blobs, so hypotheses, but none likely enough to report.
+    assert!(
+        all.candidates.is_empty(),
+        "{} candidates",
+        all.candidates.len()
+    );
+    assert!(
+        all.best.is_some(),
+        "detect reports the best whatever its probability"
+    );
+    assert!(only.best.is_none(), "no candidate, so no best");
+    assert!(only.candidates.is_empty());
+}

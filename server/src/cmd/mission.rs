@@ -41,6 +41,10 @@ pub struct Args {
     /// `ghd-cut-faces`), to measure a detector in the closed loop.
     #[arg(long)]
     ghd_variant: Option<String>,
+    /// A GHD config as JSON for the live frames' candidates instead of a named
+    /// variant (see `pursuit eval detect --print-config`).
+    #[arg(long, conflicts_with = "ghd_variant")]
+    ghd_config: Option<PathBuf>,
     /// GHD variant for the target's photo (default: the station's, `ghd-cut-skin`).
     #[arg(long)]
     photo_ghd_variant: Option<String>,
@@ -106,6 +110,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if let Some(name) = &args.ghd_variant {
         opts.config.pursuit.ghd = super::ghd_variant(name)?;
+    }
+    if let Some(path) = &args.ghd_config {
+        opts.config.pursuit.ghd = super::ghd_config_file(path)?;
     }
     if let Some(name) = &args.photo_ghd_variant {
         opts.config.pursuit.photo_ghd = super::ghd_variant(name)?;

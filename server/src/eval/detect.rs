@@ -22,6 +22,7 @@ use pursuit_vision::ghd::{Ghd, GhdConfig, Region, StageTimes};
 use serde::{Deserialize, Serialize};
 
 use super::report::{bar_chart, progress, BarGroup};
+use indicatif::ProgressBar;
 
 /// Names of the two OpenCV baselines.
 pub const BASELINES: [&str; 2] = ["hog", "haar"];
@@ -242,6 +243,15 @@ impl Detector {
         }
     }
 
+    /// The detector on a live frame: GHD as acquisition runs it (candidates
+    /// only, [`Ghd::detect_candidates`]), the baselines as on a photo.
+    fn run_frame(&mut self, img: &Mat) -> anyhow::Result<Option<StageTimes>> {
+        match self {
+            Self::Ghd(g) => Ok(Some(g.detect_candidates(img)?.times)),
+            _ => self.run(img).map(|f| f.stages),
+        }
+    }
+
     fn run(&mut self, img: &Mat) -> anyhow::Result<Found> {
         Ok(match self {
             Self::Ghd(g) => {
@@ -333,6 +343,13 @@ pub struct Summary {
     /// Median milliseconds per GHD stage (extra field; None for the baselines).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stages_ms_median: Option<StageTimes>,
+    /// Median milliseconds per 640×360 frame of `--frames` (extra field: the
+    /// speed target of evaluation.md is per frame, not per photo).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_ms_median: Option<f64>,
+    /// Median milliseconds per GHD stage on those frames (extra field).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_stages_ms_median: Option<StageTimes>,
 }
 
 /// The whole `pursuit eval detect` output.
@@ -436,13 +453,15 @@ pub fn summarise(detector: &str, rs: &[ImageResult]) -> Summary {
         upper_hit_50: hit_rate(&rs.iter().map(|r| r.upper_iou).collect::<Vec<_>>()),
         template_purity_mean: mean(&purities),
         ms_median: median(rs.iter().map(|r| r.ms).collect()),
-        stages_ms_median: stage_medians(rs),
+        stages_ms_median: stage_medians(rs.iter().filter_map(|r| r.stages.as_ref())),
+        frame_ms_median: None,
+        frame_stages_ms_median: None,
     }
 }
 
-/// Median of every stage time over the results that have them.
-fn stage_medians(rs: &[ImageResult]) -> Option<StageTimes> {
-    let st: Vec<&StageTimes> = rs.iter().filter_map(|r| r.stages.as_ref()).collect();
+/// Median of every stage time.
+fn stage_medians<'a>(times: impl Iterator<Item = &'a StageTimes>) -> Option<StageTimes> {
+    let st: Vec<&StageTimes> = times.collect();
     if st.is_empty() {
         return None;
     }
@@ -458,9 +477,41 @@ fn stage_medians(rs: &[ImageResult]) -> Option<StageTimes> {
     })
 }
 
+/// Time `det` on every frame as the station runs it on live video (after one
+/// untimed warm-up run) and put the medians into `summary`.
+fn time_frames(
+    det: &mut Detector,
+    frames: &[Mat],
+    summary: &mut Summary,
+    bar: &ProgressBar,
+) -> anyhow::Result<()> {
+    let Some(first) = frames.first() else {
+        return Ok(());
+    };
+    det.run_frame(first)?;
+    let mut ms = Vec::with_capacity(frames.len());
+    let mut stages = Vec::with_capacity(frames.len());
+    for f in frames {
+        let start = Instant::now();
+        let times = det.run_frame(f)?;
+        ms.push(start.elapsed().as_secs_f64() * 1e3);
+        stages.extend(times);
+        bar.inc(1);
+    }
+    summary.frame_ms_median = Some(median(ms));
+    summary.frame_stages_ms_median = stage_medians(stages.iter());
+    Ok(())
+}
+
 /// Run `detectors` (all known when empty) over the data set in `dir`; each of
 /// `extra` (GHD configs read from files, say) runs as one more detector under its name.
-pub fn evaluate(dir: &Path, detectors: &[String], extra: &[GhdConfig]) -> anyhow::Result<Report> {
+/// Each detector is also timed on `frames` (none: no frame timing).
+pub fn evaluate(
+    dir: &Path,
+    detectors: &[String],
+    extra: &[GhdConfig],
+    frames: &[Mat],
+) -> anyhow::Result<Report> {
     let data = Dataset::load(dir)?;
     let mut names = if detectors.is_empty() && extra.is_empty() {
         known_detectors()
@@ -477,7 +528,7 @@ pub fn evaluate(dir: &Path, detectors: &[String], extra: &[GhdConfig]) -> anyhow
     let mut summary = Vec::new();
     for name in &names {
         let mut det = Detector::new(name, extra)?;
-        let bar = progress(data.images.len() as u64, name);
+        let bar = progress((data.images.len() + frames.len()) as u64, name);
         let mut mine = Vec::with_capacity(data.images.len());
         for t in &data.images {
             mine.push(
@@ -486,8 +537,11 @@ pub fn evaluate(dir: &Path, detectors: &[String], extra: &[GhdConfig]) -> anyhow
             );
             bar.inc(1);
         }
+        let mut s = summarise(name, &mine);
+        time_frames(&mut det, frames, &mut s, &bar)
+            .with_context(|| format!("{name} on the frames"))?;
         bar.finish_and_clear();
-        summary.push(summarise(name, &mine));
+        summary.push(s);
         results.extend(mine);
     }
     Ok(Report { results, summary })

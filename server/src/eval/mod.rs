@@ -3,5 +3,6 @@
 
 pub mod colour;
 pub mod detect;
+pub mod frames;
 pub mod report;
 pub mod track;

@@ -47,6 +47,13 @@ pub struct PursuitConfig {
     /// refresh has not done; why is not yet known (a crop's template square may differ in
     /// size from the whole frame's, which biases D; drone.md §4.0).
     pub refresh_window: Option<RefreshWindow>,
+    /// The refresh runs on a thread of its own (`pursuit::refresher`): the loop hands it a
+    /// copy of the frame and tracks on; the result is applied on a later tracked frame,
+    /// moved by the track's motion since its frame. Why: on the loop's thread GHD (150–300
+    /// ms a frame here) held back that frame's PCMD: frame→PCMD p95 142.7 ms in the standby
+    /// mission against ≈ 31 ms without the refresh (README). false: the refresh runs on the
+    /// frame it falls due on, before its PCMD.
+    pub refresh_async: bool,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
     /// by the body model the upper body is 0.276 H_T tall (drone.md §4.0) and about as wide
@@ -78,6 +85,7 @@ impl Default for PursuitConfig {
             chase_min_p: Some(0.8),
             refresh_every_frames: Some(30),
             refresh_window: None,
+            refresh_async: true,
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
             photo_ghd: GhdConfig::cut_skin(),

@@ -11,6 +11,8 @@
 //! A vision failure on one frame is reported in [`Step::vision_error`] and counts as "not
 //! seen": the pilot still ticks, so the failsafes keep running whatever the pixels are.
 
+use std::sync::Arc;
+
 use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
 use pursuit_drone::autopilot::{Effect, Order, Perception, Pilot, PilotError, TickOutput};
@@ -25,10 +27,11 @@ use pursuit_vision::ttt::Ttt;
 
 use super::annotate;
 use super::config::PursuitConfig;
+use super::refresher::{RefreshDone, RefreshJob, Refresher};
 
 /// Finds the photo's person in frames: GHD in the station; any other person finder (e.g. a
 /// fixed set of candidate squares in tests) plugs in the same way.
-pub trait Acquirer: Send {
+pub trait Acquirer: Send + Sync + 'static {
     /// Extracts the target (template and parts) from its photo.
     fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError>;
     /// Scores every person of `frame` against `target` (vision.md §4).
@@ -191,9 +194,9 @@ struct Lock {
 /// One mission: pilot, photo target, tracker, last acquisition.
 pub struct PursuitCore<A: Acquirer = StationGhd> {
     cfg: PursuitConfig,
-    acquirer: A,
+    acquirer: Arc<A>,
     pilot: Pilot,
-    target: Option<PhotoTarget>,
+    target: Option<Arc<PhotoTarget>>,
     tracker: Ttt,
     lock: Option<Lock>,
     acquisition: Acquisition,
@@ -201,6 +204,12 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     countdown: u32,
     /// Frames until the next refresh of a tracked target.
     refresh_countdown: u32,
+    /// Counts the seeds of the tracker: a refresh started on an older lock is stale.
+    lock_serial: u64,
+    /// The refresh thread, started by the first refresh that runs on it.
+    refresher: Option<Refresher>,
+    /// A finished refresh waiting for the next tracked frame (tests settle one here).
+    finished: Option<RefreshDone>,
     frames: u64,
 }
 
@@ -224,13 +233,16 @@ impl<A: Acquirer> PursuitCore<A> {
         Ok(Self {
             tracker: Ttt::new("ttt", cfg.ttt.clone())?,
             pilot: Pilot::new(cfg.flight),
-            acquirer,
+            acquirer: Arc::new(acquirer),
             target: None,
             lock: None,
             acquisition: Acquisition::default(),
             acquisition_frame: Mat::default(),
             countdown: 0,
             refresh_countdown: 0,
+            lock_serial: 0,
+            refresher: None,
+            finished: None,
             frames: 0,
             cfg,
         })
@@ -246,7 +258,7 @@ impl<A: Acquirer> PursuitCore<A> {
     }
     /// The photo target, if one is set.
     pub fn target(&self) -> Option<&PhotoTarget> {
-        self.target.as_ref()
+        self.target.as_deref()
     }
     /// Frames processed so far.
     pub fn frames(&self) -> u64 {
@@ -270,7 +282,7 @@ impl<A: Acquirer> PursuitCore<A> {
     pub fn set_target(&mut self, photo: &Mat) -> Result<&PhotoTarget, CoreError> {
         let target = self.acquirer.photo_target(photo, &self.cfg.acquire)?;
         self.forget();
-        Ok(self.target.insert(target))
+        Ok(self.target.insert(Arc::new(target)))
     }
 
     /// Drops the target: no template, nothing tracked.
@@ -281,6 +293,7 @@ impl<A: Acquirer> PursuitCore<A> {
 
     fn forget(&mut self) {
         self.lock = None;
+        self.lock_serial += 1;
         self.acquisition = Acquisition::default();
         self.countdown = 0;
     }
@@ -350,6 +363,7 @@ impl<A: Acquirer> PursuitCore<A> {
     fn seed(&mut self, frame: &Mat, seed: Rect, k: f64) -> Result<(), CoreError> {
         self.tracker.init(frame, seed)?;
         self.lock = Some(Lock { k, lost_frames: 0 });
+        self.lock_serial += 1;
         self.restart_refresh_countdown();
         Ok(())
     }
@@ -417,10 +431,8 @@ impl<A: Acquirer> PursuitCore<A> {
                 lock.lost_frames = 0;
                 seen = Some(observation(out.bbox, lock.k, frame));
                 self.acquisition = Acquisition::default();
-                if self.refresh_due() {
-                    if let Some(obs) = self.refresh(frame, out.bbox, sight)? {
-                        seen = Some(obs);
-                    }
+                if let Some(obs) = self.refreshed(frame, out.bbox, sight)? {
+                    seen = Some(obs);
                 }
             } else {
                 lock.lost_frames = lock.lost_frames.saturating_add(1);
@@ -447,17 +459,21 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(seen);
         };
         self.lock_on(frame, &c)?;
-        Ok(Some(self.show_lock(frame, &c, sight)))
+        Ok(Some(self.show_lock(
+            frame,
+            c.score.matched,
+            c.score.p,
+            sight,
+        )))
     }
 
-    /// What a fresh lock on `c` shows: its matched square, tier 1, the lock's k.
-    fn show_lock(&self, frame: &Mat, c: &ScoredCandidate, sight: &mut Sight) -> TargetObservation {
-        let m = c.score.matched;
+    /// What a fresh lock on `m` (match probability `p`) shows: tier 1, the lock's k.
+    fn show_lock(&self, frame: &Mat, m: Rect, p: f64, sight: &mut Sight) -> TargetObservation {
         sight.locked_on = Some(m);
         sight.tracked = Some(Tracked {
             bbox: m,
             tier: Some(1),
-            p: c.score.p,
+            p,
             found: true,
         });
         observation(m, self.lock_k(), frame)
@@ -483,36 +499,123 @@ impl<A: Acquirer> PursuitCore<A> {
         self.refresh_countdown = self.cfg.refresh_every_frames.unwrap_or(1).saturating_sub(1);
     }
 
-    /// Re-verifies the tracked target: the acquired match that overlaps the tracked box
-    /// (either centre inside the other box) re-seeds the tracker, keeping k; any other
-    /// match, or none, leaves the track alone (a distractor never takes over a good track).
-    fn refresh(
+    /// The refresh of this tracked frame (`tracked` = the tracker's box in `frame`): a
+    /// finished asynchronous one is applied, and a due one is run (synchronous) or started
+    /// (asynchronous, [`PursuitConfig::refresh_async`]). Returns the observation of a re-lock.
+    fn refreshed(
         &mut self,
         frame: &Mat,
         tracked: Rect,
         sight: &mut Sight,
     ) -> Result<Option<TargetObservation>, CoreError> {
-        let Some(target) = &self.target else {
-            return Ok(None);
-        };
-        let found = match self.cfg.refresh_window {
-            Some(w) => {
-                self.acquirer
-                    .acquire_near(frame, w.around(tracked), target, &self.cfg.acquire)?
+        let mut seen = None;
+        if let Some(done) = self.finished_refresh() {
+            seen = self.apply_refresh(frame, tracked, done, sight)?;
+        }
+        let idle = self.refresher.as_ref().is_none_or(|r| !r.busy());
+        if seen.is_none() && idle && self.refresh_due() {
+            let job = self.refresh_job(frame, tracked)?;
+            if self.cfg.refresh_async {
+                self.refresher()?.submit(job);
+            } else {
+                let done = run_refresh(self.acquirer.as_ref(), job);
+                seen = self.apply_refresh(frame, tracked, done, sight)?;
             }
-            None => self.acquirer.acquire(frame, target, &self.cfg.acquire)?,
-        };
+        }
+        Ok(seen)
+    }
+
+    /// What to run for a refresh of the target tracked at `tracked` in `frame`.
+    fn refresh_job(&self, frame: &Mat, tracked: Rect) -> Result<RefreshJob, CoreError> {
+        let target = self
+            .target
+            .clone()
+            .ok_or(CoreError::Config("a refresh needs a target".into()))?;
+        Ok(RefreshJob {
+            lock: self.lock_serial,
+            frame: frame.try_clone()?,
+            tracked,
+            window: self.cfg.refresh_window.map(|w| w.around(tracked)),
+            target,
+            cfg: self.cfg.acquire.clone(),
+        })
+    }
+
+    /// The refresh thread, started on first use.
+    fn refresher(&mut self) -> Result<&mut Refresher, CoreError> {
+        if self.refresher.is_none() {
+            let r = Refresher::spawn(Arc::clone(&self.acquirer))
+                .map_err(|e| CoreError::Config(format!("cannot start the refresh thread: {e}")))?;
+            self.refresher = Some(r);
+        }
+        self.refresher
+            .as_mut()
+            .ok_or(CoreError::Config("no refresh thread".into()))
+    }
+
+    /// A finished refresh, if one is waiting.
+    fn finished_refresh(&mut self) -> Option<RefreshDone> {
+        self.finished
+            .take()
+            .or_else(|| self.refresher.as_mut().and_then(Refresher::poll))
+    }
+
+    /// Re-verifies the tracked target with a finished refresh: the acquired match that
+    /// overlaps the box tracked in the refresh's frame (either centre inside the other box)
+    /// re-seeds the tracker, keeping k; any other match, or none, leaves the track alone (a
+    /// distractor never takes over a good track). The match is moved by the track's motion
+    /// since the refresh's frame (none when the refresh ran on this frame), so a person who
+    /// walked on while GHD ran is re-seeded where they are now.
+    fn apply_refresh(
+        &mut self,
+        frame: &Mat,
+        tracked: Rect,
+        done: RefreshDone,
+        sight: &mut Sight,
+    ) -> Result<Option<TargetObservation>, CoreError> {
+        if done.lock != self.lock_serial {
+            return Ok(None);
+        }
+        let found = done.found?;
         let Some(c) = found.acquired().copied() else {
             return Ok(None);
         };
         let m = c.score.matched;
-        if !(centre_inside(m, tracked) || centre_inside(tracked, m)) {
+        if !(centre_inside(m, done.tracked) || centre_inside(done.tracked, m)) {
+            return Ok(None);
+        }
+        let (dx, dy) = (tracked.x - done.tracked.x, tracked.y - done.tracked.y);
+        let seed = Rect::new(m.x + dx, m.y + dy, m.width, m.height)
+            & Rect::new(0, 0, frame.cols(), frame.rows());
+        if seed.width < 1 || seed.height < 1 {
             return Ok(None);
         }
         // k stays the one recorded at acquisition (drone.md §4.0): GHD's upper-body box on a
         // live frame is noisier than the tracked square, and a new k would jump D.
-        self.seed(frame, m, self.lock_k())?;
-        Ok(Some(self.show_lock(frame, &c, sight)))
+        self.seed(frame, seed, self.lock_k())?;
+        Ok(Some(self.show_lock(frame, seed, c.score.p, sight)))
+    }
+
+    /// Waits for a running asynchronous refresh and keeps its result for the next tracked
+    /// frame (tests: the frame a result lands on is otherwise up to the thread).
+    #[cfg(test)]
+    fn settle_refresh(&mut self) {
+        if let Some(done) = self.refresher.as_mut().and_then(Refresher::wait) {
+            self.finished = Some(done);
+        }
+    }
+}
+
+/// Runs one refresh job with `acquirer` (on the loop's thread or the refresh thread).
+pub fn run_refresh<A: Acquirer + ?Sized>(acquirer: &A, job: RefreshJob) -> RefreshDone {
+    let found = match job.window {
+        Some(w) => acquirer.acquire_near(&job.frame, w, &job.target, &job.cfg),
+        None => acquirer.acquire(&job.frame, &job.target, &job.cfg),
+    };
+    RefreshDone {
+        lock: job.lock,
+        tracked: job.tracked,
+        found,
     }
 }
 

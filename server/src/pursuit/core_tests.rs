@@ -213,6 +213,7 @@ fn refreshed_in(
     let mut c = core(squares, 1);
     c.cfg.refresh_every_frames = Some(4);
     c.cfg.refresh_window = window;
+    c.cfg.refresh_async = false;
     c.set_target(&target).unwrap();
     let first = frame_with(&[(&target, 200, 150)]);
     assert!(c.on_frame(&first, &flying(0)).locked_on.is_some());
@@ -269,6 +270,52 @@ fn the_refresh_looks_only_around_the_track() {
     // … while over the whole frame the far copy is the pick and nothing re-locks.
     let (relocked, _) = refreshed_in(None, squares, &patches);
     assert!(relocked.is_empty(), "re-locked on {relocked:?}");
+}
+
+#[test]
+fn an_asynchronous_refresh_lands_later_and_follows_the_track_since_its_frame() {
+    let target = texture(SIDE, 7);
+    // The acquirer always matches the square at (200, 150); the person then walks right.
+    let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
+    c.cfg.refresh_every_frames = Some(2);
+    c.set_target(&target).unwrap();
+    assert!(c.cfg.refresh_async, "asynchronous by default");
+    let at = |x: i32| frame_with(&[(&target, x, 150)]);
+    assert!(c.on_frame(&at(200), &flying(0)).locked_on.is_some());
+    // Frame 1 is tracked; frame 2 starts the refresh on the thread and goes on unchanged.
+    assert!(c.on_frame(&at(200), &flying(33)).locked_on.is_none());
+    let started = c.on_frame(&at(200), &flying(66));
+    assert!(
+        started.locked_on.is_none(),
+        "the refresh does not hold the frame"
+    );
+    c.settle_refresh();
+    // On the next frame the person stands 8 px further right; the result of frame 2
+    // re-seeds on its match moved by the track's motion since then.
+    let landed = c.on_frame(&at(208), &flying(99));
+    let seed = landed.locked_on.expect("the finished refresh re-locks");
+    let tracked = landed.tracked.expect("tracked").bbox;
+    assert_eq!(seed, tracked);
+    assert!((seed.x - 208).abs() <= 2 && seed.y == 150, "{seed:?}");
+    // A result for an older lock is dropped: a new target forgets the running refresh,
+    // and the lock that acquisition makes next is not re-seeded by it.
+    c.on_frame(&at(208), &flying(132));
+    c.on_frame(&at(208), &flying(165));
+    assert!(
+        c.refresher.as_ref().is_some_and(Refresher::busy),
+        "a refresh runs"
+    );
+    c.set_target(&target).unwrap();
+    let fresh = c.on_frame(&at(208), &flying(198));
+    assert!(fresh.acquired_this_frame && fresh.locked_on.is_some());
+    c.settle_refresh();
+    assert!(c.finished.is_some(), "the old refresh finished");
+    let next = c.on_frame(&at(208), &flying(231));
+    assert!(next.tracked.is_some_and(|t| t.found));
+    assert!(
+        next.locked_on.is_none(),
+        "the stale result re-seeded the new lock"
+    );
 }
 
 #[test]

@@ -10,6 +10,7 @@ pub mod config;
 pub mod core;
 pub mod inputs;
 pub mod record;
+pub mod refresher;
 pub mod status;
 pub mod task;
 

@@ -520,8 +520,26 @@ impl Ghd {
         &self.cfg
     }
 
-    /// Detect people in `image` (8-bit BGR, BGRA or grey, any size).
+    /// Detect people in `image` (8-bit BGR, BGRA or grey, any size): the
+    /// candidates and the best person, whatever its probability (a photo's
+    /// person is reported even when it is unlikely).
     pub fn detect(&self, image: &Mat) -> Result<Detection, GhdError> {
+        self.detect_wanting(image, true)
+    }
+
+    /// [`Ghd::detect`] for the candidates only: a best person below
+    /// `min_probability` gets no body and is not reported (`best` is then the
+    /// first candidate, or None). Why: acquisition on a live frame scores
+    /// the candidates alone, and on most simulator frames nobody is likely
+    /// enough, yet the unlikely best's GrabCut took 57–202 ms of the call
+    /// (`ghd-cut-faces` on 60 frames of `pursuit sim --record` with the sentry
+    /// scenario, release, 2026-12-18: median 218 ms a frame with that body,
+    /// 142 ms without).
+    pub fn detect_candidates(&self, image: &Mat) -> Result<Detection, GhdError> {
+        self.detect_wanting(image, false)
+    }
+
+    fn detect_wanting(&self, image: &Mat, any_best: bool) -> Result<Detection, GhdError> {
         let cfg = &self.cfg;
         let mut times = StageTimes::default();
         let t = Instant::now();
@@ -568,7 +586,7 @@ impl Ghd {
         let needed = chosen
             .iter()
             .enumerate()
-            .filter(|(i, h)| *i == 0 || h.probability >= cfg.min_probability)
+            .filter(|(i, h)| (any_best && *i == 0) || h.probability >= cfg.min_probability)
             .map(|(_, h)| h);
         for h in needed {
             let mut p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use pursuit_server::eval::{detect, report::emit_json};
+use pursuit_server::eval::{detect, frames, report::emit_json};
 
 /// Arguments of `pursuit eval detect`.
 #[derive(clap::Args)]
@@ -18,6 +18,11 @@ pub struct Args {
     /// the defaults; the detector is named by its `name` field).
     #[arg(long = "ghd-config")]
     ghd_config: Vec<PathBuf>,
+    /// Also time every detector on the images of this folder, each scaled and
+    /// centre-cropped to the drone's 640×360 (e.g. `../shared/data/video/vtest_every10th`):
+    /// the summary gains `frame_ms_median` and `frame_stages_ms_median`.
+    #[arg(long, value_name = "DIR")]
+    frames: Option<PathBuf>,
     /// Also write the JSON report to this file.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -46,7 +51,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|p| crate::cmd::ghd_config_file(p))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let report = detect::evaluate(data, &args.detectors, &extra)?;
+    let frames = match &args.frames {
+        Some(dir) => frames::load(dir)?,
+        None => Vec::new(),
+    };
+    let report = detect::evaluate(data, &args.detectors, &extra, &frames)?;
     if let Some(plot) = &args.plot {
         detect::plot(&report, plot)?;
         eprintln!("wrote {}", plot.display());
