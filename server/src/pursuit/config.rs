@@ -33,9 +33,10 @@ pub struct PursuitConfig {
     /// standby mission (180 s): see the README. `None`: never refresh.
     pub refresh_every_frames: Option<u32>,
     /// The refresh runs GHD only on this window around the tracked square (in its sides;
-    /// the candidates are still scored on the whole frame). Why: the refresh runs on the
-    /// loop's vision thread, and GHD on the whole 640x360 frame (≈ 150–200 ms) is what
-    /// delayed the PCMDs of the refresh frames; GHD's cost grows with the pixels it sees.
+    /// the candidates are still scored on the whole frame). Why: before `refresh_async`
+    /// the refresh ran on the loop's vision thread, and GHD on the whole 640x360 frame
+    /// (≈ 150–200 ms) is what delayed the PCMDs of the refresh frames; GHD's cost grows
+    /// with the pixels it sees. The measurements below are of that synchronous refresh.
     /// Measured (standby mission 180 s @0.5, run alone, release, 2026-12-18): frame→PCMD
     /// p50 / p95 / p99 21.7 / 142.7 / 185.9 ms on the whole frame, 20.5 / 95.3 / 125.9 ms
     /// with `RefreshWindow::default()`; in_frame 1.000 and lock 1.000 in both, distance error
@@ -47,13 +48,19 @@ pub struct PursuitConfig {
     /// refresh has not done; why is not yet known (a crop's template square may differ in
     /// size from the whole frame's, which biases D; drone.md §4.0).
     pub refresh_window: Option<RefreshWindow>,
-    /// The refresh runs on a thread of its own (`pursuit::refresher`): the loop hands it a
+    /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
     /// moved by the track's motion since its frame. Why: on the loop's thread GHD (150–300
     /// ms a frame here) held back that frame's PCMD: frame→PCMD p95 142.7 ms in the standby
     /// mission against ≈ 31 ms without the refresh (README). false: the refresh runs on the
     /// frame it falls due on, before its PCMD.
     pub refresh_async: bool,
+    /// Acquisition while searching runs on the same GHD thread (`pursuit::ghd_worker`): the
+    /// loop hands it a copy of one frame in `acquire_every_frames` and goes on; the acquired
+    /// person is locked on in that frame and tracked into the current one. Why: as for the
+    /// refresh, GHD on the loop's thread held back the PCMDs (and the video) while searching.
+    /// false: acquisition runs on its frame, before its PCMD.
+    pub acquire_async: bool,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
     /// by the body model the upper body is 0.276 H_T tall (drone.md §4.0) and about as wide
@@ -86,6 +93,7 @@ impl Default for PursuitConfig {
             refresh_every_frames: Some(30),
             refresh_window: None,
             refresh_async: true,
+            acquire_async: true,
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
             photo_ghd: GhdConfig::cut_skin(),

@@ -3,7 +3,10 @@
 //! Per frame: track the locked target (every frame), or — while no target is locked, or the
 //! locked one has been missing for a while — run acquisition on one frame in
 //! `acquire_every_frames`; the acquired candidate seeds the tracker with its matched square
-//! cut from the live frame and its k ratio (vision.md §4). What was seen becomes the
+//! cut from the live frame and its k ratio (vision.md §4). GHD (acquisition, and the refresh
+//! of a tracked target every `refresh_every_frames`) runs on its own thread by default: its
+//! result lands a few frames later and is carried into the frame it lands on (see
+//! [`PursuitConfig::acquire_async`], [`PursuitConfig::refresh_async`]). What was seen becomes the
 //! [`Perception`] of the pilot's tick, whose single [`Order`] is the step's output: a lost
 //! target is simply "not seen", and the pilot applies the mode rules (hover, keep searching,
 //! never chase a stale box — drone.md §4.4).
@@ -18,110 +21,15 @@ use opencv::prelude::*;
 use pursuit_drone::autopilot::{Effect, Order, Perception, Pilot, PilotError, TickOutput};
 use pursuit_drone::command::Command;
 use pursuit_drone::control::{FlightInputs, TargetObservation};
-use pursuit_vision::acquire::{
-    self, AcquireConfig, AcquireError, Acquisition, PhotoTarget, ScoredCandidate,
-};
-use pursuit_vision::ghd::{Ghd, GhdError};
+use pursuit_vision::acquire::{AcquireError, Acquisition, PhotoTarget, ScoredCandidate};
+use pursuit_vision::ghd::GhdError;
 use pursuit_vision::tracker::{TrackError, Tracker};
 use pursuit_vision::ttt::Ttt;
 
+pub use super::acquirer::{Acquirer, StationGhd};
 use super::annotate;
 use super::config::PursuitConfig;
-use super::refresher::{RefreshDone, RefreshJob, Refresher};
-
-/// Finds the photo's person in frames: GHD in the station; any other person finder (e.g. a
-/// fixed set of candidate squares in tests) plugs in the same way.
-pub trait Acquirer: Send + Sync + 'static {
-    /// Extracts the target (template and parts) from its photo.
-    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError>;
-    /// Scores every person of `frame` against `target` (vision.md §4).
-    fn acquire(
-        &self,
-        frame: &Mat,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError>;
-    /// Scores the persons found in `region` of `frame` (a tracked target's surroundings)
-    /// against `target`; by default it looks at the whole frame.
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        _region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        self.acquire(frame, target, cfg)
-    }
-}
-
-impl Acquirer for Ghd {
-    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
-        PhotoTarget::from_photo(self, photo, cfg)
-    }
-    fn acquire(
-        &self,
-        frame: &Mat,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        acquire::acquire(self, frame, target, cfg)
-    }
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        acquire::acquire_in(self, frame, region, target, cfg)
-    }
-}
-
-/// The station's person finder: one GHD variant for the target's photo and
-/// another for live frames ([`PursuitConfig::photo_ghd`], [`PursuitConfig::ghd`]).
-/// Why two: a photo is one large person whose wrong detection loses the
-/// mission before it starts, so the photo detector checks its faces
-/// (`ghd-cut-skin`: wrong person on 6 of 100 CCP photos instead of 9); on
-/// live frames people are small and those checks cost in_frame on the
-/// sentry mission (README), so frames keep `ghd-cut-faces`.
-#[derive(Debug)]
-pub struct StationGhd {
-    photo: Ghd,
-    frames: Ghd,
-}
-
-impl StationGhd {
-    /// Both detectors of `cfg`; fails when a cascade is missing.
-    pub fn new(cfg: &PursuitConfig) -> Result<Self, GhdError> {
-        Ok(Self {
-            photo: Ghd::new(cfg.photo_ghd.clone())?,
-            frames: Ghd::new(cfg.ghd.clone())?,
-        })
-    }
-}
-
-impl Acquirer for StationGhd {
-    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
-        self.photo.photo_target(photo, cfg)
-    }
-    fn acquire(
-        &self,
-        frame: &Mat,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        self.frames.acquire(frame, target, cfg)
-    }
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        self.frames.acquire_near(frame, region, target, cfg)
-    }
-}
+use super::ghd_worker::{GhdDone, GhdWorker};
 
 /// Why a core operation failed (nothing changed).
 #[derive(Debug, thiserror::Error)]
@@ -206,10 +114,10 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     refresh_countdown: u32,
     /// Counts the seeds of the tracker: a refresh started on an older lock is stale.
     lock_serial: u64,
-    /// The refresh thread, started by the first refresh that runs on it.
-    refresher: Option<Refresher>,
-    /// A finished refresh waiting for the next tracked frame (tests settle one here).
-    finished: Option<RefreshDone>,
+    /// The GHD thread, started by the first job that runs on it.
+    worker: Option<GhdWorker>,
+    /// A finished job waiting for the next frame (tests settle one here).
+    finished: Option<GhdDone>,
     frames: u64,
 }
 
@@ -241,7 +149,7 @@ impl<A: Acquirer> PursuitCore<A> {
             countdown: 0,
             refresh_countdown: 0,
             lock_serial: 0,
-            refresher: None,
+            worker: None,
             finished: None,
             frames: 0,
             cfg,
@@ -444,27 +352,7 @@ impl<A: Acquirer> PursuitCore<A> {
         if !searching {
             return Ok(seen);
         }
-        if self.countdown > 0 {
-            self.countdown -= 1;
-            return Ok(seen);
-        }
-        self.countdown = self.cfg.acquire_every_frames.saturating_sub(1);
-        let Some(target) = &self.target else {
-            return Ok(seen);
-        };
-        self.acquisition = self.acquirer.acquire(frame, target, &self.cfg.acquire)?;
-        sight.acquired = true;
-        frame.copy_to(&mut self.acquisition_frame)?;
-        let Some(c) = self.acquisition.acquired().copied() else {
-            return Ok(seen);
-        };
-        self.lock_on(frame, &c)?;
-        Ok(Some(self.show_lock(
-            frame,
-            c.score.matched,
-            c.score.p,
-            sight,
-        )))
+        self.searched(frame, sight).map(|found| found.or(seen))
     }
 
     /// What a fresh lock on `m` (match probability `p`) shows: tier 1, the lock's k.
@@ -477,145 +365,6 @@ impl<A: Acquirer> PursuitCore<A> {
             found: true,
         });
         observation(m, self.lock_k(), frame)
-    }
-}
-
-impl<A: Acquirer> PursuitCore<A> {
-    /// Whether this tracked frame is one for a refresh ([`PursuitConfig::refresh_every_frames`]).
-    fn refresh_due(&mut self) -> bool {
-        if self.cfg.refresh_every_frames.is_none() {
-            return false;
-        }
-        if self.refresh_countdown > 0 {
-            self.refresh_countdown -= 1;
-            return false;
-        }
-        self.restart_refresh_countdown();
-        true
-    }
-
-    /// The next refresh comes `refresh_every_frames` tracked frames from now.
-    fn restart_refresh_countdown(&mut self) {
-        self.refresh_countdown = self.cfg.refresh_every_frames.unwrap_or(1).saturating_sub(1);
-    }
-
-    /// The refresh of this tracked frame (`tracked` = the tracker's box in `frame`): a
-    /// finished asynchronous one is applied, and a due one is run (synchronous) or started
-    /// (asynchronous, [`PursuitConfig::refresh_async`]). Returns the observation of a re-lock.
-    fn refreshed(
-        &mut self,
-        frame: &Mat,
-        tracked: Rect,
-        sight: &mut Sight,
-    ) -> Result<Option<TargetObservation>, CoreError> {
-        let mut seen = None;
-        if let Some(done) = self.finished_refresh() {
-            seen = self.apply_refresh(frame, tracked, done, sight)?;
-        }
-        let idle = self.refresher.as_ref().is_none_or(|r| !r.busy());
-        if seen.is_none() && idle && self.refresh_due() {
-            let job = self.refresh_job(frame, tracked)?;
-            if self.cfg.refresh_async {
-                self.refresher()?.submit(job);
-            } else {
-                let done = run_refresh(self.acquirer.as_ref(), job);
-                seen = self.apply_refresh(frame, tracked, done, sight)?;
-            }
-        }
-        Ok(seen)
-    }
-
-    /// What to run for a refresh of the target tracked at `tracked` in `frame`.
-    fn refresh_job(&self, frame: &Mat, tracked: Rect) -> Result<RefreshJob, CoreError> {
-        let target = self
-            .target
-            .clone()
-            .ok_or(CoreError::Config("a refresh needs a target".into()))?;
-        Ok(RefreshJob {
-            lock: self.lock_serial,
-            frame: frame.try_clone()?,
-            tracked,
-            window: self.cfg.refresh_window.map(|w| w.around(tracked)),
-            target,
-            cfg: self.cfg.acquire.clone(),
-        })
-    }
-
-    /// The refresh thread, started on first use.
-    fn refresher(&mut self) -> Result<&mut Refresher, CoreError> {
-        if self.refresher.is_none() {
-            let r = Refresher::spawn(Arc::clone(&self.acquirer))
-                .map_err(|e| CoreError::Config(format!("cannot start the refresh thread: {e}")))?;
-            self.refresher = Some(r);
-        }
-        self.refresher
-            .as_mut()
-            .ok_or(CoreError::Config("no refresh thread".into()))
-    }
-
-    /// A finished refresh, if one is waiting.
-    fn finished_refresh(&mut self) -> Option<RefreshDone> {
-        self.finished
-            .take()
-            .or_else(|| self.refresher.as_mut().and_then(Refresher::poll))
-    }
-
-    /// Re-verifies the tracked target with a finished refresh: the acquired match that
-    /// overlaps the box tracked in the refresh's frame (either centre inside the other box)
-    /// re-seeds the tracker, keeping k; any other match, or none, leaves the track alone (a
-    /// distractor never takes over a good track). The match is moved by the track's motion
-    /// since the refresh's frame (none when the refresh ran on this frame), so a person who
-    /// walked on while GHD ran is re-seeded where they are now.
-    fn apply_refresh(
-        &mut self,
-        frame: &Mat,
-        tracked: Rect,
-        done: RefreshDone,
-        sight: &mut Sight,
-    ) -> Result<Option<TargetObservation>, CoreError> {
-        if done.lock != self.lock_serial {
-            return Ok(None);
-        }
-        let found = done.found?;
-        let Some(c) = found.acquired().copied() else {
-            return Ok(None);
-        };
-        let m = c.score.matched;
-        if !(centre_inside(m, done.tracked) || centre_inside(done.tracked, m)) {
-            return Ok(None);
-        }
-        let (dx, dy) = (tracked.x - done.tracked.x, tracked.y - done.tracked.y);
-        let seed = Rect::new(m.x + dx, m.y + dy, m.width, m.height)
-            & Rect::new(0, 0, frame.cols(), frame.rows());
-        if seed.width < 1 || seed.height < 1 {
-            return Ok(None);
-        }
-        // k stays the one recorded at acquisition (drone.md §4.0): GHD's upper-body box on a
-        // live frame is noisier than the tracked square, and a new k would jump D.
-        self.seed(frame, seed, self.lock_k())?;
-        Ok(Some(self.show_lock(frame, seed, c.score.p, sight)))
-    }
-
-    /// Waits for a running asynchronous refresh and keeps its result for the next tracked
-    /// frame (tests: the frame a result lands on is otherwise up to the thread).
-    #[cfg(test)]
-    fn settle_refresh(&mut self) {
-        if let Some(done) = self.refresher.as_mut().and_then(Refresher::wait) {
-            self.finished = Some(done);
-        }
-    }
-}
-
-/// Runs one refresh job with `acquirer` (on the loop's thread or the refresh thread).
-pub fn run_refresh<A: Acquirer + ?Sized>(acquirer: &A, job: RefreshJob) -> RefreshDone {
-    let found = match job.window {
-        Some(w) => acquirer.acquire_near(&job.frame, w, &job.target, &job.cfg),
-        None => acquirer.acquire(&job.frame, &job.target, &job.cfg),
-    };
-    RefreshDone {
-        lock: job.lock,
-        tracked: job.tracked,
-        found,
     }
 }
 
@@ -644,6 +393,9 @@ fn observation(bbox: Rect, k: f64, frame: &Mat) -> TargetObservation {
         frame_h: f64::from(frame.rows()),
     }
 }
+
+#[path = "core_jobs.rs"]
+mod jobs;
 
 #[cfg(test)]
 #[path = "core_tests.rs"]

@@ -3,10 +3,12 @@
 //! (`acquire::score_squares`) against the photo template.
 
 use crate::pursuit::config::RefreshWindow;
+use crate::pursuit::ghd_worker::{self, Purpose};
 use opencv::core::{Scalar, Vec3b, CV_8UC3};
 use pursuit_drone::autopilot::Phase;
 use pursuit_drone::command::{AutopilotMode, FlightAction};
 use pursuit_drone::manual::Key;
+use pursuit_vision::acquire::AcquireConfig;
 use pursuit_vision::acquire::{score_squares, SquareScore};
 use pursuit_vision::ghd::{Parts, Region};
 
@@ -132,6 +134,7 @@ fn core(squares: Vec<Rect>, every: u32) -> PursuitCore<Squares> {
     let cfg = PursuitConfig {
         acquire_every_frames: every,
         reacquire_after_lost_frames: 3,
+        acquire_async: false,
         ..PursuitConfig::default()
     };
     PursuitCore::with_acquirer(cfg, Squares(squares)).unwrap()
@@ -289,7 +292,7 @@ fn an_asynchronous_refresh_lands_later_and_follows_the_track_since_its_frame() {
         started.locked_on.is_none(),
         "the refresh does not hold the frame"
     );
-    c.settle_refresh();
+    c.settle();
     // On the next frame the person stands 8 px further right; the result of frame 2
     // re-seeds on its match moved by the track's motion since then.
     let landed = c.on_frame(&at(208), &flying(99));
@@ -297,25 +300,55 @@ fn an_asynchronous_refresh_lands_later_and_follows_the_track_since_its_frame() {
     let tracked = landed.tracked.expect("tracked").bbox;
     assert_eq!(seed, tracked);
     assert!((seed.x - 208).abs() <= 2 && seed.y == 150, "{seed:?}");
-    // A result for an older lock is dropped: a new target forgets the running refresh,
-    // and the lock that acquisition makes next is not re-seeded by it.
-    c.on_frame(&at(208), &flying(132));
-    c.on_frame(&at(208), &flying(165));
-    assert!(
-        c.refresher.as_ref().is_some_and(Refresher::busy),
-        "a refresh runs"
-    );
-    c.set_target(&target).unwrap();
-    let fresh = c.on_frame(&at(208), &flying(198));
-    assert!(fresh.acquired_this_frame && fresh.locked_on.is_some());
-    c.settle_refresh();
-    assert!(c.finished.is_some(), "the old refresh finished");
-    let next = c.on_frame(&at(208), &flying(231));
+    // A result made for another lock (the lock was made again since its frame) is dropped.
+    let f = at(208);
+    let then = Rect::new(208, 150, SIDE, SIDE);
+    let job = c
+        .job(
+            &f,
+            Purpose::Refresh {
+                tracked: then,
+                window: None,
+            },
+        )
+        .unwrap();
+    let mut stale = ghd_worker::run(c.acquirer.as_ref(), job);
+    assert!(stale.found.as_ref().is_ok_and(|a| a.acquired().is_some()));
+    stale.lock -= 1;
+    c.finished = Some(stale);
+    let next = c.on_frame(&f, &flying(132));
     assert!(next.tracked.is_some_and(|t| t.found));
     assert!(
         next.locked_on.is_none(),
-        "the stale result re-seeded the new lock"
+        "the stale result re-seeded the lock"
     );
+}
+
+#[test]
+fn an_asynchronous_acquisition_locks_on_in_its_frame_and_tracks_into_the_current_one() {
+    let target = texture(SIDE, 7);
+    let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
+    c.cfg.acquire_async = true;
+    c.set_target(&target).unwrap();
+    let at = |x: i32| frame_with(&[(&target, x, 150)]);
+    let first = c.on_frame(&at(200), &flying(0));
+    assert!(!first.acquired_this_frame && first.locked_on.is_none());
+    assert!(c.worker_busy(), "GHD runs on its thread");
+    // A new target drops the running acquisition: its result changes nothing.
+    c.set_target(&target).unwrap();
+    c.settle();
+    let stale = c.on_frame(&at(200), &flying(33));
+    assert!(!stale.acquired_this_frame && stale.locked_on.is_none() && !c.locked());
+    // The next one runs on frame 2; by frame 3 the person walked 6 px on: the lock is made
+    // in the acquisition's frame and tracked into this one.
+    c.on_frame(&at(200), &flying(66));
+    c.settle();
+    let landed = c.on_frame(&at(206), &flying(99));
+    assert!(landed.acquired_this_frame);
+    assert_eq!(landed.candidates.len(), 1);
+    let m = landed.locked_on.expect("locked on");
+    assert!((m.x - 206).abs() <= 2 && m.y == 150, "{m:?}");
+    assert_eq!(landed.tracked.map(|t| t.bbox), Some(m));
 }
 
 #[test]

@@ -3,14 +3,17 @@
 //!
 //! [`core::PursuitCore`] is the whole mission, synchronous and headless, so it is tested on
 //! constructed frames and reused by missions and benchmarks; the async task that feeds it from
-//! the link runs it on its own blocking thread (vision never runs on the executor).
+//! the link runs it on its own blocking thread (vision never runs on the executor), and the
+//! core hands its GHD jobs (refresh, acquisition) to a thread of their own ([`ghd_worker`]),
+//! so a 150–300 ms detection never holds back a PCMD.
 
+pub mod acquirer;
 pub mod annotate;
 pub mod config;
 pub mod core;
+pub mod ghd_worker;
 pub mod inputs;
 pub mod record;
-pub mod refresher;
 pub mod status;
 pub mod task;
 

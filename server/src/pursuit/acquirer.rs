@@ -1,0 +1,102 @@
+//! Who finds the photo's person in frames: the [`Acquirer`] trait, GHD behind it, and the
+//! station's pair of GHD variants (one for the photo, one for live frames).
+
+use opencv::core::{Mat, Rect};
+use pursuit_vision::acquire::{self, AcquireConfig, AcquireError, Acquisition, PhotoTarget};
+use pursuit_vision::ghd::{Ghd, GhdError};
+
+use super::config::PursuitConfig;
+
+/// Finds the photo's person in frames: GHD in the station; any other person finder (e.g. a
+/// fixed set of candidate squares in tests) plugs in the same way.
+pub trait Acquirer: Send + Sync + 'static {
+    /// Extracts the target (template and parts) from its photo.
+    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError>;
+    /// Scores every person of `frame` against `target` (vision.md §4).
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError>;
+    /// Scores the persons found in `region` of `frame` (a tracked target's surroundings)
+    /// against `target`; by default it looks at the whole frame.
+    fn acquire_near(
+        &self,
+        frame: &Mat,
+        _region: Rect,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        self.acquire(frame, target, cfg)
+    }
+}
+
+impl Acquirer for Ghd {
+    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
+        PhotoTarget::from_photo(self, photo, cfg)
+    }
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        acquire::acquire(self, frame, target, cfg)
+    }
+    fn acquire_near(
+        &self,
+        frame: &Mat,
+        region: Rect,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        acquire::acquire_in(self, frame, region, target, cfg)
+    }
+}
+
+/// The station's person finder: one GHD variant for the target's photo and
+/// another for live frames ([`PursuitConfig::photo_ghd`], [`PursuitConfig::ghd`]).
+/// Why two: a photo is one large person whose wrong detection loses the
+/// mission before it starts, so the photo detector checks its faces
+/// (`ghd-cut-skin`: wrong person on 6 of 100 CCP photos instead of 9); on
+/// live frames people are small and those checks cost in_frame on the
+/// sentry mission (README), so frames keep `ghd-cut-faces`.
+#[derive(Debug)]
+pub struct StationGhd {
+    photo: Ghd,
+    frames: Ghd,
+}
+
+impl StationGhd {
+    /// Both detectors of `cfg`; fails when a cascade is missing.
+    pub fn new(cfg: &PursuitConfig) -> Result<Self, GhdError> {
+        Ok(Self {
+            photo: Ghd::new(cfg.photo_ghd.clone())?,
+            frames: Ghd::new(cfg.ghd.clone())?,
+        })
+    }
+}
+
+impl Acquirer for StationGhd {
+    fn photo_target(&self, photo: &Mat, cfg: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
+        self.photo.photo_target(photo, cfg)
+    }
+    fn acquire(
+        &self,
+        frame: &Mat,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        self.frames.acquire(frame, target, cfg)
+    }
+    fn acquire_near(
+        &self,
+        frame: &Mat,
+        region: Rect,
+        target: &PhotoTarget,
+        cfg: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        self.frames.acquire_near(frame, region, target, cfg)
+    }
+}

@@ -1,0 +1,142 @@
+//! GHD off the loop's thread: the refresh of a tracked target and the acquisition of a lost
+//! one ([`super::PursuitConfig::refresh_async`], [`super::PursuitConfig::acquire_async`]).
+//!
+//! GHD costs 150–300 ms on a 640x360 frame here. On the loop's vision thread it held back the
+//! PCMD of its frame by as much. Here the loop hands a copy of the frame to this thread and goes
+//! on; a later frame picks the result up. One job at a time: a job that falls due while one
+//! runs waits (acquisition) or is skipped (refresh).
+
+use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+use std::sync::Arc;
+use std::thread;
+
+use opencv::core::{Mat, Rect};
+use pursuit_vision::acquire::{AcquireConfig, AcquireError, Acquisition, PhotoTarget};
+
+use super::core::Acquirer;
+
+/// What a GHD job is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Purpose {
+    /// Re-verify the target tracked at `tracked` in the job's frame; GHD looks only at
+    /// `window` when set ([`super::PursuitConfig::refresh_window`]).
+    Refresh {
+        /// The tracked box in the job's frame.
+        tracked: Rect,
+        /// The region GHD looks at (None: the whole frame).
+        window: Option<Rect>,
+    },
+    /// Find the target anywhere in the frame (nothing locked, or the lock lost).
+    Acquire,
+}
+
+/// One GHD job: the frame, what it is for and what to look for.
+pub struct GhdJob {
+    /// The lock this job belongs to; a result for another lock is stale.
+    pub lock: u64,
+    /// A copy of the frame.
+    pub frame: Mat,
+    /// Refresh or acquisition.
+    pub purpose: Purpose,
+    /// The photo target.
+    pub target: Arc<PhotoTarget>,
+    /// The acquisition test.
+    pub cfg: AcquireConfig,
+}
+
+/// A finished job: its lock, frame and purpose, and what acquisition found in the frame.
+pub struct GhdDone {
+    /// The lock of its job.
+    pub lock: u64,
+    /// The job's frame (an acquisition's lock is seeded on it).
+    pub frame: Mat,
+    /// The job's purpose.
+    pub purpose: Purpose,
+    /// The acquisition on the frame.
+    pub found: Result<Acquisition, AcquireError>,
+}
+
+/// Runs one job with `acquirer` (on the loop's thread or on the worker).
+pub fn run<A: Acquirer + ?Sized>(acquirer: &A, job: GhdJob) -> GhdDone {
+    let found = match job.purpose {
+        Purpose::Refresh {
+            window: Some(w), ..
+        } => acquirer.acquire_near(&job.frame, w, &job.target, &job.cfg),
+        _ => acquirer.acquire(&job.frame, &job.target, &job.cfg),
+    };
+    GhdDone {
+        lock: job.lock,
+        frame: job.frame,
+        purpose: job.purpose,
+        found,
+    }
+}
+
+/// The worker thread and its two channels (mpsc both ways: jobs in, results out).
+pub struct GhdWorker {
+    jobs: Sender<GhdJob>,
+    done: Receiver<GhdDone>,
+    busy: bool,
+}
+
+impl GhdWorker {
+    /// Starts the thread with a shared person finder. It ends when the worker is dropped.
+    pub fn spawn<A: Acquirer>(acquirer: Arc<A>) -> std::io::Result<Self> {
+        let (jobs, inbox) = mpsc::channel::<GhdJob>();
+        let (outbox, done) = mpsc::channel();
+        thread::Builder::new()
+            .name("pursuit-ghd".into())
+            .spawn(move || {
+                for job in inbox {
+                    if outbox.send(run(acquirer.as_ref(), job)).is_err() {
+                        break;
+                    }
+                }
+            })?;
+        Ok(Self {
+            jobs,
+            done,
+            busy: false,
+        })
+    }
+
+    /// Whether a job is running.
+    pub fn busy(&self) -> bool {
+        self.busy
+    }
+
+    /// Hands `job` to the thread; false (job dropped) when one is running or the thread is gone.
+    pub fn submit(&mut self, job: GhdJob) -> bool {
+        if self.busy {
+            return false;
+        }
+        self.busy = self.jobs.send(job).is_ok();
+        self.busy
+    }
+
+    /// The finished job, if there is one now.
+    pub fn poll(&mut self) -> Option<GhdDone> {
+        match self.done.try_recv() {
+            Ok(d) => {
+                self.busy = false;
+                Some(d)
+            }
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => {
+                self.busy = false;
+                None
+            }
+        }
+    }
+
+    /// Waits for the running job (None when there is none); for tests that need the
+    /// result on a given frame.
+    #[cfg(test)]
+    pub fn wait(&mut self) -> Option<GhdDone> {
+        if !self.busy {
+            return None;
+        }
+        self.busy = false;
+        self.done.recv().ok()
+    }
+}
