@@ -49,10 +49,10 @@ pub fn cover(img: &Mat, size: (i32, i32)) -> anyhow::Result<Mat> {
     Ok(Mat::roi(&big, crop)?.try_clone()?)
 }
 
-/// Every image of `dir` as a BGR frame of [`FRAME_SIZE`]; an error when the
-/// folder holds none or one cannot be read.
-pub fn load(dir: &Path) -> anyhow::Result<Vec<Mat>> {
-    let files = image_files(dir)?;
+/// Every `step`-th image of `dir` (from the first, in name order) as a BGR frame of
+/// [`FRAME_SIZE`]; an error when the folder holds none or one cannot be read.
+pub fn load(dir: &Path, step: usize) -> anyhow::Result<Vec<Mat>> {
+    let files: Vec<PathBuf> = image_files(dir)?.into_iter().step_by(step.max(1)).collect();
     if files.is_empty() {
         return Err(anyhow!("no images (jpg, png, bmp) in {}", dir.display()));
     }
@@ -74,7 +74,7 @@ pub fn load(dir: &Path) -> anyhow::Result<Vec<Mat>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use opencv::core::{Scalar, CV_8UC3};
+    use opencv::core::{Scalar, Vector, CV_8UC3};
 
     #[test]
     fn cover_keeps_the_aspect_and_crops_the_centre() {
@@ -96,11 +96,37 @@ mod tests {
     }
 
     #[test]
+    fn every_nth_frame_is_loaded_in_name_order() {
+        let dir = std::env::temp_dir().join(format!("pursuit-step-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        for i in 0..5 {
+            let grey =
+                Mat::new_rows_cols_with_default(36, 64, CV_8UC3, Scalar::all(f64::from(i * 50)))
+                    .expect("mat");
+            let name = dir.join(format!("{i:04}.png"));
+            imgcodecs::imwrite(name.to_str().expect("utf-8"), &grey, &Vector::new())
+                .expect("write");
+        }
+        let frames = load(&dir, 2).expect("frames");
+        let level = |m: &Mat| {
+            m.at_2d::<opencv::core::Vec3b>(0, 0)
+                .map(|p| p[0])
+                .expect("px")
+        };
+        assert_eq!(
+            frames.iter().map(level).collect::<Vec<_>>(),
+            vec![0, 100, 200]
+        );
+        assert!(frames.iter().all(|m| (m.cols(), m.rows()) == FRAME_SIZE));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn a_folder_without_images_is_an_error() {
         let dir = std::env::temp_dir().join(format!("pursuit-frames-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("dir");
         std::fs::write(dir.join("notes.txt"), "no frames here").expect("write");
-        let err = load(&dir).expect_err("no images");
+        let err = load(&dir, 1).expect_err("no images");
         assert!(err.to_string().contains("no images"), "{err}");
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -7,15 +7,16 @@ use std::sync::Arc;
 use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
 use pursuit_drone::control::TargetObservation;
+use pursuit_vision::tracker::Tracker;
 
 use super::{centre_inside, Acquirer, CoreError, PursuitCore, Sight};
 use crate::pursuit::ghd_worker::{self, GhdDone, GhdJob, GhdWorker, Purpose};
-use pursuit_vision::tracker::Tracker;
+use crate::pursuit::PursuitConfig;
 
 impl<A: Acquirer> PursuitCore<A> {
     /// Acquisition while searching: on one frame in `acquire_every_frames` GHD runs
-    /// (synchronous) or starts (asynchronous, [`crate::pursuit::PursuitConfig::acquire_async`]; while the
-    /// GHD thread is busy the start waits); a finished asynchronous one is applied.
+    /// (synchronous) or starts (asynchronous, [`PursuitConfig::acquire_async`]; while the GHD
+    /// thread is busy the start waits); a finished asynchronous one is applied.
     pub(super) fn searched(
         &mut self,
         frame: &Mat,
@@ -80,7 +81,8 @@ impl<A: Acquirer> PursuitCore<A> {
             .then(|| self.show_lock(frame, out.bbox, out.confidence, sight)))
     }
 
-    /// Whether this tracked frame is one for a refresh ([`crate::pursuit::PursuitConfig::refresh_every_frames`]).
+    /// Whether this tracked frame is one for a refresh
+    /// ([`PursuitConfig::refresh_every_frames`]).
     fn refresh_due(&mut self) -> bool {
         if self.cfg.refresh_every_frames.is_none() {
             return false;
@@ -100,7 +102,7 @@ impl<A: Acquirer> PursuitCore<A> {
 
     /// The refresh of this tracked frame (`tracked` = the tracker's box in `frame`): a
     /// finished asynchronous one is applied, and a due one is run (synchronous) or started
-    /// (asynchronous, [`crate::pursuit::PursuitConfig::refresh_async`]). Returns the observation of a re-lock.
+    /// (asynchronous, [`PursuitConfig::refresh_async`]). Returns the observation of a re-lock.
     pub(super) fn refreshed(
         &mut self,
         frame: &Mat,

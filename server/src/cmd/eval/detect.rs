@@ -23,6 +23,15 @@ pub struct Args {
     /// the summary gains `frame_ms_median` and `frame_stages_ms_median`.
     #[arg(long, value_name = "DIR")]
     frames: Option<PathBuf>,
+    /// Time only every Nth image of `--frames` (in name order), e.g. 15 for one frame in
+    /// half a second of a `pursuit sim --record DIR` recording (`--frames DIR/img`).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 1,
+        value_parser = clap::value_parser!(u32).range(1..)
+    )]
+    frame_step: u32,
     /// Also write the JSON report to this file.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -52,7 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|p| crate::cmd::ghd_config_file(p))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let frames = match &args.frames {
-        Some(dir) => frames::load(dir)?,
+        Some(dir) => frames::load(dir, args.frame_step as usize)?,
         None => Vec::new(),
     };
     let report = detect::evaluate(data, &args.detectors, &extra, &frames)?;
