@@ -11,12 +11,12 @@ use pursuit_vision::tracker::Tracker;
 
 use super::{centre_inside, Acquirer, CoreError, PursuitCore, Sight};
 use crate::pursuit::ghd_worker::{self, GhdDone, GhdJob, GhdWorker, Purpose};
-use crate::pursuit::PursuitConfig;
 
 impl<A: Acquirer> PursuitCore<A> {
     /// Acquisition while searching: on one frame in `acquire_every_frames` GHD runs
-    /// (synchronous) or starts (asynchronous, [`PursuitConfig::acquire_async`]; while the GHD
-    /// thread is busy the start waits); a finished asynchronous one is applied.
+    /// (synchronous) or starts (asynchronous,
+    /// [`acquire_async`](crate::pursuit::PursuitConfig::acquire_async); while the GHD thread
+    /// is busy the start waits); a finished asynchronous one is applied.
     pub(super) fn searched(
         &mut self,
         frame: &Mat,
@@ -82,7 +82,7 @@ impl<A: Acquirer> PursuitCore<A> {
     }
 
     /// Whether this tracked frame is one for a refresh
-    /// ([`PursuitConfig::refresh_every_frames`]).
+    /// ([`refresh_every_frames`](crate::pursuit::PursuitConfig::refresh_every_frames)).
     fn refresh_due(&mut self) -> bool {
         if self.cfg.refresh_every_frames.is_none() {
             return false;
@@ -102,7 +102,8 @@ impl<A: Acquirer> PursuitCore<A> {
 
     /// The refresh of this tracked frame (`tracked` = the tracker's box in `frame`): a
     /// finished asynchronous one is applied, and a due one is run (synchronous) or started
-    /// (asynchronous, [`PursuitConfig::refresh_async`]). Returns the observation of a re-lock.
+    /// (asynchronous, [`refresh_async`](crate::pursuit::PursuitConfig::refresh_async)).
+    /// Returns the observation of a re-lock.
     pub(super) fn refreshed(
         &mut self,
         frame: &Mat,
