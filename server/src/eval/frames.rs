@@ -8,6 +8,8 @@ use opencv::core::{Mat, Rect, Size};
 use opencv::prelude::*;
 use opencv::{imgcodecs, imgproc};
 
+use super::track::is_image;
+
 /// The drone's video size (drone.md §2: 640×360 H.264).
 pub const FRAME_SIZE: (i32, i32) = (640, 360);
 
@@ -16,11 +18,7 @@ fn image_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot read frames folder {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| ["jpg", "jpeg", "png", "bmp"].contains(&e.to_lowercase().as_str()))
-        })
+        .filter(|p| is_image(p))
         .collect();
     files.sort();
     Ok(files)

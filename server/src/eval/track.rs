@@ -216,7 +216,8 @@ impl Sequence {
     }
 }
 
-fn is_image(p: &Path) -> bool {
+/// Whether `p` names an image file the evaluations read (jpg, jpeg, png, bmp).
+pub fn is_image(p: &Path) -> bool {
     let ext = p
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());

@@ -51,15 +51,18 @@ pub struct PursuitConfig {
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
     /// moved by the track's motion since its frame. Why: on the loop's thread GHD (150–300
-    /// ms a frame here) held back that frame's PCMD: frame→PCMD p95 142.7 ms in the standby
-    /// mission against ≈ 31 ms without the refresh (README). false: the refresh runs on the
-    /// frame it falls due on, before its PCMD.
+    /// ms a frame here) held back that frame's PCMD. Measured (standby mission 180 s @0.5,
+    /// run alone, release, 2026-12-18): frame→PCMD p50 / p95 / p99 21.7 / 142.7 / 185.9 ms
+    /// on the loop's thread, 17.4 / 31.7 / 33.0 ms on this one; in_frame and lock 1.000 in
+    /// both. false: the refresh runs on the frame it falls due on, before its PCMD.
     pub refresh_async: bool,
     /// Acquisition while searching runs on the same GHD thread (`pursuit::ghd_worker`): the
     /// loop hands it a copy of one frame in `acquire_every_frames` and goes on; the acquired
     /// person is locked on in that frame and tracked into the current one. Why: as for the
     /// refresh, GHD on the loop's thread held back the PCMDs (and the video) while searching.
-    /// false: acquisition runs on its frame, before its PCMD.
+    /// Measured (search mission 60 s @0.5, release, 2026-12-18, beside sentry): frame→PCMD
+    /// p99 79.4 ms on the loop's thread, 34.7 ms on this one; reacquired after the occlusion
+    /// in both. false: acquisition runs on its frame, before its PCMD.
     pub acquire_async: bool,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and

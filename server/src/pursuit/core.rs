@@ -29,7 +29,7 @@ use pursuit_vision::ttt::Ttt;
 pub use super::acquirer::{Acquirer, StationGhd};
 use super::annotate;
 use super::config::PursuitConfig;
-use super::ghd_worker::{GhdDone, GhdWorker};
+use super::ghd_worker::GhdWorker;
 
 /// Why a core operation failed (nothing changed).
 #[derive(Debug, thiserror::Error)]
@@ -55,6 +55,9 @@ pub enum CoreError {
     /// A setting of [`PursuitConfig`] is out of its range.
     #[error("invalid pursuit setting: {0}")]
     Config(String),
+    /// The GHD thread could not be started.
+    #[error("cannot start the GHD thread: {0}")]
+    Thread(#[source] std::io::Error),
 }
 
 /// The tracked target in one frame (telemetry `target`, gcs.md §1.1).
@@ -116,8 +119,6 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     lock_serial: u64,
     /// The GHD thread, started by the first job that runs on it.
     worker: Option<GhdWorker>,
-    /// A finished job waiting for the next frame (tests settle one here).
-    finished: Option<GhdDone>,
     frames: u64,
 }
 
@@ -150,7 +151,6 @@ impl<A: Acquirer> PursuitCore<A> {
             refresh_countdown: 0,
             lock_serial: 0,
             worker: None,
-            finished: None,
             frames: 0,
             cfg,
         })
@@ -243,8 +243,14 @@ impl<A: Acquirer> PursuitCore<A> {
             .find(|c| u32::try_from(c.id) == Ok(id))
             .copied()
             .ok_or(CoreError::NoSuchCandidate(id))?;
+        self.lock_on_in_acquisition_frame(&c)
+    }
+
+    /// [`Self::lock_on`] in the frame the last acquisition ran on (its squares were matched
+    /// there; a user's pick and an acquisition that lands late both come after it).
+    fn lock_on_in_acquisition_frame(&mut self, c: &ScoredCandidate) -> Result<(), CoreError> {
         let frame = std::mem::take(&mut self.acquisition_frame);
-        let seeded = self.lock_on(&frame, &c);
+        let seeded = self.lock_on(&frame, c);
         self.acquisition_frame = frame;
         seeded
     }

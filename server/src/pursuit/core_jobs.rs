@@ -33,7 +33,9 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(None);
         }
         self.countdown = self.cfg.acquire_every_frames.saturating_sub(1);
-        let job = self.job(frame, Purpose::Acquire)?;
+        let Some(job) = self.job(frame, Purpose::Acquire)? else {
+            return Ok(None);
+        };
         if self.cfg.acquire_async {
             self.worker()?.submit(job);
             return Ok(None);
@@ -63,10 +65,7 @@ impl<A: Acquirer> PursuitCore<A> {
         let Some(c) = self.acquisition.acquired().copied() else {
             return Ok(None);
         };
-        let seeded_in = std::mem::take(&mut self.acquisition_frame);
-        let locked = self.lock_on(&seeded_in, &c);
-        self.acquisition_frame = seeded_in;
-        locked?;
+        self.lock_on_in_acquisition_frame(&c)?;
         if !late {
             return Ok(Some(self.show_lock(
                 frame,
@@ -117,30 +116,33 @@ impl<A: Acquirer> PursuitCore<A> {
         let free = !self.cfg.refresh_async || !self.worker_busy();
         if seen.is_none() && free && self.refresh_due() {
             let window = self.cfg.refresh_window.map(|w| w.around(tracked));
-            let job = self.job(frame, Purpose::Refresh { tracked, window })?;
-            if self.cfg.refresh_async {
-                self.worker()?.submit(job);
-            } else {
-                let done = ghd_worker::run(self.acquirer.as_ref(), job);
-                seen = self.apply_refresh(frame, tracked, done, sight)?;
+            match self.job(frame, Purpose::Refresh { tracked, window })? {
+                Some(job) if self.cfg.refresh_async => {
+                    self.worker()?.submit(job);
+                }
+                Some(job) => {
+                    let done = ghd_worker::run(self.acquirer.as_ref(), job);
+                    seen = self.apply_refresh(frame, tracked, done, sight)?;
+                }
+                None => {}
             }
         }
         Ok(seen)
     }
 
-    /// A GHD job on (a copy of) `frame` for the current lock and target.
-    pub(super) fn job(&self, frame: &Mat, purpose: Purpose) -> Result<GhdJob, CoreError> {
-        let target = self
-            .target
-            .clone()
-            .ok_or(CoreError::Config("GHD jobs need a target".into()))?;
-        Ok(GhdJob {
+    /// A GHD job on (a copy of) `frame` for the current lock and target (None without a
+    /// target: there is nothing to look for).
+    pub(super) fn job(&self, frame: &Mat, purpose: Purpose) -> Result<Option<GhdJob>, CoreError> {
+        let Some(target) = self.target.clone() else {
+            return Ok(None);
+        };
+        Ok(Some(GhdJob {
             lock: self.lock_serial,
             frame: frame.try_clone()?,
             purpose,
             target,
             cfg: self.cfg.acquire.clone(),
-        })
+        }))
     }
 
     /// Whether a job runs on the GHD thread.
@@ -150,23 +152,17 @@ impl<A: Acquirer> PursuitCore<A> {
 
     /// The GHD thread, started on first use.
     fn worker(&mut self) -> Result<&mut GhdWorker, CoreError> {
-        if self.worker.is_none() {
-            let w = GhdWorker::spawn(Arc::clone(&self.acquirer))
-                .map_err(|e| CoreError::Config(format!("cannot start the GHD thread: {e}")))?;
-            self.worker = Some(w);
-        }
-        self.worker
-            .as_mut()
-            .ok_or(CoreError::Config("no GHD thread".into()))
+        let worker = match self.worker.take() {
+            Some(w) => w,
+            None => GhdWorker::spawn(Arc::clone(&self.acquirer)).map_err(CoreError::Thread)?,
+        };
+        Ok(self.worker.insert(worker))
     }
 
     /// A finished job of the wanted kind (acquisition or refresh), if one is waiting; one
     /// of the other kind is stale (the lock was lost or found again meanwhile) and dropped.
     fn finished_job(&mut self, acquisition: bool) -> Option<GhdDone> {
-        let done = self
-            .finished
-            .take()
-            .or_else(|| self.worker.as_mut().and_then(GhdWorker::poll))?;
+        let done = self.worker.as_mut().and_then(GhdWorker::poll)?;
         ((done.purpose == Purpose::Acquire) == acquisition).then_some(done)
     }
 
@@ -209,12 +205,12 @@ impl<A: Acquirer> PursuitCore<A> {
         Ok(Some(self.show_lock(frame, seed, c.score.p, sight)))
     }
 
-    /// Waits for a running asynchronous job and keeps its result for the next frame
-    /// (tests: the frame a result lands on is otherwise up to the thread).
+    /// Waits for a running asynchronous job; its result lands on the next frame (tests: the
+    /// frame a result lands on is otherwise up to the thread).
     #[cfg(test)]
     pub(super) fn settle(&mut self) {
-        if let Some(done) = self.worker.as_mut().and_then(GhdWorker::wait) {
-            self.finished = Some(done);
+        if let Some(w) = self.worker.as_mut() {
+            w.wait();
         }
     }
 }

@@ -311,11 +311,12 @@ fn an_asynchronous_refresh_lands_later_and_follows_the_track_since_its_frame() {
                 window: None,
             },
         )
-        .unwrap();
+        .unwrap()
+        .expect("a target is set");
     let mut stale = ghd_worker::run(c.acquirer.as_ref(), job);
     assert!(stale.found.as_ref().is_ok_and(|a| a.acquired().is_some()));
     stale.lock -= 1;
-    c.finished = Some(stale);
+    c.worker.as_mut().expect("the GHD thread runs").hand(stale);
     let next = c.on_frame(&f, &flying(132));
     assert!(next.tracked.is_some_and(|t| t.found));
     assert!(

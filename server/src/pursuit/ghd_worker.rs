@@ -77,6 +77,10 @@ pub struct GhdWorker {
     jobs: Sender<GhdJob>,
     done: Receiver<GhdDone>,
     busy: bool,
+    /// A result taken off the channel early, returned by the next [`GhdWorker::poll`]
+    /// (tests wait for one, or hand one in).
+    #[cfg(test)]
+    ready: Option<GhdDone>,
 }
 
 impl GhdWorker {
@@ -97,6 +101,8 @@ impl GhdWorker {
             jobs,
             done,
             busy: false,
+            #[cfg(test)]
+            ready: None,
         })
     }
 
@@ -116,6 +122,10 @@ impl GhdWorker {
 
     /// The finished job, if there is one now.
     pub fn poll(&mut self) -> Option<GhdDone> {
+        #[cfg(test)]
+        if let Some(d) = self.ready.take() {
+            return Some(d);
+        }
         match self.done.try_recv() {
             Ok(d) => {
                 self.busy = false;
@@ -129,14 +139,19 @@ impl GhdWorker {
         }
     }
 
-    /// Waits for the running job (None when there is none); for tests that need the
-    /// result on a given frame.
+    /// Waits for the running job, whose result the next [`GhdWorker::poll`] returns; for
+    /// tests that need the result on a given frame.
     #[cfg(test)]
-    pub fn wait(&mut self) -> Option<GhdDone> {
-        if !self.busy {
-            return None;
+    pub fn wait(&mut self) {
+        if self.busy {
+            self.busy = false;
+            self.ready = self.done.recv().ok();
         }
-        self.busy = false;
-        self.done.recv().ok()
+    }
+
+    /// Makes `done` the next [`GhdWorker::poll`]'s result (tests: a result made by hand).
+    #[cfg(test)]
+    pub fn hand(&mut self, done: GhdDone) {
+        self.ready = Some(done);
     }
 }
