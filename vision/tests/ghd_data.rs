@@ -1,9 +1,10 @@
 //! GHD on real photos, read at run time from the shared data folder
 //! (`$PURSUIT_SHARED` or `<workspace>/../shared`; each test is skipped with a
 //! printed reason when its data is absent):
-//! - CCP: the best variant (`ghd-cut-skin-pure`) puts the template on the upper body and
+//! - CCP: the best variant (`ghd-cut-cnn-pure`) puts the template on the upper body and
 //!   beats the faithful `ghd` and the Haar upper-body baseline on
-//!   upper_hit_50 (HOG gives no upper body, so it scores 0 there);
+//!   upper_hit_50 (HOG gives no upper body, so it scores 0 there); its MTCNN
+//!   faces find the subject's head where the Haar cascade's lose it;
 //! - dlib_faces group photos: the multi-person candidates include the annotated
 //!   people (recall printed; run with `--nocapture` to see it).
 
@@ -48,7 +49,14 @@ fn ghd() -> Ghd {
 
 /// The best variant on CCP (`pursuit eval detect`), a photo detector.
 fn best() -> Ghd {
-    ghd_with(GhdConfig::cut_skin_pure())
+    ghd_with(GhdConfig::cut_cnn_pure())
+}
+
+/// The `head_bbox` of image `id` in CCP's index.json.
+fn head_box(index: &serde_json::Value, id: &str) -> Option<Region> {
+    let b = index["images"][id]["head_bbox"].as_array()?;
+    let v: Vec<f64> = b.iter().filter_map(|x| x.as_f64()).collect();
+    (v.len() == 4).then(|| Region::new(v[0], v[1], v[2], v[3]))
 }
 
 /// CCP's folder, index and sorted ids, or None (with the reason printed) when absent.
@@ -128,8 +136,9 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
     );
     // Measured on these 20: ghd 3, ghd-cut 12, ghd-cut-faces 13, haar 0
     // (release `pursuit eval detect`); ghd-cut-skin-pure 15 (this test,
-    // 2026-12-18; the cut is seeded, so it repeats). The margins leave room
-    // for another OpenCV build but fail if the variant loses its lead.
+    // 2026-12-18; the cut is seeded, so it repeats), ghd-cut-cnn-pure 16
+    // (this test, 2026-12-18). The margins leave room for
+    // another OpenCV build but fail if the variant loses its lead.
     assert!(hits[1] >= hits[0] + 8, "best variant {hits:?}");
     assert!(hits[1] > hits[2] && hits[1] >= 12, "best variant {hits:?}");
 }
@@ -287,4 +296,76 @@ fn a_candidates_only_detection_keeps_every_candidate() {
         assert_eq!(only.candidates, all.candidates, "{id}");
         assert_eq!(only.best, all.candidates.first().cloned(), "{id}");
     }
+}
+
+#[test]
+fn cnn_faces_find_the_subject_where_the_cascade_loses_them() {
+    let Some((dir, index, ids)) = ccp() else {
+        return;
+    };
+    let (cnn, haar) = (best(), ghd_with(GhdConfig::cut_skin_pure()));
+    let on_head = |g: &Ghd, img: &Mat, truth: &Region| {
+        let face = g.detect(img).ok()?.best?.parts.face?;
+        let c = (face.cx(), face.cy());
+        Some((truth.x..truth.right()).contains(&c.0) && (truth.y..truth.bottom()).contains(&c.1))
+    };
+    let mut hits = [0usize; 2]; // cnn, haar
+    let n = 20;
+    for id in ids.iter().take(n) {
+        let img = read(&dir.join("photos").join(format!("{id}.jpg")));
+        let truth = head_box(&index, id).unwrap_or_default();
+        for (h, g) in hits.iter_mut().zip([&cnn, &haar]) {
+            *h += usize::from(on_head(g, &img, &truth) == Some(true));
+        }
+    }
+    println!(
+        "best face on the true head, first {n} CCP photos: MTCNN {}, Haar {}",
+        hits[0], hits[1]
+    );
+    // Measured 2026-12-18 on all 100 (`pursuit eval detect`): the Haar
+    // variant builds the wrong person on 6 (0001 and 0016 among these 20:
+    // sunglasses, a hat brim), the MTCNN variant on 1 (0023).
+    assert!(hits[0] >= 19, "{hits:?}");
+    assert!(hits[0] > hits[1], "{hits:?}");
+}
+
+#[test]
+fn mtcnn_gives_a_face_box_with_its_landmarks_in_place() {
+    use pursuit_vision::ghd::mtcnn::{Mtcnn, MtcnnConfig};
+    let Some((dir, index, _)) = ccp() else {
+        return;
+    };
+    // 0010: one person, facing the camera.
+    let img = read(&dir.join("photos/0010.jpg"));
+    let truth = head_box(&index, "0010").unwrap_or_default();
+    let mut m = Mtcnn::new(&MtcnnConfig::default()).unwrap_or_else(|e| panic!("{e}"));
+    let faces = m.detect(&img, None, 24.0).unwrap_or_else(|e| panic!("{e}"));
+    let f = faces.first().unwrap_or_else(|| panic!("no face"));
+    assert!(f.score > 0.9, "{f:?}");
+    assert!(
+        truth.intersect(&f.region).area() > 0.8 * f.region.area(),
+        "{f:?} vs head {truth:?}"
+    );
+    let r = &f.region;
+    let [le, re, nose, ml, mr] = f.landmarks;
+    for (x, y) in f.landmarks {
+        assert!(
+            (r.x..r.right()).contains(&x) && (r.y..r.bottom()).contains(&y),
+            "{f:?}"
+        );
+    }
+    assert!(le.0 < re.0 && ml.0 < mr.0, "left before right: {f:?}");
+    assert!(
+        le.1.max(re.1) < nose.1 && nose.1 < ml.1.min(mr.1),
+        "eyes, nose, mouth: {f:?}"
+    );
+    // The same face found in a window around it, in the image's pixels.
+    let window = Region::centred(r.cx() + 7.0, r.cy() - 5.0, 3.0 * r.w, 3.0 * r.h);
+    let near = m
+        .detect(&img, Some(window), 24.0)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        near.first().is_some_and(|n| n.region.iou(r) > 0.7),
+        "{near:?}"
+    );
 }

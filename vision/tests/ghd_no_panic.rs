@@ -34,7 +34,18 @@ fn noise(rows: i32, cols: i32) -> Mat {
 
 #[test]
 fn odd_images_give_results_not_panics() {
-    let g = ghd();
+    odd_images_with(&ghd());
+}
+
+#[test]
+fn odd_images_give_results_not_panics_with_cnn_faces() {
+    match Ghd::new(GhdConfig::cut_cnn_pure()) {
+        Ok(g) => odd_images_with(&g),
+        Err(e) => panic!("the MTCNN models from `make deps` must be installed: {e}"),
+    }
+}
+
+fn odd_images_with(g: &Ghd) {
     let cases = [
         ("1x1", mat(1, 1, CV_8UC3, 128.0)),
         ("2x2 grey", mat(2, 2, CV_8UC1, 10.0)),

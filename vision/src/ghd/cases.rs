@@ -159,6 +159,19 @@ pub fn pair_probability(a: &Part, b: &Part, image_h: f64, t: &PairTable) -> f64 
     p
 }
 
+/// The confidence `x` at which [`confidence_curve`]`(x, cut)` is `p`: how a
+/// detector that scores faces as probabilities (MTCNN) enters the case model
+/// so that a lone face's probability is its score. `p` is clamped to [0, 0.9999].
+pub fn confidence_for(p: f64, cut: f64) -> f64 {
+    let p = p.clamp(0.0, 0.9999);
+    if p <= 0.5 {
+        4.0 * cut * p * p
+    } else {
+        let d = 0.25 - (p - 0.5) * (p - 0.5);
+        cut / (16.0 * d * d)
+    }
+}
+
 /// The head rebuilt from a face: as wide as the face, φ times as tall (the
 /// table's C: h/w = φ), centred on it.
 pub fn head_from_face(face: &Region) -> Part {
@@ -265,6 +278,15 @@ pub fn face_cases(scene: &Scene, t: &PairTable, floor: f64) -> Vec<Hypothesis> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn confidence_for_inverts_the_curve() {
+        for p in [0.0, 0.1, 0.25, 0.5, 0.7, 0.9, 0.99, 0.9999] {
+            let x = confidence_for(p, 24.0);
+            assert!((confidence_curve(x, 24.0) - p).abs() < 1e-9, "{p} -> {x}");
+        }
+        assert_eq!(confidence_for(2.0, 8.0), confidence_for(0.9999, 8.0));
+    }
 
     #[test]
     fn confidence_curve_is_continuous_and_bounded() {

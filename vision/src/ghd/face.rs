@@ -16,6 +16,7 @@ use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::geom::Region;
+use super::mtcnn::MtcnnConfig;
 use super::GhdError;
 
 /// Tunables of the face detector (vision.md §2.2).
@@ -81,6 +82,11 @@ pub struct FaceConfig {
     /// false faces that survive the skin test sit on the person's own
     /// clothes and skin (a lace skirt, knees, a beige wall beside the arms).
     pub one_face_per_body: bool,
+    /// Faces from MTCNN ([`super::mtcnn`]) instead of the Haar cascades
+    /// (None = faithful). The searched regions are the same: around the head
+    /// candidates, plus the whole image when `whole_image_min_share` is set
+    /// or `around_heads` is off; `fallback_cascade_file` is not used.
+    pub cnn: Option<MtcnnConfig>,
 }
 
 impl Default for FaceConfig {
@@ -102,6 +108,7 @@ impl Default for FaceConfig {
             fallback_cascade_file: None,
             fallback_min_share: 0.05,
             one_face_per_body: false,
+            cnn: None,
         }
     }
 }

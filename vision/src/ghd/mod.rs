@@ -23,6 +23,7 @@ pub mod face;
 pub mod figure;
 pub mod geom;
 pub mod gradients;
+pub mod mtcnn;
 pub mod person;
 pub mod plausible;
 pub mod refine;
@@ -49,6 +50,7 @@ use cut::{CutConfig, HeadAnchor, MinExtent};
 use face::{FaceConfig, FaceDetector};
 use figure::FigureConfig;
 use gradients::{Gradients, ScaledMap};
+use mtcnn::{Mtcnn, MtcnnConfig};
 use person::Person;
 use refine::RefineConfig;
 use template::Placement;
@@ -59,6 +61,12 @@ pub enum GhdError {
     /// The Haar cascade file is missing or not a cascade.
     #[error("Haar cascade not found or unreadable: {path} (install opencv-data or set the cascade directory)")]
     CascadeMissing {
+        /// The path that was tried.
+        path: PathBuf,
+    },
+    /// A network file of the CNN face detector is missing or unreadable.
+    #[error("face detector model not found or unreadable: {path} (`make deps` installs it, or set the model directory)")]
+    ModelMissing {
         /// The path that was tried.
         path: PathBuf,
     },
@@ -104,6 +112,19 @@ pub struct GhdConfig {
     /// wins). Why: the cascade is tuned for precision, while curve blobs
     /// also fire on background arches; see [`GhdConfig::cut`].
     pub prefer_faces: bool,
+    /// Among the preferred face-backed hypotheses ([`GhdConfig::prefer_faces`])
+    /// of at least this probability, the one with the largest face ranks
+    /// first (None = by probability). Why: a photo of the target is framed
+    /// on them, so their face is the largest; people behind them have
+    /// smaller faces, and MTCNN scores every clear face ≈ 1, so its score
+    /// does not tell them apart (CCP 0009: a passer-by's 23-px face scored
+    /// 0.9994 against the subject's 54-px 0.9988). The floor keeps false
+    /// faces out of the contest: on the CCP photos MTCNN's true faces
+    /// scored ≥ 0.998, its false ones 0.77–0.96, and ranking by size alone
+    /// put a larger false face first on 3 photos (upper_hit_50 0.86 against
+    /// 0.88 by probability). On live frames this orders the candidates, all
+    /// of which the acquisition still compares.
+    pub largest_face_first: Option<f64>,
 }
 
 impl GhdConfig {
@@ -127,6 +148,7 @@ impl GhdConfig {
             refine: None,
             cut: None,
             prefer_faces: false,
+            largest_face_first: None,
         }
     }
 
@@ -286,10 +308,14 @@ impl GhdConfig {
     /// photo's square still moved (108 vs 115 px on the sentry photo) and
     /// sentry gave in_frame 0.857 / 0.900, min D 0.89 / 1.03 m.
     pub fn cut_skin_pure() -> Self {
-        let base = Self::cut_skin();
+        Self::pure("ghd-cut-skin-pure", Self::cut_skin())
+    }
+
+    /// `base` with the pure template of [`GhdConfig::cut_skin_pure`].
+    fn pure(name: &str, base: Self) -> Self {
         let cut = base.cut.clone().unwrap_or_default();
         Self {
-            name: "ghd-cut-skin-pure".into(),
+            name: name.into(),
             cut: Some(CutConfig {
                 template_fill: 0.99,
                 template_placement: Placement::Largest,
@@ -302,6 +328,45 @@ impl GhdConfig {
         }
     }
 
+    /// `ghd-cut-cnn`: [`GhdConfig::cut_skin`] with MTCNN's faces over the
+    /// whole image ([`FaceConfig::cnn`], [`mtcnn`]) in place of the Haar
+    /// cascades, and the largest sure face first
+    /// ([`GhdConfig::largest_face_first`], 0.99). The skin, room and
+    /// one-face-per-body checks are off: on CCP they changed nothing with
+    /// MTCNN's faces (with them: the same upper_hit_50 and purity to the
+    /// fourth decimal).
+    ///
+    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2026-12-18;
+    /// person_hit_50 / upper_hit_50 / purity, faces ms median), with the
+    /// pure template ([`GhdConfig::cut_cnn_pure`]): `ghd-cut-skin-pure`
+    /// 0.88 / 0.82 / 0.876, 148 ms; MTCNN by probability 0.94 / 0.88 /
+    /// 0.895, 45 ms; largest face first regardless of score 0.92 / 0.86 /
+    /// 0.878; largest sure face first 0.95 / 0.89 / 0.903.
+    pub fn cut_cnn() -> Self {
+        let base = Self::cut_skin();
+        Self {
+            name: "ghd-cut-cnn".into(),
+            face: FaceConfig {
+                cnn: Some(MtcnnConfig::default()),
+                around_heads: false,
+                whole_image_min_share: None,
+                fallback_cascade_file: None,
+                min_skin_share: None,
+                min_room_below: None,
+                one_face_per_body: false,
+                ..base.face.clone()
+            },
+            largest_face_first: Some(0.99),
+            ..base
+        }
+    }
+
+    /// `ghd-cut-cnn-pure`: [`GhdConfig::cut_cnn`] with the pure template of
+    /// [`GhdConfig::cut_skin_pure`]; the best on CCP (see [`GhdConfig::cut_cnn`]).
+    pub fn cut_cnn_pure() -> Self {
+        Self::pure("ghd-cut-cnn-pure", Self::cut_cnn())
+    }
+
     /// Every named variant the evaluation knows, the faithful one first.
     pub fn variants() -> Vec<GhdConfig> {
         vec![
@@ -311,6 +376,8 @@ impl GhdConfig {
             Self::cut_faces(),
             Self::cut_skin(),
             Self::cut_skin_pure(),
+            Self::cut_cnn(),
+            Self::cut_cnn_pure(),
         ]
     }
 
@@ -408,6 +475,8 @@ pub struct Ghd {
     faces: Mutex<FaceDetector>,
     /// The fallback cascade ([`FaceConfig::fallback_cascade_file`]), if configured.
     fallback: Option<Mutex<FaceDetector>>,
+    /// The CNN face detector ([`FaceConfig::cnn`]), if configured.
+    cnn: Option<Mutex<Mtcnn>>,
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -467,13 +536,25 @@ fn to_plane(grey: &Mat) -> Result<Plane, GhdError> {
 /// person per head, so a hypothesis whose head overlaps a kept one is dropped.
 /// With `prefer_faces = Some(floor)` face-backed hypotheses of probability ≥
 /// floor rank before all others ([`GhdConfig::prefer_faces`]).
-fn suppress(mut hs: Vec<Hypothesis>, max: usize, prefer_faces: Option<f64>) -> Vec<Hypothesis> {
+/// With `largest_face = Some(sure)` those of probability ≥ `sure` rank by
+/// face area first.
+fn suppress(
+    mut hs: Vec<Hypothesis>,
+    max: usize,
+    prefer_faces: Option<f64>,
+    largest_face: Option<f64>,
+) -> Vec<Hypothesis> {
     let preferred = |h: &Hypothesis| {
         prefer_faces.is_some_and(|floor| h.face.is_some() && h.probability >= floor)
+    };
+    let face_area = |h: &Hypothesis| match (h.face, largest_face) {
+        (Some(f), Some(sure)) if preferred(h) && h.probability >= sure => f.region.area(),
+        _ => 0.0,
     };
     hs.sort_by(|a, b| {
         preferred(b)
             .cmp(&preferred(a))
+            .then(face_area(b).total_cmp(&face_area(a)))
             .then(b.probability.total_cmp(&a.probability))
     });
     let mut kept: Vec<Hypothesis> = Vec::new();
@@ -508,10 +589,15 @@ impl Ghd {
             }
             None => None,
         };
+        let cnn = match &cfg.face.cnn {
+            Some(c) => Some(Mutex::new(Mtcnn::new(c)?)),
+            None => None,
+        };
         Ok(Self {
             cfg,
             faces,
             fallback,
+            cnn,
         })
     }
 
@@ -577,7 +663,12 @@ impl Ghd {
         let mut all = pairs;
         all.extend(face_cases(&scene, &cfg.pairs, cfg.hypothesis_floor));
         let prefer = cfg.prefer_faces.then_some(cfg.min_probability);
-        let chosen = suppress(all, cfg.max_candidates.max(1), prefer);
+        let chosen = suppress(
+            all,
+            cfg.max_candidates.max(1),
+            prefer,
+            cfg.largest_face_first,
+        );
         times.cases_ms = ms_since(t);
 
         let t = Instant::now();
@@ -650,14 +741,17 @@ impl Ghd {
         pairs: &[Hypothesis],
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
         let fc = &self.cfg.face;
+        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1), None, None)
+            .iter()
+            .map(|h| h.head.region)
+            .collect();
+        if let Some(cnn) = &self.cnn {
+            return self.find_cnn_faces(cnn, bgr, &heads);
+        }
         let mut det = self
             .faces
             .lock()
             .map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
-        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1), None)
-            .iter()
-            .map(|h| h.head.region)
-            .collect();
         let mut regions = Vec::new();
         let mut faces = Vec::new();
         let whole = Region::new(0.0, 0.0, grey.cols() as f64, grey.rows() as f64);
@@ -681,6 +775,45 @@ impl Ghd {
         }
         let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
         self.with_fallback(bgr, grey, whole, regions, faces)
+    }
+
+    /// [`Ghd::find_faces`] with MTCNN ([`FaceConfig::cnn`]): around the
+    /// `heads` (faces 0.35–1.5 head widths), and over the whole image when
+    /// there are none, `around_heads` is off or `whole_image_min_share` is set.
+    fn find_cnn_faces(
+        &self,
+        cnn: &Mutex<Mtcnn>,
+        bgr: &Mat,
+        heads: &[Region],
+    ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
+        let fc = &self.cfg.face;
+        let mut det = cnn
+            .lock()
+            .map_err(|_| GhdError::InvalidImage("CNN face detector poisoned".into()))?;
+        let (w, h) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
+        let (_, f_h) = face::cutoffs(w, h);
+        let whole = Region::new(0.0, 0.0, w as f64, h as f64);
+        let mut regions = Vec::new();
+        let mut found = Vec::new();
+        if fc.around_heads {
+            for head in heads {
+                let r = face::head_search_region(head, fc.head_region_scale);
+                found.extend(det.detect(bgr, Some(r), head.w.max(head.h) * 0.35)?);
+                regions.push(r);
+            }
+        }
+        let whole_min = match fc.whole_image_min_share {
+            Some(share) => Some(share * w.min(h) as f64),
+            None if regions.is_empty() => Some(fc.min_face as f64),
+            None => None,
+        };
+        if let Some(min) = whole_min {
+            found.extend(det.detect(bgr, None, min)?);
+            regions.push(whole);
+        }
+        let faces = found.iter().map(|f| f.as_face(f_h)).collect();
+        let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
+        Ok((regions, faces))
     }
 
     /// When `faces` is empty and a fallback cascade is configured, the
@@ -709,6 +842,60 @@ impl Ghd {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A face-only hypothesis at `x` with a face `side` wide.
+    fn face_at(x: f64, side: f64, probability: f64) -> Hypothesis {
+        let region = Region::new(x, 10.0, side, side);
+        let head = cases::head_from_face(&region);
+        Hypothesis {
+            head,
+            shoulder: cases::shoulder_from_head(&head),
+            face: Some(face::Face {
+                region,
+                confidence: 1.0,
+            }),
+            probability,
+            case: Case::FaceOnly,
+        }
+    }
+
+    #[test]
+    fn the_largest_sure_face_ranks_first() {
+        let small_sure = face_at(0.0, 20.0, 0.9995);
+        let large_sure = face_at(100.0, 50.0, 0.999);
+        let larger_unsure = face_at(200.0, 80.0, 0.9);
+        let all = vec![small_sure, large_sure, larger_unsure];
+        let xs = |hs: Vec<Hypothesis>| -> Vec<f64> { hs.iter().map(|h| h.head.region.x).collect() };
+        let by_probability = suppress(all.clone(), 8, Some(0.3), None);
+        assert_eq!(xs(by_probability), vec![0.0, 100.0, 200.0]);
+        let by_size = suppress(all.clone(), 8, Some(0.3), Some(0.99));
+        assert_eq!(
+            xs(by_size),
+            vec![100.0, 0.0, 200.0],
+            "the unsure face stays behind"
+        );
+        let all_sizes = suppress(all, 8, Some(0.3), Some(0.5));
+        assert_eq!(xs(all_sizes), vec![200.0, 100.0, 0.0]);
+    }
+
+    #[test]
+    fn the_cnn_variants_swap_the_cascades_for_mtcnn_and_keep_the_cut() {
+        let (cnn, pure, skin) = (
+            GhdConfig::cut_cnn(),
+            GhdConfig::cut_cnn_pure(),
+            GhdConfig::cut_skin(),
+        );
+        assert!(cnn.face.cnn.is_some() && !cnn.face.around_heads);
+        assert_eq!(cnn.face.fallback_cascade_file, None);
+        assert_eq!(cnn.cut, skin.cut, "the station's photo template");
+        assert_eq!(
+            pure.cut,
+            GhdConfig::cut_skin_pure().cut,
+            "the pure template"
+        );
+        assert_eq!(pure.face, cnn.face);
+        assert_eq!(GhdConfig::by_name("ghd-cut-cnn-pure"), Some(pure));
+    }
 
     #[test]
     fn the_skin_variants_add_plausible_faces_and_the_pure_one_a_pure_template() {
