@@ -6,6 +6,8 @@
 //! without the data a synthetic frame is used. Besides criterion's numbers
 //! the bench prints the median of `Detection::times` per stage, which also
 //! covers the face cascade and the body stage that have no public entry point.
+//! `full/NAME` is `Ghd::detect` (a photo's search), `live/NAME` is
+//! `Ghd::detect_candidates` (a live frame's, e.g. MTCNN around the heads only).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use opencv::core::{Mat, Scalar, Size, CV_8UC3};
@@ -93,6 +95,10 @@ fn bench(c: &mut Criterion) {
         };
         group.bench_function(format!("full/{}", cfg.name), |b| {
             b.iter(|| ghd.detect(black_box(&img)).ok())
+        });
+        // As the station runs it on live video: candidates only, the frames' face search.
+        group.bench_function(format!("live/{}", cfg.name), |b| {
+            b.iter(|| ghd.detect_candidates(black_box(&img)).ok())
         });
         let runs: Vec<_> = (0..30)
             .filter_map(|_| ghd.detect(&img).ok())

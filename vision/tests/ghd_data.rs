@@ -42,7 +42,7 @@ fn upper_box(index: &serde_json::Value, id: &str) -> Option<Region> {
     (v.len() == 4).then(|| Region::new(v[0], v[1], v[2], v[3]))
 }
 
-/// The live-frame detector (the default config, `ghd-cut-faces`).
+/// The station's detector (the default config, `ghd-cut-cnn`).
 fn ghd() -> Ghd {
     ghd_with(GhdConfig::default())
 }
@@ -236,10 +236,11 @@ fn multi_person_candidates_cover_the_annotated_faces() {
     let recall = found as f64 / total.max(1) as f64;
     println!("dlib_faces multi-person recall: {found}/{total} = {recall:.3}");
     assert!(total > 30);
-    // Measured 34/43 = 0.791 with ghd-cut-faces, 33/43 = 0.767 with ghd-cut
-    // (the coarse whole-image face pass; session 1: 16/43 with ghd-garment);
+    // Measured 41/43 = 0.953 with ghd-cut-cnn (MTCNN faces, 2026-12-18),
+    // 34/43 = 0.791 with ghd-cut-faces, 33/43 = 0.767 with ghd-cut (the
+    // coarse whole-image face pass; session 1: 16/43 with ghd-garment);
     // guard against regressions.
-    assert!(recall >= 0.65, "recall {recall:.3}");
+    assert!(recall >= 0.85, "recall {recall:.3}");
 }
 
 #[test]
@@ -286,7 +287,11 @@ fn a_candidates_only_detection_keeps_every_candidate() {
     let Some((dir, _, ids)) = ccp() else {
         return;
     };
-    let g = ghd();
+    // The same face search on photos and frames, so only the bodies differ.
+    let mut cfg = GhdConfig::default();
+    cfg.face.frames_around_heads = false;
+    let (g, station) = (ghd_with(cfg), ghd());
+    let mut around_heads = 0;
     for id in ids.iter().take(5) {
         let photo = read(&dir.join(format!("photos/{id}.jpg")));
         let all = g.detect(&photo).unwrap_or_else(|e| panic!("{id}: {e}"));
@@ -295,7 +300,31 @@ fn a_candidates_only_detection_keeps_every_candidate() {
             .unwrap_or_else(|e| panic!("{id}: {e}"));
         assert_eq!(only.candidates, all.candidates, "{id}");
         assert_eq!(only.best, all.candidates.first().cloned(), "{id}");
+        // The station's frames search for faces around the heads only, its photos whole.
+        let whole = Region::new(
+            0.0,
+            0.0,
+            all.working_size.0 as f64,
+            all.working_size.1 as f64,
+        );
+        let frame = station
+            .detect_candidates(&photo)
+            .unwrap_or_else(|e| panic!("{id}: {e}"));
+        // (The whole frame only when there is no head candidate, as in the spec.)
+        let regions = &frame.debug.face_regions;
+        if regions != &vec![whole] {
+            assert!(!regions.contains(&whole), "{id}: {regions:?}");
+            around_heads += 1;
+        }
+        let photo_search = station
+            .detect(&photo)
+            .unwrap_or_else(|e| panic!("{id}: {e}"));
+        assert_eq!(photo_search.debug.face_regions, vec![whole], "{id}");
     }
+    assert!(
+        around_heads >= 2,
+        "head candidates on only {around_heads} of 5 photos"
+    );
 }
 
 #[test]

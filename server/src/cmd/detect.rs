@@ -23,7 +23,7 @@ pub struct Args {
     /// Output folder (created): panel.png and detection.json.
     #[arg(long)]
     out: PathBuf,
-    /// GHD variant (default: the station's photo detector, `ghd-cut-skin`; `ghd` = faithful).
+    /// GHD variant (default: the station's photo detector, `ghd-cut-cnn`; `ghd` = faithful).
     #[arg(long, conflicts_with = "ghd_config")]
     variant: Option<String>,
     /// A GHD config as JSON instead of a named variant (see `pursuit eval detect --print-config`).

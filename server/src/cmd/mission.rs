@@ -38,14 +38,14 @@ pub struct Args {
     #[arg(long)]
     trace: Option<PathBuf>,
     /// GHD variant for the live frames' candidates (default: the station's,
-    /// `ghd-cut-faces`), to measure a detector in the closed loop.
+    /// `ghd-cut-cnn`), to measure a detector in the closed loop.
     #[arg(long)]
     ghd_variant: Option<String>,
     /// A GHD config as JSON for the live frames' candidates instead of a named
     /// variant (see `pursuit eval detect --print-config`).
     #[arg(long, conflicts_with = "ghd_variant")]
     ghd_config: Option<PathBuf>,
-    /// GHD variant for the target's photo (default: the station's, `ghd-cut-skin`).
+    /// GHD variant for the target's photo (default: the station's, `ghd-cut-cnn`).
     #[arg(long)]
     photo_ghd_variant: Option<String>,
 }

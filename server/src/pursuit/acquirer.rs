@@ -55,13 +55,14 @@ impl Acquirer for Ghd {
     }
 }
 
-/// The station's person finder: one GHD variant for the target's photo and
-/// another for live frames ([`PursuitConfig::photo_ghd`], [`PursuitConfig::ghd`]).
+/// The station's person finder: one GHD detector for the target's photo and
+/// one for live frames ([`PursuitConfig::photo_ghd`], [`PursuitConfig::ghd`]).
 /// Why two: a photo is one large person whose wrong detection loses the
-/// mission before it starts, so the photo detector checks its faces
-/// (`ghd-cut-skin`: wrong person on 6 of 100 CCP photos instead of 9); on
-/// live frames people are small and those checks cost in_frame on the
-/// sentry mission (README), so frames keep `ghd-cut-faces`.
+/// mission before it starts, while a frame must be cheap; each can be set on
+/// its own. Both default to `ghd-cut-cnn`, whose photo search (`detect`,
+/// MTCNN over the whole photo) and frame search (`detect_candidates`, MTCNN
+/// around the head candidates) already differ. The Haar station before it
+/// used `ghd-cut-skin` (face checks) on the photo and `ghd-cut-faces` on frames.
 #[derive(Debug)]
 pub struct StationGhd {
     photo: Ghd,

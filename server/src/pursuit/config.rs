@@ -72,10 +72,11 @@ pub struct PursuitConfig {
     /// standby mission it gave k ≈ 1.5 with the matched square already the upper body's
     /// height (truth), so D read 30 % short and the drone fell behind.
     pub k_range: [f64; 2],
-    /// Human detector on live frames (vision.md §2): `ghd-cut-faces`.
+    /// Human detector on live frames (vision.md §2): `ghd-cut-cnn`, MTCNN faces around
+    /// the head candidates only.
     pub ghd: GhdConfig,
-    /// Human detector on the target's photo: `ghd-cut-skin`, which checks its faces
-    /// (see `StationGhd` for why the two differ).
+    /// Human detector on the target's photo: `ghd-cut-cnn`, MTCNN faces over the whole
+    /// photo (see `StationGhd` for why the two are separate settings).
     pub photo_ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
     pub acquire: AcquireConfig,
@@ -99,7 +100,7 @@ impl Default for PursuitConfig {
             acquire_async: true,
             k_range: [1.0, 1.25],
             ghd: GhdConfig::default(),
-            photo_ghd: GhdConfig::cut_skin(),
+            photo_ghd: GhdConfig::cut_cnn(),
             acquire: AcquireConfig::default(),
             ttt: pursuit_vision::ttt::variants::closed_loop(),
             flight: FlightConfig::default(),

@@ -516,8 +516,8 @@ fn a_stale_navdata_sample_makes_the_order_a_hover() {
 #[test]
 fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
     let cfg = PursuitConfig::default();
-    assert_eq!(cfg.photo_ghd.name, "ghd-cut-skin");
-    assert_eq!(cfg.ghd.name, "ghd-cut-faces");
+    assert_eq!(cfg.photo_ghd.name, "ghd-cut-cnn");
+    assert_eq!(cfg.ghd.name, "ghd-cut-cnn");
     assert!(StationGhd::new(&cfg).is_ok());
     // Each detector is built from its own config: a missing cascade in either is named.
     for photo in [true, false] {
@@ -533,6 +533,22 @@ fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
                 assert!(path.starts_with("/nonexistent/cascades"), "{path:?}")
             }
             other => panic!("photo {photo}: expected CascadeMissing, got {other:?}"),
+        }
+        // And a missing MTCNN network (the station's faces) is named too.
+        let mut cfg = PursuitConfig::default();
+        let broken = if photo {
+            &mut cfg.photo_ghd
+        } else {
+            &mut cfg.ghd
+        };
+        if let Some(cnn) = broken.face.cnn.as_mut() {
+            cnn.model_dir = "/nonexistent/mtcnn".into();
+        }
+        match StationGhd::new(&cfg) {
+            Err(GhdError::ModelMissing { path }) => {
+                assert!(path.starts_with("/nonexistent/mtcnn"), "{path:?}")
+            }
+            other => panic!("photo {photo}: expected ModelMissing, got {other:?}"),
         }
     }
 }

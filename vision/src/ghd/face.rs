@@ -87,6 +87,34 @@ pub struct FaceConfig {
     /// candidates, plus the whole image when `whole_image_min_share` is set
     /// or `around_heads` is off; `fallback_cascade_file` is not used.
     pub cnn: Option<MtcnnConfig>,
+    /// On live frames ([`super::Ghd::detect_candidates`]) search only around
+    /// the head candidates, as the faithful pipeline does (vision.md §2.2;
+    /// like it, over the whole frame when there is none), whatever
+    /// `around_heads`, `whole_image_min_share` and the fallback say for
+    /// photos (false = the same search as on photos). Why: a photo is
+    /// searched once and its subject must be found, so it is searched whole;
+    /// a frame must cost ≤ 25 ms (evaluation.md), and a person the drone can
+    /// acquire has a head blob (the head-and-shoulder case needs one).
+    /// Measured (`pursuit eval detect --frames`, 60 frames of a `pursuit sim
+    /// --record` sentry run, release, 2026-12-18, `ghd-cut-cnn-pure`): whole
+    /// frame 31.8 ms a frame (MTCNN 21.6 ms), around the heads 12.9 ms (3.5).
+    pub frames_around_heads: bool,
+}
+
+impl FaceConfig {
+    /// The search on a live frame: this one, or with
+    /// [`FaceConfig::frames_around_heads`] the faithful search around the heads.
+    pub fn for_frames(&self) -> FaceConfig {
+        if !self.frames_around_heads {
+            return self.clone();
+        }
+        FaceConfig {
+            around_heads: true,
+            whole_image_min_share: None,
+            fallback_cascade_file: None,
+            ..self.clone()
+        }
+    }
 }
 
 impl Default for FaceConfig {
@@ -109,6 +137,7 @@ impl Default for FaceConfig {
             fallback_min_share: 0.05,
             one_face_per_body: false,
             cnn: None,
+            frames_around_heads: false,
         }
     }
 }

@@ -354,6 +354,7 @@ impl GhdConfig {
                 min_skin_share: None,
                 min_room_below: None,
                 one_face_per_body: false,
+                frames_around_heads: true,
                 ..base.face.clone()
             },
             largest_face_first: Some(0.99),
@@ -388,11 +389,21 @@ impl GhdConfig {
 }
 
 impl Default for GhdConfig {
-    /// The variant the station uses: the best one measured both on photos and
-    /// in every mission (currently `ghd-cut-faces`). `ghd-cut-skin` scores
-    /// higher on CCP; its mission record is mixed (see [`GhdConfig::cut_skin`]).
+    /// The variant the station uses, on the target's photo and on live
+    /// frames: `ghd-cut-cnn`, the best one measured both on photos and in
+    /// every mission. `ghd-cut-cnn-pure` scores higher on CCP, but its pure
+    /// template changes the square the depth estimate is calibrated on (see
+    /// [`GhdConfig::cut_skin_pure`]).
+    ///
+    /// Measured (`pursuit mission --headless`, release, 2026-12-18, each run
+    /// alone), `ghd-cut-cnn` for both against the station before it
+    /// (`ghd-cut-skin` photo, `ghd-cut-faces` frames, same day): standby 180 s
+    /// @0.5 in_frame 1.000 / 1.000, distance error 0.77 / 1.00 m; sentry 60 s
+    /// @0.45 acquired after 1.00 / 2.27–2.87 s, in_frame 0.925 (one
+    /// occlusion) / 0.928 (one) and 1.000 (none), 0 false acquisitions; search
+    /// 60 s @0.5 in_frame 0.937 / 0.937, reacquired in both.
     fn default() -> Self {
-        Self::cut_faces()
+        Self::cut_cnn()
     }
 }
 
@@ -575,6 +586,44 @@ fn suppress(
     kept
 }
 
+/// [`Ghd::find_faces`] with MTCNN ([`FaceConfig::cnn`]): around the
+/// `heads` (faces 0.35–1.5 head widths), and over the whole image when
+/// there are none, `around_heads` is off or `whole_image_min_share` is set.
+fn find_cnn_faces(
+    fc: &FaceConfig,
+    cnn: &Mutex<Mtcnn>,
+    bgr: &Mat,
+    heads: &[Region],
+) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
+    let mut det = cnn
+        .lock()
+        .map_err(|_| GhdError::InvalidImage("CNN face detector poisoned".into()))?;
+    let (w, h) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
+    let (_, f_h) = face::cutoffs(w, h);
+    let whole = Region::new(0.0, 0.0, w as f64, h as f64);
+    let mut regions = Vec::new();
+    let mut found = Vec::new();
+    if fc.around_heads {
+        for head in heads {
+            let r = face::head_search_region(head, fc.head_region_scale);
+            found.extend(det.detect(bgr, Some(r), head.w.max(head.h) * 0.35)?);
+            regions.push(r);
+        }
+    }
+    let whole_min = match fc.whole_image_min_share {
+        Some(share) => Some(share * w.min(h) as f64),
+        None if regions.is_empty() => Some(fc.min_face as f64),
+        None => None,
+    };
+    if let Some(min) = whole_min {
+        found.extend(det.detect(bgr, None, min)?);
+        regions.push(whole);
+    }
+    let faces = found.iter().map(|f| f.as_face(f_h)).collect();
+    let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
+    Ok((regions, faces))
+}
+
 impl Ghd {
     /// A detector with `cfg`; fails with [`GhdError::CascadeMissing`] when the face cascade is absent.
     pub fn new(cfg: GhdConfig) -> Result<Self, GhdError> {
@@ -652,7 +701,8 @@ impl Ghd {
         let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
 
         let t = Instant::now();
-        let (face_regions, faces) = self.find_faces(&bgr, &grey_mat, &pairs)?;
+        let heads_only = !any_best && cfg.face.frames_around_heads;
+        let (face_regions, faces) = self.find_faces(heads_only, &bgr, &grey_mat, &pairs)?;
         times.faces_ms = ms_since(t);
 
         let t = Instant::now();
@@ -734,19 +784,26 @@ impl Ghd {
 
     /// Run the face cascade around the heads of the best pair hypotheses (or on
     /// the whole image when configured so or when no head candidate exists).
+    /// With `heads_only` (a live frame, [`FaceConfig::frames_around_heads`])
+    /// only around the heads (the whole image still when there are none).
     fn find_faces(
         &self,
+        heads_only: bool,
         bgr: &Mat,
         grey: &Mat,
         pairs: &[Hypothesis],
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
-        let fc = &self.cfg.face;
+        let fc = &if heads_only {
+            self.cfg.face.for_frames()
+        } else {
+            self.cfg.face.clone()
+        };
         let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1), None, None)
             .iter()
             .map(|h| h.head.region)
             .collect();
         if let Some(cnn) = &self.cnn {
-            return self.find_cnn_faces(cnn, bgr, &heads);
+            return find_cnn_faces(fc, cnn, bgr, &heads);
         }
         let mut det = self
             .faces
@@ -755,12 +812,11 @@ impl Ghd {
         let mut regions = Vec::new();
         let mut faces = Vec::new();
         let whole = Region::new(0.0, 0.0, grey.cols() as f64, grey.rows() as f64);
-        let heads_only = fc.around_heads && !heads.is_empty();
-        if !heads_only {
+        if !fc.around_heads || heads.is_empty() {
             faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
             let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-            return self.with_fallback(bgr, grey, whole, regions, faces);
+            return self.with_fallback(fc, bgr, grey, whole, regions, faces);
         }
         for head in heads {
             let r = face::head_search_region(&head, fc.head_region_scale);
@@ -774,60 +830,22 @@ impl Ghd {
             regions.push(whole);
         }
         let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-        self.with_fallback(bgr, grey, whole, regions, faces)
-    }
-
-    /// [`Ghd::find_faces`] with MTCNN ([`FaceConfig::cnn`]): around the
-    /// `heads` (faces 0.35–1.5 head widths), and over the whole image when
-    /// there are none, `around_heads` is off or `whole_image_min_share` is set.
-    fn find_cnn_faces(
-        &self,
-        cnn: &Mutex<Mtcnn>,
-        bgr: &Mat,
-        heads: &[Region],
-    ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
-        let fc = &self.cfg.face;
-        let mut det = cnn
-            .lock()
-            .map_err(|_| GhdError::InvalidImage("CNN face detector poisoned".into()))?;
-        let (w, h) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
-        let (_, f_h) = face::cutoffs(w, h);
-        let whole = Region::new(0.0, 0.0, w as f64, h as f64);
-        let mut regions = Vec::new();
-        let mut found = Vec::new();
-        if fc.around_heads {
-            for head in heads {
-                let r = face::head_search_region(head, fc.head_region_scale);
-                found.extend(det.detect(bgr, Some(r), head.w.max(head.h) * 0.35)?);
-                regions.push(r);
-            }
-        }
-        let whole_min = match fc.whole_image_min_share {
-            Some(share) => Some(share * w.min(h) as f64),
-            None if regions.is_empty() => Some(fc.min_face as f64),
-            None => None,
-        };
-        if let Some(min) = whole_min {
-            found.extend(det.detect(bgr, None, min)?);
-            regions.push(whole);
-        }
-        let faces = found.iter().map(|f| f.as_face(f_h)).collect();
-        let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-        Ok((regions, faces))
+        self.with_fallback(fc, bgr, grey, whole, regions, faces)
     }
 
     /// When `faces` is empty and a fallback cascade is configured, the
     /// plausible faces it finds over the `whole` image, both sides.
     fn with_fallback(
         &self,
+        fc: &FaceConfig,
         bgr: &Mat,
         grey: &Mat,
         whole: Region,
         mut regions: Vec<Region>,
         faces: Vec<face::Face>,
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
-        let fc = &self.cfg.face;
-        let Some(fallback) = self.fallback.as_ref().filter(|_| faces.is_empty()) else {
+        let wanted = faces.is_empty() && fc.fallback_cascade_file.is_some();
+        let Some(fallback) = self.fallback.as_ref().filter(|_| wanted) else {
             return Ok((regions, faces));
         };
         let mut det = fallback
