@@ -174,18 +174,30 @@ impl std::fmt::Debug for FaceDetector {
 
 /// Load a cascade file, with a typed error when it is missing or unreadable.
 pub fn load_cascade(path: &Path) -> Result<CascadeClassifier, GhdError> {
-    let missing = || GhdError::CascadeMissing {
-        path: path.to_path_buf(),
-    };
-    if !path.is_file() {
-        return Err(missing());
+    let missing = |path| GhdError::CascadeMissing { path };
+    load_model(
+        path,
+        missing,
+        |p| CascadeClassifier::new(p),
+        |c| c.empty().unwrap_or(true),
+    )
+}
+
+/// Load the model file at `path` with `open`; `missing(path)` when the file
+/// is absent, `open` fails or the model it gives is `empty`.
+pub(super) fn load_model<T>(
+    path: &Path,
+    missing: fn(PathBuf) -> GhdError,
+    open: impl FnOnce(&str) -> opencv::Result<T>,
+    empty: impl FnOnce(&T) -> bool,
+) -> Result<T, GhdError> {
+    let err = || missing(path.to_path_buf());
+    let name = path.to_str().filter(|_| path.is_file()).ok_or_else(err)?;
+    let model = open(name).map_err(|_| err())?;
+    if empty(&model) {
+        return Err(err());
     }
-    let name = path.to_str().ok_or_else(missing)?;
-    let cascade = CascadeClassifier::new(name).map_err(|_| missing())?;
-    if cascade.empty().unwrap_or(true) {
-        return Err(missing());
-    }
-    Ok(cascade)
+    Ok(model)
 }
 
 impl FaceDetector {

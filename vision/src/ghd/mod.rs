@@ -954,22 +954,24 @@ mod tests {
     }
 
     #[test]
-    fn default_is_the_cut_with_the_wider_face_search() {
-        let (d, cut) = (GhdConfig::default(), GhdConfig::cut());
-        assert_eq!(d, GhdConfig::cut_faces());
-        assert_eq!(GhdConfig::by_name("ghd-cut-faces"), Some(d.clone()));
+    fn the_default_is_the_cnn_cut_and_cut_faces_the_cut_with_the_wider_face_search() {
+        let d = GhdConfig::default();
+        assert_eq!(d, GhdConfig::cut_cnn());
+        assert!(d.face.frames_around_heads, "frames stay within the budget");
+        let (faces, cut) = (GhdConfig::cut_faces(), GhdConfig::cut());
+        assert_eq!(GhdConfig::by_name("ghd-cut-faces"), Some(faces.clone()));
         // Only the face search differs from `ghd-cut`, and it reaches smaller faces.
         assert_eq!(
             GhdConfig {
                 name: cut.name.clone(),
                 face: cut.face.clone(),
-                ..d.clone()
+                ..faces.clone()
             },
             cut
         );
         let share = |c: &GhdConfig| c.face.whole_image_min_share.unwrap_or(f64::MAX);
-        assert!(share(&d) < share(&cut));
-        assert!(d.face.max_head_regions >= 1 && d.face.scale_factor > 1.0);
+        assert!(share(&faces) < share(&cut));
+        assert!(faces.face.max_head_regions >= 1 && faces.face.scale_factor > 1.0);
     }
 
     #[test]

@@ -28,7 +28,7 @@ use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::cases::confidence_for;
-use super::face::Face;
+use super::face::{load_model, Face};
 use super::geom::Region;
 use super::GhdError;
 
@@ -110,18 +110,13 @@ impl std::fmt::Debug for Mtcnn {
 }
 
 fn load(path: &Path) -> Result<Net, GhdError> {
-    let missing = || GhdError::ModelMissing {
-        path: path.to_path_buf(),
-    };
-    if !path.is_file() {
-        return Err(missing());
-    }
-    let name = path.to_str().ok_or_else(missing)?;
-    let net = dnn::read_net_from_onnx(name).map_err(|_| missing())?;
-    if net.empty().unwrap_or(true) {
-        return Err(missing());
-    }
-    Ok(net)
+    let missing = |path| GhdError::ModelMissing { path };
+    load_model(
+        path,
+        missing,
+        |p| dnn::read_net_from_onnx(p),
+        |n| n.empty().unwrap_or(true),
+    )
 }
 
 impl Mtcnn {
