@@ -347,6 +347,11 @@ pub struct Summary {
     /// speed target of evaluation.md is per frame, not per photo).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frame_ms_median: Option<f64>,
+    /// 90th percentile of the milliseconds per frame (extra field): the
+    /// frames where someone is a candidate and gets a body and a graph cut,
+    /// which the median of mostly empty frames hides.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame_ms_p90: Option<f64>,
     /// Median milliseconds per GHD stage on those frames (extra field).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frame_stages_ms_median: Option<StageTimes>,
@@ -424,6 +429,14 @@ fn hit_rate(v: &[Option<f64>]) -> Option<f64> {
     mean(&scored)
 }
 
+/// The nearest-rank `p` quantile of `v` (0 for none).
+fn percentile(v: &[f64], p: f64) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = (p.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize;
+    v.get(rank.max(1) - 1).copied().unwrap_or(0.0)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return 0.0;
@@ -455,6 +468,7 @@ pub fn summarise(detector: &str, rs: &[ImageResult]) -> Summary {
         ms_median: median(rs.iter().map(|r| r.ms).collect()),
         stages_ms_median: stage_medians(rs.iter().filter_map(|r| r.stages.as_ref())),
         frame_ms_median: None,
+        frame_ms_p90: None,
         frame_stages_ms_median: None,
     }
 }
@@ -498,6 +512,7 @@ fn time_frames(
         stages.extend(times);
         bar.inc(1);
     }
+    summary.frame_ms_p90 = Some(percentile(&ms, 0.9));
     summary.frame_ms_median = Some(median(ms));
     summary.frame_stages_ms_median = stage_medians(stages.iter());
     Ok(())
@@ -571,6 +586,21 @@ pub fn plot(report: &Report, path: &Path) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_p90_of_frame_times_is_the_nearest_rank() {
+        let ms: Vec<f64> = (1..=10).rev().map(f64::from).collect();
+        assert_eq!(percentile(&ms, 0.9), 9.0);
+        assert_eq!(percentile(&ms[..1], 0.9), 10.0);
+        assert_eq!(percentile(&[], 0.9), 0.0);
+        let mut with_cut = vec![12.0; 17];
+        with_cut.extend([60.0, 100.0, 105.0]);
+        assert_eq!(
+            percentile(&with_cut, 0.9),
+            60.0,
+            "2 of 20 slow frames stay above it"
+        );
+    }
 
     fn r(detector: &str, found: bool, upper: Option<f64>, ms: f64) -> ImageResult {
         ImageResult {

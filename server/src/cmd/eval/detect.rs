@@ -20,7 +20,7 @@ pub struct Args {
     ghd_config: Vec<PathBuf>,
     /// Also time every detector on the images of this folder, each scaled and
     /// centre-cropped to the drone's 640×360 (e.g. `../shared/data/video/vtest_every10th`):
-    /// the summary gains `frame_ms_median` and `frame_stages_ms_median`.
+    /// the summary gains `frame_ms_median`, `frame_ms_p90` and `frame_stages_ms_median`.
     #[arg(long, value_name = "DIR")]
     frames: Option<PathBuf>,
     /// Time only every Nth image of `--frames` (in name order), e.g. 15 for one frame in
