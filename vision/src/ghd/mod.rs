@@ -488,6 +488,8 @@ pub struct Ghd {
     fallback: Option<Mutex<FaceDetector>>,
     /// The CNN face detector ([`FaceConfig::cnn`]), if configured.
     cnn: Option<Mutex<Mtcnn>>,
+    /// The face search on live frames ([`FaceConfig::for_frames`] of `cfg.face`).
+    frames_face: FaceConfig,
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -587,7 +589,7 @@ fn suppress(
 }
 
 /// [`Ghd::find_faces`] with MTCNN ([`FaceConfig::cnn`]): around the
-/// `heads` (faces 0.35–1.5 head widths), and over the whole image when
+/// `heads` (faces of at least 0.35 head widths), and over the whole image when
 /// there are none, `around_heads` is off or `whole_image_min_share` is set.
 fn find_cnn_faces(
     fc: &FaceConfig,
@@ -643,6 +645,7 @@ impl Ghd {
             None => None,
         };
         Ok(Self {
+            frames_face: cfg.face.for_frames(),
             cfg,
             faces,
             fallback,
@@ -701,8 +704,12 @@ impl Ghd {
         let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
 
         let t = Instant::now();
-        let heads_only = !any_best && cfg.face.frames_around_heads;
-        let (face_regions, faces) = self.find_faces(heads_only, &bgr, &grey_mat, &pairs)?;
+        let search = if any_best {
+            &cfg.face
+        } else {
+            &self.frames_face
+        };
+        let (face_regions, faces) = self.find_faces(search, &bgr, &grey_mat, &pairs)?;
         times.faces_ms = ms_since(t);
 
         let t = Instant::now();
@@ -782,22 +789,16 @@ impl Ghd {
         })
     }
 
-    /// Run the face cascade around the heads of the best pair hypotheses (or on
-    /// the whole image when configured so or when no head candidate exists).
-    /// With `heads_only` (a live frame, [`FaceConfig::frames_around_heads`])
-    /// only around the heads (the whole image still when there are none).
+    /// Run the face search `fc` (the photo's, or the frames' of
+    /// [`FaceConfig::for_frames`]) around the heads of the best pair hypotheses
+    /// (or on the whole image when configured so or when no head candidate exists).
     fn find_faces(
         &self,
-        heads_only: bool,
+        fc: &FaceConfig,
         bgr: &Mat,
         grey: &Mat,
         pairs: &[Hypothesis],
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
-        let fc = &if heads_only {
-            self.cfg.face.for_frames()
-        } else {
-            self.cfg.face.clone()
-        };
         let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1), None, None)
             .iter()
             .map(|h| h.head.region)
