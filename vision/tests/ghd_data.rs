@@ -398,3 +398,50 @@ fn mtcnn_gives_a_face_box_with_its_landmarks_in_place() {
         "{near:?}"
     );
 }
+
+#[test]
+fn the_side_ratio_narrows_the_upper_box_and_nothing_else() {
+    let Some((dir, _, ids)) = ccp() else {
+        return;
+    };
+    let with = best();
+    let mut cfg = GhdConfig::cut_cnn_pure();
+    let ratio = cfg.cut.as_ref().and_then(|c| c.max_side_ratio);
+    let Some(ratio) = ratio else {
+        panic!("the best variant keeps the upper box within a side ratio")
+    };
+    if let Some(c) = cfg.cut.as_mut() {
+        c.max_side_ratio = None;
+    }
+    let without = ghd_with(cfg);
+    let mut narrowed = 0;
+    for id in ids.iter().take(20) {
+        let img = read(&dir.join("photos").join(format!("{id}.jpg")));
+        let best_of = |g: &Ghd| g.detect(&img).ok().and_then(|d| d.best).map(|c| c.parts);
+        let (Some(a), Some(b)) = (best_of(&with), best_of(&without)) else {
+            panic!("{id}: no person found")
+        };
+        assert_eq!(a.template, b.template, "{id}: the template moved");
+        assert_eq!(a.person, b.person, "{id}: the person box moved");
+        assert_eq!(
+            (a.upper_body.y, a.upper_body.h),
+            (b.upper_body.y, b.upper_body.h)
+        );
+        let u = (a.upper_body, b.upper_body);
+        assert!(
+            u.0.x >= u.1.x - 1e-6 && u.0.right() <= u.1.right() + 1e-6,
+            "{id}: {u:?}"
+        );
+        let axis = a.face.unwrap_or(a.head).cx();
+        let (l, r) = (axis - u.0.x, u.0.right() - axis);
+        assert!(
+            l.max(r) <= ratio * l.min(r) + 1.0,
+            "{id}: sides {l:.1} / {r:.1}"
+        );
+        narrowed += usize::from(u.0.w < u.1.w - 1.0);
+    }
+    // Measured (2026-12-18): 8 of these 20 photos have a side past 1.3 times
+    // the other (a bag, an arm, a head turned off the body axis).
+    println!("upper box narrowed on {narrowed} of 20 CCP photos");
+    assert!(narrowed >= 2, "narrowed on {narrowed}");
+}

@@ -89,6 +89,13 @@ pub struct CutConfig {
     /// [`MinExtent`]); None = the cut's box as it is. The template is placed
     /// before this, inside the cut's own box, so it does not move.
     pub min_extent: Option<MinExtent>,
+    /// The reported upper body's wider side about the body axis is at most
+    /// this many times its narrower side (after [`CutConfig::min_extent`],
+    /// so it never undoes it); None = as cut. Why: a garment is about
+    /// symmetric about the body axis, while what the cut joins to one side
+    /// of it is not — a handbag or a coat over the arm, a bent arm, a hand
+    /// on the hip. See [`within_side_ratio`] for the measurements.
+    pub max_side_ratio: Option<f64>,
 }
 
 /// The least upper body a person's head implies, in head units `u` about the
@@ -153,6 +160,7 @@ impl Default for CutConfig {
             max_people: 2,
             template_avoids_skin: false,
             min_extent: None,
+            max_side_ratio: None,
         }
     }
 }
@@ -162,6 +170,10 @@ impl Default for CutConfig {
 pub struct CutResult {
     /// Upper-body (garment) box.
     pub upper_body: Region,
+    /// The box before [`CutConfig::max_side_ratio`] (⊇ `upper_body`): what
+    /// is joined beside the garment — a bag, an arm — is still the person's
+    /// (CCP's person box holds accessories), so the person box spans it.
+    pub reach: Region,
     /// Template square inside the garment.
     pub template: Region,
     /// Garment mask over the whole working image (255 = garment).
@@ -293,6 +305,34 @@ pub fn robust_box(
     let (x0, x1) = span(&cols)?;
     let (y0, y1) = span(&rows)?;
     Some((x0, y0, x1, y1))
+}
+
+/// `upper` with its wider side about `axis` cut to `ratio` times the
+/// narrower one ([`CutConfig::max_side_ratio`]); unchanged when the axis is
+/// not inside it.
+///
+/// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2026-12-18;
+/// boxes re-scored from `pursuit detect` of `ghd-cut-cnn-pure`, then the
+/// variant re-run): upper_hit_50 0.89 without, 0.91 at ratio 1.2–1.4, 0.90
+/// at 1.1, 1.5 and 1.7, 0.88 at 1.0 (a strict mirror cuts true sleeves);
+/// mean upper IoU 0.693 → 0.697 at 1.3. Chosen on either half of the photos
+/// (0001–0050, 0051–0100, odd, even), 1.3–1.4 was the best or tied best,
+/// and the mean IoU rose on every half. The variant re-run at 1.3: 0.91,
+/// mean IoU 0.697, better on 17 photos, worse on 14 (a head turned off
+/// the body axis: 0016 lost 0.20); the person box unchanged (it spans
+/// [`CutResult::reach`]; clipping it too lowered person_hit_50 0.96 → 0.95
+/// for `ghd-cut-cnn`). Tried: the axis as the median garment column of the
+/// chest rows — mean IoU 0.697–0.698 but upper_hit_50 0.91 at ratio 1.15
+/// only (0.89–0.90 at 1.05–1.3), and halfway between it and the face's
+/// axis 0.89 at 1.15–1.5; the face's axis has the wider plateau.
+pub fn within_side_ratio(upper: &Region, axis: f64, ratio: f64) -> Region {
+    let (left, right) = (axis - upper.x, upper.right() - axis);
+    if left <= 0.0 || right <= 0.0 {
+        return *upper;
+    }
+    let most = left.min(right) * ratio.max(1.0);
+    let (left, right) = (left.min(most), right.min(most));
+    Region::new(axis - left, upper.y, left + right, upper.h)
 }
 
 /// The certain-garment chest patch below anchor `a` (in `a`'s pixels).
@@ -455,8 +495,14 @@ pub fn cut_upper_body(
         Some(m) => m.apply(&upper, a, iw as f64, ih as f64),
         None => upper,
     };
+    let reach = upper;
+    let upper = match cfg.max_side_ratio {
+        Some(r) => within_side_ratio(&upper, a.axis, r),
+        None => upper,
+    };
     Ok(Some(CutResult {
         upper_body: upper,
+        reach,
         template,
         garment,
     }))
@@ -511,6 +557,21 @@ mod tests {
         let kept =
             without_skin(&img, all, &garment, 40, &skin_chest).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(kept, None, "a skin-coloured garment keeps its pixels");
+    }
+
+    #[test]
+    fn side_ratio_trims_the_wider_side_only() {
+        // Axis at 50: 20 px to the left, 50 px to the right (a bag).
+        let b = Region::new(30.0, 10.0, 70.0, 40.0);
+        let r = within_side_ratio(&b, 50.0, 1.3);
+        assert_eq!((r.x, r.right(), r.y, r.h), (30.0, 76.0, 10.0, 40.0));
+        // Mirrored: the left side is trimmed.
+        let r = within_side_ratio(&Region::new(0.0, 10.0, 70.0, 40.0), 50.0, 1.3);
+        assert_eq!((r.x, r.right()), (24.0, 70.0));
+        // Within the ratio, or the axis outside the box: unchanged.
+        let even = Region::new(30.0, 10.0, 45.0, 40.0);
+        assert_eq!(within_side_ratio(&even, 50.0, 1.3), even);
+        assert_eq!(within_side_ratio(&b, 20.0, 1.3), b);
     }
 
     #[test]

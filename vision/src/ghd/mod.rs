@@ -334,18 +334,28 @@ impl GhdConfig {
     /// ([`GhdConfig::largest_face_first`], 0.99). The skin, room and
     /// one-face-per-body checks are off: on CCP they changed nothing with
     /// MTCNN's faces (with them: the same upper_hit_50 and purity to the
-    /// fourth decimal).
+    /// fourth decimal). The reported upper body keeps its wider side within
+    /// 1.3 times the narrower about the face's axis
+    /// ([`CutConfig::max_side_ratio`]; the template and the box height, which
+    /// the acquisition compares, do not change).
     ///
     /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2026-12-18;
     /// person_hit_50 / upper_hit_50 / purity, faces ms median), with the
     /// pure template ([`GhdConfig::cut_cnn_pure`]): `ghd-cut-skin-pure`
     /// 0.88 / 0.82 / 0.876, 148 ms; MTCNN by probability 0.94 / 0.88 /
     /// 0.895, 45 ms; largest face first regardless of score 0.92 / 0.86 /
-    /// 0.878; largest sure face first 0.95 / 0.89 / 0.903.
+    /// 0.878; largest sure face first 0.95 / 0.89 / 0.903; with the side
+    /// ratio 1.3 (run of 2026-12-18, session 9) 0.95 / 0.91 / 0.903, and
+    /// this variant 0.96 / 0.89 → 0.96 / 0.90 / 0.770.
     pub fn cut_cnn() -> Self {
         let base = Self::cut_skin();
+        let cut = base.cut.clone().unwrap_or_default();
         Self {
             name: "ghd-cut-cnn".into(),
+            cut: Some(CutConfig {
+                max_side_ratio: Some(1.3),
+                ..cut
+            }),
             face: FaceConfig {
                 cnn: Some(MtcnnConfig::default()),
                 around_heads: false,
@@ -751,6 +761,7 @@ impl Ghd {
                 let anchor = HeadAnchor::new(&h.head.region, face.as_ref());
                 if let Some(c) = cut::cut_upper_body(&bgr, &anchor, cc)? {
                     p.parts = p.parts.with_upper_body(c.upper_body);
+                    p.parts.person = p.parts.person.union(&c.reach);
                     p.parts.template = c.template;
                     garment = Some(c.garment);
                 }
@@ -906,10 +917,20 @@ mod tests {
         );
         assert!(cnn.face.cnn.is_some() && !cnn.face.around_heads);
         assert_eq!(cnn.face.fallback_cascade_file, None);
-        assert_eq!(cnn.cut, skin.cut, "the station's photo template");
+        // The same cut as the skin variants but for the side ratio of the box.
+        let without_ratio = |c: &GhdConfig| CutConfig {
+            max_side_ratio: None,
+            ..c.cut.clone().unwrap_or_default()
+        };
+        assert_eq!(cnn.cut.as_ref().and_then(|c| c.max_side_ratio), Some(1.3));
         assert_eq!(
-            pure.cut,
-            GhdConfig::cut_skin_pure().cut,
+            without_ratio(&cnn),
+            without_ratio(&skin),
+            "the station's photo template"
+        );
+        assert_eq!(
+            without_ratio(&pure),
+            without_ratio(&GhdConfig::cut_skin_pure()),
             "the pure template"
         );
         assert_eq!(pure.face, cnn.face);
