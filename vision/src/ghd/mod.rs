@@ -489,17 +489,50 @@ pub struct Detection {
     pub debug: DebugLayers,
 }
 
-/// A ready-to-run detector: the config and the loaded face cascade.
+/// A ready-to-run detector: the config and the loaded face detector.
 #[derive(Debug)]
 pub struct Ghd {
     cfg: GhdConfig,
-    faces: Mutex<FaceDetector>,
-    /// The fallback cascade ([`FaceConfig::fallback_cascade_file`]), if configured.
-    fallback: Option<Mutex<FaceDetector>>,
-    /// The CNN face detector ([`FaceConfig::cnn`]), if configured.
-    cnn: Option<Mutex<Mtcnn>>,
+    faces: FaceFinder,
     /// The face search on live frames ([`FaceConfig::for_frames`] of `cfg.face`).
     frames_face: FaceConfig,
+}
+
+/// The face detector a config asks for; only that one is loaded (a CNN
+/// config needs no cascade file).
+#[derive(Debug)]
+enum FaceFinder {
+    /// The Haar cascades of vision.md §2.2.
+    Cascades {
+        /// The frontal cascade ([`FaceConfig::cascade_file`]).
+        frontal: Mutex<FaceDetector>,
+        /// The fallback cascade ([`FaceConfig::fallback_cascade_file`]), if configured.
+        fallback: Option<Mutex<FaceDetector>>,
+    },
+    /// MTCNN ([`FaceConfig::cnn`]).
+    Cnn(Mutex<Mtcnn>),
+}
+
+impl FaceFinder {
+    fn new(fc: &FaceConfig) -> Result<Self, GhdError> {
+        if let Some(c) = &fc.cnn {
+            return Ok(Self::Cnn(Mutex::new(Mtcnn::new(c)?)));
+        }
+        let fallback = match &fc.fallback_cascade_file {
+            Some(file) => {
+                let profile = FaceConfig {
+                    cascade_file: file.clone(),
+                    ..fc.clone()
+                };
+                Some(Mutex::new(FaceDetector::new(&profile)?))
+            }
+            None => None,
+        };
+        Ok(Self::Cascades {
+            frontal: Mutex::new(FaceDetector::new(fc)?),
+            fallback,
+        })
+    }
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -637,29 +670,14 @@ fn find_cnn_faces(
 }
 
 impl Ghd {
-    /// A detector with `cfg`; fails with [`GhdError::CascadeMissing`] when the face cascade is absent.
+    /// A detector with `cfg`, loading only the face detector it asks for;
+    /// fails with [`GhdError::CascadeMissing`] or [`GhdError::ModelMissing`]
+    /// when that detector's file is absent.
     pub fn new(cfg: GhdConfig) -> Result<Self, GhdError> {
-        let faces = Mutex::new(FaceDetector::new(&cfg.face)?);
-        let fallback = match &cfg.face.fallback_cascade_file {
-            Some(file) => {
-                let fc = FaceConfig {
-                    cascade_file: file.clone(),
-                    ..cfg.face.clone()
-                };
-                Some(Mutex::new(FaceDetector::new(&fc)?))
-            }
-            None => None,
-        };
-        let cnn = match &cfg.face.cnn {
-            Some(c) => Some(Mutex::new(Mtcnn::new(c)?)),
-            None => None,
-        };
         Ok(Self {
+            faces: FaceFinder::new(&cfg.face)?,
             frames_face: cfg.face.for_frames(),
             cfg,
-            faces,
-            fallback,
-            cnn,
         })
     }
 
@@ -814,11 +832,11 @@ impl Ghd {
             .iter()
             .map(|h| h.head.region)
             .collect();
-        if let Some(cnn) = &self.cnn {
-            return find_cnn_faces(fc, cnn, bgr, &heads);
-        }
-        let mut det = self
-            .faces
+        let (frontal, fallback) = match &self.faces {
+            FaceFinder::Cnn(cnn) => return find_cnn_faces(fc, cnn, bgr, &heads),
+            FaceFinder::Cascades { frontal, fallback } => (frontal, fallback.as_ref()),
+        };
+        let mut det = frontal
             .lock()
             .map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
         let mut regions = Vec::new();
@@ -828,7 +846,7 @@ impl Ghd {
             faces.extend(det.detect(grey, None, fc.min_face, i32::MAX)?);
             regions.push(whole);
             let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-            return self.with_fallback(fc, bgr, grey, whole, regions, faces);
+            return with_fallback(fallback, fc, bgr, grey, whole, regions, faces);
         }
         for head in heads {
             let r = face::head_search_region(&head, fc.head_region_scale);
@@ -842,31 +860,31 @@ impl Ghd {
             regions.push(whole);
         }
         let faces = plausible::plausible(bgr, face::dedupe(faces), fc)?;
-        self.with_fallback(fc, bgr, grey, whole, regions, faces)
+        with_fallback(fallback, fc, bgr, grey, whole, regions, faces)
     }
+}
 
-    /// When `faces` is empty and a fallback cascade is configured, the
-    /// plausible faces it finds over the `whole` image, both sides.
-    fn with_fallback(
-        &self,
-        fc: &FaceConfig,
-        bgr: &Mat,
-        grey: &Mat,
-        whole: Region,
-        mut regions: Vec<Region>,
-        faces: Vec<face::Face>,
-    ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
-        let wanted = faces.is_empty() && fc.fallback_cascade_file.is_some();
-        let Some(fallback) = self.fallback.as_ref().filter(|_| wanted) else {
-            return Ok((regions, faces));
-        };
-        let mut det = fallback
-            .lock()
-            .map_err(|_| GhdError::InvalidImage("fallback face detector poisoned".into()))?;
-        let found = det.detect_coarse_both_sides(grey, fc.fallback_min_share)?;
-        regions.push(whole);
-        Ok((regions, plausible::plausible(bgr, face::dedupe(found), fc)?))
-    }
+/// When `faces` is empty and a fallback cascade is configured, the
+/// plausible faces it finds over the `whole` image, both sides.
+fn with_fallback(
+    fallback: Option<&Mutex<FaceDetector>>,
+    fc: &FaceConfig,
+    bgr: &Mat,
+    grey: &Mat,
+    whole: Region,
+    mut regions: Vec<Region>,
+    faces: Vec<face::Face>,
+) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
+    let wanted = faces.is_empty() && fc.fallback_cascade_file.is_some();
+    let Some(fallback) = fallback.filter(|_| wanted) else {
+        return Ok((regions, faces));
+    };
+    let mut det = fallback
+        .lock()
+        .map_err(|_| GhdError::InvalidImage("fallback face detector poisoned".into()))?;
+    let found = det.detect_coarse_both_sides(grey, fc.fallback_min_share)?;
+    regions.push(whole);
+    Ok((regions, plausible::plausible(bgr, face::dedupe(found), fc)?))
 }
 
 #[cfg(test)]
@@ -972,6 +990,17 @@ mod tests {
                 assert!(path.ends_with("no_such_cascade.xml"))
             }
             other => panic!("expected CascadeMissing, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_cnn_detector_loads_no_cascade() {
+        let mut cfg = GhdConfig::cut_cnn();
+        cfg.face.cascade_dir = "/nonexistent/cascades".into();
+        // Without the networks (no `make deps`) the error names them, never a cascade.
+        match Ghd::new(cfg) {
+            Ok(g) => assert!(matches!(g.faces, FaceFinder::Cnn(_))),
+            Err(e) => assert!(matches!(e, GhdError::ModelMissing { .. }), "{e}"),
         }
     }
 

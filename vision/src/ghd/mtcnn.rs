@@ -191,13 +191,7 @@ impl Mtcnn {
             let found = pnet_windows(&reg, &prob, scale, self.cfg.thresholds[0])?;
             all.extend(nms(found, NMS_LEVEL, false));
         }
-        Ok(nms(all, NMS_STAGE, false)
-            .into_iter()
-            .map(|wd| Window {
-                b: squared(regressed(&wd, 0.0)).map(f64::trunc),
-                ..wd
-            })
-            .collect())
+        Ok(kept_squares(all, 0.0))
     }
 
     /// Stage 2: R-Net on 24-px crops, threshold, NMS, regression, squared.
@@ -205,11 +199,7 @@ impl Mtcnn {
         if ws.is_empty() {
             return Ok(ws);
         }
-        let crops = ws
-            .iter()
-            .map(|wd| crop(img, &wd.b, 24))
-            .collect::<Result<Vec<_>, _>>()?;
-        let blob = transposed_blob(&crops)?;
+        let blob = crops_blob(img, &ws, 24)?;
         let [reg, prob] = forward(&mut self.rnet, &blob, ["dense_2", "softmax_1"])?;
         let (reg, prob) = (reg.data_typed::<f32>()?, prob.data_typed::<f32>()?);
         let passed: Vec<Window> = ws
@@ -222,13 +212,7 @@ impl Mtcnn {
                 reg: row4(reg, i),
             })
             .collect();
-        Ok(nms(passed, NMS_STAGE, false)
-            .into_iter()
-            .map(|wd| Window {
-                b: squared(regressed(&wd, 1.0)).map(f64::trunc),
-                ..wd
-            })
-            .collect())
+        Ok(kept_squares(passed, 1.0))
     }
 
     /// Stage 3: O-Net on 48-px crops, threshold, landmarks, regression, NMS (min).
@@ -236,11 +220,7 @@ impl Mtcnn {
         if ws.is_empty() {
             return Ok(Vec::new());
         }
-        let crops = ws
-            .iter()
-            .map(|wd| crop(img, &wd.b, 48))
-            .collect::<Result<Vec<_>, _>>()?;
-        let blob = transposed_blob(&crops)?;
+        let blob = crops_blob(img, &ws, 48)?;
         let [reg, pts, prob] = forward(&mut self.onet, &blob, ["dense_5", "dense_6", "softmax_2"])?;
         let (reg, pts, prob) = (
             reg.data_typed::<f32>()?,
@@ -285,6 +265,29 @@ impl Mtcnn {
             })
             .collect())
     }
+}
+
+/// The windows `ws` kept by a stage's NMS, each regressed (`extra`: the
+/// published +0 / +1 box size, see [`regressed`]) and squared for the next
+/// stage's crops.
+fn kept_squares(ws: Vec<Window>, extra: f64) -> Vec<Window> {
+    nms(ws, NMS_STAGE, false)
+        .into_iter()
+        .map(|wd| Window {
+            b: squared(regressed(&wd, extra)).map(f64::trunc),
+            ..wd
+        })
+        .collect()
+}
+
+/// The blob of `img`'s crops under the windows `ws`, each `side` px square
+/// (R-Net 24, O-Net 48).
+fn crops_blob(img: &Mat, ws: &[Window], side: i32) -> Result<Mat, GhdError> {
+    let crops = ws
+        .iter()
+        .map(|wd| crop(img, &wd.b, side))
+        .collect::<Result<Vec<_>, _>>()?;
+    transposed_blob(&crops)
 }
 
 /// Pyramid scales: the first maps `min_face` to P-Net's 12-px window, each
