@@ -505,9 +505,9 @@ enum FaceFinder {
     /// The Haar cascades of vision.md §2.2.
     Cascades {
         /// The frontal cascade ([`FaceConfig::cascade_file`]).
-        frontal: Mutex<FaceDetector>,
+        frontal: Box<Mutex<FaceDetector>>,
         /// The fallback cascade ([`FaceConfig::fallback_cascade_file`]), if configured.
-        fallback: Option<Mutex<FaceDetector>>,
+        fallback: Option<Box<Mutex<FaceDetector>>>,
     },
     /// MTCNN ([`FaceConfig::cnn`]).
     Cnn(Mutex<Mtcnn>),
@@ -524,12 +524,12 @@ impl FaceFinder {
                     cascade_file: file.clone(),
                     ..fc.clone()
                 };
-                Some(Mutex::new(FaceDetector::new(&profile)?))
+                Some(Box::new(Mutex::new(FaceDetector::new(&profile)?)))
             }
             None => None,
         };
         Ok(Self::Cascades {
-            frontal: Mutex::new(FaceDetector::new(fc)?),
+            frontal: Box::new(Mutex::new(FaceDetector::new(fc)?)),
             fallback,
         })
     }
@@ -834,7 +834,7 @@ impl Ghd {
             .collect();
         let (frontal, fallback) = match &self.faces {
             FaceFinder::Cnn(cnn) => return find_cnn_faces(fc, cnn, bgr, &heads),
-            FaceFinder::Cascades { frontal, fallback } => (frontal, fallback.as_ref()),
+            FaceFinder::Cascades { frontal, fallback } => (frontal, fallback.as_deref()),
         };
         let mut det = frontal
             .lock()
