@@ -137,7 +137,7 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
     // Measured on these 20: ghd 3, ghd-cut 12, ghd-cut-faces 13, haar 0
     // (release `pursuit eval detect`); ghd-cut-skin-pure 15 (this test,
     // 2026-12-18; the cut is seeded, so it repeats), ghd-cut-cnn-pure 16
-    // (this test, 2026-12-18). The margins leave room for
+    // (this test, 2026-12-18; 17 with the side ratio of the upper box). The margins leave room for
     // another OpenCV build but fail if the variant loses its lead.
     assert!(hits[1] >= hits[0] + 8, "best variant {hits:?}");
     assert!(hits[1] > hits[2] && hits[1] >= 12, "best variant {hits:?}");
