@@ -519,7 +519,13 @@ fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
     assert_eq!(cfg.photo_ghd.name, "ghd-cut-cnn");
     assert_eq!(cfg.ghd.name, "ghd-cut-cnn");
     assert!(StationGhd::new(&cfg).is_ok());
-    // Each detector is built from its own config: a missing cascade in either is named.
+    // The station's MTCNN detectors load no cascade: a missing one does not matter.
+    let mut cfg = PursuitConfig::default();
+    cfg.photo_ghd.face.cascade_dir = "/nonexistent/cascades".into();
+    cfg.ghd.face.cascade_dir = "/nonexistent/cascades".into();
+    assert!(StationGhd::new(&cfg).is_ok());
+    // Each detector is built from its own config: a missing cascade of a
+    // cascade variant in either is named.
     for photo in [true, false] {
         let mut cfg = PursuitConfig::default();
         let broken = if photo {
@@ -527,6 +533,7 @@ fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
         } else {
             &mut cfg.ghd
         };
+        *broken = pursuit_vision::ghd::GhdConfig::cut_faces();
         broken.face.cascade_dir = "/nonexistent/cascades".into();
         match StationGhd::new(&cfg) {
             Err(GhdError::CascadeMissing { path }) => {
