@@ -429,25 +429,21 @@ fn hit_rate(v: &[Option<f64>]) -> Option<f64> {
     mean(&scored)
 }
 
-/// The nearest-rank `p` quantile of `v` (0 for none).
-fn percentile(v: &[f64], p: f64) -> f64 {
+/// The nearest-rank `p` quantile of `v` (0 for none): a time one frame
+/// really took. Not [`crate::bench::percentile`], which interpolates between
+/// ranks: over 27–81 timed frames, where a few frames pay a graph cut, an
+/// interpolated p90 would report a time between a cut frame and an empty one.
+fn nearest_rank(v: &[f64], p: f64) -> f64 {
     let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
     let rank = (p.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize;
     v.get(rank.max(1) - 1).copied().unwrap_or(0.0)
 }
 
+/// The median of `v` (the mean of the middle pair for an even count; 0 for none).
 fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
     v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
+    crate::bench::percentile(&v, 50.0).unwrap_or(0.0)
 }
 
 /// Summarise one detector's per-image results.
@@ -512,7 +508,7 @@ fn time_frames(
         stages.extend(times);
         bar.inc(1);
     }
-    summary.frame_ms_p90 = Some(percentile(&ms, 0.9));
+    summary.frame_ms_p90 = Some(nearest_rank(&ms, 0.9));
     summary.frame_ms_median = Some(median(ms));
     summary.frame_stages_ms_median = stage_medians(stages.iter());
     Ok(())
@@ -590,13 +586,13 @@ mod tests {
     #[test]
     fn the_p90_of_frame_times_is_the_nearest_rank() {
         let ms: Vec<f64> = (1..=10).rev().map(f64::from).collect();
-        assert_eq!(percentile(&ms, 0.9), 9.0);
-        assert_eq!(percentile(&ms[..1], 0.9), 10.0);
-        assert_eq!(percentile(&[], 0.9), 0.0);
+        assert_eq!(nearest_rank(&ms, 0.9), 9.0);
+        assert_eq!(nearest_rank(&ms[..1], 0.9), 10.0);
+        assert_eq!(nearest_rank(&[], 0.9), 0.0);
         let mut with_cut = vec![12.0; 17];
         with_cut.extend([60.0, 100.0, 105.0]);
         assert_eq!(
-            percentile(&with_cut, 0.9),
+            nearest_rank(&with_cut, 0.9),
             60.0,
             "2 of 20 slow frames stay above it"
         );
