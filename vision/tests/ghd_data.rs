@@ -441,7 +441,7 @@ fn the_side_ratio_narrows_the_upper_box_and_nothing_else() {
         narrowed += usize::from(u.0.w < u.1.w - 1.0);
     }
     // Measured (2026-12-18): 8 of these 20 photos have a side past 1.3 times
-    // the other (a bag, an arm, a head turned off the body axis).
+    // the other (0016's, for one, is a head leaning off the body axis).
     println!("upper box narrowed on {narrowed} of 20 CCP photos");
     assert!(narrowed >= 2, "narrowed on {narrowed}");
 }

@@ -91,7 +91,7 @@ pub struct CutConfig {
     pub min_extent: Option<MinExtent>,
     /// The reported upper body's wider side about the body axis is at most
     /// this many times its narrower side (after [`CutConfig::min_extent`],
-    /// so it never undoes it); None = as cut. Why: a garment is about
+    /// so it never undoes it); None = as cut. Why: a garment is roughly
     /// symmetric about the body axis, while what the cut joins to one side
     /// of it is not — a handbag or a coat over the arm, a bent arm, a hand
     /// on the hip. See [`within_side_ratio`] for the measurements.
@@ -314,7 +314,7 @@ pub fn robust_box(
 /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2026-12-18;
 /// boxes re-scored from `pursuit detect` of `ghd-cut-cnn-pure`, then the
 /// variant re-run): upper_hit_50 0.89 without, 0.91 at ratio 1.2–1.4, 0.90
-/// at 1.1, 1.5 and 1.7, 0.88 at 1.0 (a strict mirror cuts true sleeves);
+/// at 1.1, 1.5 and 1.7, 0.88 at 1.0 (a strict mirror);
 /// mean upper IoU 0.693 → 0.697 at 1.3. Chosen on either half of the photos
 /// (0001–0050, 0051–0100, odd, even), 1.3–1.4 was the best or tied best,
 /// and the mean IoU rose on every half. The variant re-run at 1.3: 0.91,
