@@ -13,7 +13,7 @@ fn protected() -> Vec<(String, String)> {
     assert!(table.len() >= 20, "the route table lists every route");
     table
         .into_iter()
-        .filter(|r| matches!(r.access, Access::Read | Access::Command))
+        .filter(|r| !matches!(r.access, Access::Public | Access::Login))
         .map(|r| (r.method.to_string(), r.path.replace("{action}", "takeoff")))
         .collect()
 }
@@ -45,12 +45,19 @@ async fn only_the_token_opens_the_station() {
     assert_eq!(index.status, 200);
     assert!(String::from_utf8_lossy(&index.body).contains("id=\"login\""));
 
-    // No token, a wrong bearer, a forged cookie → 401 JSON on every protected route.
+    // No token, a wrong bearer, a forged cookie → 401 JSON on every protected route (sent as
+    // the station's own page would: same origin, JSON).
+    let origin = format!("http://{}", st.addr);
     let wrong = ("Authorization", "Bearer wrong-token-value".to_owned());
     let forged = ("Cookie", "pursuit_session=00ff00ff".to_owned());
     for (method, path) in protected() {
         for creds in [None, Some(&wrong), Some(&forged)] {
-            let headers: Vec<(&str, &str)> = creds.iter().map(|(n, v)| (*n, v.as_str())).collect();
+            let mut headers: Vec<(&str, &str)> =
+                creds.iter().map(|(n, v)| (*n, v.as_str())).collect();
+            headers.extend([
+                ("Origin", origin.as_str()),
+                ("Content-Type", "application/json"),
+            ]);
             let resp = request(st.addr, &method, &path, &headers, b"")
                 .await
                 .unwrap();
@@ -88,6 +95,9 @@ async fn only_the_token_opens_the_station() {
     ws_req
         .headers_mut()
         .insert("Cookie", cookie.parse().unwrap());
+    ws_req
+        .headers_mut()
+        .insert("Origin", origin.parse().unwrap());
     let (mut ws, resp) = tokio_tungstenite::connect_async(ws_req)
         .await
         .expect("ws with cookie");
@@ -107,13 +117,18 @@ async fn only_the_token_opens_the_station() {
         other => panic!("expected 401, got {other:?}"),
     }
 
-    // Bearer works for scripts; logout ends the cookie session.
+    // Bearer works for scripts; logout ends the cookie session and closes its streams.
     let (n, v) = TestStation::bearer();
     let state = request(st.addr, "GET", "/api/state", &[(n, &v)], b"")
         .await
         .unwrap();
     assert_eq!(state.status, 200);
-    let out = request(st.addr, "POST", "/api/logout", &[("Cookie", &cookie)], b"")
+    let own_page = [
+        ("Cookie", cookie.as_str()),
+        ("Origin", origin.as_str()),
+        ("Content-Type", "application/json"),
+    ];
+    let out = request(st.addr, "POST", "/api/logout", &own_page, b"{}")
         .await
         .unwrap();
     assert_eq!(out.status, 200);
@@ -121,9 +136,21 @@ async fn only_the_token_opens_the_station() {
         .await
         .unwrap();
     assert_eq!(after.status, 401);
-
-    drop(video);
-    drop(ws);
+    let guard = std::time::Duration::from_secs(20);
+    let ws_end = tokio::time::timeout(guard, async {
+        while let Some(Ok(msg)) = ws.next().await {
+            if msg.is_close() {
+                return;
+            }
+        }
+    });
+    ws_end.await.expect("logout closes the session's WebSocket");
+    let video_end = tokio::time::timeout(guard, async {
+        while video.next_part("pursuitframe").await.is_ok() {}
+    });
+    video_end
+        .await
+        .expect("logout ends the session's MJPEG stream");
     st.stop().await;
 }
 
@@ -148,13 +175,14 @@ async fn login_and_command_routes_are_rate_limited() {
     assert!(limited.header("set-cookie").is_none());
 
     let (n, v) = TestStation::bearer();
+    let json_bearer = [(n, v.as_str()), ("Content-Type", "application/json")];
     for _ in 0..5 {
-        let ok = request(st.addr, "POST", "/api/flight/hover", &[(n, &v)], b"")
+        let ok = request(st.addr, "POST", "/api/flight/hover", &json_bearer, b"{}")
             .await
             .unwrap();
         assert_eq!(ok.status, 202);
     }
-    let over = request(st.addr, "POST", "/api/flight/hover", &[(n, &v)], b"")
+    let over = request(st.addr, "POST", "/api/flight/hover", &json_bearer, b"{}")
         .await
         .unwrap();
     assert_eq!(over.status, 429);

@@ -73,7 +73,8 @@ async fn telemetry_follows_takeoff_and_landing() {
     assert!(landed["battery"].is_u64());
     let t0 = landed["t"].as_f64().unwrap();
 
-    let resp = request(st.addr, "POST", "/api/flight/takeoff", &[(n, &v)], b"")
+    let json = [(n, v.as_str()), ("Content-Type", "application/json")];
+    let resp = request(st.addr, "POST", "/api/flight/takeoff", &json, b"{}")
         .await
         .unwrap();
     assert_eq!(resp.status, 202);

@@ -7,6 +7,10 @@
 //! WebSocket handshake, so `POST /api/login` trades the token for an HttpOnly,
 //! SameSite=Strict session cookie; scripts may send `Authorization: Bearer`.
 //! Every comparison is constant-time (`subtle`).
+//!
+//! Sessions end at logout, after `idle` without a request or an open stream, and `absolute`
+//! after login ([`SessionPolicy`]); every end bumps a generation counter that open WebSockets
+//! and MJPEG streams watch, so an ended session's streams close at once (gcs.md §5).
 
 use std::collections::VecDeque;
 use std::fs;
@@ -14,10 +18,12 @@ use std::io::Write;
 use std::os::unix::fs::{DirBuilderExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use rand::rngs::OsRng;
 use rand::Rng;
 use subtle::ConstantTimeEq;
+use tokio::sync::watch;
 
 /// Name of the session cookie set by `POST /api/login`.
 pub const SESSION_COOKIE: &str = "pursuit_session";
@@ -29,8 +35,9 @@ const TOKEN_LEN: usize = 24;
 const TOKEN_ALPHABET: &[u8] = b"abcdefghjkmnpqrstuvwxyz23456789";
 /// Most sessions remembered at once; the oldest is forgotten first.
 const MAX_SESSIONS: usize = 256;
-/// Shortest token accepted from the user (flag, environment or file).
-const MIN_TOKEN_LEN: usize = 8;
+/// Shortest token accepted from the user (flag, environment or file): 16 characters, so a
+/// guessed token needs far more tries than the login rate limit allows in a lifetime.
+pub const MIN_TOKEN_LEN: usize = 16;
 
 /// Why no token could be established.
 #[derive(Debug, thiserror::Error)]
@@ -143,18 +150,70 @@ fn generate_token() -> String {
         .collect()
 }
 
+/// How long a session lives (gcs.md §5 session expiry).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SessionPolicy {
+    /// A session without a request (or an open stream) for this long ends.
+    pub idle: Duration,
+    /// A session ends this long after its login, whatever its use.
+    pub absolute: Duration,
+}
+
+impl Default for SessionPolicy {
+    /// 8 h idle (a day's flying with breaks), 24 h absolute.
+    fn default() -> Self {
+        Self {
+            idle: Duration::from_secs(8 * 3600),
+            absolute: Duration::from_secs(24 * 3600),
+        }
+    }
+}
+
+/// Who made an authenticated request.
+#[derive(Clone, PartialEq, Eq)]
+pub enum Client {
+    /// An API client with the bearer token.
+    Bearer,
+    /// A browser session (its id).
+    Session(String),
+}
+
+impl std::fmt::Debug for Client {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Bearer => f.write_str("Bearer"),
+            Self::Session(_) => f.write_str("Session(<redacted>)"),
+        }
+    }
+}
+
+struct Session {
+    id: String,
+    created: Instant,
+    seen: Instant,
+}
+
 /// The station's verifier: the token and the sessions it opened.
 pub struct Auth {
     token: String,
-    sessions: Mutex<VecDeque<String>>,
+    policy: SessionPolicy,
+    sessions: Mutex<VecDeque<Session>>,
+    ended: watch::Sender<u64>,
 }
 
 impl Auth {
-    /// A verifier for `token`.
+    /// A verifier for `token` with the default [`SessionPolicy`].
     pub fn new(token: String) -> Self {
+        Self::with_policy(token, SessionPolicy::default())
+    }
+
+    /// A verifier for `token` whose sessions live as `policy` says.
+    pub fn with_policy(token: String, policy: SessionPolicy) -> Self {
         Self {
             token,
+            policy,
             sessions: Mutex::new(VecDeque::new()),
+            ended: watch::channel(0).0,
         }
     }
 
@@ -171,32 +230,104 @@ impl Auth {
         let id: String = (0..32)
             .map(|_| format!("{:02x}", OsRng.gen::<u8>()))
             .collect();
-        let mut sessions = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
+        let now = Instant::now();
+        let mut sessions = self.lock();
         if sessions.len() >= MAX_SESSIONS {
             sessions.pop_front();
+            self.bump();
         }
-        sessions.push_back(id.clone());
+        sessions.push_back(Session {
+            id: id.clone(),
+            created: now,
+            seen: now,
+        });
         Some(id)
     }
 
-    /// Whether `id` is an open session (each stored id compared in constant time).
-    pub fn session_valid(&self, id: &str) -> bool {
-        let sessions = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
-        sessions.iter().fold(false, |found, s| {
-            found | bool::from(s.as_bytes().ct_eq(id.as_bytes()))
-        })
+    fn lock(&self) -> std::sync::MutexGuard<'_, VecDeque<Session>> {
+        self.sessions.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// Closes a session; unknown ids are ignored.
+    /// Tells the streams that some session ended.
+    fn bump(&self) {
+        self.ended.send_modify(|g| *g += 1);
+    }
+
+    /// Drops the sessions past their idle or absolute limit (and tells the streams).
+    fn expire(&self, sessions: &mut VecDeque<Session>, now: Instant) {
+        let before = sessions.len();
+        let p = self.policy;
+        sessions.retain(|s| {
+            now.duration_since(s.seen) < p.idle && now.duration_since(s.created) < p.absolute
+        });
+        if sessions.len() != before {
+            self.bump();
+        }
+    }
+
+    /// Whether `id` is an open session (each stored id compared in constant time); a valid
+    /// session counts as used now.
+    pub fn session_valid(&self, id: &str) -> bool {
+        let now = Instant::now();
+        let mut sessions = self.lock();
+        self.expire(&mut sessions, now);
+        let mut found = false;
+        for s in sessions.iter_mut() {
+            let hit = bool::from(s.id.as_bytes().ct_eq(id.as_bytes()));
+            if hit {
+                s.seen = now;
+            }
+            found |= hit;
+        }
+        found
+    }
+
+    /// Closes a session (its streams close too); unknown ids are ignored.
     pub fn logout(&self, id: &str) {
-        let mut sessions = self.sessions.lock().unwrap_or_else(|p| p.into_inner());
-        sessions.retain(|s| !bool::from(s.as_bytes().ct_eq(id.as_bytes())));
+        let mut sessions = self.lock();
+        let before = sessions.len();
+        sessions.retain(|s| !bool::from(s.id.as_bytes().ct_eq(id.as_bytes())));
+        if sessions.len() != before {
+            self.bump();
+        }
+    }
+
+    /// Who sends this bearer token and/or session cookie, `None` when neither is valid.
+    pub fn identify(&self, bearer: Option<&str>, session: Option<&str>) -> Option<Client> {
+        if bearer.is_some_and(|t| self.token_matches(t)) {
+            return Some(Client::Bearer);
+        }
+        let id = session.filter(|s| self.session_valid(s))?;
+        Some(Client::Session(id.to_owned()))
     }
 
     /// Whether a request carrying this bearer token and/or session cookie is authenticated.
     pub fn allows(&self, bearer: Option<&str>, session: Option<&str>) -> bool {
-        bearer.is_some_and(|t| self.token_matches(t))
-            || session.is_some_and(|s| self.session_valid(s))
+        self.identify(bearer, session).is_some()
+    }
+
+    /// Whether `client` may still use its open stream (a bearer client always may).
+    pub fn still_valid(&self, client: &Client) -> bool {
+        match client {
+            Client::Bearer => true,
+            Client::Session(id) => self.session_valid(id),
+        }
+    }
+
+    /// Resolves when `client`'s session has ended (logout or expiry); never for a bearer
+    /// client. Checked at every session end and once a second (expiry needs no event).
+    pub async fn ended(&self, client: &Client) {
+        let mut generation = self.ended.subscribe();
+        let mut tick = tokio::time::interval(Duration::from_secs(1));
+        loop {
+            tokio::select! {
+                _ = generation.changed() => {}
+                _ = tick.tick() => {}
+            }
+            if !self.still_valid(client) {
+                return;
+            }
+        }
     }
 }
 
@@ -222,7 +353,7 @@ mod tests {
     #[test]
     fn given_token_wins_and_weak_tokens_are_refused() {
         let dir = tempfile::tempdir().unwrap();
-        let given = resolve_token(Some("correct-horse".into()), dir.path()).unwrap();
+        let given = resolve_token(Some("correct-horse-battery".into()), dir.path()).unwrap();
         assert_eq!(given.source, TokenSource::Given);
         assert!(
             !dir.path().join(TOKEN_FILE).exists(),
@@ -232,6 +363,10 @@ mod tests {
             resolve_token(Some("short".into()), dir.path()),
             Err(AuthError::WeakToken { .. })
         ));
+        assert!(
+            resolve_token(Some("fifteen-chars-x".into()), dir.path()).is_err(),
+            "15 characters are too few"
+        );
         assert!(resolve_token(Some("has a space".into()), dir.path()).is_err());
         fs::write(dir.path().join(TOKEN_FILE), "\n").unwrap();
         assert!(matches!(
@@ -242,23 +377,80 @@ mod tests {
 
     #[test]
     fn sessions_need_the_right_token_and_end_at_logout() {
-        let auth = Auth::new("correct-horse".into());
-        assert!(auth.login("correct-hors").is_none());
+        let auth = Auth::new("correct-horse-battery".into());
+        assert!(auth.login("correct-horse-batter").is_none());
         assert!(auth.login("").is_none());
-        let id = auth.login("correct-horse").unwrap();
+        let id = auth.login("correct-horse-battery").unwrap();
         assert!(auth.allows(None, Some(&id)));
-        assert!(auth.allows(Some("correct-horse"), None));
-        assert!(!auth.allows(Some("wrong-horse!"), Some("nonsense")));
+        assert!(auth.allows(Some("correct-horse-battery"), None));
+        assert!(!auth.allows(Some("wrong-horse-battery!"), Some("nonsense")));
+        assert_eq!(
+            auth.identify(None, Some(&id)),
+            Some(Client::Session(id.clone()))
+        );
+        assert_eq!(
+            auth.identify(Some("correct-horse-battery"), None),
+            Some(Client::Bearer)
+        );
+        let generation = auth.ended.subscribe();
         auth.logout(&id);
         assert!(!auth.session_valid(&id));
+        assert!(generation.has_changed().unwrap(), "streams are told");
+    }
+
+    #[test]
+    fn sessions_expire_when_idle_and_at_their_absolute_limit() {
+        let policy = SessionPolicy {
+            idle: Duration::from_millis(300),
+            absolute: Duration::from_millis(600),
+        };
+        let auth = Auth::with_policy("correct-horse-battery".into(), policy);
+        let idle = auth.login("correct-horse-battery").unwrap();
+        std::thread::sleep(Duration::from_millis(350));
+        assert!(!auth.session_valid(&idle), "idle too long");
+        let busy = auth.login("correct-horse-battery").unwrap();
+        let born = Instant::now();
+        // Used every 50 ms (never idle): valid until the absolute limit, then never again.
+        while auth.session_valid(&busy) {
+            assert!(born.elapsed() < Duration::from_secs(5), "never ended");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert!(
+            born.elapsed() >= policy.absolute,
+            "ended before its absolute limit"
+        );
+        assert!(!auth.session_valid(&busy));
+    }
+
+    #[tokio::test]
+    async fn ended_resolves_at_logout_but_never_for_the_bearer() {
+        let auth = std::sync::Arc::new(Auth::new("correct-horse-battery".into()));
+        let id = auth.login("correct-horse-battery").unwrap();
+        let waiter = {
+            let auth = auth.clone();
+            let client = Client::Session(id.clone());
+            tokio::spawn(async move { auth.ended(&client).await })
+        };
+        let bearer = {
+            let auth = auth.clone();
+            tokio::spawn(async move { auth.ended(&Client::Bearer).await })
+        };
+        auth.logout(&id);
+        tokio::time::timeout(Duration::from_secs(5), waiter)
+            .await
+            .expect("the session's wait ends")
+            .unwrap();
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        assert!(!bearer.is_finished());
+        bearer.abort();
     }
 
     #[test]
     fn the_oldest_session_is_forgotten_first() {
-        let auth = Auth::new("correct-horse".into());
-        let first = auth.login("correct-horse").unwrap();
+        let auth = Auth::new("correct-horse-battery".into());
+        let first = auth.login("correct-horse-battery").unwrap();
         let ids: Vec<_> = (0..MAX_SESSIONS)
-            .map(|_| auth.login("correct-horse").unwrap())
+            .map(|_| auth.login("correct-horse-battery").unwrap())
             .collect();
         assert!(!auth.session_valid(&first));
         assert!(ids.iter().all(|id| auth.session_valid(id)));

@@ -6,6 +6,7 @@
 //!   the link's navdata and health and the loop's latest status, and sends it on a `broadcast`
 //!   (lagging WebSocket clients skip) and a `watch` of the latest message (`GET /api/state`);
 //! - commands: the loop's one bounded `mpsc` of typed [`Command`]s (REST and `/ws` alike);
+//!   land-now and emergency take the loop's [`PrioritySlot`] instead, which no flood can fill;
 //! - core jobs: requests that need the mission itself (target, map, trajectory), answered on
 //!   a oneshot by the loop thread between two ticks;
 //! - frames: the link's latest decoded frame, for measurements on raw pixels (calibration).
@@ -21,6 +22,7 @@ use tokio::sync::{broadcast, mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use tokio::time::MissedTickBehavior;
 
+use crate::pursuit::priority::{is_priority, PrioritySlot};
 use crate::pursuit::status::PursuitStatus;
 use crate::pursuit::task::CoreJob;
 use crate::pursuit::PursuitCore;
@@ -60,6 +62,8 @@ pub struct AppSide {
     pub latest: watch::Receiver<Arc<Telemetry>>,
     /// Commands into the loop.
     pub commands: mpsc::Sender<Command>,
+    /// Land-now and emergency into the loop, ahead of the queue.
+    pub priority: PrioritySlot,
     /// Jobs run on the loop thread.
     pub core: mpsc::Sender<CoreJob>,
     /// The link's latest decoded frame (no overlays).
@@ -67,8 +71,13 @@ pub struct AppSide {
 }
 
 impl AppSide {
-    /// Queues commands without waiting, all or none (a full queue → [`LoopError::Busy`]).
+    /// Raises the priority commands among `cmds` (never refused) and queues the others without
+    /// waiting, all or none (a full queue → [`LoopError::Busy`]).
     pub fn submit(&self, cmds: Vec<Command>) -> Result<(), LoopError> {
+        let (urgent, cmds): (Vec<_>, Vec<_>) = cmds.into_iter().partition(is_priority);
+        for cmd in urgent {
+            self.priority.raise(cmd);
+        }
         if cmds.is_empty() {
             return Ok(());
         }
@@ -189,6 +198,8 @@ pub struct Producers {
     pub core: mpsc::Receiver<CoreJob>,
     /// Publishes raw frames.
     pub frames: watch::Sender<Option<Arc<Frame>>>,
+    /// What the app raised on the priority path.
+    pub priority: PrioritySlot,
 }
 
 /// An [`AppSide`] connected to [`Producers`] instead of a loop.
@@ -199,11 +210,13 @@ pub fn detached(command_queue: usize) -> (AppSide, Producers) {
     let (cmd_tx, cmd_rx) = mpsc::channel(command_queue);
     let (core_tx, core_rx) = mpsc::channel(4);
     let (frames_tx, frames) = watch::channel(None);
+    let priority = PrioritySlot::default();
     let app = AppSide {
         video,
         telemetry,
         latest,
         commands: cmd_tx,
+        priority: priority.clone(),
         core: core_tx,
         frames,
     };
@@ -213,6 +226,7 @@ pub fn detached(command_queue: usize) -> (AppSide, Producers) {
         commands: cmd_rx,
         core: core_rx,
         frames: frames_tx,
+        priority,
     };
     (app, producers)
 }
@@ -248,5 +262,21 @@ mod tests {
         assert_eq!(producers.commands.try_recv().unwrap(), land);
         drop(producers);
         assert_eq!(app.submit(vec![land]), Err(LoopError::Stopped));
+    }
+
+    #[tokio::test]
+    async fn emergency_is_raised_even_when_the_queue_is_full_or_closed() {
+        let (app, producers) = detached(1);
+        let land = Command::flight(FlightAction::Land);
+        app.submit(vec![land.clone()]).unwrap();
+        assert_eq!(app.submit(vec![land.clone()]), Err(LoopError::Busy));
+        let emergency = Command::flight(FlightAction::Emergency);
+        app.submit(vec![emergency.clone()]).unwrap();
+        assert_eq!(
+            producers.priority.take().map(|r| r.command),
+            Some(emergency.clone())
+        );
+        drop(producers);
+        assert_eq!(app.submit(vec![emergency]), Ok(()), "never refused");
     }
 }

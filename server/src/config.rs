@@ -15,6 +15,10 @@
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::{Path, PathBuf};
 
+mod limits;
+
+pub use limits::{ConnectionLimits, SessionConfig, ShutdownConfig, WhenFlying};
+
 use figment::providers::{Env, Format, Serialized, Toml};
 use figment::Figment;
 use serde::{Deserialize, Serialize};
@@ -59,6 +63,21 @@ pub struct ServerConfig {
     pub upload: UploadConfig,
     /// Request rate limits (gcs.md §5).
     pub rate_limit: RateLimitConfig,
+    /// Origins besides the station's own that may change state (e.g. a reverse proxy's
+    /// `https://gcs.example.org`), gcs.md §5 "Same origin".
+    pub allowed_origins: Vec<String>,
+    /// Connections and timeouts.
+    pub limits: ConnectionLimits,
+    /// Session lifetimes.
+    pub sessions: SessionConfig,
+    /// Messages a second one WebSocket may send (burst twice that); more closes it.
+    pub ws_messages_per_s: u32,
+    /// Largest side of `GET /api/map.png`, px.
+    pub map_max_px: u32,
+    /// What a stop does.
+    pub shutdown: ShutdownConfig,
+    /// HTTPS (`--tls`, `--cert`, `--key`).
+    pub tls: crate::tls::TlsConfig,
 }
 
 impl Default for ServerConfig {
@@ -70,6 +89,13 @@ impl Default for ServerConfig {
             body_limit_bytes: 64 * 1024,
             upload: UploadConfig::default(),
             rate_limit: RateLimitConfig::default(),
+            allowed_origins: Vec::new(),
+            limits: ConnectionLimits::default(),
+            sessions: SessionConfig::default(),
+            ws_messages_per_s: 50,
+            map_max_px: 1024,
+            shutdown: ShutdownConfig::default(),
+            tls: crate::tls::TlsConfig::default(),
         }
     }
 }
@@ -84,6 +110,11 @@ pub struct UploadConfig {
     pub max_pixels: u64,
     /// Largest side of the photo, pixels (also from the header).
     pub max_side: u32,
+    /// A decoded photo is scaled down to at most this many pixels before GHD: a person in a
+    /// 2 Mpx photo is still hundreds of pixels tall, and GHD's cost grows with the area.
+    pub analysis_max_pixels: u64,
+    /// Photos decoded and analysed at once; one more gets 503 `busy` (nothing changed).
+    pub concurrent: usize,
 }
 
 impl Default for UploadConfig {
@@ -92,12 +123,17 @@ impl Default for UploadConfig {
             max_bytes: 20 * 1024 * 1024,
             max_pixels: 40_000_000,
             max_side: 16_384,
+            analysis_max_pixels: 2_000_000,
+            // One at a time: a 40 Mpx photo needs ≈ 300 MB while it is decoded, and a station
+            // has one operator; a second upload meanwhile gets 503 busy.
+            concurrent: 1,
         }
     }
 }
 
-/// `[server.rate_limit]`: token buckets per client IP (gcs.md §5). Generous by default; a
-/// request beyond the burst waits for a refill or gets 429.
+/// `[server.rate_limit]`: token buckets (gcs.md §5), login per client IP, commands per
+/// authenticated client. Generous by default; a request beyond the burst waits for a refill
+/// or gets 429. Land-now and emergency are never limited.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RateLimitConfig {
@@ -196,6 +232,12 @@ pub struct Overrides {
     pub drone: Option<IpAddr>,
     /// `--sim`: force the in-process simulator.
     pub sim: bool,
+    /// `--tls`: serve HTTPS.
+    pub tls: bool,
+    /// `--cert FILE` (PEM; implies `--tls`).
+    pub cert: Option<PathBuf>,
+    /// `--key FILE` (PEM; implies `--tls`).
+    pub key: Option<PathBuf>,
 }
 
 /// Why the configuration could not be assembled.
@@ -257,6 +299,15 @@ fn apply_flags(mut fig: Figment, flags: &Overrides) -> Result<Figment, ConfigErr
     if flags.sim {
         fig = fig.merge(Serialized::default("sim.enabled", true));
     }
+    if flags.tls || flags.cert.is_some() || flags.key.is_some() {
+        fig = fig.merge(Serialized::default("server.tls.enabled", true));
+    }
+    if let Some(cert) = &flags.cert {
+        fig = fig.merge(Serialized::default("server.tls.cert", cert));
+    }
+    if let Some(key) = &flags.key {
+        fig = fig.merge(Serialized::default("server.tls.key", key));
+    }
     Ok(fig)
 }
 
@@ -304,6 +355,26 @@ mod tests {
             Config::load(None, &both),
             Err(ConfigError::SimAndDrone)
         ));
+    }
+
+    #[test]
+    fn cert_and_key_flags_turn_tls_on() {
+        assert!(
+            !Config::load(None, &Overrides::default())
+                .unwrap()
+                .server
+                .tls
+                .enabled
+        );
+        let flags = Overrides {
+            cert: Some("c.pem".into()),
+            key: Some("k.pem".into()),
+            ..Default::default()
+        };
+        let tls = Config::load(None, &flags).unwrap().server.tls;
+        assert!(tls.enabled);
+        assert_eq!(tls.cert, Some(PathBuf::from("c.pem")));
+        assert_eq!(tls.key, Some(PathBuf::from("k.pem")));
     }
 
     #[test]

@@ -5,20 +5,30 @@
 //!
 //! With the simulator (the default) it is spawned in-process on 127.0.0.1 with
 //! OS-assigned ports and the link connects to it over the real wire protocol —
-//! there is no shortcut around the wire (issue 3).
+//! there is no shortcut around the wire.
+//!
+//! Stopping (gcs.md §5): open streams are told to end, a flying drone gets the configured
+//! order (land by default) on the priority path and the station waits until navdata shows it
+//! landing or landed (or `confirm_ms`), then the HTTP server drains for `drain_ms` and the loop,
+//! link and simulator stop. With the defaults a stop takes at most ≈ 2.5 s whatever the
+//! clients do.
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
+use pursuit_drone::command::{Command, FlightAction};
+use pursuit_drone::link::LinkCommand;
 use pursuit_drone::link::{Link, LinkConfig};
 use pursuit_drone::sim::{SimConfig, SimHandle, SimPorts};
-use tokio::sync::oneshot;
+use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
 use crate::app::{self, AppSettings, AppState, WebUi};
 use crate::auth::{resolve_token, Auth, ResolvedToken};
 use crate::channels::{telemetry_channels, AppSide, Publisher};
-use crate::config::Config;
+use crate::config::{Config, ShutdownConfig, WhenFlying};
+use crate::pursuit::priority::PrioritySlot;
 use crate::pursuit::task::PursuitTask;
 use crate::pursuit::{CoreError, PursuitCore};
 
@@ -37,6 +47,9 @@ pub enum LaunchError {
     /// The pursuit loop could not be built (e.g. the detector's data files are missing).
     #[error("pursuit loop: {0}")]
     Core(#[from] CoreError),
+    /// TLS could not be set up.
+    #[error("TLS: {0}")]
+    Tls(#[from] crate::tls::TlsError),
     /// The HTTP listener could not be bound.
     #[error("cannot listen on {addr}: {err}")]
     Listen {
@@ -47,6 +60,15 @@ pub enum LaunchError {
     },
 }
 
+/// The certificate of a station serving HTTPS.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Certificate {
+    /// Its PEM file.
+    pub path: std::path::PathBuf,
+    /// Generated at this start (browsers will ask to trust it once).
+    pub generated: bool,
+}
+
 /// A running station.
 pub struct Running {
     /// The address the HTTP server listens on (with the real port when 0 was asked).
@@ -55,8 +77,12 @@ pub struct Running {
     pub token: ResolvedToken,
     /// The simulator's address and ports, when it runs in-process.
     pub sim: Option<(IpAddr, SimPorts)>,
+    /// The TLS certificate, when serving HTTPS.
+    pub certificate: Option<Certificate>,
     server: JoinHandle<std::io::Result<()>>,
-    stop_server: oneshot::Sender<()>,
+    stop: watch::Sender<bool>,
+    priority: PrioritySlot,
+    shutdown_cfg: ShutdownConfig,
     publisher: Publisher,
     pursuit: PursuitTask,
     sim_handle: Option<SimHandle>,
@@ -85,11 +111,13 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         cfg.station.telemetry_hz,
         stale_ms,
     );
+    let priority = loop_side.priority.clone();
     let app_side = AppSide {
         video: loop_side.video,
         telemetry,
         latest,
         commands: loop_side.commands,
+        priority: loop_side.priority,
         core: loop_side.core,
         frames,
     };
@@ -101,32 +129,64 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
     let local_addr = listener
         .local_addr()
         .map_err(|err| LaunchError::Listen { addr: listen, err })?;
+    let tls = if cfg.server.tls.enabled {
+        let names: Vec<IpAddr> = [IpAddr::V4(Ipv4Addr::LOCALHOST), local_addr.ip()]
+            .into_iter()
+            .chain(lan_address())
+            .filter(|ip| !ip.is_unspecified())
+            .collect();
+        Some(crate::tls::setup(
+            &cfg.server.tls,
+            &cfg.server.data_dir,
+            &names,
+        )?)
+    } else {
+        None
+    };
+    let certificate = tls.as_ref().map(|t| Certificate {
+        path: t.cert_path.clone(),
+        generated: t.generated,
+    });
     let settings = AppSettings {
         stale_ms,
         trajectory_ms: cfg.station.trajectory_period_ms,
         upload: cfg.server.upload,
         depth: cfg.calibration.clone(),
+        tls: tls.is_some(),
+        ws_messages_per_s: cfg.server.ws_messages_per_s,
+        map_max_px: cfg.server.map_max_px,
     };
-    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings);
+    let auth = Auth::with_policy(token.token.clone(), cfg.server.sessions.policy());
+    let (stop, stopped) = watch::channel(false);
+    let state = AppState::new(
+        Arc::new(auth),
+        app_side,
+        settings,
+        &cfg.server,
+        stopped.clone(),
+    );
     let web = cfg
         .server
         .web_dir
         .clone()
         .map_or(WebUi::Embedded, WebUi::Dir);
     let router = app::router(state, web, &cfg.server);
-    let (stop_server, stopped) = oneshot::channel();
-    let server = tokio::spawn(async move {
-        let service = router.into_make_service_with_connect_info::<SocketAddr>();
-        axum::serve(listener, service)
-            .with_graceful_shutdown(async move { drop(stopped.await) })
-            .await
-    });
+    let listening = crate::http::Listening {
+        listener,
+        limits: cfg.server.limits,
+        tls: tls.map(|t| t.acceptor),
+        drain: Duration::from_millis(cfg.server.shutdown.drain_ms),
+    };
+    let server = tokio::spawn(crate::http::serve(listening, router, stopped));
     Ok(Running {
         local_addr,
         token,
         sim,
+        certificate,
         server,
-        stop_server,
+        stop,
+        priority,
+        shutdown_cfg: cfg.server.shutdown,
         publisher,
         pursuit,
         sim_handle,
@@ -165,9 +225,14 @@ impl Running {
     /// listening on all interfaces (gcs.md §5 "print the URL(s) to open").
     pub fn urls(&self) -> Vec<String> {
         let port = self.local_addr.port();
+        let scheme = if self.certificate.is_some() {
+            "https"
+        } else {
+            "http"
+        };
         let url = |ip: IpAddr| match ip {
-            IpAddr::V6(v6) => format!("http://[{v6}]:{port}/"),
-            IpAddr::V4(v4) => format!("http://{v4}:{port}/"),
+            IpAddr::V6(v6) => format!("{scheme}://[{v6}]:{port}/"),
+            IpAddr::V4(v4) => format!("{scheme}://{v4}:{port}/"),
         };
         if !self.local_addr.ip().is_unspecified() {
             return vec![url(self.local_addr.ip())];
@@ -177,9 +242,11 @@ impl Running {
         urls
     }
 
-    /// Stops the HTTP server, the telemetry, the loop and link, then the simulator.
+    /// Lands (or hovers) a flying drone, stops the HTTP server (streams end, requests drain),
+    /// the telemetry, the loop and link, then the simulator.
     pub async fn shutdown(self) {
-        let _ = self.stop_server.send(()); // the server may already be gone
+        self.stop.send_replace(true);
+        self.secure_the_drone().await;
         match self.server.await {
             Ok(Err(e)) => tracing::error!("http server: {e}"),
             Err(e) => tracing::error!("http server task: {e}"),
@@ -191,6 +258,48 @@ impl Running {
             sim.shutdown().await;
         }
     }
+}
+
+impl Running {
+    /// When the drone flies: the configured order, then wait for navdata to show it landing
+    /// (for land) or `confirm_ms`.
+    async fn secure_the_drone(&self) {
+        let link = self.pursuit.link();
+        if !airborne(link) {
+            return;
+        }
+        let cfg = self.shutdown_cfg;
+        let deadline = Instant::now() + Duration::from_millis(cfg.confirm_ms);
+        match cfg.when_flying {
+            WhenFlying::Land => {
+                tracing::warn!("stopping while flying: landing the drone");
+                self.priority.raise(Command::flight(FlightAction::LandNow));
+                // The loop may already be busy or gone: tell the link directly as well.
+                link.send(LinkCommand::Land);
+                while airborne(link) && Instant::now() < deadline {
+                    tokio::time::sleep(Duration::from_millis(20)).await;
+                }
+                if airborne(link) {
+                    tracing::error!("the drone did not confirm the landing in time");
+                }
+            }
+            WhenFlying::Hover => {
+                tracing::warn!("stopping while flying: the drone is left hovering");
+                link.send(LinkCommand::Hover);
+                tokio::time::sleep(Duration::from_millis(cfg.confirm_ms.min(200))).await;
+            }
+        }
+    }
+}
+
+/// Whether navdata shows the drone flying and not (yet) landing.
+fn airborne(link: &pursuit_drone::link::Link) -> bool {
+    use pursuit_drone::protocol::navdata::ControlState;
+    let nav = link.navdata().borrow().clone();
+    nav.is_some_and(|n| {
+        let major = n.demo().and_then(|d| d.ctrl_state.major_state());
+        n.state.flying() && !matches!(major, Some(ControlState::Landing | ControlState::Landed))
+    })
 }
 
 /// The address of the interface that would carry traffic to a private

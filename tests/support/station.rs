@@ -8,7 +8,7 @@ use pursuit_server::config::Config;
 use pursuit_server::launch::{launch, Running};
 
 /// The token every test station uses.
-pub const TOKEN: &str = "e2e-test-token";
+pub const TOKEN: &str = "e2e-test-token-16chars";
 
 /// A running station and what a client needs to reach it.
 pub struct TestStation {
@@ -43,6 +43,11 @@ pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
 }
 
 impl TestStation {
+    /// The TLS certificate, when the station serves HTTPS.
+    pub fn certificate(&self) -> Option<&pursuit_server::launch::Certificate> {
+        self.running.certificate.as_ref()
+    }
+
     /// `Authorization: Bearer` header for [`TOKEN`].
     pub fn bearer() -> (&'static str, String) {
         ("Authorization", format!("Bearer {TOKEN}"))

@@ -13,9 +13,10 @@ async function call(method, path, body) {
   const init = { method, headers: {}, credentials: 'same-origin' };
   if (body instanceof FormData) {
     init.body = body;
-  } else if (body !== undefined) {
+  } else if (body !== undefined || method === 'POST' || method === 'PUT') {
+    // Command bodies are JSON only (gcs.md §5), an action without fields too.
     init.headers['Content-Type'] = 'application/json';
-    init.body = JSON.stringify(body);
+    init.body = JSON.stringify(body ?? {});
   }
   const resp = await fetch(path, init);
   const json = await resp.json().catch(() => null);

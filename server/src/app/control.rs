@@ -2,11 +2,13 @@
 //! command channel (drone.md §4.3–4.6): `POST /api/command {"text"}`, `POST /api/key`,
 //! `POST /api/move`, `POST /api/goto`, `PUT /api/waypoints`, `POST /api/autopilot`. A body the
 //! loop would refuse (bad JSON, unknown key, non-finite coordinate, bad route, bad text token)
-//! gets 400 here and nothing is queued; a full queue gets 503. Accepted → 202 with the
+//! gets 400 here and nothing is queued; a full queue gets 503, an exhausted client bucket 429
+//! (land-now and emergency are never refused: [`AppState::submit`]). Accepted → 202 with the
 //! commands as queued.
 
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::Extension;
 use axum::Json;
 use pursuit_drone::command::{AutopilotMode, Command, Waypoint};
 use pursuit_drone::manual::Key;
@@ -14,6 +16,7 @@ use serde::Deserialize;
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
+use crate::auth::Client;
 use crate::command::{text_commands, validate, InputError};
 
 /// 202 with what was queued.
@@ -24,12 +27,12 @@ fn bad(e: InputError) -> ApiError {
 }
 
 /// Validates and queues `cmds`, all or none.
-fn accept(state: &AppState, cmds: Vec<Command>) -> Result<Accepted, ApiError> {
+fn accept(state: &AppState, client: &Client, cmds: Vec<Command>) -> Result<Accepted, ApiError> {
     for c in &cmds {
         validate(c).map_err(bad)?;
     }
     let shown = serde_json::to_value(&cmds).unwrap_or_default();
-    state.station.submit(cmds)?;
+    state.submit(client, cmds)?;
     Ok((
         StatusCode::ACCEPTED,
         Json(serde_json::json!({ "accepted": shown })),
@@ -46,10 +49,11 @@ pub struct TextBody {
 /// `POST /api/command`: a text command message (drone.md §4.6), whole or not at all.
 pub async fn text(
     State(state): State<AppState>,
+    Extension(client): Extension<Client>,
     JsonBody(body): JsonBody<TextBody>,
 ) -> Result<Accepted, ApiError> {
     let cmds = text_commands(&body.text).map_err(bad)?;
-    accept(&state, cmds)
+    accept(&state, &client, cmds)
 }
 
 /// `{"key": "W", "down": true}`.
@@ -63,10 +67,12 @@ pub struct KeyBody {
 /// `POST /api/key`: a key press / repeat / release (drone.md §4.5).
 pub async fn key(
     State(state): State<AppState>,
+    Extension(client): Extension<Client>,
     JsonBody(b): JsonBody<KeyBody>,
 ) -> Result<Accepted, ApiError> {
     accept(
         &state,
+        &client,
         vec![Command::Key {
             key: b.key,
             down: b.down,
@@ -85,9 +91,10 @@ pub struct MoveBody {
 /// `POST /api/move`: move by a map offset (drone.md §4.3).
 pub async fn move_by(
     State(state): State<AppState>,
+    Extension(client): Extension<Client>,
     JsonBody(b): JsonBody<MoveBody>,
 ) -> Result<Accepted, ApiError> {
-    accept(&state, vec![Command::Move { dx: b.dx, dy: b.dy }])
+    accept(&state, &client, vec![Command::Move { dx: b.dx, dy: b.dy }])
 }
 
 /// `{"x": .., "y": ..}`, map metres.
@@ -101,17 +108,19 @@ pub struct GotoBody {
 /// `POST /api/goto`: fly to a map point (a map click, drone.md §4.3).
 pub async fn goto(
     State(state): State<AppState>,
+    Extension(client): Extension<Client>,
     JsonBody(b): JsonBody<GotoBody>,
 ) -> Result<Accepted, ApiError> {
-    accept(&state, vec![Command::Goto { x: b.x, y: b.y }])
+    accept(&state, &client, vec![Command::Goto { x: b.x, y: b.y }])
 }
 
 /// `PUT /api/waypoints [{"x", "y", "r"}, ...]`: the search route (drone.md §4.4).
 pub async fn waypoints(
     State(state): State<AppState>,
+    Extension(client): Extension<Client>,
     JsonBody(waypoints): JsonBody<Vec<Waypoint>>,
 ) -> Result<Accepted, ApiError> {
-    accept(&state, vec![Command::Waypoints { waypoints }])
+    accept(&state, &client, vec![Command::Waypoints { waypoints }])
 }
 
 /// `{"armed": true, "mode": "search"}`; `mode` may be left out.
@@ -126,10 +135,12 @@ pub struct AutopilotBody {
 /// `POST /api/autopilot`: arm / disarm, optionally choosing the mode (drone.md §4.4).
 pub async fn autopilot(
     State(state): State<AppState>,
+    Extension(client): Extension<Client>,
     JsonBody(b): JsonBody<AutopilotBody>,
 ) -> Result<Accepted, ApiError> {
     accept(
         &state,
+        &client,
         vec![Command::Autopilot {
             armed: b.armed,
             mode: b.mode,

@@ -19,6 +19,8 @@ pub struct ApiError {
     pub error: &'static str,
     /// What went wrong, for a human.
     pub detail: String,
+    /// Seconds after which a retry may succeed (`Retry-After`), for 429 and 503.
+    pub retry_after: Option<u64>,
 }
 
 impl ApiError {
@@ -28,6 +30,28 @@ impl ApiError {
             status,
             error,
             detail: detail.into(),
+            retry_after: None,
+        }
+    }
+
+    /// 429: over the rate limit; retry in `wait_s` seconds (at least 1).
+    pub fn rate_limited(wait_s: u64) -> Self {
+        let wait_s = wait_s.max(1);
+        Self {
+            retry_after: Some(wait_s),
+            ..Self::new(
+                StatusCode::TOO_MANY_REQUESTS,
+                "rate_limited",
+                format!("too many requests: retry in {wait_s} s"),
+            )
+        }
+    }
+
+    /// 503 `busy`: every worker for this is in use; nothing changed, retry in `wait_s` s.
+    pub fn busy(detail: impl Into<String>, wait_s: u64) -> Self {
+        Self {
+            retry_after: Some(wait_s.max(1)),
+            ..Self::new(StatusCode::SERVICE_UNAVAILABLE, "busy", detail)
         }
     }
 
@@ -62,6 +86,10 @@ impl IntoResponse for ApiError {
                 header::WWW_AUTHENTICATE,
                 header::HeaderValue::from_static("Bearer"),
             );
+        }
+        if let Some(wait) = self.retry_after {
+            resp.headers_mut()
+                .insert(header::RETRY_AFTER, header::HeaderValue::from(wait));
         }
         resp
     }

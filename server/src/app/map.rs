@@ -1,11 +1,17 @@
 //! `GET /api/map.png?size=N` (gcs.md §1): the trajectory map of drone.md §4.3 drawn by
-//! `drone::mapping::render_png` from the mission's state on the loop thread.
+//! `drone::mapping::render_png`.
+//!
+//! Drawing costs grow with the square of the side, so it never runs on the loop thread
+//! (gcs.md §5 "nothing heavy on the loop thread"): the loop only copies what the map shows
+//! (decimated path, pose, markers, route — a few kilobytes), and the drawing runs on a blocking
+//! worker. The side is capped at `server.map_max_px`.
 
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
-use pursuit_drone::mapping::{render_png, MapError};
+use pursuit_drone::command::Waypoint;
+use pursuit_drone::mapping::{render_png, MapConfig, MapError, MapPoint, MapScene, Pose};
 use pursuit_drone::video::DISPLAY_WIDTH;
 use serde::Deserialize;
 
@@ -23,31 +29,74 @@ pub struct MapQuery {
     size: Option<u32>,
 }
 
-/// The map as PNG; a size outside the renderer's range → 400.
+/// What the map shows, copied off the loop.
+struct Snapshot {
+    cfg: MapConfig,
+    path: Vec<MapPoint>,
+    drone: Option<Pose>,
+    intended: Option<MapPoint>,
+    target: Option<MapPoint>,
+    waypoints: Vec<Waypoint>,
+    fov_deg: f64,
+}
+
+impl Snapshot {
+    fn scene(&self) -> MapScene<'_> {
+        MapScene {
+            path: &self.path,
+            drone: self.drone,
+            intended: self.intended,
+            target: self.target,
+            waypoints: &self.waypoints,
+            fov_deg: self.fov_deg,
+        }
+    }
+}
+
+fn bad_size(detail: String) -> ApiError {
+    ApiError::new(StatusCode::BAD_REQUEST, "bad_request", detail)
+}
+
+/// The map as PNG; a size outside the renderer's range or over the cap → 400.
 pub async fn png(
     State(state): State<AppState>,
     query: Result<Query<MapQuery>, QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let Query(q) =
-        query.map_err(|e| ApiError::new(StatusCode::BAD_REQUEST, "bad_request", e.body_text()))?;
+    let Query(q) = query.map_err(|e| bad_size(e.body_text()))?;
     let side = q.size.unwrap_or(DEFAULT_SIDE_PX);
-    let png = state
+    let cap = state.settings.map_max_px;
+    if side > cap {
+        return Err(bad_size(format!(
+            "map size {side} px is over the limit of {cap} px"
+        )));
+    }
+    let snapshot = state
         .station
-        .with_core(move |core, _| {
+        .with_core(|core, _| {
             let pilot = core.pilot();
             let path = pilot.trajectory().decimated(PATH_POINTS);
             let scene = pilot.map_scene(&path, f64::from(DISPLAY_WIDTH));
-            render_png(&pilot.config().map, &scene, side)
+            Snapshot {
+                cfg: pilot.config().map.clone(),
+                drone: scene.drone,
+                intended: scene.intended,
+                target: scene.target,
+                waypoints: scene.waypoints.to_vec(),
+                fov_deg: scene.fov_deg,
+                path,
+            }
         })
-        .await?
-        .map_err(|e| match e {
-            MapError::Size(_) => {
-                ApiError::new(StatusCode::BAD_REQUEST, "bad_request", e.to_string())
-            }
-            MapError::OpenCv(_) => {
-                ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string())
-            }
-        })?;
+        .await?;
+    let png =
+        tokio::task::spawn_blocking(move || render_png(&snapshot.cfg, &snapshot.scene(), side))
+            .await
+            .map_err(|_| ApiError::unavailable("map drawing stopped"))?
+            .map_err(|e| match e {
+                MapError::Size(_) => bad_size(e.to_string()),
+                MapError::OpenCv(_) => {
+                    ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string())
+                }
+            })?;
     Ok((
         [
             (header::CONTENT_TYPE, "image/png"),

@@ -46,6 +46,30 @@ pub enum PhotoError {
     Cv(#[from] opencv::Error),
 }
 
+/// `photo` scaled down (area interpolation) to at most `max_pixels`; a smaller photo is
+/// returned as it is.
+pub fn downscale(photo: Mat, max_pixels: u64) -> Result<Mat, PhotoError> {
+    let pixels = photo.total() as u64;
+    if pixels <= max_pixels.max(1) {
+        return Ok(photo);
+    }
+    let f = (max_pixels.max(1) as f64 / pixels as f64).sqrt();
+    let size = opencv::core::Size::new(
+        ((f64::from(photo.cols()) * f).floor() as i32).max(1),
+        ((f64::from(photo.rows()) * f).floor() as i32).max(1),
+    );
+    let mut out = Mat::default();
+    opencv::imgproc::resize(
+        &photo,
+        &mut out,
+        size,
+        0.0,
+        0.0,
+        opencv::imgproc::INTER_AREA,
+    )?;
+    Ok(out)
+}
+
 /// The photo as a BGR 8-bit [`Mat`], or why not.
 pub fn decode(bytes: &[u8], limits: &UploadConfig) -> Result<Mat, PhotoError> {
     let format = image::guess_format(bytes).map_err(|_| PhotoError::NotAnImage)?;
@@ -174,6 +198,16 @@ mod tests {
         assert_eq!((mat.cols(), mat.rows()), (64, 48));
         let px = mat.at_2d::<Vec3b>(10, 60).unwrap();
         assert!(px[0] > 100 && px[2] > 40, "blue 128 first, red ≈ x: {px:?}");
+    }
+
+    #[test]
+    fn large_photos_are_scaled_to_the_analysis_limit_small_ones_kept() {
+        let mat = decode(&jpeg(400, 300), &UploadConfig::default()).unwrap();
+        let small = downscale(mat.clone(), 1_000_000).unwrap();
+        assert_eq!((small.cols(), small.rows()), (400, 300));
+        let scaled = downscale(mat, 30_000).unwrap();
+        assert_eq!((scaled.cols(), scaled.rows()), (200, 150), "aspect kept");
+        assert!(scaled.total() <= 30_000);
     }
 
     #[test]

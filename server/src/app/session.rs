@@ -1,4 +1,8 @@
 //! Login, logout and the authentication layer (gcs.md §5).
+//!
+//! The layer puts the request's [`Client`] into its extensions, for the per-client rate limit
+//! and for streams that must close when their session ends. The session cookie is `Secure`
+//! when the station serves TLS.
 
 use std::sync::Arc;
 
@@ -12,7 +16,7 @@ use serde::Deserialize;
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
-use crate::auth::{Auth, SESSION_COOKIE};
+use crate::auth::{Auth, Client, SESSION_COOKIE};
 
 /// Body of `POST /api/login`.
 #[derive(Deserialize)]
@@ -33,11 +37,13 @@ pub async fn login(
     let cookie = Cookie::build((SESSION_COOKIE, id))
         .http_only(true)
         .same_site(SameSite::Strict)
+        .secure(state.settings.tls)
         .path("/");
     Ok((jar.add(cookie), Json(serde_json::json!({ "ok": true }))))
 }
 
-/// `POST /api/logout`: ends the session and clears the cookie.
+/// `POST /api/logout`: ends the session (its WebSockets and video streams close) and clears
+/// the cookie.
 pub async fn logout(State(state): State<AppState>, jar: CookieJar) -> impl IntoResponse {
     if let Some(c) = jar.get(SESSION_COOKIE) {
         state.auth.logout(c.value());
@@ -52,7 +58,7 @@ pub async fn logout(State(state): State<AppState>, jar: CookieJar) -> impl IntoR
 pub async fn require_auth(
     State(auth): State<Arc<Auth>>,
     jar: CookieJar,
-    req: Request,
+    mut req: Request,
     next: Next,
 ) -> Response {
     let bearer = req
@@ -61,7 +67,8 @@ pub async fn require_auth(
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.strip_prefix("Bearer "));
     let session = jar.get(SESSION_COOKIE).map(|c| c.value());
-    if auth.allows(bearer, session) {
+    if let Some(client) = auth.identify(bearer, session) {
+        req.extensions_mut().insert::<Client>(client);
         next.run(req).await
     } else {
         ApiError::unauthorized(

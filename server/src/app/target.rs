@@ -2,9 +2,11 @@
 //! boxes), `GET` / `DELETE /api/target`, `GET /api/target/template.png`, and
 //! `POST /api/target/select {"candidate": ID}` (tap to track a person seen live, vision.md §4).
 //!
-//! The photo is decoded under limits on a blocking thread ([`super::photo`]); GHD and the
-//! target swap run on the loop thread ([`crate::channels::AppSide::with_core`]), so the
-//! executor never runs vision and the mission changes between two ticks. Any failure changes
+//! The photo is decoded under limits, scaled down to `upload.analysis_max_pixels` and run
+//! through GHD on a blocking thread ([`super::photo`]), at most `upload.concurrent` at once (one
+//! more gets 503 `busy` before its body is read); only the finished target is installed on the
+//! loop thread ([`crate::channels::AppSide::with_core`]), so neither the executor nor the loop
+//! runs a photo's vision, and the mission changes between two ticks. Any failure changes
 //! nothing: the previous target (if any) stays.
 
 use axum::extract::multipart::{Multipart, MultipartError, MultipartRejection};
@@ -23,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use super::error::{ApiError, JsonBody};
 use super::photo::{self, PhotoError};
 use super::AppState;
-use crate::pursuit::CoreError;
+use crate::pursuit::{Acquirer, CoreError};
 
 /// Where the current target came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -121,20 +123,29 @@ pub async fn upload(
 ) -> Result<Json<TargetInfo>, ApiError> {
     let mut multipart =
         multipart.map_err(|e| ApiError::new(e.status(), "bad_request", e.body_text()))?;
+    let _permit =
+        state.photos.clone().try_acquire_owned().map_err(|_| {
+            ApiError::busy("other photos are being analysed: try again in a moment", 1)
+        })?;
     let bytes = photo_part(&mut multipart).await?;
     let limits = state.settings.upload;
-    let photo = tokio::task::spawn_blocking(move || photo::decode(&bytes, &limits))
-        .await
-        .map_err(|_| ApiError::unavailable("photo decoder stopped"))?
-        .map_err(photo_error)?;
+    let (finder, cfg) = state
+        .station
+        .with_core(|core, _| core.photo_analyser())
+        .await?;
+    let target = tokio::task::spawn_blocking(move || {
+        let photo = photo::decode(&bytes, &limits).map_err(photo_error)?;
+        let photo = photo::downscale(photo, limits.analysis_max_pixels).map_err(photo_error)?;
+        finder
+            .photo_target(&photo, &cfg)
+            .map_err(|e| core_error(CoreError::Acquire(e)))
+    })
+    .await
+    .map_err(|_| ApiError::unavailable("photo analysis stopped"))??;
     let info = state
         .station
-        .with_core(move |core, _| {
-            core.set_target(&photo)
-                .map(|t| TargetInfo::of(t, TargetSource::Upload))
-        })
-        .await?
-        .map_err(core_error)?;
+        .with_core(move |core, _| TargetInfo::of(core.install_target(target), TargetSource::Upload))
+        .await?;
     state.set_source(Some(TargetSource::Upload));
     Ok(Json(info))
 }

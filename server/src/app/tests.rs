@@ -15,26 +15,47 @@ use pursuit_vision::depth::DepthConfig;
 
 const TOKEN: &str = "test-token-123";
 
-fn app() -> (Router, Producers) {
-    let (station, task) = detached(64);
-    let settings = AppSettings {
+fn settings() -> AppSettings {
+    AppSettings {
         stale_ms: 250,
         trajectory_ms: 1000,
         upload: UploadConfig::default(),
         depth: DepthConfig::default(),
-    };
-    let state = AppState::new(Arc::new(Auth::new(TOKEN.into())), station, settings);
-    let cfg = ServerConfig {
-        body_limit_bytes: 4096,
-        ..ServerConfig::default()
-    };
-    (router(state, WebUi::Embedded, &cfg), task)
+        tls: false,
+        ws_messages_per_s: 50,
+        map_max_px: 1024,
+    }
 }
+
+fn app_with(queue: usize, cfg: &ServerConfig) -> (Router, Producers) {
+    let (station, task) = detached(queue);
+    let auth = Arc::new(Auth::new(TOKEN.into()));
+    let (_, shutdown) = tokio::sync::watch::channel(false);
+    let state = AppState::new(auth, station, settings(), cfg, shutdown);
+    (router(state, WebUi::Embedded, cfg), task)
+}
+
+fn app() -> (Router, Producers) {
+    app_with(
+        64,
+        &ServerConfig {
+            body_limit_bytes: 4096,
+            ..ServerConfig::default()
+        },
+    )
+}
+
+/// The station's own host and origin: every request of these tests comes from its page,
+/// unless a test says otherwise.
+const HOST: &str = "station.test:8080";
+const ORIGIN: &str = "http://station.test:8080";
 
 fn req(method: &str, uri: &str, auth: Option<(&str, &str)>, body: &str) -> Request<Body> {
     let mut b = Request::builder()
         .method(method)
         .uri(uri)
+        .header(header::HOST, HOST)
+        .header(header::ORIGIN, ORIGIN)
         .header(header::CONTENT_TYPE, "application/json");
     if let Some((name, value)) = auth {
         b = b.header(name, value);
@@ -51,7 +72,7 @@ async fn json(resp: Response) -> serde_json::Value {
 fn protected() -> Vec<(String, String)> {
     routes()
         .into_iter()
-        .filter(|r| matches!(r.access, Access::Read | Access::Command))
+        .filter(|r| !matches!(r.access, Access::Public | Access::Login))
         .map(|r| (r.method.to_string(), r.path.replace("{action}", "takeoff")))
         .collect()
 }
@@ -70,6 +91,33 @@ fn every_route_is_in_the_openapi_document() {
             r.method,
             r.path
         );
+        let documents = |code: &str| op["responses"][code].is_object();
+        let changes_state =
+            r.method != Method::GET || r.access == Access::Stream && r.path == "/ws";
+        if changes_state {
+            assert!(
+                documents("403"),
+                "{} {}: 403 cross_origin",
+                r.method,
+                r.path
+            );
+        }
+        if r.body == BodyKind::Json {
+            assert!(
+                documents("415"),
+                "{} {}: 415 json_required",
+                r.method,
+                r.path
+            );
+        }
+        if matches!(r.access, Access::Command | Access::Control) {
+            assert!(
+                documents("429"),
+                "{} {}: 429 rate_limited",
+                r.method,
+                r.path
+            );
+        }
         let public = matches!(r.access, Access::Public | Access::Login);
         assert_eq!(
             op["security"] == serde_json::json!([]),
@@ -243,7 +291,12 @@ async fn flight_routes_queue_typed_commands() {
             .await
             .unwrap();
         assert_eq!(resp.status(), StatusCode::ACCEPTED);
-        assert_eq!(task.commands.try_recv().unwrap(), Command::flight(action));
+        let queued = if crate::pursuit::priority::is_priority(&Command::flight(action)) {
+            task.priority.take().map(|r| r.command)
+        } else {
+            task.commands.try_recv().ok()
+        };
+        assert_eq!(queued, Some(Command::flight(action)), "{name}");
     }
     let flip = app
         .oneshot(req("POST", "/api/flight/flip", bearer, ""))
@@ -348,15 +401,7 @@ async fn command_routes_queue_the_one_command_type() {
 
 #[tokio::test]
 async fn a_full_queue_is_503_and_nothing_is_half_queued() {
-    let (station, mut task) = detached(1);
-    let settings = AppSettings {
-        stale_ms: 250,
-        trajectory_ms: 1000,
-        upload: UploadConfig::default(),
-        depth: DepthConfig::default(),
-    };
-    let state = AppState::new(Arc::new(Auth::new(TOKEN.into())), station, settings);
-    let app = router(state, WebUi::Embedded, &ServerConfig::default());
+    let (app, mut task) = app_with(1, &ServerConfig::default());
     let bearer = Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"));
     let two = req(
         "POST",
@@ -424,4 +469,205 @@ async fn calibration_needs_a_session_and_a_template() {
         "no usable step"
     );
     assert_eq!(json(finish).await["error"], "calibration_failed");
+}
+
+fn bearer() -> Option<(&'static str, &'static str)> {
+    Some((header::AUTHORIZATION.as_str(), "Bearer test-token-123"))
+}
+
+async fn login_cookie(app: &Router) -> String {
+    let body = format!(r#"{{"token":"{TOKEN}"}}"#);
+    let good = app
+        .clone()
+        .oneshot(req("POST", "/api/login", None, &body))
+        .await
+        .unwrap();
+    let cookie = good.headers()[header::SET_COOKIE].to_str().unwrap();
+    cookie.split(';').next().unwrap().to_owned()
+}
+
+#[tokio::test]
+async fn a_page_of_another_origin_changes_nothing_even_with_the_cookie() {
+    let (app, mut task) = app();
+    let cookie = login_cookie(&app).await;
+    let attempts = [
+        Some("http://station.test:9999"),
+        Some("http://evil.example"),
+        Some("null"),
+        None,
+    ];
+    for origin in attempts {
+        for (method, uri, ctype) in [
+            ("POST", "/api/flight/takeoff", "text/plain"),
+            ("POST", "/api/flight/takeoff", "application/json"),
+            ("POST", "/api/autopilot", "application/json"),
+            ("DELETE", "/api/target", "application/json"),
+        ] {
+            let mut b = Request::builder()
+                .method(method)
+                .uri(uri)
+                .header(header::HOST, HOST)
+                .header(header::COOKIE, &cookie)
+                .header(header::CONTENT_TYPE, ctype);
+            if let Some(o) = origin {
+                b = b.header(header::ORIGIN, o);
+            }
+            let body = Body::from(r#"{"armed": true, "mode": "search"}"#);
+            let resp = app.clone().oneshot(b.body(body).unwrap()).await.unwrap();
+            assert_eq!(resp.status(), StatusCode::FORBIDDEN, "{origin:?} {uri}");
+            assert_eq!(json(resp).await["error"], "cross_origin");
+        }
+        let ws = Request::builder()
+            .uri("/ws")
+            .header(header::HOST, HOST)
+            .header(header::COOKIE, &cookie)
+            .header(header::UPGRADE, "websocket")
+            .header(header::CONNECTION, "upgrade")
+            .header("sec-websocket-version", "13")
+            .header("sec-websocket-key", "dGhlIHNhbXBsZSBub25jZQ==");
+        let ws = match origin {
+            Some(o) => ws.header(header::ORIGIN, o),
+            None => ws,
+        };
+        let resp = app
+            .clone()
+            .oneshot(ws.body(Body::empty()).unwrap())
+            .await
+            .unwrap();
+        assert_eq!(resp.status(), StatusCode::FORBIDDEN, "ws from {origin:?}");
+    }
+    assert!(task.commands.try_recv().is_err(), "nothing queued");
+    assert!(task.priority.take().is_none());
+    // The same cookie from the station's own page works.
+    let own = app
+        .oneshot(req(
+            "POST",
+            "/api/flight/takeoff",
+            Some(("cookie", &cookie)),
+            "{}",
+        ))
+        .await
+        .unwrap();
+    assert_eq!(own.status(), StatusCode::ACCEPTED);
+}
+
+#[tokio::test]
+async fn command_bodies_must_be_declared_json() {
+    let (app, mut task) = app();
+    for ctype in [
+        None,
+        Some("text/plain"),
+        Some("application/x-www-form-urlencoded"),
+        Some("multipart/form-data; boundary=x"),
+    ] {
+        let mut b = Request::builder()
+            .method("POST")
+            .uri("/api/flight/takeoff")
+            .header(header::AUTHORIZATION, "Bearer test-token-123");
+        if let Some(c) = ctype {
+            b = b.header(header::CONTENT_TYPE, c);
+        }
+        let resp = app
+            .clone()
+            .oneshot(b.body(Body::from("{}")).unwrap())
+            .await
+            .unwrap();
+        assert_eq!(
+            resp.status(),
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "{ctype:?}"
+        );
+        assert_eq!(json(resp).await["error"], "json_required");
+    }
+    assert!(task.commands.try_recv().is_err());
+}
+
+#[tokio::test]
+async fn unauthenticated_floods_spend_no_bucket_and_land_now_is_never_limited() {
+    let mut cfg = ServerConfig::default();
+    cfg.rate_limit.command_burst = 3;
+    cfg.rate_limit.command_refill_ms = 60_000;
+    let (app, mut task) = app_with(64, &cfg);
+    for _ in 0..50 {
+        let resp = app
+            .clone()
+            .oneshot(req("POST", "/api/flight/takeoff", None, "{}"))
+            .await
+            .unwrap();
+        assert_eq!(resp.status(), StatusCode::UNAUTHORIZED);
+    }
+    for i in 0..3 {
+        let resp = app
+            .clone()
+            .oneshot(req("POST", "/api/flight/hover", bearer(), "{}"))
+            .await
+            .unwrap();
+        assert_eq!(
+            resp.status(),
+            StatusCode::ACCEPTED,
+            "request {i} of the burst"
+        );
+    }
+    let over = app
+        .clone()
+        .oneshot(req("POST", "/api/flight/hover", bearer(), "{}"))
+        .await
+        .unwrap();
+    assert_eq!(over.status(), StatusCode::TOO_MANY_REQUESTS);
+    assert!(over.headers().contains_key(header::RETRY_AFTER));
+    for uri in ["/api/flight/land_now", "/api/flight/emergency"] {
+        for _ in 0..20 {
+            let resp = app
+                .clone()
+                .oneshot(req("POST", uri, bearer(), "{}"))
+                .await
+                .unwrap();
+            assert_eq!(
+                resp.status(),
+                StatusCode::ACCEPTED,
+                "{uri} is never limited"
+            );
+        }
+    }
+    let esc = app
+        .clone()
+        .oneshot(req(
+            "POST",
+            "/api/key",
+            bearer(),
+            r#"{"key": "Escape", "down": true}"#,
+        ))
+        .await
+        .unwrap();
+    assert_eq!(esc.status(), StatusCode::ACCEPTED, "Esc is land-now");
+    assert_eq!(
+        task.priority.take().map(|r| r.command),
+        Some(Command::flight(FlightAction::Emergency)),
+        "the strongest pending priority command"
+    );
+    let queued = std::iter::from_fn(|| task.commands.try_recv().ok()).count();
+    assert_eq!(queued, 3, "only the burst's hovers were queued");
+}
+
+#[tokio::test]
+async fn the_map_size_is_capped_and_answers_carry_security_headers() {
+    let (app, _task) = app();
+    let resp = app
+        .clone()
+        .oneshot(req("GET", "/api/map.png?size=4096", bearer(), ""))
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), StatusCode::BAD_REQUEST);
+    for uri in ["/", "/api/health", "/api/state"] {
+        let resp = app
+            .clone()
+            .oneshot(req("GET", uri, bearer(), ""))
+            .await
+            .unwrap();
+        let h = resp.headers();
+        assert_eq!(h[header::CONTENT_SECURITY_POLICY], CSP, "{uri}");
+        assert_eq!(h[header::X_CONTENT_TYPE_OPTIONS], "nosniff");
+        assert_eq!(h[header::X_FRAME_OPTIONS], "DENY");
+        assert_eq!(h[header::REFERRER_POLICY], "no-referrer");
+    }
 }

@@ -2,7 +2,8 @@
 //!
 //! Each viewer gets its own stream over the latest-JPEG `watch`: when the
 //! viewer is slow the stream is simply polled less often and sees only the
-//! newest frame then — frames are skipped, the producer is never slowed.
+//! newest frame then — frames are skipped, the producer is never slowed. A stream ends when
+//! its session ends (logout, expiry) and when the station stops (gcs.md §5).
 
 use std::convert::Infallible;
 
@@ -10,18 +11,23 @@ use axum::body::Body;
 use axum::extract::State;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
+use axum::Extension;
 use bytes::Bytes;
 use futures::stream::{self, Stream, StreamExt};
 use tokio::sync::watch;
 
 use super::error::ApiError;
 use super::AppState;
+use crate::auth::Client;
 
 /// Multipart boundary of the MJPEG stream.
 pub const BOUNDARY: &str = "pursuitframe";
 
 /// The annotated live video as `multipart/x-mixed-replace`.
-pub async fn mjpeg(State(state): State<AppState>) -> Response {
+pub async fn mjpeg(
+    State(state): State<AppState>,
+    Extension(client): Extension<Client>,
+) -> Response {
     let mut rx = state.station.video.clone();
     rx.mark_changed(); // the current frame goes out at once
     let content_type = format!("multipart/x-mixed-replace; boundary={BOUNDARY}");
@@ -29,7 +35,9 @@ pub async fn mjpeg(State(state): State<AppState>) -> Response {
         (header::CONTENT_TYPE, content_type),
         (header::CACHE_CONTROL, "no-cache, no-store".into()),
     ];
-    (headers, Body::from_stream(parts(rx))).into_response()
+    let ends = async move { state.stream_ends(&client).await };
+    let body = Body::from_stream(parts(rx).take_until(Box::pin(ends)));
+    (headers, body).into_response()
 }
 
 /// One multipart part per frame the viewer is ready for; ends when the producer goes away.

@@ -8,13 +8,20 @@
 //! ...}`, `{"type": "flight", "action": "takeoff"}`, ...) or `{"type": "command", "text": ...}`
 //! — through the same functions and onto the same command channel as the REST routes. A bad
 //! message gets a `{"error", "detail"}` reply and changes nothing.
+//!
+//! Hygiene (gcs.md §5): the upgrade passed the same-origin check like any state change; a
+//! message is at most [`MAX_CLIENT_MESSAGE`] bytes; one connection may send
+//! `ws_messages_per_s` messages a second (burst twice that) — a flood is closed with 1008
+//! (policy violation), and the commands it did send used its session's bucket like REST
+//! ones. The socket closes when its session ends (logout, expiry) and when the station stops.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::State;
 use axum::http::StatusCode;
 use axum::response::Response;
+use axum::Extension;
 use pursuit_drone::command::Command;
 use serde::Deserialize;
 use tokio::sync::broadcast::error::RecvError;
@@ -22,6 +29,7 @@ use tokio::time::MissedTickBehavior;
 
 use super::error::ApiError;
 use super::AppState;
+use crate::auth::Client;
 use crate::command::{text_commands, validate};
 
 /// Largest client message accepted, bytes (commands are tiny).
@@ -34,13 +42,64 @@ enum TextMessage {
     Command { text: String },
 }
 
-/// Upgrades to a WebSocket (authentication already passed).
-pub async fn upgrade(State(state): State<AppState>, ws: WebSocketUpgrade) -> Response {
+/// Upgrades to a WebSocket (origin and authentication already passed).
+pub async fn upgrade(
+    State(state): State<AppState>,
+    Extension(client): Extension<Client>,
+    ws: WebSocketUpgrade,
+) -> Response {
     ws.max_message_size(MAX_CLIENT_MESSAGE)
-        .on_upgrade(move |socket| session(state, socket))
+        .max_frame_size(MAX_CLIENT_MESSAGE)
+        .on_upgrade(move |socket| session(state, client, socket))
 }
 
-async fn session(state: AppState, mut socket: WebSocket) {
+/// A token bucket of one connection's messages.
+struct MessageBucket {
+    tokens: f64,
+    per_s: f64,
+    last: Instant,
+}
+
+impl MessageBucket {
+    fn new(per_s: u32) -> Self {
+        let per_s = f64::from(per_s.max(1));
+        Self {
+            tokens: 2.0 * per_s,
+            per_s,
+            last: Instant::now(),
+        }
+    }
+
+    /// Takes one message; false when the connection sends faster than allowed.
+    fn take(&mut self) -> bool {
+        let now = Instant::now();
+        let refill = now.duration_since(self.last).as_secs_f64() * self.per_s;
+        self.tokens = (self.tokens + refill).min(2.0 * self.per_s);
+        self.last = now;
+        if self.tokens >= 1.0 {
+            self.tokens -= 1.0;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// Closes `socket` with `code` and a short reason (best effort: the peer may be gone).
+async fn close(mut socket: WebSocket, code: u16, reason: &'static str) {
+    let frame = CloseFrame {
+        code,
+        reason: reason.into(),
+    };
+    drop(socket.send(Message::Close(Some(frame))).await);
+}
+
+async fn session(state: AppState, client: Client, mut socket: WebSocket) {
+    let ends = state.clone();
+    let ends_for = client.clone();
+    let ended = ends.stream_ends(&ends_for);
+    tokio::pin!(ended);
+    let mut bucket = MessageBucket::new(state.settings.ws_messages_per_s);
     let mut telemetry = state.station.telemetry.subscribe();
     let first = serde_json::to_string(&**state.station.latest.borrow()).unwrap_or_default();
     if socket.send(Message::Text(first.into())).await.is_err() {
@@ -52,6 +111,7 @@ async fn session(state: AppState, mut socket: WebSocket) {
     let mut cursor = None;
     loop {
         let out = tokio::select! {
+            () = &mut ended => return close(socket, close_code::AWAY, "session ended").await,
             msg = telemetry.recv() => match msg {
                 Ok(json) => Some(json.as_ref().to_owned()),
                 Err(RecvError::Lagged(_)) => continue,
@@ -59,7 +119,11 @@ async fn session(state: AppState, mut socket: WebSocket) {
             },
             _ = path.tick() => trajectory_delta(&state, &mut cursor).await,
             incoming = socket.recv() => match incoming {
-                Some(Ok(Message::Text(text))) => handle(&state, &text)
+                Some(Ok(_)) if !bucket.take() => {
+                    tracing::warn!("WebSocket closed: over {} messages/s", bucket.per_s);
+                    return close(socket, close_code::POLICY, "too many messages").await;
+                }
+                Some(Ok(Message::Text(text))) => handle(&state, &client, &text)
                     .err()
                     .map(|e| serde_json::json!({ "error": e.error, "detail": e.detail }).to_string()),
                 Some(Ok(Message::Close(_))) | Some(Err(_)) | None => return,
@@ -90,11 +154,10 @@ async fn trajectory_delta(state: &AppState, cursor: &mut Option<u64>) -> Option<
     Some(serde_json::json!({ "trajectory": xy }).to_string())
 }
 
-/// Parses one client message and queues its commands.
-fn handle(state: &AppState, text: &str) -> Result<(), ApiError> {
+/// Parses one client message and submits its commands as `client`'s.
+fn handle(state: &AppState, client: &Client, text: &str) -> Result<(), ApiError> {
     let cmds = parse(text)?;
-    state.station.submit(cmds)?;
-    Ok(())
+    state.submit(client, cmds)
 }
 
 /// A client message as the commands it asks for.

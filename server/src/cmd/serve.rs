@@ -2,6 +2,7 @@
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::Context;
 use pursuit_server::auth::TokenSource;
@@ -29,6 +30,16 @@ pub struct Args {
     /// Serve the web UI from this directory instead of the embedded copy.
     #[arg(long, value_name = "DIR")]
     web_dir: Option<PathBuf>,
+    /// Serve HTTPS with a self-signed certificate generated at the first start and kept in the
+    /// data directory (phones give the Gamepad API and more to secure pages only).
+    #[arg(long)]
+    tls: bool,
+    /// Serve HTTPS with this PEM certificate chain (with --key).
+    #[arg(long, value_name = "FILE", requires = "key")]
+    cert: Option<PathBuf>,
+    /// The PEM private key of --cert.
+    #[arg(long, value_name = "FILE", requires = "cert")]
+    key: Option<PathBuf>,
 }
 
 /// Starts the station and runs until Ctrl-C or SIGTERM.
@@ -38,20 +49,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         web_dir: args.web_dir,
         drone: args.drone,
         sim: args.sim,
+        tls: args.tls,
+        cert: args.cert,
+        key: args.key,
     };
     let cfg = Config::load(args.config.as_deref(), &flags)?;
     let runtime = tokio::runtime::Runtime::new().context("cannot start the async runtime")?;
-    runtime.block_on(async move {
+    let result = runtime.block_on(async move {
         let running = launch(cfg, args.token)
             .await
             .context("cannot start the station")?;
         announce(&running);
         shutdown_signal().await;
         eprintln!("stopping…");
-        running.shutdown().await;
+        if tokio::time::timeout(STOP_DEADLINE, running.shutdown())
+            .await
+            .is_err()
+        {
+            eprintln!("stop took longer than {STOP_DEADLINE:?}: exiting anyway");
+        }
         Ok(())
-    })
+    });
+    // Whatever still runs (a stuck decoder, a client's blocking read) does not hold the exit.
+    runtime.shutdown_timeout(Duration::from_millis(100));
+    result
 }
+
+/// The longest a stop may take (gcs.md §5: SIGTERM exits within 3 s); the orderly stop
+/// (land, drain, loop, link, simulator) normally ends well before.
+const STOP_DEADLINE: Duration = Duration::from_millis(2_800);
 
 fn announce(running: &Running) {
     match running.sim {
@@ -64,12 +90,25 @@ fn announce(running: &Running) {
     for url in running.urls() {
         println!("Open: {url}");
     }
-    let origin = match &running.token.source {
-        TokenSource::Given => "from --token / PURSUIT_TOKEN".to_owned(),
-        TokenSource::Stored(p) => format!("stored in {}", p.display()),
-        TokenSource::Generated(p) => format!("generated, stored in {}", p.display()),
-    };
-    println!("Access token: {} ({origin})", running.token.token);
+    if let Some(c) = &running.certificate {
+        let new = if c.generated {
+            "generated now, self-signed: the browser asks once to trust it"
+        } else {
+            "self-signed or your own"
+        };
+        println!("TLS certificate: {} ({new})", c.path.display());
+    }
+    // The secret is printed only the one time it is new: a given token is known to the user,
+    // a stored one is in its file (logs and terminals are read by others too).
+    match &running.token.source {
+        TokenSource::Given => println!("Access token: the one given by --token / PURSUIT_TOKEN"),
+        TokenSource::Stored(p) => println!("Access token: in {} (0600)", p.display()),
+        TokenSource::Generated(p) => println!(
+            "Access token: {} (generated, stored in {})",
+            running.token.token,
+            p.display()
+        ),
+    }
 }
 
 async fn shutdown_signal() {

@@ -21,7 +21,9 @@ use opencv::prelude::*;
 use pursuit_drone::autopilot::{Effect, Order, Perception, Pilot, PilotError, TickOutput};
 use pursuit_drone::command::Command;
 use pursuit_drone::control::{FlightInputs, TargetObservation};
-use pursuit_vision::acquire::{AcquireError, Acquisition, PhotoTarget, ScoredCandidate};
+use pursuit_vision::acquire::{
+    AcquireConfig, AcquireError, Acquisition, PhotoTarget, ScoredCandidate,
+};
 use pursuit_vision::ghd::GhdError;
 use pursuit_vision::tracker::{TrackError, Tracker};
 use pursuit_vision::ttt::Ttt;
@@ -186,11 +188,24 @@ impl<A: Acquirer> PursuitCore<A> {
         self.pilot.set_focal_px(focal_px);
     }
 
-    /// Replaces the target by the person of `photo` (BGR). On error nothing changes.
+    /// Replaces the target by the person of `photo` (BGR). On error nothing changes. This runs
+    /// GHD here; the station analyses photos off the loop thread with [`Self::photo_analyser`]
+    /// and only installs the result ([`Self::install_target`]).
     pub fn set_target(&mut self, photo: &Mat) -> Result<&PhotoTarget, CoreError> {
         let target = self.acquirer.photo_target(photo, &self.cfg.acquire)?;
+        Ok(self.install_target(target))
+    }
+
+    /// The person finder and acquisition settings, to extract a target from a photo on another
+    /// thread (the finder is shared: its detectors lock themselves).
+    pub fn photo_analyser(&self) -> (Arc<A>, AcquireConfig) {
+        (self.acquirer.clone(), self.cfg.acquire.clone())
+    }
+
+    /// Replaces the target by `target` (extracted from a photo); the old lock is dropped.
+    pub fn install_target(&mut self, target: PhotoTarget) -> &PhotoTarget {
         self.forget();
-        Ok(self.target.insert(Arc::new(target)))
+        self.target.insert(Arc::new(target))
     }
 
     /// Drops the target: no template, nothing tracked.

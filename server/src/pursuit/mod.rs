@@ -13,6 +13,7 @@ pub mod config;
 pub mod core;
 pub mod ghd_worker;
 pub mod inputs;
+pub mod priority;
 pub mod record;
 pub mod status;
 pub mod task;

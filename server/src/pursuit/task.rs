@@ -17,6 +17,11 @@
 //! Requests that need the mission itself (set a target from a photo, render the map, read the
 //! trajectory) travel as [`CoreJob`]s through the same forwarder, so they run on the loop thread
 //! between two ticks, in arrival order with the commands.
+//!
+//! Land-now and emergency bypass the queue ([`super::priority`]): the thread takes the priority
+//! slot before every job, and flight commands that reached the forwarder before the priority
+//! command was raised lose their flight effect (passive toggles are kept), so nothing queued
+//! before an emergency can undo it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc as std_mpsc, Arc};
@@ -34,6 +39,7 @@ use tokio::sync::{mpsc, watch};
 
 use super::core::{Acquirer, PursuitCore, StationGhd, Step};
 use super::inputs;
+use super::priority::{PrioritySlot, Raised};
 use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 use crate::hud;
@@ -102,14 +108,19 @@ pub struct PursuitChannels<A: Acquirer = StationGhd> {
     pub video: watch::Receiver<Option<Bytes>>,
     /// The latest status.
     pub status: watch::Receiver<Arc<PursuitStatus>>,
+    /// Land-now and emergency, ahead of everything else.
+    pub priority: PrioritySlot,
 }
 
 /// One unit of work for the loop thread.
 enum Job<A: Acquirer> {
     Frame(Arc<Frame>),
-    Commands(Vec<Command>),
+    /// Commands and when the forwarder received them.
+    Commands(Vec<Command>, Instant),
     Core(CoreJob<A>),
     Idle,
+    /// A priority command was raised (the slot is read before every job anyway).
+    Wake,
 }
 
 /// The running loop; [`PursuitTask::shutdown`] stops it and returns the link.
@@ -187,6 +198,7 @@ impl PursuitTask {
         let (stop, stop_rx) = watch::channel(false);
         let (jobs_tx, jobs_rx) = std_mpsc::channel();
         let frame_queued = Arc::new(AtomicBool::new(false));
+        let priority = PrioritySlot::default();
         let worker = Worker {
             core,
             link: link.clone(),
@@ -198,6 +210,8 @@ impl PursuitTask {
             idle_ticks: 0,
             frame_queued: frame_queued.clone(),
             records,
+            priority: priority.clone(),
+            fence: None,
         };
         let worker = std::thread::spawn(move || worker.run(jobs_rx));
         let forwarder = tokio::spawn(forward(
@@ -206,6 +220,7 @@ impl PursuitTask {
             core_rx,
             jobs_tx,
             frame_queued,
+            priority.clone(),
             cfg,
             stop_rx,
         ));
@@ -220,6 +235,7 @@ impl PursuitTask {
             core: core_tx,
             video: video_rx,
             status: status_rx,
+            priority,
         };
         (task, channels)
     }
@@ -251,13 +267,15 @@ impl PursuitTask {
     }
 }
 
-/// Turns the async inputs into jobs, in arrival order.
+/// Turns the async inputs into jobs, in arrival order (a raised priority command first).
+#[allow(clippy::too_many_arguments)] // one channel per input of the loop
 async fn forward<A: Acquirer>(
     mut frames: watch::Receiver<Option<Arc<Frame>>>,
     mut commands: mpsc::Receiver<Command>,
     mut core_jobs: mpsc::Receiver<CoreJob<A>>,
     jobs: std_mpsc::Sender<Job<A>>,
     frame_queued: Arc<AtomicBool>,
+    priority: PrioritySlot,
     cfg: TaskConfig,
     mut stop: watch::Receiver<bool>,
 ) {
@@ -265,7 +283,9 @@ async fn forward<A: Acquirer>(
     let (mut open, mut core_open) = (true, true);
     loop {
         let job = tokio::select! {
+            biased;
             _ = stop.wait_for(|s| *s) => return,
+            () = priority.raised() => Job::Wake,
             changed = frames.changed() => {
                 if changed.is_err() { return }
                 let Some(frame) = frames.borrow_and_update().clone() else { continue };
@@ -276,7 +296,7 @@ async fn forward<A: Acquirer>(
                 Some(first) => {
                     let mut batch = vec![first];
                     while let Ok(more) = commands.try_recv() { batch.push(more) }
-                    Job::Commands(batch)
+                    Job::Commands(batch, Instant::now())
                 }
                 None => { open = false; continue }
             },
@@ -304,23 +324,49 @@ struct Worker<A: Acquirer> {
     idle_ticks: u64,
     frame_queued: Arc<AtomicBool>,
     records: Option<mpsc::UnboundedSender<FrameRecord>>,
+    priority: PrioritySlot,
+    /// When the last priority command was raised.
+    fence: Option<Instant>,
 }
 
 impl<A: Acquirer> Worker<A> {
     fn run(mut self, jobs: std_mpsc::Receiver<Job<A>>) {
         while let Ok(job) = jobs.recv() {
+            if let Some(raised) = self.priority.take() {
+                self.priority_command(raised);
+            }
             match job {
                 Job::Frame(frame) => {
                     self.frame_queued.store(false, Ordering::Release);
                     self.frame(&frame);
                 }
-                Job::Commands(batch) => self.commands(batch),
+                Job::Commands(batch, received) => self.commands(self.fenced(batch, received)),
                 Job::Core(job) => {
                     let now = self.now_ms();
                     job(&mut self.core, now);
                 }
                 Job::Idle => self.idle(),
+                Job::Wake => {}
             }
+        }
+    }
+
+    /// Applies a land-now or emergency at once and fences off what was queued before it.
+    fn priority_command(&mut self, raised: Raised) {
+        tracing::info!("priority command: {:?}", raised.command);
+        self.fence = Some(self.fence.map_or(raised.at, |f| f.max(raised.at)));
+        self.commands(vec![raised.command]);
+    }
+
+    /// `batch` without its flight and autopilot commands when it was received before the
+    /// last priority command was raised (only passive toggles survive the fence).
+    fn fenced(&self, batch: Vec<Command>, received: Instant) -> Vec<Command> {
+        match self.fence {
+            Some(fence) if received < fence => batch
+                .into_iter()
+                .filter(|c| c.authority() == pursuit_drone::command::Authority::Passive)
+                .collect(),
+            _ => batch,
         }
     }
 
