@@ -20,11 +20,13 @@ fn protected() -> Vec<(String, String)> {
 
 async fn login(st: &TestStation, token: &str) -> pursuit_gcs::http::Response {
     let body = serde_json::json!({ "token": token }).to_string();
+    // As the station's own login page sends it: same origin, JSON.
+    let origin = format!("http://{}", st.addr);
     request(
         st.addr,
         "POST",
         "/api/login",
-        &[("Content-Type", "application/json")],
+        &[("Content-Type", "application/json"), ("Origin", &origin)],
         body.as_bytes(),
     )
     .await
@@ -111,7 +113,12 @@ async fn only_the_token_opens_the_station() {
     );
 
     // A WebSocket handshake without credentials is refused before the upgrade.
-    let anon = tokio_tungstenite::connect_async(format!("ws://{}/ws", st.addr)).await;
+    let mut anon = format!("ws://{}/ws", st.addr)
+        .into_client_request()
+        .unwrap();
+    anon.headers_mut()
+        .insert("Origin", origin.parse().unwrap());
+    let anon = tokio_tungstenite::connect_async(anon).await;
     match anon {
         Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 401),
         other => panic!("expected 401, got {other:?}"),

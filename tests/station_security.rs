@@ -45,7 +45,9 @@ async fn an_unauthenticated_flood_never_blocks_the_operators_land_now() {
         let (addr, stop) = (st.addr, stop.clone());
         flooders.push(tokio::spawn(async move {
             let mut sent = 0u32;
-            let json = [("Content-Type", "application/json")];
+            // A script can claim any Origin: the flood passes the origin check and meets auth.
+            let origin = format!("http://{addr}");
+            let json = [("Content-Type", "application/json"), ("Origin", origin.as_str())];
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                 for path in ["/api/flight/takeoff", "/api/flight/land_now", "/api/key"] {
                     let r = request(addr, "POST", path, &json, b"{}").await;

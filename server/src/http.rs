@@ -188,7 +188,14 @@ impl Connection {
         I: AsyncRead + AsyncWrite + Unpin + Send + 'static,
     {
         let peer = self.peer;
-        let (id, mut evicted) = self.slots.register();
+        let (id, evict) = self.slots.register();
+        // Fires only when evicted; a sender dropped because the connection got served is not.
+        let evicted = async move {
+            if evict.await.is_err() {
+                std::future::pending::<()>().await;
+            }
+        };
+        tokio::pin!(evicted);
         let (router, slots) = (self.router.clone(), self.slots.clone());
         let service = hyper::service::service_fn(move |mut req: hyper::Request<Incoming>| {
             slots.served(id);

@@ -111,18 +111,24 @@ fn sigterm_with_viewers_lands_the_drone_and_exits() {
             .spawn()
             .expect("start pursuit serve"),
     );
+    // Read stdout to its end on a thread of its own: a closed pipe would kill the station.
     let stdout = BufReader::new(station.0.stdout.take().unwrap());
+    let (lines_tx, lines) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in stdout.lines().map_while(Result::ok) {
+            drop(lines_tx.send(line));
+        }
+    });
     let mut printed = Vec::new();
-    let url = stdout
-        .lines()
-        .map_while(Result::ok)
-        .inspect(|l| printed.push(l.clone()))
-        .find_map(|l| l.strip_prefix("Open: http://").map(str::to_owned))
-        .expect("the URL is printed");
-    assert!(
-        !printed.iter().any(|l| l.contains(TOKEN)),
-        "a given token is never printed: {printed:?}"
-    );
+    let url = loop {
+        let line = lines
+            .recv_timeout(Duration::from_secs(90))
+            .expect("the URL is printed");
+        printed.push(line.clone());
+        if let Some(url) = line.strip_prefix("Open: http://") {
+            break url.to_owned();
+        }
+    };
     let addr: SocketAddr = url.trim_end_matches('/').parse().expect("address");
 
     until("landed with navdata", || {
@@ -165,6 +171,15 @@ fn sigterm_with_viewers_lands_the_drone_and_exits() {
         std::thread::sleep(Duration::from_millis(10));
     };
     println!("station exited {status} {:?} after SIGTERM", t0.elapsed());
+    printed.extend(lines.try_iter());
+    assert!(
+        printed.iter().any(|l| l.starts_with("Access token:")),
+        "{printed:?}"
+    );
+    assert!(
+        !printed.iter().any(|l| l.contains(TOKEN)),
+        "a given token is never printed: {printed:?}"
+    );
     assert!(status.success(), "{status}");
     until("the simulator's drone on the ground", || {
         !sim_flying(&sim_ip)
