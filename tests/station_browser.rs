@@ -11,32 +11,24 @@ use pursuit_gcs::http::{multipart, upload};
 use pursuit_gcs::station::{start, TestStation, TOKEN};
 
 /// A CCP photo (read at run time from `$PURSUIT_SHARED`) that this station accepts as a target,
-/// found through the API and cleared again; `None` (with the reason printed) without the data.
-async fn accepted_photo(st: &TestStation) -> Option<std::path::PathBuf> {
-    let shared: std::path::PathBuf = std::env::var_os("PURSUIT_SHARED")
-        .map(Into::into)
-        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into());
+/// found through the API and cleared again; panics (saying how to get the data) without it.
+async fn accepted_photo(st: &TestStation) -> std::path::PathBuf {
+    let photos = pursuit_gcs::shared::shared_data("persons/ccp/photos");
     let (n, v) = TestStation::bearer();
     for i in 1..=5 {
-        let path = shared.join(format!("data/persons/ccp/photos/{i:04}.jpg"));
-        let Ok(data) = std::fs::read(&path) else {
-            break;
-        };
+        let path = photos.join(format!("{i:04}.jpg"));
+        let data = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let (ctype, body) = multipart("photo", "p.jpg", "image/jpeg", &data);
         let headers = [(n, v.as_str()), ("Content-Type", ctype.as_str())];
         let resp = upload(st.addr, "POST", "/api/target", &headers, &body)
             .await
-            .ok()?;
+            .expect("upload");
         if resp.status == 200 {
             assert_eq!(st.send_json("DELETE", "/api/target", "").await.status, 200);
-            return Some(path);
+            return path;
         }
     }
-    println!(
-        "photo upload step skipped: no accepted CCP photo under {}",
-        shared.display()
-    );
-    None
+    panic!("no accepted CCP photo among the first five under {}", photos.display());
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -53,9 +45,7 @@ async fn login_video_and_takeoff_in_chromium() {
     let st = start().await;
     let photo = accepted_photo(&st).await;
     let mut node = tokio::process::Command::new("node");
-    if let Some(p) = &photo {
-        node.env("STATION_PHOTO", p);
-    }
+    node.env("STATION_PHOTO", &photo);
     let child = node
         .arg("station_ui.mjs")
         .current_dir(&dir)
@@ -93,12 +83,10 @@ async fn login_video_and_takeoff_in_chromium() {
         seen["modeAfterKey"], "manual",
         "a key press disarms the autopilot"
     );
-    if photo.is_some() {
-        assert!(
-            seen["templateWidth"].as_u64().is_some_and(|w| w >= 16),
-            "template shown"
-        );
-    }
+    assert!(
+        seen["templateWidth"].as_u64().is_some_and(|w| w >= 16),
+        "template shown"
+    );
     assert_ne!(
         seen["posBefore"], seen["posAfter"],
         "a map click moves the drone"

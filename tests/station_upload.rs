@@ -5,16 +5,9 @@
 //! boxes, `template.png` decodes, `DELETE` clears it. Real simulator, link and HTTP on loopback.
 
 use std::io::Cursor;
-use std::path::PathBuf;
 
 use pursuit_gcs::http::{multipart, request, upload};
 use pursuit_gcs::station::{start, TestStation};
-
-fn shared() -> PathBuf {
-    std::env::var_os("PURSUIT_SHARED")
-        .map(Into::into)
-        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into())
-}
 
 /// POSTs `data` as the photo file part.
 async fn post_photo(st: &TestStation, data: &[u8], ctype: &str) -> pursuit_gcs::http::Response {
@@ -145,14 +138,13 @@ async fn bad_uploads_get_a_clear_4xx_and_the_loop_keeps_running() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_real_photo_sets_the_target_and_delete_clears_it() {
-    let dir = shared().join("data/persons/ccp/photos");
+    let dir = pursuit_gcs::shared::shared_data("persons/ccp/photos");
     let photos: Vec<Vec<u8>> = (1..=5)
-        .filter_map(|i| std::fs::read(dir.join(format!("{i:04}.jpg"))).ok())
+        .map(|i| {
+            let p = dir.join(format!("{i:04}.jpg"));
+            std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        })
         .collect();
-    if photos.is_empty() {
-        println!("skipped: no CCP photos under {}", dir.display());
-        return;
-    }
     let st = start().await;
     let mut accepted = None;
     for photo in &photos {

@@ -9,7 +9,10 @@
 //! Key design decision: the flight logic and the codec are pure, synchronous
 //! and free of OpenCV, so they are unit-tested and fuzzed in isolation; only
 //! the `runtime` feature (link, simulator, H.264) brings in tokio, openh264
-//! and OpenCV. Spec: `shared/spec/drone.md`.
+//! and OpenCV. Design notes: `docs/drone.md`.
+//!
+//! Citations such as `drone.md §4.6` in this crate's comments refer to the design notes in
+//! the repository's `docs/` folder (`docs/drone.md`, section 4.6).
 #![deny(missing_docs)]
 
 pub mod autopilot;

@@ -5,33 +5,21 @@ use opencv::core::{Mat, Scalar, CV_8UC3};
 use opencv::prelude::*;
 use pursuit_drone::protocol::pave::{Deframer, PaveFrame};
 use pursuit_drone::video::{nal_units, H264Decoder, H264Encoder, NalType};
-use std::path::PathBuf;
 
-fn shared_dir() -> PathBuf {
-    std::env::var_os("PURSUIT_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared")))
-}
+mod data_support;
 
-fn capture(name: &str) -> Option<Vec<PaveFrame>> {
-    let path = shared_dir().join("data/ardrone").join(name);
-    let Ok(bytes) = std::fs::read(&path) else {
-        eprintln!(
-            "skipping: {} not found (set PURSUIT_SHARED)",
-            path.display()
-        );
-        return None;
-    };
+/// The PaVE frames of a real capture in the shared data (panics saying how to get it).
+fn capture(name: &str) -> Vec<PaveFrame> {
+    let path = data_support::shared_data(&format!("ardrone/{name}"));
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut d = Deframer::default();
     d.push(&bytes);
-    Some(d.frames().map(|f| f.expect("clean capture")).collect())
+    d.frames().map(|f| f.expect("clean capture")).collect()
 }
 
 #[test]
 fn decodes_the_64_byte_capture_from_its_first_idr() {
-    let Some(frames) = capture("video_pave64.bin") else {
-        return;
-    };
+    let frames = capture("video_pave64.bin");
     assert_eq!(frames.len(), 20);
     let mut dec = H264Decoder::new().unwrap();
     let mut shown = Vec::new();
@@ -49,9 +37,7 @@ fn decodes_the_64_byte_capture_from_its_first_idr() {
 
 #[test]
 fn decodes_the_68_byte_capture() {
-    let Some(frames) = capture("video_pave68.bin") else {
-        return;
-    };
+    let frames = capture("video_pave68.bin");
     let mut dec = H264Decoder::new().unwrap();
     let n = frames
         .iter()

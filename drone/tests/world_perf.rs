@@ -8,6 +8,9 @@ use pursuit_drone::sim::world::{Scenario, World};
 use pursuit_drone::video::{EncoderConfig, H264Encoder};
 use std::time::Instant;
 
+mod world_support;
+use world_support::persons_dir;
+
 /// Per-frame ms of: render, render + truth, render + truth + H.264 encode.
 fn ms_per_frame(people: usize) -> (f64, f64, f64) {
     let mut s = Scenario::default_scene();
@@ -23,11 +26,8 @@ fn ms_per_frame(people: usize) -> (f64, f64, f64) {
         p.loop_path = true;
         s.people.push(p);
     }
-    let dir = std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/data/persons/ccp"
-    ));
-    let mut w = World::new(&s, dir.is_dir().then_some(dir)).unwrap();
+    let dir = persons_dir();
+    let mut w = World::new(&s, Some(dir.as_path())).unwrap();
     let pose = s.hover_pose();
     let mut out = Mat::default();
     let n = 300;

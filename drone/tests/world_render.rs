@@ -34,7 +34,7 @@ fn ground_truth_box_matches_the_rendered_mask() {
     // walking motion and lighting on.
     let s = Scenario::default_scene();
     let dir = persons_dir();
-    let mut world = World::new(&s, dir.as_deref()).unwrap();
+    let mut world = World::new(&s, Some(dir.as_path())).unwrap();
     let pose = s.hover_pose();
     let target = s.target_index().unwrap();
     // The same scene with and without the target (and without shade, which would change
@@ -43,8 +43,8 @@ fn ground_truth_box_matches_the_rendered_mask() {
     s2.lighting.regions.clear();
     let mut without = s2.clone();
     without.people.remove(target);
-    let mut w_with = World::new(&s2, dir.as_deref()).unwrap();
-    let mut w_without = World::new(&without, dir.as_deref()).unwrap();
+    let mut w_with = World::new(&s2, Some(dir.as_path())).unwrap();
+    let mut w_without = World::new(&without, Some(dir.as_path())).unwrap();
     for t in [0.5, 3.0, 7.5] {
         let frame = render(&mut world, t, &pose);
         let truth = world.truth(t, &pose);
@@ -86,10 +86,7 @@ fn ground_truth_box_matches_the_rendered_mask() {
 #[test]
 fn a_175_m_person_is_f_h_over_d_pixels_tall() {
     for generated in [true, false] {
-        let dir = if generated { None } else { persons_dir() };
-        if !generated && dir.is_none() {
-            continue;
-        }
+        let dir = (!generated).then(persons_dir);
         for d in [4.0, 6.0, 8.0] {
             let mut s = clean("perspective");
             let mut p = standing("p", Role::Target, d, 0.0);
@@ -167,8 +164,8 @@ fn a_person_behind_a_pillar_is_hidden_and_the_pillar_is_drawn() {
 #[test]
 fn same_inputs_give_byte_identical_frames() {
     let s = Scenario::default_scene();
-    let mut a = World::new(&s, persons_dir().as_deref()).unwrap();
-    let mut b = World::new(&s, persons_dir().as_deref()).unwrap();
+    let mut a = World::new(&s, Some(persons_dir().as_path())).unwrap();
+    let mut b = World::new(&s, Some(persons_dir().as_path())).unwrap();
     let mut pose = s.hover_pose();
     pose.yaw_deg = 7.0;
     pose.roll_deg = 2.0;
@@ -187,7 +184,7 @@ fn same_inputs_give_byte_identical_frames() {
     let mut s2 = s.clone();
     s2.seed += 1;
     let fd = render(
-        &mut World::new(&s2, persons_dir().as_deref()).unwrap(),
+        &mut World::new(&s2, Some(persons_dir().as_path())).unwrap(),
         12.34,
         &pose,
     );

@@ -22,7 +22,8 @@ fn every_shipped_scenario_loads_and_renders() {
     for name in ["default", "standby", "sentry", "search", "calibration"] {
         let s = scenario(name);
         assert_eq!(s.name, name);
-        let mut w = World::new(&s, None).unwrap();
+        // With the photos its people name (the shared CCP folder), as a mission renders it.
+        let mut w = World::new(&s, Some(world_support::persons_dir().as_path())).unwrap();
         let mut out = Mat::default();
         let pose = path_pose(&w, 1.0);
         w.render_front(1.0, &pose, &mut out).unwrap();

@@ -5,15 +5,14 @@ use pursuit_drone::sim::world::scenario::{PersonSpec, Role, Waypoint};
 use pursuit_drone::sim::world::Scenario;
 use std::path::{Path, PathBuf};
 
-/// `$PURSUIT_SHARED/data/persons/ccp` or `<workspace>/../shared/...`, when present.
-pub fn persons_dir() -> Option<PathBuf> {
-    let shared = std::env::var_os("PURSUIT_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared")).to_path_buf()
-        });
-    let d = shared.join("data/persons/ccp");
-    d.join("photos").is_dir().then_some(d)
+#[path = "data_support/mod.rs"]
+mod data_support;
+
+/// The people photos (`$PURSUIT_SHARED/data/persons/ccp` or `<workspace>/../shared/...`); panics
+/// saying how to get them when missing.
+pub fn persons_dir() -> PathBuf {
+    data_support::shared_data("persons/ccp/photos");
+    data_support::shared_data("persons/ccp")
 }
 
 /// A bare scenario: no noise, blur, exposure or walking motion, so pixels are exact.

@@ -8,6 +8,9 @@
 //! Station data flow (architecture.md): `drone::link` → [`pursuit`] loop (vision,
 //! flight logic, HUD, JPEG, status) → [`channels`] (telemetry, commands) → [`app`]
 //! (HTTP, MJPEG, WebSocket).
+//!
+//! Citations such as `gcs.md §5` in this crate's comments refer to the design notes in the
+//! repository's `docs/` folder (`docs/gcs.md`, section 5).
 #![deny(missing_docs)]
 
 pub mod app;

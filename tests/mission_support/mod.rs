@@ -10,14 +10,11 @@ pub fn scenario(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
-/// The people photos: `$PURSUIT_SHARED/data/persons/ccp`, else `<workspace>/../shared/...`;
-/// `None` (generated looks) when neither exists.
-pub fn persons_dir() -> Option<PathBuf> {
-    let shared = std::env::var_os("PURSUIT_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
-    let dir = shared.join("data/persons/ccp");
-    dir.is_dir().then_some(dir)
+/// The people photos the scenarios name (`$PURSUIT_SHARED/data/persons/ccp`, else
+/// `<workspace>/../shared/...`); panics saying how to get them when missing, so a mission never
+/// runs with generated looks in their place.
+pub fn persons_dir() -> PathBuf {
+    pursuit_gcs::shared::shared_data("persons/ccp")
 }
 
 /// Runs `name` for `duration_s` simulated seconds at `time_scale`.
@@ -27,7 +24,7 @@ pub fn run(name: &str, duration_s: f64, time_scale: f64) -> MissionReport {
         duration_s: Some(duration_s),
         time_scale: Some(time_scale),
         mode: None,
-        persons_dir: persons_dir(),
+        persons_dir: Some(persons_dir()),
         config: MissionConfig::default(),
         trace: std::env::var_os("PURSUIT_MISSION_TRACE").map(PathBuf::from),
     };

@@ -1,6 +1,6 @@
 //! GHD on real photos, read at run time from the shared data folder
-//! (`$PURSUIT_SHARED` or `<workspace>/../shared`; each test is skipped with a
-//! printed reason when its data is absent):
+//! (`$PURSUIT_SHARED` or `<workspace>/../shared`; each test fails, saying how to get the data,
+//! when its data is absent):
 //! - CCP: the best variant (`ghd-cut-cnn-pure`) puts the template on the upper body and
 //!   beats the faithful `ghd` and the Haar upper-body baseline on
 //!   upper_hit_50 (HOG gives no upper body, so it scores 0 there); its MTCNN
@@ -15,11 +15,7 @@ use opencv::imgcodecs;
 use opencv::prelude::*;
 use pursuit_vision::ghd::{face::load_cascade, Ghd, GhdConfig, Region};
 
-fn shared() -> PathBuf {
-    std::env::var_os("PURSUIT_SHARED")
-        .map(Into::into)
-        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared").into())
-}
+mod data_support;
 
 fn read(path: &Path) -> Mat {
     let m = imgcodecs::imread(path.to_str().unwrap_or_default(), imgcodecs::IMREAD_COLOR)
@@ -59,13 +55,11 @@ fn head_box(index: &serde_json::Value, id: &str) -> Option<Region> {
     (v.len() == 4).then(|| Region::new(v[0], v[1], v[2], v[3]))
 }
 
-/// CCP's folder, index and sorted ids, or None (with the reason printed) when absent.
-fn ccp() -> Option<(PathBuf, serde_json::Value, Vec<String>)> {
-    let dir = shared().join("data/persons/ccp");
-    let Ok(text) = std::fs::read_to_string(dir.join("index.json")) else {
-        println!("skipped: no CCP data under {}", dir.display());
-        return None;
-    };
+/// CCP's folder, index and sorted ids (panics, saying how to get them, when absent).
+fn ccp() -> (PathBuf, serde_json::Value, Vec<String>) {
+    let dir = data_support::shared_data("persons/ccp");
+    let path = data_support::shared_data("persons/ccp/index.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let index: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
     let mut ids: Vec<String> = index["images"]
         .as_object()
@@ -77,7 +71,7 @@ fn ccp() -> Option<(PathBuf, serde_json::Value, Vec<String>)> {
         "CCP index under {} has too few images",
         dir.display()
     );
-    Some((dir, index, ids))
+    (dir, index, ids)
 }
 
 /// The Haar upper-body baseline's most confident box (as `pursuit eval detect` runs it).
@@ -105,9 +99,7 @@ fn haar_upper(c: &mut opencv::objdetect::CascadeClassifier, img: &Mat) -> Option
 
 #[test]
 fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
-    let Some((dir, index, ids)) = ccp() else {
-        return;
-    };
+    let (dir, index, ids) = ccp();
     let faithful = ghd_with(GhdConfig::faithful());
     let best = best();
     let cascade = "/usr/share/opencv4/haarcascades/haarcascade_upperbody.xml";
@@ -145,9 +137,7 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
 
 #[test]
 fn best_variant_puts_the_template_on_the_upper_body() {
-    let Some((dir, index, ids)) = ccp() else {
-        return;
-    };
+    let (dir, index, ids) = ccp();
     let g = best();
     let picked: Vec<&String> = ids.iter().step_by(ids.len() / 10).take(10).collect();
     let mut hits = 0;
@@ -206,17 +196,14 @@ fn dlib_boxes(xml: &str) -> Vec<(String, Vec<Region>)> {
 
 #[test]
 fn multi_person_candidates_cover_the_annotated_faces() {
-    let dir = shared().join("data/persons/dlib_faces");
+    let dir = data_support::shared_data("persons/dlib_faces");
     let mut images = Vec::new();
     for f in ["training.xml", "testing.xml"] {
-        images.extend(dlib_boxes(
-            &std::fs::read_to_string(dir.join(f)).unwrap_or_default(),
-        ));
+        let path = data_support::shared_data(&format!("persons/dlib_faces/{f}"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        images.extend(dlib_boxes(&text));
     }
-    if images.is_empty() {
-        println!("skipped: no dlib_faces data under {}", dir.display());
-        return;
-    }
+    assert!(!images.is_empty(), "no annotated images under {}", dir.display());
     let g = ghd();
     let (mut found, mut total) = (0usize, 0usize);
     for (file, faces) in &images {
@@ -246,9 +233,7 @@ fn multi_person_candidates_cover_the_annotated_faces() {
 #[test]
 fn acquisition_in_a_window_around_the_person_finds_what_the_whole_frame_finds() {
     use pursuit_vision::acquire::{acquire, acquire_in, AcquireConfig, PhotoTarget};
-    let Some((dir, _, _)) = ccp() else {
-        return;
-    };
+    let (dir, _, _) = ccp();
     // 0010: one person standing in the middle third of an empty street.
     let photo = read(&dir.join("photos/0010.jpg"));
     let (g, cfg) = (ghd(), AcquireConfig::default());
@@ -284,9 +269,7 @@ fn acquisition_in_a_window_around_the_person_finds_what_the_whole_frame_finds() 
 
 #[test]
 fn a_candidates_only_detection_keeps_every_candidate() {
-    let Some((dir, _, ids)) = ccp() else {
-        return;
-    };
+    let (dir, _, ids) = ccp();
     // The same face search on photos and frames, so only the bodies differ.
     let mut cfg = GhdConfig::default();
     cfg.face.frames_around_heads = false;
@@ -329,9 +312,7 @@ fn a_candidates_only_detection_keeps_every_candidate() {
 
 #[test]
 fn cnn_faces_find_the_subject_where_the_cascade_loses_them() {
-    let Some((dir, index, ids)) = ccp() else {
-        return;
-    };
+    let (dir, index, ids) = ccp();
     let (cnn, haar) = (best(), ghd_with(GhdConfig::cut_skin_pure()));
     let on_head = |g: &Ghd, img: &Mat, truth: &Region| {
         let face = g.detect(img).ok()?.best?.parts.face?;
@@ -361,9 +342,7 @@ fn cnn_faces_find_the_subject_where_the_cascade_loses_them() {
 #[test]
 fn mtcnn_gives_a_face_box_with_its_landmarks_in_place() {
     use pursuit_vision::ghd::mtcnn::{Mtcnn, MtcnnConfig};
-    let Some((dir, index, _)) = ccp() else {
-        return;
-    };
+    let (dir, index, _) = ccp();
     // 0010: one person, facing the camera.
     let img = read(&dir.join("photos/0010.jpg"));
     let truth = head_box(&index, "0010").unwrap_or_default();
@@ -401,9 +380,7 @@ fn mtcnn_gives_a_face_box_with_its_landmarks_in_place() {
 
 #[test]
 fn the_side_ratio_narrows_the_upper_box_and_nothing_else() {
-    let Some((dir, _, ids)) = ccp() else {
-        return;
-    };
+    let (dir, _, ids) = ccp();
     let with = best();
     let mut cfg = GhdConfig::cut_cnn_pure();
     let ratio = cfg.cut.as_ref().and_then(|c| c.max_side_ratio);
