@@ -34,6 +34,8 @@ enum Command {
     Bench(cmd::bench::Args),
     /// Run a scored mission in the simulator (closed loop through the real protocol).
     Mission(cmd::mission::Args),
+    /// Show the effective configuration (`pursuit config --print`).
+    Config(cmd::config::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -53,5 +55,6 @@ fn main() -> anyhow::Result<()> {
         Command::Track(args) => cmd::track::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Mission(args) => cmd::mission::run(args),
+        Command::Config(args) => cmd::config::run(args),
     }
 }

@@ -4,6 +4,7 @@ use pursuit_vision::ghd::GhdConfig;
 
 pub mod bench;
 pub mod colour;
+pub mod config;
 pub mod decode;
 pub mod detect;
 pub mod eval;
