@@ -1,4 +1,4 @@
-//! Colour-method speed (issue 5): CCE, AMT and every HPB conversion on a 640×360 frame,
+//! Colour-method speed: CCE, AMT and every HPB conversion on a 640×360 frame,
 //! OpenCV single-threaded. The frame is a deterministic colourful pattern (no data needed).
 
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -126,11 +126,9 @@ fn best_variant_beats_faithful_ghd_and_baselines_on_the_upper_body() {
         hits[1],
         hits[2]
     );
-    // Measured on these 20: ghd 3, ghd-cut 12, ghd-cut-faces 13, haar 0
-    // (release `pursuit eval detect`); ghd-cut-skin-pure 15 (this test,
-    // 2026-12-18; the cut is seeded, so it repeats), ghd-cut-cnn-pure 16
-    // (this test, 2026-12-18; 17 with the side ratio of the upper box). The margins leave room for
-    // another OpenCV build but fail if the variant loses its lead.
+    // The counts are printed above (the cut is seeded, so they repeat); the faithful `ghd` and
+    // the Haar baseline get only a few of these 20. The margins leave room for another OpenCV
+    // build but fail if the variant loses its lead.
     assert!(hits[1] >= hits[0] + 8, "best variant {hits:?}");
     assert!(hits[1] > hits[2] && hits[1] >= 12, "best variant {hits:?}");
 }
@@ -153,10 +151,8 @@ fn best_variant_puts_the_template_on_the_upper_body() {
         println!("{id}: upper IoU {iou:.3}, template inside the upper box {inside:.3}");
         hits += usize::from(inside > 0.5);
     }
-    // Measured with ghd-cut: template purity ≥ 0.5 on all 10 of these photos
-    // (faithful ghd: 6); with ghd-cut-skin-pure every template lies ≥ 0.99
-    // inside the upper box (this test, 2026-12-18). What is checked is that
-    // nearly all templates sit on the upper body.
+    // The pure template is placed inside the garment, so nearly every template sits on the
+    // upper body (the faithful `ghd` misses several of these 10).
     assert!(
         hits >= 9,
         "template mostly inside the upper body on only {hits} of {}",
@@ -223,10 +219,8 @@ fn multi_person_candidates_cover_the_annotated_faces() {
     let recall = found as f64 / total.max(1) as f64;
     println!("dlib_faces multi-person recall: {found}/{total} = {recall:.3}");
     assert!(total > 30);
-    // Measured 41/43 = 0.953 with ghd-cut-cnn (MTCNN faces, 2026-12-18),
-    // 34/43 = 0.791 with ghd-cut-faces, 33/43 = 0.767 with ghd-cut (the
-    // coarse whole-image face pass; session 1: 16/43 with ghd-garment);
-    // guard against regressions.
+    // The recall is printed above; MTCNN's faces (the default variant) find clearly more of
+    // these people than the Haar cascades did. Guard against regressions.
     assert!(recall >= 0.85, "recall {recall:.3}");
 }
 
@@ -332,9 +326,8 @@ fn cnn_faces_find_the_subject_where_the_cascade_loses_them() {
         "best face on the true head, first {n} CCP photos: MTCNN {}, Haar {}",
         hits[0], hits[1]
     );
-    // Measured 2026-12-18 on all 100 (`pursuit eval detect`): the Haar
-    // variant builds the wrong person on 6 (0001 and 0016 among these 20:
-    // sunglasses, a hat brim), the MTCNN variant on 1 (0023).
+    // The Haar cascade loses the subject's face behind sunglasses or under a hat brim (0001
+    // and 0016 among these 20); MTCNN finds it.
     assert!(hits[0] >= 19, "{hits:?}");
     assert!(hits[0] > hits[1], "{hits:?}");
 }
@@ -417,8 +410,8 @@ fn the_side_ratio_narrows_the_upper_box_and_nothing_else() {
         );
         narrowed += usize::from(u.0.w < u.1.w - 1.0);
     }
-    // Measured (2026-12-18): 8 of these 20 photos have a side past 1.3 times
-    // the other (0016's, for one, is a head leaning off the body axis).
+    // Several of these 20 photos have a side past 1.3 times the other (0016's, for one, is a
+    // head leaning off the body axis); the count is printed.
     println!("upper box narrowed on {narrowed} of 20 CCP photos");
     assert!(narrowed >= 2, "narrowed on {narrowed}");
 }

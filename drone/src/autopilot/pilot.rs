@@ -1,4 +1,4 @@
-//! The flight logic assembled for the pursuit loop (issue 9): one [`Pilot`] per mission.
+//! The flight logic assembled for the pursuit loop (drone.md §4): one [`Pilot`] per mission.
 //!
 //! The loop drains its command channel into [`Pilot::commands`] (arbitration included), then
 //! calls [`Pilot::tick`] once per navdata/frame with the navdata as [`FlightInputs`] and what

@@ -35,7 +35,7 @@ pub use pursuit::{clearance_m, distance_m, pursue, PursuitTerms, TargetObservati
 
 use serde::{Deserialize, Serialize};
 
-/// The golden ratio φ (spec README).
+/// The golden ratio φ (docs/architecture.md).
 pub const PHI: f64 = 1.618_033_988_7;
 
 /// Upper body height as a fraction of the person's height: φ/(3φ+1) ≈ 0.276 (§4.0).

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct EncoderConfig {
-    /// Target bitrate in bit/s; the real drone streams 1–4 Mbit/s (issue 4 item 3).
+    /// Target bitrate in bit/s; the real drone streams 1–4 Mbit/s.
     pub bitrate_bps: u32,
     /// A forced IDR every this many frames (drone.md §1.3: "an IDR every ~15 frames").
     pub idr_interval: u32,

@@ -7,11 +7,12 @@
 //! pixel — 6 % at 2 m, where the square is 15 px. The refined area counts the mask's interior
 //! (eroded by one pixel) plus, for every pixel of the one-pixel band around the mask edge, its
 //! share of square colour by linear unmixing between the interior's mean colour and the mean
-//! colour of the ring just outside. Measured on the drawn pinhole frames of this module's
-//! tests (f = 560 px, 0.5–2 m in 0.1 m steps at fractional positions): plain √(mask area) has a
-//! worst depth error of 6.45 % (and the quantised green/blue sizes fail the 2 % parallel
-//! check), the refined area 0.011 %; calibration from 21 frames at 0.5–1.5 m recovers
-//! f = 559.94 px.
+//! colour of the ring just outside. On the drawn pinhole frames of this module's tests
+//! (f = 560 px, 0.5–2 m in 0.1 m steps at fractional positions) plain √(mask area) errs by
+//! several percent at the far end (and the quantised green/blue sizes fail the 2 % parallel
+//! check), while the refined area stays far below the 1.7 % target; the tests print both worst
+//! errors and the recovered f (`cargo test -p pursuit-vision --lib depth::template --
+//! --nocapture`).
 use opencv::core::{Mat, Vec3b, CV_32S};
 use opencv::imgproc;
 use opencv::prelude::*;

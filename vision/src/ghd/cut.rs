@@ -1,11 +1,11 @@
-//! Upper body by graph cut — the `ghd-cut` variant (issue 6 item 6).
+//! Upper body by graph cut — the `ghd-cut` variant family.
 //!
 //! Why: the faithful pipeline sizes the upper body from the block table
 //! alone, a φ-proportioned box from the head width. On street photos the
 //! labelled upper body is the upper *garment*, whose extent varies from the
 //! waist to the knees and from the chest to the sleeves, so even a perfectly
-//! placed φ box overlaps it by ≥ 0.5 on only ~88 % of CCP (issue 6) and the
-//! faithful `ghd` measured upper_hit_50 0.25, template purity 0.41.
+//! placed φ box misses it on a good share of CCP, and the faithful `ghd`
+//! scores low on upper_hit_50 and template purity (`pursuit eval detect`).
 //!
 //! This step keeps GHD's person (head, face) and segments the garment under
 //! it with OpenCV's GrabCut (colour mixture models and a graph cut; training
@@ -103,16 +103,10 @@ pub struct CutConfig {
 /// model cannot separate — sleeves and arms in the background's colour, a
 /// long top whose lower half matches the legs' colour model — while the
 /// labelled upper body still spans the shoulders and reaches the waist.
-///
-/// Measured (`pursuit eval detect`, CCP, release, seeded cut, 2026-12-18):
-/// `ghd-cut-skin-pure` upper_hit_50 0.74 without, 0.82 with (purity
-/// unchanged, the template is placed first); `ghd-cut-skin` 0.78 with.
-/// Choosing the two parts, by re-scoring the boxes that `pursuit detect`
-/// wrote (an earlier, unseeded run; 0.77 as they were): at least the
-/// shoulders (half-width φ²/2) 0.79, at least the waist (2φ) 0.80, both
-/// 0.84; half-width 1.2 with 2φ 0.84, 3.0 or 2.8 below the chin with φ²/2
-/// 0.84 and 0.82. Neither a cap on the bottom nor the person's true
-/// mid-height as the bottom did better.
+/// Both parts are needed (the shoulders' half-width φ²/2 and the waist 2φ
+/// below the chin, the body model of vision.md §2.2); each alone raises
+/// upper_hit_50 less than the two together. The template is placed before
+/// this, so purity does not change.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MinExtent {
     /// Half-width about the body axis, head units.
@@ -311,20 +305,14 @@ pub fn robust_box(
 /// narrower one ([`CutConfig::max_side_ratio`]); unchanged when the axis is
 /// not inside it.
 ///
-/// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2026-12-18;
-/// boxes re-scored from `pursuit detect` of `ghd-cut-cnn-pure`, then the
-/// variant re-run): upper_hit_50 0.89 without, 0.91 at ratio 1.2–1.4, 0.90
-/// at 1.1, 1.5 and 1.7, 0.88 at 1.0 (a strict mirror);
-/// mean upper IoU 0.693 → 0.697 at 1.3. Chosen on either half of the photos
-/// (0001–0050, 0051–0100, odd, even), 1.3–1.4 was the best or tied best,
-/// and the mean IoU rose on every half. The variant re-run at 1.3: 0.91,
-/// mean IoU 0.697, better on 17 photos, worse on 14 (a head turned off
-/// the body axis: 0016 lost 0.20); the person box unchanged (it spans
-/// [`CutResult::reach`]; clipping it too lowered person_hit_50 0.96 → 0.95
-/// for `ghd-cut-cnn`). Tried: the axis as the median garment column of the
-/// chest rows — mean IoU 0.697–0.698 but upper_hit_50 0.91 at ratio 1.15
-/// only (0.89–0.90 at 1.05–1.3), and halfway between it and the face's
-/// axis 0.89 at 1.15–1.5; the face's axis has the wider plateau.
+/// Why: what the cut joins to one side of a garment (a handbag, a coat over
+/// an arm, a hand on the hip) is not symmetric, the garment is. A strict
+/// mirror (ratio 1.0) cuts real garments; 1.3 sits in the middle of the
+/// ratios that helped on either half of CCP. The face's axis is used, not
+/// the garment's median column: it gave the wider range of good ratios. The
+/// person box is left alone (it spans [`CutResult::reach`]: CCP's person
+/// includes accessories). A head leaning off the body axis is the case this
+/// rule gets wrong.
 pub fn within_side_ratio(upper: &Region, axis: f64, ratio: f64) -> Region {
     let (left, right) = (axis - upper.x, upper.right() - axis);
     if left <= 0.0 || right <= 0.0 {
@@ -351,10 +339,8 @@ fn chest_seed(a: &HeadAnchor, cfg: &CutConfig) -> Region {
 /// `rect` — arms, a neckline and hands are not clothing — or None when most
 /// of the `chest` is skin-coloured: then the garment itself is (reds, beiges,
 /// browns fall in the skin box) and `m` stays as it is, since clearing would
-/// leave no template.
-/// Measured (CCP, `ghd-cut-skin-pure`, template_purity_mean): 0.823 →
-/// 0.876 (seeded cut); clearing even a skin-coloured garment gave 0.860,
-/// with five red, beige and brown garments falling from ≥ 0.65 to ≤ 0.17.
+/// leave no template (clearing a skin-coloured garment too drops red, beige
+/// and brown garments' purity to almost nothing).
 fn without_skin(
     bgr: &Mat,
     rect: Rect,

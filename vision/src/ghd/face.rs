@@ -4,8 +4,9 @@
 //! The cascade is OpenCV's `haarcascade_frontalface_default.xml` (opencv-data),
 //! loaded from a configurable directory. Its confidence is `f` = the number of
 //! overlapping raw detections at a cluster (`detectMultiScale2`'s
-//! `numDetections`). A whole 640×360 frame costs 35–110 ms here, so by default
-//! it only runs on small regions around head-blob candidates.
+//! `numDetections`). A whole 640×360 frame costs tens of milliseconds (`cargo bench
+//! -p pursuit-vision --bench ghd`), so by default it only runs on small regions around
+//! head-blob candidates.
 
 use std::path::{Path, PathBuf};
 
@@ -51,11 +52,8 @@ pub struct FaceConfig {
     pub coarse_scale_factor: f64,
     /// Run the coarse whole-image pass only when the searches around the
     /// head candidates found no face (false = always, as `ghd-cut`). Why:
-    /// the coarse pass is most of the face time (CCP medians: heads only
-    /// 33 ms, with the pass 118–135 ms). Measured on `ghd-cut-faces`'s
-    /// settings (CCP, release, same run): upper_hit_50 0.68, template
-    /// purity 0.706, faces 106 ms, total 156 ms (always: 0.69, 0.713,
-    /// 140 ms, 194 ms) — a speed option, off in the default.
+    /// the coarse pass is most of the face time. A speed option that costs a
+    /// little accuracy, off in the default.
     pub coarse_only_without_faces: bool,
     /// Faces whose inner part holds less than this share of skin-coloured
     /// pixels are dropped ([`super::skin`]; None = faithful: every face
@@ -94,10 +92,9 @@ pub struct FaceConfig {
     /// photos (false = the same search as on photos). Why: a photo is
     /// searched once and its subject must be found, so it is searched whole;
     /// a frame must cost ≤ 25 ms (evaluation.md), and a person the drone can
-    /// acquire has a head blob (the head-and-shoulder case needs one).
-    /// Measured (`pursuit eval detect --frames`, 60 frames of a `pursuit sim
-    /// --record` sentry run, release, 2026-12-18, `ghd-cut-cnn-pure`): whole
-    /// frame 31.8 ms a frame (MTCNN 21.6 ms), around the heads 12.9 ms (3.5).
+    /// acquire has a head blob (the head-and-shoulder case needs one). MTCNN
+    /// over the whole frame would exceed that budget, around the heads it
+    /// stays well inside it (`pursuit eval detect --frames DIR` times both).
     pub frames_around_heads: bool,
 }
 

@@ -4,11 +4,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The golden ratio φ (spec README: φ = 1.6180339887).
+/// The golden ratio φ (docs/architecture.md: φ = 1.6180339887).
 pub const PHI: f64 = 1.618_033_988_7;
 
 /// An axis-aligned box: top-left corner `(x, y)`, size `w × h`, in pixels of
-/// the image it refers to (origin top-left, x right, y down; spec README).
+/// the image it refers to (origin top-left, x right, y down; docs/architecture.md).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Region {
     /// Left edge.

@@ -78,8 +78,9 @@ pub enum GhdError {
     OpenCv(#[from] opencv::Error),
 }
 
-/// Every tunable of GHD (vision.md §2), one typed config. `Default` is the best
-/// measured variant; [`GhdConfig::faithful`] is the pipeline exactly as specified.
+/// Every tunable of GHD (vision.md §2), one typed config. `Default` is the station's variant;
+/// [`GhdConfig::faithful`] is the pipeline exactly as specified. `pursuit eval detect` scores
+/// every named variant ([`GhdConfig::variants`]); the current table is in docs/results.md.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct GhdConfig {
@@ -117,22 +118,19 @@ pub struct GhdConfig {
     /// first (None = by probability). Why: a photo of the target is framed
     /// on them, so their face is the largest; people behind them have
     /// smaller faces, and MTCNN scores every clear face ≈ 1, so its score
-    /// does not tell them apart (CCP 0009: a passer-by's 23-px face scored
-    /// 0.9994 against the subject's 54-px 0.9988). The floor keeps false
-    /// faces out of the contest: on the CCP photos MTCNN's true faces
-    /// scored ≥ 0.998, its false ones 0.77–0.96, and ranking by size alone
-    /// put a larger false face first on 3 photos (upper_hit_50 0.86 against
-    /// 0.88 by probability). On live frames this orders the candidates, all
-    /// of which the acquisition still compares.
+    /// does not tell them apart (on CCP a passer-by's small face can score
+    /// a hair above the subject's). The floor keeps false faces out of the
+    /// contest: MTCNN's false faces score clearly lower than its true ones,
+    /// and ranking by size alone lets a larger false face win. On live
+    /// frames this orders the candidates, all of which the acquisition
+    /// still compares.
     pub largest_face_first: Option<f64>,
 }
 
 impl GhdConfig {
-    /// The pipeline exactly as vision.md §2 specifies it (the reference, `ghd`).
-    ///
-    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, after the final
-    /// gap-removal change): found_rate 1.0, person_hit_50 0.52, upper_hit_50 0.25,
-    /// template_purity_mean 0.407 (unchanged by the session-2 speed work).
+    /// The pipeline exactly as vision.md §2 specifies it (the reference, `ghd`). It finds
+    /// people but places the upper body poorly on street photos, which is why the `ghd-cut`
+    /// family exists (`pursuit eval detect` compares them).
     pub fn faithful() -> Self {
         Self {
             name: "ghd".into(),
@@ -155,10 +153,8 @@ impl GhdConfig {
     /// `ghd-garment`: the faithful pipeline plus the upper-body refinement of
     /// [`refine`] (the upper body grown from chest seeds by garment colour).
     ///
-    /// Measured the same way as [`GhdConfig::faithful`]: found_rate 1.0,
-    /// person_hit_50 0.51, upper_hit_50 0.16, template_purity_mean 0.399 — worse
-    /// than `ghd` on the upper body since the final gap-removal change, so it is
-    /// not the default; both still miss the 0.9 targets.
+    /// Kept for comparison: on CCP it scores below `ghd` on the upper body
+    /// (`pursuit eval detect`), so it is not the default.
     pub fn garment() -> Self {
         Self {
             name: "ghd-garment".into(),
@@ -172,13 +168,11 @@ impl GhdConfig {
     /// pass ([`FaceConfig::whole_image_min_share`]) and faces first
     /// ([`GhdConfig::prefer_faces`]).
     ///
-    /// Measured the same way as [`GhdConfig::faithful`] (loaded machine):
-    /// found_rate 1.0, person_hit_50 0.84, upper_hit_50 0.64,
-    /// template_purity_mean 0.684 (faithful: 0.52, 0.25, 0.407). Steps: the
-    /// cut alone 0.29 / 0.39 (the anchor was wrong on half the photos); with
-    /// the face pass and faces first 0.46 / 0.53; with the mid-thigh band
-    /// ([`CutConfig::legs_from`]) 0.64 / 0.68. Superseded as the default by
-    /// [`GhdConfig::cut_faces`].
+    /// Each part is needed: the cut alone anchors on the wrong person on
+    /// many photos; the face pass and faces first fix the anchor; the
+    /// mid-thigh band ([`CutConfig::legs_from`]) keeps trousers out of the
+    /// upper body. Superseded by [`GhdConfig::cut_faces`] and the later
+    /// variants; kept so `pursuit eval detect` shows each step.
     pub fn cut() -> Self {
         Self {
             name: "ghd-cut".into(),
@@ -201,19 +195,6 @@ impl GhdConfig {
     /// faces were frontal but just under the 8 % floor. The coarser steps
     /// pay for the larger coarse image (vision.md §2.2: the cascade may run
     /// where it is cheap, tuned for precision).
-    ///
-    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, loaded
-    /// 2-core machine, three runs): found_rate 1.0, person_hit_50 0.85,
-    /// upper_hit_50 0.69, template_purity_mean 0.713–0.719, ms_median
-    /// 183–211 (`ghd-cut` in the same runs: 0.84, 0.64, 0.684, 168–184 ms);
-    /// wrong person (head IoU < 0.1) on 9 photos instead of 14. Tried and
-    /// not better: min_neighbors 4 (0.67 / 0.696), histogram equalisation
-    /// before the cascade (0.69 / 0.701, more false faces; at 8 %: 0.62 /
-    /// 0.644), the alt2 cascade (0.71 / 0.722 but person_hit_50 0.77),
-    /// the LBP cascade (0.25 / 0.41), a 4 % floor (0.70 / 0.708, slower),
-    /// a smaller cut (cut_height 96: 0.61 / 0.706, 64: 0.54 / 0.719) and a
-    /// morphological closing of the cut's foreground (±0.01). The best
-    /// variant, hence the default.
     pub fn cut_faces() -> Self {
         let cut = Self::cut();
         Self {
@@ -238,29 +219,11 @@ impl GhdConfig {
     /// at least the body model's ([`MinExtent::body_model`]). The template
     /// is `ghd-cut-faces`' (coverage 0.2, centred at fill 0.9), as the body
     /// model of the depth estimate expects (drone.md §4.0; see
-    /// [`GhdConfig::cut_skin_pure`] for why that matters). The station's
-    /// photo detector (`pursuit.photo_ghd`); too slow for live frames: with
-    /// no plausible face the profile pass scans the whole frame twice
-    /// (criterion, 640x360 pedestrian frame, one thread: 336 ms vs 142 ms).
-    ///
-    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2-core
-    /// machine, 2026-12-17; person_hit_50 / upper_hit_50 / purity, ms), each
-    /// step added to `ghd-cut-faces` (0.86 / 0.69 / 0.713, 221 ms) with the
-    /// pure template of [`GhdConfig::cut_skin_pure`] on: skin share ≥ 0.4
-    /// → 0.87 / 0.72 / 0.821 (≥ 0.2: 0.801); room below → unchanged; profile
-    /// fallback → 0.87 / 0.73 / 0.820 (wrong head, IoU < 0.1, on 7 photos
-    /// instead of 9); coverage 0.1 → 0.87 / 0.76 / 0.816 (0.05: 0.88 / 0.76
-    /// / 0.817); one face per body → 0.88 / 0.77 / 0.825, wrong head on 6.
-    /// The same with the centroid template: 0.88 / 0.77 / 0.742, 206 ms;
-    /// this variant (also coverage 0.2, final run): 0.88 / 0.73 / 0.749,
-    /// 191 ms.
-    /// Tried and not better: torso zone ±2.2 u (upper 0.68), legs_from 5.5
-    /// (0.69), 5 GrabCut iterations on a 160-px cut (0.88 / 0.78 / 0.808 at
-    /// 272 ms), a 160-px cut (0.77 / 0.810, 245 ms), CLAHE before a second
-    /// frontal pass when no face was found (no change), searching faces only
-    /// around skin blobs (skin-coloured walls and streets made the blobs
-    /// cover most photos: no faster). The graph cut's random seeding moves
-    /// these by ±0.01–0.03 between runs.
+    /// [`GhdConfig::cut_skin_pure`] for why that matters).
+    /// Too slow for live frames: with no plausible face the profile pass
+    /// scans the whole frame twice (`cargo bench -p pursuit-vision --bench
+    /// ghd` times it). Each plausibility check removes false faces that
+    /// made GHD build the person on a collar or a column.
     pub fn cut_skin() -> Self {
         let base = Self::cut_faces();
         let cut = base.cut.clone().unwrap_or_default();
@@ -289,24 +252,15 @@ impl GhdConfig {
     /// ([`CutConfig::template_avoids_skin`]) — the best variant on CCP, for a
     /// photo whose template must hold clothing only.
     ///
-    /// Measured like [`GhdConfig::cut_skin`]: 0.88 / 0.77 / 0.825, 202 ms
-    /// (final run: 0.87 / 0.77 / 0.823, 196 ms). 2026-12-18, GrabCut seeded
-    /// (so runs repeat exactly): 0.88 / 0.74 / 0.823 before, body-model
-    /// extent → 0.88 / 0.82 / 0.823, skin-free template → 0.88 / 0.74 /
-    /// 0.876, both → 0.88 / 0.82 / 0.876 (206–216 ms).
-    /// The template alone, on `ghd-cut-faces`: largest square at fill 0.9 →
-    /// purity 0.732, 0.95 → 0.765, 0.99 → 0.785 (centroid square at 0.95:
-    /// 0.744, 0.99: 0.766); a chest limit of 1.5 u: 0.773 at 0.95.
+    /// The purer the template, the higher `template_purity_mean`; the fill
+    /// of 0.99 and the largest-square placement are what raise it.
     ///
     /// Not for the pursuit loop: the depth estimate takes the target's
     /// height as k × the template side with k clamped to the body model's
     /// [1, 1.25] (drone.md §4.0), so a smaller template reads as a farther
-    /// person and the drone closes in. Measured (`pursuit mission
-    /// --ghd-variant`, CCP people, release): sentry 60 s @0.45 in_frame
-    /// 0.835 and 0.892 in two runs, min D 0.77 / 0.96 m (`ghd-cut-faces`:
-    /// 1.000, 1.23 m). With coverage 0.1 but the centroid template the
-    /// photo's square still moved (108 vs 115 px on the sentry photo) and
-    /// sentry gave in_frame 0.857 / 0.900, min D 0.89 / 1.03 m.
+    /// person and the drone closes in too far (`pursuit mission
+    /// --ghd-variant ghd-cut-skin-pure --scenario drone/scenarios/sentry.toml`
+    /// shows the smaller `min_distance_m` and lower `in_frame_ratio`).
     pub fn cut_skin_pure() -> Self {
         Self::pure("ghd-cut-skin-pure", Self::cut_skin())
     }
@@ -337,16 +291,12 @@ impl GhdConfig {
     /// fourth decimal). The reported upper body keeps its wider side within
     /// 1.3 times the narrower about the face's axis
     /// ([`CutConfig::max_side_ratio`]; the template and the box height, which
-    /// the acquisition compares, do not change).
-    ///
-    /// Measured (`pursuit eval detect`, CCP 0001–0100, release, 2026-12-18;
-    /// person_hit_50 / upper_hit_50 / purity, faces ms median), with the
-    /// pure template ([`GhdConfig::cut_cnn_pure`]): `ghd-cut-skin-pure`
-    /// 0.88 / 0.82 / 0.876, 148 ms; MTCNN by probability 0.94 / 0.88 /
-    /// 0.895, 45 ms; largest face first regardless of score 0.92 / 0.86 /
-    /// 0.878; largest sure face first 0.95 / 0.89 / 0.903; with the side
-    /// ratio 1.3 (run of 2026-12-18, session 9) 0.95 / 0.91 / 0.903, and
-    /// this variant 0.96 / 0.89 → 0.96 / 0.90 / 0.770.
+    /// the acquisition compares, do not change): what the cut joins to one
+    /// side of a garment (a handbag, a coat over an arm) is not symmetric,
+    /// the garment is. Why MTCNN: the Haar cascade misses faces behind
+    /// sunglasses, under a hat brim or turned aside, and GHD then builds the
+    /// person on a false face; MTCNN finds them and costs less than the
+    /// cascades' whole-image passes (`pursuit eval detect` reports both).
     pub fn cut_cnn() -> Self {
         let base = Self::cut_skin();
         let cut = base.cut.clone().unwrap_or_default();
@@ -400,18 +350,11 @@ impl GhdConfig {
 
 impl Default for GhdConfig {
     /// The variant the station uses, on the target's photo and on live
-    /// frames: `ghd-cut-cnn`, the best one measured both on photos and in
-    /// every mission. `ghd-cut-cnn-pure` scores higher on CCP, but its pure
+    /// frames: `ghd-cut-cnn`, the best one both on photos and in
+    /// every mission (`pursuit mission --scenario drone/scenarios/NAME.toml
+    /// --headless`). `ghd-cut-cnn-pure` scores higher on CCP, but its pure
     /// template changes the square the depth estimate is calibrated on (see
     /// [`GhdConfig::cut_skin_pure`]).
-    ///
-    /// Measured (`pursuit mission --headless`, release, 2026-12-18, each run
-    /// alone), `ghd-cut-cnn` for both against the station before it
-    /// (`ghd-cut-skin` photo, `ghd-cut-faces` frames, same day): standby 180 s
-    /// @0.5 in_frame 1.000 / 1.000, distance error 0.77 / 1.00 m; sentry 60 s
-    /// @0.45 acquired after 1.00 / 2.27–2.87 s, in_frame 0.925 (one
-    /// occlusion) / 0.928 (one) and 1.000 (none), 0 false acquisitions; search
-    /// 60 s @0.5 in_frame 0.937 / 0.937, reacquired in both.
     fn default() -> Self {
         Self::cut_cnn()
     }
@@ -697,10 +640,8 @@ impl Ghd {
     /// `min_probability` gets no body and is not reported (`best` is then the
     /// first candidate, or None). Why: acquisition on a live frame scores
     /// the candidates alone, and on most simulator frames nobody is likely
-    /// enough, yet the unlikely best's GrabCut took 57–202 ms of the call
-    /// (`ghd-cut-faces` on 60 frames of `pursuit sim --record` with the sentry
-    /// scenario, release, 2026-12-18: median 218 ms a frame with that body,
-    /// 142 ms without).
+    /// enough, yet the unlikely best's GrabCut would take a large share of
+    /// the call (`pursuit eval detect --frames DIR` times the live search).
     pub fn detect_candidates(&self, image: &Mat) -> Result<Detection, GhdError> {
         self.detect_wanting(image, false)
     }

@@ -2,8 +2,8 @@
 //!
 //! Why: the faithful pipeline sizes the upper body from the block table alone
 //! (a φ-proportioned box from the head width), and on street photos even a
-//! perfectly placed φ box overlaps the labelled upper body by ≥ 0.5 on only
-//! ~88 % of images (issue 6); the template, centred in that box, then often
+//! perfectly placed φ box often overlaps the labelled upper body by less
+//! than 0.5; the template, centred in that box, then often
 //! holds background. The upper body *is* the upper garment, so this step
 //! grows the garment from seeds on the chest (just below the shoulder line,
 //! centre and both sides, so an open jacket and the shirt under it both

@@ -2,7 +2,7 @@
 //! colour, is the station default): the tiers
 //! of vision.md §3 kept to the two that carry the method, with the fixes
 //! found by diagnosing where the faithful tracker loses people on real
-//! footage (see the README's tracking section):
+//! footage (`pursuit eval track` compares them; docs/results.md):
 //!
 //! - tier 1, the stable template, is the first one and never changes (no
 //!   drift); tier 2, the unstable one, is blended with every confident match

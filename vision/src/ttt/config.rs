@@ -8,7 +8,7 @@ use super::adaptive::config::AdaptiveConfig;
 use crate::tracker::TrackError;
 
 /// TTT settings. [`TttConfig::faithful`] is the method exactly as specified
-/// (capacities {1, 2, 3}); [`TttConfig::default`] is the best measured variant,
+/// (capacities {1, 2, 3}); [`TttConfig::default`] is the best variant on `pursuit eval track`,
 /// which the station uses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -123,7 +123,7 @@ impl TttConfig {
 }
 
 impl Default for TttConfig {
-    /// The best measured variant (see [`super::variants`]).
+    /// The best variant on `pursuit eval track` (see [`super::variants`]).
     fn default() -> Self {
         super::variants::best()
     }

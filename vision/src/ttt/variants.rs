@@ -78,7 +78,7 @@ pub fn by_name(name: &str) -> Option<TttConfig> {
     all().into_iter().find(|(n, _)| *n == name).map(|(_, c)| c)
 }
 
-/// The best measured variant (the station's default, [`TttConfig::default`]).
+/// The best variant on `pursuit eval track` (the benchmark default, [`TttConfig::default`]).
 pub fn best() -> TttConfig {
     adaptive(true)
 }

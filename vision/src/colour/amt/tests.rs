@@ -1,4 +1,4 @@
-//! AMT checks (issue 5): space selection on constructed shadowed / illuminated images and
+//! AMT checks (vision.md §1.2): space selection on constructed shadowed / illuminated images and
 //! limits against hand-computed values.
 
 use super::*;

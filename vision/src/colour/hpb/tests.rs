@@ -1,4 +1,4 @@
-//! HPB checks required by vision.md §1.3 and issue 5: identity, ranges, geometry, known values.
+//! HPB checks required by vision.md §1.3: identity, ranges, geometry, known values.
 
 use super::*;
 use opencv::prelude::*;

@@ -1,4 +1,4 @@
-//! Template detection and depth on drawn pinhole frames (issue 8 item 3).
+//! Template detection and depth on drawn pinhole frames (drone.md §4.2).
 
 use super::*;
 use crate::depth::render::{draw_template, FOCAL_PX};

@@ -21,14 +21,15 @@ pub struct AdaptiveConfig {
     pub search_margin: f64,
     /// Run NCC on the BGR channels instead of grey (vision.md §3.1): tells
     /// apart regions of equal brightness but different colour, at about
-    /// twice the cost (variant `ttt-adaptive-bgr`, the station default:
-    /// AUC 0.640 vs 0.603 for grey on the dev sequences).
+    /// twice the cost (variant `ttt-adaptive-bgr`, the benchmark default;
+    /// `pursuit eval track --trackers ttt-adaptive,ttt-adaptive-bgr` compares
+    /// it with grey).
     pub colour_ncc: bool,
     /// Weight of the colour probability in P = I(1 − w) + wC (vision.md §3.1
     /// uses γ = f̄·T₁ with the object histogram; here C is the fg/bg likelihood
     /// mean, which is informative on its own, so a fixed weight). Small,
-    /// texture-poor targets seen from a drone need colour as much as NCC;
-    /// 0.35–0.4 measured best, 0.5 lets same-coloured background win.
+    /// texture-poor targets seen from a drone need colour as much as NCC,
+    /// while a weight of a half lets same-coloured background win.
     pub colour_weight: f64,
     /// Bins per RGB channel of the fg/bg colour model (8³ cells: a 32 px
     /// template has ~1000 pixels, too few to fill 16³ cells).
@@ -55,13 +56,14 @@ pub struct AdaptiveConfig {
     /// adaptive template is learned from the current box, so a person receding slowly
     /// (≈ 1 %/s in the standby mission) is absorbed into it — a small person in a big box —
     /// and it keeps preferring the current scale; the stable template still has the
-    /// person's proportions. Measured in the 180 s standby mission: with it the tracked
-    /// square follows the person and the drone keeps ≈ 4–5 m through every turn; without
-    /// it the square stayed ≈ 65 px while the person shrank to ≈ 35 px (README).
+    /// person's proportions. In the standby mission (`pursuit mission --scenario
+    /// drone/scenarios/standby.toml --headless`) the tracked square then follows the person
+    /// as they walk away; without it the square stays large while the person shrinks and
+    /// the drone falls behind.
     pub scale_by_stable: bool,
     /// Learning rate of the blended tier-2 template and of the colour model
-    /// (0.08–0.12 measured alike; slower rates lag behind pose changes,
-    /// faster ones drift onto the background).
+    /// (slower rates lag behind pose changes, faster ones drift onto the
+    /// background).
     pub learning_rate: f64,
     /// Update the models only when P is at least this (a confident match:
     /// no drift from occluded or wrong windows).
