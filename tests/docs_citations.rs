@@ -117,6 +117,7 @@ fn citations(file: &str, text: &str) -> Vec<Citation> {
                         section: None,
                         at,
                     });
+                    continue;
                 }
                 for s in secs {
                     out.push(Citation {

@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Results of the `pursuit` evaluation commands, kept reproducible.
+
+Two subcommands (Python 3.11, standard library only):
+
+  results.py record NAME -- COMMAND...   run COMMAND (which must write docs/results/NAME.json
+                                         through its --json flag) and store next to the JSON
+                                         docs/results/NAME.meta.json = {"command", "date", "git"}
+  results.py render                      write docs/results.md from every stored NAME.json and
+                                         NAME.meta.json, then docs/results/earlier.md verbatim
+
+`make results-run` records the runs, `make results` renders; rendering only reads the stored
+files, so it gives the same docs/results.md every time.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+STORE = DOCS / "results"
+OUT = DOCS / "results.md"
+EARLIER = STORE / "earlier.md"
+
+
+def git_describe() -> str:
+    """The commit the run was made from, `-dirty` when the tree had changes."""
+    rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
+                         text=True, cwd=DOCS, check=False).stdout.strip() or "unknown"
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True, cwd=DOCS, check=False).stdout.strip()
+    return rev + ("-dirty" if dirty else "")
+
+
+def record(name: str, command: list[str]) -> int:
+    """Runs `command`, checks it wrote NAME.json, stores its meta file."""
+    target = STORE / f"{name}.json"
+    if str(target.relative_to(DOCS.parent)) not in command and str(target) not in command:
+        print(f"results.py: the command must write {target.relative_to(DOCS.parent)} "
+              "(pass it to --json)", file=sys.stderr)
+        return 2
+    STORE.mkdir(parents=True, exist_ok=True)
+    git = git_describe()
+    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    status = subprocess.run(command, cwd=DOCS.parent, check=False).returncode
+    if status != 0:
+        print(f"results.py: {name}: the command failed ({status}); nothing recorded",
+              file=sys.stderr)
+        return status
+    json.loads(target.read_text())  # it must be the JSON the command promised
+    shown = shlex.join(command)
+    shared = os.environ.get("PURSUIT_SHARED")
+    if shared:  # the data folder differs per machine: show the variable, not this path
+        shown = shown.replace(shared.rstrip("/"), "$PURSUIT_SHARED")
+    meta = {"command": shown, "date": date, "git": git}
+    (STORE / f"{name}.meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+    print(f"recorded {target.relative_to(DOCS.parent)}")
+    return 0
+
+
+def f3(v) -> str:
+    """A number as the tables show it (3 decimals), or a dash."""
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
+def table(header: list[str], rows: list[list]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(f3(c) for c in r) + " |" for r in rows]
+    return lines
+
+
+def kind_of(data: dict, command: str) -> str:
+    """Which command produced `data` (by its command line, then by its shape)."""
+    for k in ("eval colour", "eval detect", "eval track", "bench pipeline", "mission"):
+        if f"pursuit {k}" in command or f" {k} " in f" {command} ":
+            return k
+    if "stages" in data:
+        return "bench pipeline"
+    if "in_frame_ratio" in data:
+        return "mission"
+    return "unknown"
+
+
+def colour(data: dict) -> list[str]:
+    s = {r["method"]: r for r in data["summary"]}
+    out = table(["method", "images", "F1 mean"],
+                [[r["method"], r["images"], r["f1_mean"]] for r in data["summary"]])
+    fixed = [m for m in ("hsv", "hsl", "hcv", "hcl") if m in s]
+    if "amt" in s and fixed:
+        best = max(fixed, key=lambda m: s[m]["f1_mean"])
+        met = s["amt"]["f1_mean"] >= s[best]["f1_mean"]
+        out += ["", f"Target `amt` ≥ every fixed space: {'met' if met else 'missed'} "
+                f"(`amt` {s['amt']['f1_mean']:.3f}, best fixed `{best}` "
+                f"{s[best]['f1_mean']:.3f})."]
+    hpb = [m for m in s if m.startswith("hpb-")]
+    if hpb and fixed:
+        bh = max(hpb, key=lambda m: s[m]["f1_mean"])
+        bc = max(fixed, key=lambda m: s[m]["f1_mean"])
+        met = s[bh]["f1_mean"] >= s[bc]["f1_mean"]
+        out += [f"Target best HPB ≥ best classic space: {'met' if met else 'missed'} "
+                f"(`{bh}` {s[bh]['f1_mean']:.3f}, `{bc}` {s[bc]['f1_mean']:.3f})."]
+    return out
+
+
+def track(data: dict) -> list[str]:
+    out = [f"Frames at {data.get('width')} px wide.", ""]
+    out += table(["tracker", "sequences", "AUC", "success_50", "precision_20", "fps"],
+                 [[r["tracker"], r["sequences"], r["auc"], r["success_50"],
+                   r["precision_20"], round(r["fps"], 1)] for r in data["summary"]])
+    seqs = sorted({r["sequence"] for r in data["results"]})
+    if len(seqs) > 1:
+        out += ["", "Per sequence:", ""]
+        out += table(["tracker", "sequence", "frames", "mean IoU", "AUC", "fps"],
+                     [[r["tracker"], r["sequence"], r["frames"], r["mean_iou"], r["auc"],
+                       round(r["fps"], 1)] for r in data["results"]])
+    s = {r["tracker"]: r for r in data["summary"]}
+    ttt = [t for t in s if t.startswith("ttt")]
+    if ttt and "csrt" in s:
+        best = max(ttt, key=lambda t: s[t]["auc"])
+        met = s[best]["auc"] >= s["csrt"]["auc"]
+        out += ["", f"Target TTT AUC ≥ CSRT's: {'met' if met else 'missed'} on "
+                f"{'this sequence' if len(seqs) == 1 else 'these sequences'} (`{best}` "
+                f"{s[best]['auc']:.3f}, `csrt` {s['csrt']['auc']:.3f})."]
+        if "kcf" in s:
+            met = s[best]["fps"] >= s["kcf"]["fps"]
+            out += [f"Target that variant's fps ≥ KCF's: {'met' if met else 'missed'} "
+                    f"({s[best]['fps']:.1f} against {s['kcf']['fps']:.1f})."]
+    return out
+
+
+def detect(data: dict) -> list[str]:
+    keys = ["images", "found_rate", "person_hit_50", "upper_hit_50", "template_purity_mean",
+            "ms_median"]
+    return table(["detector"] + keys,
+                 [[r["detector"]] + [r.get(k) for k in keys] for r in data["summary"]])
+
+
+def bench(data: dict) -> list[str]:
+    out = [f"{data.get('frames')} frames at {data.get('width')} px; sustainable loop rate "
+           f"{data.get('loop_fps', 0):.1f} fps.", ""]
+    out += table(["stage", "p50 ms", "p95 ms", "p99 ms"],
+                 [[r["stage"], r["p50_ms"], r["p95_ms"], r["p99_ms"]] for r in data["stages"]])
+    return out
+
+
+def mission(data: dict) -> list[str]:
+    return table(["field", "value"], [[k, v] for k, v in data.items() if not isinstance(v, (dict, list))])
+
+
+RENDER = {"eval colour": colour, "eval track": track, "eval detect": detect,
+          "bench pipeline": bench, "mission": mission}
+
+
+def section(name: str) -> list[str]:
+    data = json.loads((STORE / f"{name}.json").read_text())
+    meta_path = STORE / f"{name}.meta.json"
+    if not meta_path.exists():
+        raise SystemExit(f"results.py: {meta_path} missing: record {name} with "
+                         "`results.py record` (make results-run)")
+    meta = json.loads(meta_path.read_text())
+    kind = kind_of(data, meta["command"])
+    if kind not in RENDER:
+        raise SystemExit(f"results.py: {name}.json: unknown kind of result")
+    out = [f"## {name}", "", f"- command: `{meta['command']}`",
+           f"- date: {meta['date']}", f"- commit: `{meta['git']}`",
+           f"- data: `docs/results/{name}.json`", ""]
+    return out + RENDER[kind](data) + [""]
+
+
+def render() -> int:
+    names = sorted(p.name[: -len(".json")] for p in STORE.glob("*.json")
+                   if not p.name.endswith(".meta.json"))
+    lines = ["# Results", "",
+             "Generated by `make results` (`python3 docs/results.py render`) from the JSON that the "
+             "commands below wrote into `docs/results/`; do not edit by hand. `make results-run` "
+             "runs the commands again (release build, shared data in `$PURSUIT_SHARED`). Times "
+             "are from a shared 2-core machine: compare them within one run only. The targets are "
+             "those of [evaluation.md](evaluation.md) §3.", ""]
+    for n in names:
+        lines += section(n)
+    if EARLIER.exists():
+        lines += [EARLIER.read_text().rstrip(), ""]
+    OUT.write_text("\n".join(lines))
+    print(f"wrote {OUT.relative_to(DOCS.parent)} ({len(names)} result sets)")
+    return 0
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["render"] and len(argv) == 1:
+        return render()
+    if len(argv) >= 4 and argv[0] == "record" and argv[2] == "--":
+        return record(argv[1], argv[3:])
+    print(__doc__, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
