@@ -32,9 +32,12 @@ EARLIER = STORE / "earlier.md"
 def git_describe() -> str:
     """The commit the run was made from, `-dirty` when the tree had changes."""
     rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
-                         text=True, cwd=DOCS, check=False).stdout.strip() or "unknown"
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                           capture_output=True, text=True, cwd=DOCS, check=False).stdout.strip()
+                         text=True, cwd=DOCS.parent, check=False).stdout.strip() or "unknown"
+    # The stored results themselves do not make the code dirty.
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                            ":!docs/results", ":!docs/results.md"],
+                           capture_output=True, text=True, cwd=DOCS.parent,
+                           check=False).stdout.strip()
     return rev + ("-dirty" if dirty else "")
 
 
@@ -103,7 +106,7 @@ def colour(data: dict) -> list[str]:
     if "amt" in s and fixed:
         best = max(fixed, key=lambda m: s[m]["f1_mean"])
         met = s["amt"]["f1_mean"] >= s[best]["f1_mean"]
-        out += ["", f"Target `amt` ≥ every fixed space: {'met' if met else 'missed'} "
+        out += ["", f"- target `amt` ≥ every fixed space: {'met' if met else 'missed'} "
                 f"(`amt` {s['amt']['f1_mean']:.3f}, best fixed `{best}` "
                 f"{s[best]['f1_mean']:.3f})."]
     hpb = [m for m in s if m.startswith("hpb-")]
@@ -111,7 +114,7 @@ def colour(data: dict) -> list[str]:
         bh = max(hpb, key=lambda m: s[m]["f1_mean"])
         bc = max(fixed, key=lambda m: s[m]["f1_mean"])
         met = s[bh]["f1_mean"] >= s[bc]["f1_mean"]
-        out += [f"Target best HPB ≥ best classic space: {'met' if met else 'missed'} "
+        out += [f"- target best HPB ≥ best classic space: {'met' if met else 'missed'} "
                 f"(`{bh}` {s[bh]['f1_mean']:.3f}, `{bc}` {s[bc]['f1_mean']:.3f})."]
     return out
 
@@ -120,24 +123,25 @@ def track(data: dict) -> list[str]:
     out = [f"Frames at {data.get('width')} px wide.", ""]
     out += table(["tracker", "sequences", "AUC", "success_50", "precision_20", "fps"],
                  [[r["tracker"], r["sequences"], r["auc"], r["success_50"],
-                   r["precision_20"], round(r["fps"], 1)] for r in data["summary"]])
+                   r["precision_20"], f"{r['fps']:.1f}"] for r in data["summary"]])
     seqs = sorted({r["sequence"] for r in data["results"]})
     if len(seqs) > 1:
         out += ["", "Per sequence:", ""]
         out += table(["tracker", "sequence", "frames", "mean IoU", "AUC", "fps"],
                      [[r["tracker"], r["sequence"], r["frames"], r["mean_iou"], r["auc"],
-                       round(r["fps"], 1)] for r in data["results"]])
+                       f"{r['fps']:.1f}"] for r in data["results"]])
     s = {r["tracker"]: r for r in data["summary"]}
     ttt = [t for t in s if t.startswith("ttt")]
     if ttt and "csrt" in s:
         best = max(ttt, key=lambda t: s[t]["auc"])
         met = s[best]["auc"] >= s["csrt"]["auc"]
-        out += ["", f"Target TTT AUC ≥ CSRT's: {'met' if met else 'missed'} on "
+        out += ["", f"- target TTT AUC ≥ CSRT's: {'met' if met else 'missed'} on "
                 f"{'this sequence' if len(seqs) == 1 else 'these sequences'} (`{best}` "
-                f"{s[best]['auc']:.3f}, `csrt` {s['csrt']['auc']:.3f})."]
+                f"{s[best]['auc']:.3f}, `csrt` {s['csrt']['auc']:.3f}; the target asks for "
+                "sequences the tracker was not tuned on)."]
         if "kcf" in s:
             met = s[best]["fps"] >= s["kcf"]["fps"]
-            out += [f"Target that variant's fps ≥ KCF's: {'met' if met else 'missed'} "
+            out += [f"- target that variant's fps ≥ KCF's: {'met' if met else 'missed'} "
                     f"({s[best]['fps']:.1f} against {s['kcf']['fps']:.1f})."]
     return out
 
