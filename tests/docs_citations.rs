@@ -16,7 +16,15 @@ const NOTES: [&str; 5] = [
 
 /// Where citations live: the crates, the end-to-end tests, the UI, the fuzz targets, the notes.
 const ROOTS: [&str; 9] = [
-    "drone", "vision", "server", "tests", "web", "fuzz", "docs", "Makefile", "README.md",
+    "drone",
+    "vision",
+    "server",
+    "tests",
+    "web",
+    "fuzz",
+    "docs",
+    "Makefile",
+    "README.md",
 ];
 
 /// File kinds that carry citations.
@@ -136,7 +144,11 @@ fn citations(file: &str, text: &str) -> Vec<Citation> {
 fn headings(text: &str) -> BTreeSet<String> {
     text.lines()
         .filter_map(|l| l.strip_prefix('#'))
-        .map(|l| l.trim_start_matches('#').trim_start().trim_start_matches('§'))
+        .map(|l| {
+            l.trim_start_matches('#')
+                .trim_start()
+                .trim_start_matches('§')
+        })
         .filter_map(|l| number(l).map(|(n, _)| n))
         .collect()
 }
@@ -191,14 +203,23 @@ fn every_cited_section_exists_in_docs() {
 
 #[test]
 fn the_parser_reads_lists_and_ranges() {
-    let c = citations("x", "see drone.md §4.1, §4.3 and vision.md §2.2–2.3; gcs.md, mydrone.md §9");
+    let c = citations(
+        "x",
+        "see drone.md §4.1, §4.3 and vision.md §2.2–2.3; gcs.md, mydrone.md §9",
+    );
     let got: Vec<String> = c
         .iter()
         .map(|c| format!("{} {}", c.note, c.section.as_deref().unwrap_or("-")))
         .collect();
     assert_eq!(
         got,
-        ["drone.md 4.1", "drone.md 4.3", "vision.md 2.2", "vision.md 2.3", "gcs.md -"]
+        [
+            "drone.md 4.1",
+            "drone.md 4.3",
+            "vision.md 2.2",
+            "vision.md 2.3",
+            "gcs.md -"
+        ]
     );
     let h = headings("# Drone\n## 4. Flight logic\n### 4.6 Text commands\n#### no number\n");
     assert_eq!(h.into_iter().collect::<Vec<_>>(), ["4", "4.6"]);

@@ -28,7 +28,10 @@ async fn accepted_photo(st: &TestStation) -> std::path::PathBuf {
             return path;
         }
     }
-    panic!("no accepted CCP photo among the first five under {}", photos.display());
+    panic!(
+        "no accepted CCP photo among the first five under {}",
+        photos.display()
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

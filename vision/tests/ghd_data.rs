@@ -196,10 +196,15 @@ fn multi_person_candidates_cover_the_annotated_faces() {
     let mut images = Vec::new();
     for f in ["training.xml", "testing.xml"] {
         let path = data_support::shared_data(&format!("persons/dlib_faces/{f}"));
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         images.extend(dlib_boxes(&text));
     }
-    assert!(!images.is_empty(), "no annotated images under {}", dir.display());
+    assert!(
+        !images.is_empty(),
+        "no annotated images under {}",
+        dir.display()
+    );
     let g = ghd();
     let (mut found, mut total) = (0usize, 0usize);
     for (file, faces) in &images {
