@@ -116,8 +116,7 @@ async fn only_the_token_opens_the_station() {
     let mut anon = format!("ws://{}/ws", st.addr)
         .into_client_request()
         .unwrap();
-    anon.headers_mut()
-        .insert("Origin", origin.parse().unwrap());
+    anon.headers_mut().insert("Origin", origin.parse().unwrap());
     let anon = tokio_tungstenite::connect_async(anon).await;
     match anon {
         Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 401),

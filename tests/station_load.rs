@@ -95,7 +95,7 @@ async fn security_battery_figures() {
     })
     .await;
     let (n, v) = TestStation::bearer();
-    let auth = format!("{v}");
+    let auth = v.clone();
     let idle = fps(&st).await;
     println!("idle loop: {idle:.1} frames/s");
 

@@ -47,7 +47,10 @@ async fn an_unauthenticated_flood_never_blocks_the_operators_land_now() {
             let mut sent = 0u32;
             // A script can claim any Origin: the flood passes the origin check and meets auth.
             let origin = format!("http://{addr}");
-            let json = [("Content-Type", "application/json"), ("Origin", origin.as_str())];
+            let json = [
+                ("Content-Type", "application/json"),
+                ("Origin", origin.as_str()),
+            ];
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                 for path in ["/api/flight/takeoff", "/api/flight/land_now", "/api/key"] {
                     let r = request(addr, "POST", path, &json, b"{}").await;
@@ -192,10 +195,10 @@ async fn idle_sockets_beyond_the_limit_do_not_lock_out_health() {
     let mut open = 0;
     for s in &mut idle {
         let mut buf = [0u8; 1];
-        let alive = matches!(
-            tokio::time::timeout(Duration::from_millis(5), s.peek(&mut buf)).await,
-            Err(_) // nothing to read yet: still open
-        );
+        // Nothing to read yet (the peek times out): still open.
+        let alive = tokio::time::timeout(Duration::from_millis(5), s.peek(&mut buf))
+            .await
+            .is_err();
         open += usize::from(alive);
     }
     println!("idle sockets still open: {open} of {}", idle.len());

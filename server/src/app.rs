@@ -424,7 +424,7 @@ pub fn router(state: AppState, web: WebUi, cfg: &ServerConfig) -> Router {
         };
         let handler = match route.access {
             Access::Stream => handler,
-            _ => handler.route_layer(timeout.clone()),
+            _ => handler.route_layer(timeout),
         };
         router = router.route(route.path, handler);
     }

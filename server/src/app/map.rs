@@ -77,7 +77,7 @@ pub async fn png(
             let path = pilot.trajectory().decimated(PATH_POINTS);
             let scene = pilot.map_scene(&path, f64::from(DISPLAY_WIDTH));
             Snapshot {
-                cfg: pilot.config().map.clone(),
+                cfg: pilot.config().map,
                 drone: scene.drone,
                 intended: scene.intended,
                 target: scene.target,

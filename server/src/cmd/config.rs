@@ -40,6 +40,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         web_dir: args.web_dir,
         drone: args.drone,
         sim: args.sim,
+        ..Overrides::default()
     };
     let cfg = Config::load(args.config.as_deref(), &flags)?;
     print!("{}", render(&cfg)?);
