@@ -157,6 +157,21 @@ pub enum Command {
         #[serde(default)]
         camera: Option<Camera>,
     },
+    /// Analog manual flight from the on-screen sticks or a gamepad (gcs.md §2), PCMD conventions
+    /// (drone.md §1.1): roll right +, pitch forward −, gaz up +, yaw clockwise +, each in
+    /// [−1, 1] (the pilot clamps). Streamed while held; the loop hovers by itself when no stick
+    /// message refreshed it within [`crate::manual::ManualConfig::stick_timeout_ms`], so a lost
+    /// release cannot leave the drone flying. All zero = released.
+    Stick {
+        /// Left (−) / right (+).
+        roll: f32,
+        /// Forward (−) / back (+).
+        pitch: f32,
+        /// Down (−) / up (+).
+        gaz: f32,
+        /// Anticlockwise (−) / clockwise (+).
+        yaw: f32,
+    },
     /// Track a candidate seen in the live video (`POST /api/target/select`).
     SelectCandidate {
         /// The candidate id as published in telemetry.
@@ -185,6 +200,12 @@ impl Command {
         Self::Flight { action }
     }
 
+    /// Whether this is a [`Command::Stick`] with every axis at rest (the release).
+    pub fn is_stick_release(&self) -> bool {
+        matches!(self, Self::Stick { roll, pitch, gaz, yaw }
+            if [roll, pitch, gaz, yaw].iter().all(|v| **v == 0.0))
+    }
+
     /// The authority class of this command.
     pub fn authority(&self) -> Authority {
         match self {
@@ -197,6 +218,8 @@ impl Command {
             Self::Key { key, down: true } => key.authority(),
             // A release only ends an input; it never claims the drone.
             Self::Key { down: false, .. } => Authority::Passive,
+            Self::Stick { .. } if self.is_stick_release() => Authority::Passive,
+            Self::Stick { .. } => Authority::Manual,
             Self::Flight { .. } | Self::Move { .. } | Self::Goto { .. } => Authority::Manual,
             Self::Waypoints { .. }
             | Self::Autopilot { .. }
@@ -356,6 +379,24 @@ mod tests {
         ];
         assert_eq!(arbitrate(batch.clone()), batch);
         assert!(arbitrate(vec![]).is_empty());
+    }
+
+    #[test]
+    fn a_moving_stick_is_manual_and_its_release_is_passive() {
+        let c: Command =
+            serde_json::from_str(r#"{"type":"stick","roll":0,"pitch":-0.5,"gaz":0,"yaw":0}"#)
+                .unwrap();
+        assert_eq!(c.authority(), Authority::Manual);
+        assert!(c.disarms_autopilot());
+        let rest = Command::Stick {
+            roll: 0.0,
+            pitch: 0.0,
+            gaz: 0.0,
+            yaw: 0.0,
+        };
+        assert!(rest.is_stick_release());
+        assert_eq!(rest.authority(), Authority::Passive);
+        assert!(!rest.disarms_autopilot());
     }
 
     #[test]

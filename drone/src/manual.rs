@@ -182,6 +182,9 @@ pub struct ManualConfig {
     pub gaz: f32,
     /// PCMD magnitude of Q/E, fraction of `control_yaw` (§4.1: 1.0).
     pub yaw: f32,
+    /// A stick position (`Command::Stick`) not refreshed within this many ms counts as
+    /// released: the client streams at ≈ 20 Hz, so 300 ms is several lost messages (gcs.md §2).
+    pub stick_timeout_ms: u64,
 }
 
 impl Default for ManualConfig {
@@ -191,6 +194,81 @@ impl Default for ManualConfig {
             tilt: 1.0,
             gaz: 1.0,
             yaw: 1.0,
+            stick_timeout_ms: 300,
+        }
+    }
+}
+
+/// The last stick position and when it arrived (the analog twin of [`HeldKeys`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HeldStick {
+    last: Option<(Pcmd, u64)>,
+}
+
+impl HeldStick {
+    /// Records a stick position at `now_ms`, each axis clamped to [−1, 1]; `None` when a value is
+    /// not a finite number (nothing changes).
+    pub fn event(&mut self, pcmd: Pcmd, now_ms: u64) -> Option<()> {
+        let p = [pcmd.roll, pcmd.pitch, pcmd.gaz, pcmd.yaw];
+        if !p.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        self.last = (pcmd != Pcmd::ZERO).then(|| (pcmd.clamped(), now_ms));
+        Some(())
+    }
+
+    /// The stick's PCMD at `now_ms`: zero once not refreshed within `stick_timeout_ms`.
+    pub fn pcmd(&self, cfg: &ManualConfig, now_ms: u64) -> Pcmd {
+        match self.last {
+            Some((p, t)) if now_ms.saturating_sub(t) < cfg.stick_timeout_ms => p,
+            _ => Pcmd::ZERO,
+        }
+    }
+
+    /// Forgets the stick (land now, emergency).
+    pub fn clear(&mut self) {
+        self.last = None;
+    }
+}
+
+impl Key {
+    /// Every key in help order (drone.md §4.5), for the UI's help and key table.
+    pub const ALL: [Key; 15] = [
+        Key::W,
+        Key::S,
+        Key::A,
+        Key::D,
+        Key::Z,
+        Key::C,
+        Key::Q,
+        Key::E,
+        Key::X,
+        Key::V,
+        Key::B,
+        Key::F,
+        Key::G,
+        Key::Space,
+        Key::Esc,
+    ];
+
+    /// What the key does, in words (the UI's help overlay).
+    pub fn help(self) -> &'static str {
+        match self {
+            Key::W => "forward",
+            Key::S => "back",
+            Key::A => "left",
+            Key::D => "right",
+            Key::Z => "up",
+            Key::C => "down",
+            Key::Q => "rotate anti-clockwise",
+            Key::E => "rotate clockwise",
+            Key::X => "switch front / bottom camera",
+            Key::V => "record video on / off",
+            Key::B => "record trajectory on / off",
+            Key::F => "arm the autopilot",
+            Key::G => "cycle autopilot mode",
+            Key::Space => "take off / land",
+            Key::Esc => "land now, disarm everything",
         }
     }
 }
@@ -273,7 +351,36 @@ mod tests {
         tilt: 1.0,
         gaz: 1.0,
         yaw: 1.0,
+        stick_timeout_ms: 300,
     };
+
+    #[test]
+    fn stick_clamps_refuses_nan_and_times_out() {
+        let mut s = HeldStick::default();
+        let fwd = Pcmd {
+            pitch: -2.0,
+            ..Pcmd::ZERO
+        };
+        assert_eq!(s.event(fwd, 1000), Some(()));
+        assert_eq!(s.pcmd(&CFG, 1299).pitch, -1.0, "clamped, still fresh");
+        assert_eq!(s.pcmd(&CFG, 1300), Pcmd::ZERO, "300 ms without refresh: hover");
+        let nan = Pcmd {
+            yaw: f32::NAN,
+            ..Pcmd::ZERO
+        };
+        assert_eq!(s.event(nan, 1300), None);
+        assert_eq!(s.pcmd(&CFG, 1100).pitch, -1.0, "a refused value changes nothing");
+        s.event(Pcmd::ZERO, 1200);
+        assert_eq!(s.pcmd(&CFG, 1201), Pcmd::ZERO, "released");
+    }
+
+    #[test]
+    fn every_key_has_help() {
+        for k in Key::ALL {
+            assert!(!k.help().is_empty());
+            assert_eq!(k.to_string().parse::<Key>(), Ok(k));
+        }
+    }
 
     #[test]
     fn key_names_parse_case_insensitively() {

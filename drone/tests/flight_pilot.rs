@@ -355,3 +355,46 @@ fn routes_effects_and_errors() {
     let pcmd = moving(p.tick(&nav(30), &none()).order);
     assert!(pcmd.yaw > 0.0, "waypoint (1, 1) is clockwise of north");
 }
+
+fn stick(roll: f32, pitch: f32, gaz: f32, yaw: f32) -> Command {
+    Command::Stick {
+        roll,
+        pitch,
+        gaz,
+        yaw,
+    }
+}
+
+#[test]
+fn stick_flies_disarms_and_hovers_when_its_messages_stop() {
+    let mut p = Pilot::new(FlightConfig::default());
+    p.commands(
+        vec![Command::Autopilot {
+            armed: true,
+            mode: Some(AutopilotMode::Standby),
+        }],
+        0,
+    );
+    p.commands(vec![stick(0.0, 0.0, 0.0, 0.0)], 10);
+    assert!(p.autopilot().armed(), "a stick at rest is not an input");
+    p.commands(vec![stick(0.25, -3.0, 0.0, 0.5)], 20);
+    assert!(!p.autopilot().armed(), "a moved stick is a manual override");
+    let pcmd = moving(p.tick(&nav(40), &none()).order);
+    assert_eq!((pcmd.roll, pcmd.pitch, pcmd.yaw), (0.25, -1.0, 0.5), "clamped");
+    // Added to a held key, then clamped.
+    p.commands(vec![key(Key::W, true)], 50);
+    assert_eq!(moving(p.tick(&nav(60), &none()).order).pitch, -1.0);
+    p.commands(vec![key(Key::W, false)], 70);
+    // No refresh for 300 ms: hover by itself.
+    assert!(matches!(p.tick(&nav(319), &none()).order, Order::Move(_)));
+    assert_eq!(p.tick(&nav(320), &none()).order, Order::Hover);
+    // A release stops at once; a NaN is refused and changes nothing.
+    p.commands(vec![stick(0.0, -0.5, 0.0, 0.0)], 400);
+    assert_eq!(
+        p.command(&stick(f32::NAN, 0.0, 0.0, 0.0), 410),
+        Err(PilotError::StickNotFinite)
+    );
+    assert_eq!(moving(p.tick(&nav(420), &none()).order).pitch, -0.5);
+    p.commands(vec![stick(0.0, 0.0, 0.0, 0.0)], 430);
+    assert_eq!(p.tick(&nav(440), &none()).order, Order::Hover);
+}

@@ -21,6 +21,7 @@ mod session;
 mod status;
 mod target;
 mod ui;
+mod ui_config;
 mod video;
 mod ws;
 
@@ -57,6 +58,7 @@ pub struct AppSettings {
 #[derive(Debug, Default)]
 struct Shared {
     source: Option<TargetSource>,
+    photo: Option<bytes::Bytes>,
     calibration: Option<Vec<CalibrationSample>>,
 }
 
@@ -94,6 +96,14 @@ impl AppState {
 
     fn set_source(&self, source: Option<TargetSource>) {
         self.shared().source = source;
+    }
+
+    fn photo(&self) -> Option<bytes::Bytes> {
+        self.shared().photo.clone()
+    }
+
+    fn set_photo(&self, photo: Option<bytes::Bytes>) {
+        self.shared().photo = photo;
     }
 }
 
@@ -187,6 +197,13 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             Read,
             get(target::template_png),
         ),
+        r(
+            Method::GET,
+            "/api/target/photo.jpg",
+            Read,
+            get(target::photo_jpg),
+        ),
+        r(Method::GET, "/api/ui-config", Read, get(ui_config::get)),
         r(
             Method::POST,
             "/api/target/select",

@@ -22,6 +22,9 @@ pub enum InputError {
     /// The waypoint route is invalid.
     #[error(transparent)]
     Route(#[from] RouteError),
+    /// A stick value is NaN or infinite (out-of-range values are clamped by the loop).
+    #[error("stick values must be finite numbers in [-1, 1]")]
+    StickNotFinite,
 }
 
 /// The flight action named by a route segment (`POST /api/flight/{action}`), by its serde name.
@@ -45,6 +48,14 @@ pub fn validate(cmd: &Command) -> Result<(), InputError> {
             Err(InputError::NotFinite)
         }
         Command::Waypoints { waypoints } => Ok(validate_route(waypoints)?),
+        Command::Stick {
+            roll,
+            pitch,
+            gaz,
+            yaw,
+        } if ![roll, pitch, gaz, yaw].iter().all(|v| v.is_finite()) => {
+            Err(InputError::StickNotFinite)
+        }
         _ => Ok(()),
     }
 }

@@ -177,6 +177,11 @@ impl Running {
         urls
     }
 
+    /// The in-process simulator's true state (tests compare the UI's effect with it).
+    pub fn sim_snapshot(&self) -> Option<pursuit_drone::sim::SimSnapshot> {
+        self.sim_handle.as_ref().map(SimHandle::snapshot)
+    }
+
     /// Stops the HTTP server, the telemetry, the loop and link, then the simulator.
     pub async fn shutdown(self) {
         let _ = self.stop_server.send(()); // the server may already be gone

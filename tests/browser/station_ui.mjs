@@ -39,6 +39,7 @@ try {
   // Modes and keys: arm in sentry, then a W key press disarms (manual override).
   await page.selectOption('#ap-mode', 'sentry');
   await page.click('#ap-arm');
+  await page.waitForFunction(() => document.getElementById('ap-arm').getAttribute('aria-pressed') === 'true', null, WAIT);
   await page.waitForFunction(() => document.getElementById('t-mode').textContent === 'sentry (armed)', null, WAIT);
   await page.keyboard.down('w');
   await page.keyboard.up('w');
@@ -68,10 +69,14 @@ try {
   await page.waitForSelector('#confirm-emergency', { ...WAIT, state: 'hidden' });
   const stateAfterCancel = await page.textContent('#t-state');
 
-  // A click on the map's upper half sends the drone north: the position changes.
+  // Two clicks on the same point of the map's upper half (mark, confirm) send the drone
+  // north: the position changes.
   const posBefore = await page.textContent('#t-pos');
   const map = await page.$('#map');
+  await map.scrollIntoViewIfNeeded();
   const mb = await map.boundingBox();
+  await page.mouse.click(mb.x + mb.width / 2, mb.y + mb.height * 0.3);
+  await page.waitForFunction(() => /again/.test(document.getElementById('map-hint').textContent), null, WAIT);
   await page.mouse.click(mb.x + mb.width / 2, mb.y + mb.height * 0.3);
   await page.waitForFunction((before) => document.getElementById('t-pos').textContent !== before, posBefore, WAIT);
   const posAfter = await page.textContent('#t-pos');
@@ -80,11 +85,11 @@ try {
   await page.keyboard.press('Escape');
   await page.waitForFunction(() => ['landing', 'landed'].includes(document.getElementById('t-state').textContent), null, WAIT);
 
-  // Phone portrait: the video stacks above the controls.
+  // Phone portrait: the video stacks above the map and panels.
   await page.setViewportSize({ width: 390, height: 844 });
   const stacked = await page.evaluate(() => {
     const v = document.querySelector('.video').getBoundingClientRect();
-    const c = document.querySelector('.controls').getBoundingClientRect();
+    const c = document.querySelector('.map').getBoundingClientRect();
     return c.top >= v.bottom - 1;
   });
 

@@ -87,6 +87,13 @@ impl TestStation {
             .unwrap_or_else(|_| panic!("never saw: {what}"))
     }
 
+    /// The simulator's true state (the station always runs the in-process simulator).
+    pub fn sim(&self) -> pursuit_drone::sim::SimSnapshot {
+        self.running
+            .sim_snapshot()
+            .expect("test stations run the simulator")
+    }
+
     /// Stops the server, the station, the link and the simulator.
     pub async fn stop(self) {
         self.running.shutdown().await;

@@ -1,24 +1,34 @@
-// Pursuit GCS browser UI entry point: login screen, then the station screen with live
-// MJPEG video, telemetry over /ws, flight controls, keys, autopilot, text commands, the
-// target panel and the trajectory map (gcs.md §2).
+// Pursuit GCS browser UI entry point (gcs.md §2): login screen, then the station screen with
+// live MJPEG video under an instrument strip, tap-to-track, touch sticks and gamepad, the
+// canvas map with go-to and the route editor, the target panel, controls and keys. What the
+// server knows (key table, map size, tier colours) comes from `GET /api/ui-config`.
 
 import * as api from './api.js';
-import { connect, render } from './telemetry.js';
+import { connect } from './telemetry.js';
 import { fillHelp, listen } from './keys.js';
-import { renderCandidates, wireTarget } from './target.js';
+import { renderDetails, renderStrip } from './strip.js';
+import { clearPeople, renderPeople } from './people.js';
+import { restoreTarget, wireTarget } from './target.js';
+import { wireSticks } from './sticks.js';
+import { createMap } from './map.js';
+import { alertList, human, toast } from './toast.js';
+import { wireCommandBox } from './command.js';
 
 const $ = (id) => document.getElementById(id);
-/** Map side in metres (drone.md §4.3 default, `pursuit.flight.map.size_m`). */
-const MAP_SIZE_M = 10;
-let stopTelemetry = null;
-let mapTimer = null;
-
-const status = (text) => { $('command-status').textContent = text; };
+const ACTIONS = { takeoff: 'Take-off', land: 'Landing', hover: 'Hover', land_now: 'Land now', emergency: 'Motor cut' };
+let session = null; // { socket, map } while the station screen is up
+let cfg = null;
+let last = null;
+let camera = 'front';
+/** Load-time marks the browser test reads (first video frame, first telemetry), ms. */
+const marks = { video: null, telemetry: null };
+window.pursuitMarks = marks;
 
 function showLogin(message = '') {
-  stopTelemetry?.();
-  stopTelemetry = null;
-  clearInterval(mapTimer);
+  session?.socket.stop();
+  session?.map.stop();
+  session = null;
+  clearPeople();
   $('video').removeAttribute('src');
   $('station').hidden = true;
   $('login').hidden = false;
@@ -26,90 +36,148 @@ function showLogin(message = '') {
   $('token').focus();
 }
 
-function showStation() {
+/** Runs one API call with a toast for its outcome; a 401 returns to the login screen. */
+async function run(what, call, ok = `${what} sent.`) {
+  try {
+    await call();
+    toast(ok, 'ok');
+    return true;
+  } catch (e) {
+    if (e.status === 401) showLogin('Session ended, log in again.');
+    else toast(`${what} failed: ${human(e)}`, 'error');
+    return false;
+  }
+}
+
+function onTelemetry(msg) {
+  if (marks.telemetry === null) marks.telemetry = performance.now();
+  last = msg;
+  renderStrip(msg, cfg.tiers);
+  renderDetails(msg);
+  renderPeople(msg, cfg.frame);
+  session.alerts(msg.alerts || []);
+  session.map.telemetry(msg);
+  const arm = $('ap-arm');
+  arm.setAttribute('aria-pressed', String(msg.armed));
+  arm.textContent = msg.armed ? 'Disarm' : 'Arm';
+  if (document.activeElement !== $('ap-mode') && $('ap-mode').value !== msg.autopilot_mode) $('ap-mode').value = msg.autopilot_mode;
+  const rec = msg.recording || {};
+  $('rec-video').setAttribute('aria-pressed', String(!!rec.video));
+  $('rec-traj').setAttribute('aria-pressed', String(!!rec.trajectory));
+  const flying = ['taking_off', 'hovering', 'flying'].includes(msg.state);
+  $('btn-takeoff').disabled = flying;
+}
+
+async function showStation() {
   $('login').hidden = true;
   $('station').hidden = false;
+  if (!cfg) {
+    cfg = await api.uiConfig();
+    fillHelp($('help-keys'), cfg.keys);
+    listen(cfg.keys, { send: sendKey, help: () => $('help').showModal() });
+  }
   startVideo();
-  refreshMap();
-  mapTimer = setInterval(refreshMap, 1000);
-  stopTelemetry = connect({
-    onTelemetry: (msg) => { render(msg); renderCandidates(msg, status); },
+  const map = createMap($('map'), cfg);
+  const socket = connect({
+    onTelemetry: (msg) => onTelemetry(msg),
+    onTrajectory: (points, fresh) => map.trajectory(points, fresh),
     onStatus: (up) => {
       $('conn').textContent = up ? 'live' : 'reconnecting…';
       $('conn').className = `conn ${up ? 'up' : 'down'}`;
     },
     onClosed: () => api.state().catch((e) => { if (e.status === 401) showLogin('Session ended, log in again.'); }),
-    onError: (msg) => status(msg.detail),
+    onError: (msg) => toast(human({ message: msg.detail }), 'error'),
   });
+  session = { socket, map, alerts: alertList($('alerts')) };
+  window.pursuitMap = map;
+  restoreTarget();
 }
 
 // The MJPEG <img> stops on a network error: retry with a fresh URL.
 function startVideo() {
   const img = $('video');
+  img.onload = () => { if (marks.video === null) marks.video = performance.now(); };
   img.onerror = () => setTimeout(() => { if (!$('station').hidden) img.src = `/video.mjpeg?${Date.now()}`; }, 1000);
   img.src = `/video.mjpeg?${Date.now()}`;
 }
 
-function refreshMap() {
-  const img = $('map');
-  img.src = `/api/map.png?size=${img.width || 250}&t=${Date.now()}`;
-}
-
-/** Runs one API call; a 401 returns to the login screen, other errors are shown. */
-async function run(what, call) {
-  try {
-    await call();
-    status(`${what} sent`);
-  } catch (e) {
-    if (e.status === 401) showLogin('Session ended, log in again.');
-    else status(`${what} failed: ${e.message}`);
+/** Sends over the open WebSocket, else as a POST (keys only). */
+function sendKey(k, down) {
+  if (session?.socket.send({ type: 'key', key: k, down })) {
+    if (k === 'X' && down) camera = camera === 'front' ? 'bottom' : 'front';
+    $('cam-switch').textContent = `Camera: ${camera}`;
+    return;
   }
+  api.key(k, down).catch((e) => toast(`Key ${k} failed: ${human(e)}`, 'error'));
 }
 
-// A click on the map: pixel → map metres (north up, the map centre in the image centre).
-function mapClick(ev) {
-  const r = ev.currentTarget.getBoundingClientRect();
-  const scale = r.width / MAP_SIZE_M;
-  const x = (r.height / 2 - (ev.clientY - r.top)) / scale;
-  const y = (ev.clientX - r.left - r.width / 2) / scale;
-  run(`go to ${x.toFixed(1)}, ${y.toFixed(1)} m`, () => api.goto(x, y));
-}
-
-function wireControls() {
+function wireFlight() {
   document.querySelectorAll('button[data-action]').forEach((b) => {
-    b.addEventListener('click', () => run(b.dataset.action, () => api.flight(b.dataset.action)));
+    const a = b.dataset.action;
+    b.addEventListener('click', () => run(ACTIONS[a], () => api.flight(a)));
   });
   const dialog = $('confirm-emergency');
   $('btn-emergency').addEventListener('click', () => dialog.showModal());
   dialog.addEventListener('close', () => {
-    if (dialog.returnValue === 'confirm') run('emergency', () => api.flight('emergency'));
+    if (dialog.returnValue === 'confirm') run(ACTIONS.emergency, () => api.flight('emergency'));
   });
-  $('ap-arm').addEventListener('click', () => run('arm', () => api.autopilot(true, $('ap-mode').value)));
-  $('ap-disarm').addEventListener('click', () => run('disarm', () => api.autopilot(false)));
-  $('text-command').addEventListener('submit', (ev) => {
-    ev.preventDefault();
-    const text = $('command-text').value;
-    run(text, () => api.command(text)).then(() => { $('command-text').value = ''; });
+}
+
+function wireControls() {
+  $('ap-arm').addEventListener('click', () => {
+    const armed = last?.armed;
+    run(armed ? 'Disarm' : 'Arm', () => api.autopilot(!armed, armed ? undefined : $('ap-mode').value),
+      armed ? 'Autopilot disarmed.' : `Autopilot armed in ${$('ap-mode').value}.`);
   });
-  $('map').addEventListener('click', mapClick);
-  wireTarget(status);
-  $('logout').addEventListener('click', async () => { await api.logout().catch(() => {}); showLogin(); });
-  fillHelp($('help-keys'));
-  listen({ send: (k, down) => run(`key ${k}`, () => api.key(k, down)), help: () => $('help').showModal() });
+  $('ap-mode').addEventListener('change', () => {
+    if (last?.armed) run('Mode change', () => api.autopilot(true, $('ap-mode').value), `Autopilot now ${$('ap-mode').value}.`);
+  });
+  $('cam-switch').addEventListener('click', () => {
+    const next = camera === 'front' ? 'bottom' : 'front';
+    if (!session?.socket.send({ type: 'camera', camera: next })) { toast('Not connected: camera not switched.', 'error'); return; }
+    camera = next;
+    $('cam-switch').textContent = `Camera: ${camera}`;
+    toast(`Switching to the ${camera} camera.`, 'ok');
+  });
+  const rec = (what, text) => () => {
+    const on = $(what).getAttribute('aria-pressed') === 'true';
+    run('Recording', () => api.command(text), on ? 'Recording stopping.' : 'Recording starting.');
+  };
+  $('rec-video').addEventListener('click', rec('rec-video', 'ACTD RECV'));
+  $('rec-traj').addEventListener('click', rec('rec-traj', 'ACTD RECB'));
+  wireCommandBox((text) => api.command(text), () => showLogin('Session ended, log in again.'));
+  wireTarget();
+  wireSticks((msg) => session?.socket.send(msg));
+  $('logout').addEventListener('click', async () => { await api.logout().catch(() => {}); $('menu').open = false; showLogin(); });
+  $('help-open').addEventListener('click', () => $('help').showModal());
+  $('theme-toggle').addEventListener('click', () => {
+    const dark = document.documentElement.dataset.theme
+      ? document.documentElement.dataset.theme === 'dark'
+      : matchMedia('(prefers-color-scheme: dark)').matches;
+    document.documentElement.dataset.theme = dark ? 'light' : 'dark';
+    localStorage.setItem('pursuit-theme', document.documentElement.dataset.theme);
+  });
+  const saved = localStorage.getItem('pursuit-theme');
+  if (saved === 'light' || saved === 'dark') document.documentElement.dataset.theme = saved;
+}
+
+function wireLogin() {
   $('login-form').addEventListener('submit', async (ev) => {
     ev.preventDefault();
     $('login-button').disabled = true;
     try {
       await api.login($('token').value);
       $('token').value = '';
-      showStation();
+      await showStation();
     } catch (e) {
-      $('login-error').textContent = e.status === 401 ? 'Wrong token.' : `Login failed: ${e.message}`;
+      $('login-error').textContent = e.status === 401 ? 'Wrong token.' : `Login failed: ${human(e)}`;
     } finally {
       $('login-button').disabled = false;
     }
   });
 }
 
+wireFlight();
 wireControls();
-api.state().then(showStation, () => showLogin());
+wireLogin();
+api.state().then(() => showStation(), () => showLogin());

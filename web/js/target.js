@@ -1,53 +1,85 @@
-// Target panel (gcs.md §2): upload / take a photo, show the extracted template and the
-// GHD part boxes, list the people seen live with tap-to-select.
+// Target panel (gcs.md §2): upload or take a photo, then show the photo with GHD's part
+// boxes drawn, the template, the confidence and where the target came from. Restored from
+// `GET /api/target` on load, so a reload shows what the station holds.
 
 import * as api from './api.js';
+import { human, toast } from './toast.js';
 
 const $ = (id) => document.getElementById(id);
-const box = (b) => (b ? `${b[0]},${b[1]} ${b[2]}×${b[3]}` : '–');
+/** Part → colour and label, drawn on the photo and in the legend. */
+const PARTS = [
+  ['person', '#ffffff', 'person'], ['head', '#ff4d4d', 'head'], ['shoulders', '#ffb000', 'shoulders'],
+  ['upper_body', '#2fd05a', 'upper body'], ['lower_body', '#3aa0ff', 'lower body'], ['face', '#ff5cf0', 'face'],
+];
+const SOURCES = { upload: 'Uploaded photo', email: 'Photo by email', tap: 'Tapped in the video' };
 
-function showTarget(info) {
+function drawPhoto(info) {
+  const canvas = $('target-photo');
+  const img = new Image();
+  img.onload = () => {
+    canvas.hidden = false;
+    canvas.width = img.naturalWidth;
+    canvas.height = img.naturalHeight;
+    const g = canvas.getContext('2d');
+    g.drawImage(img, 0, 0);
+    g.lineWidth = Math.max(2, img.naturalWidth / 150);
+    for (const [part, colour] of PARTS) {
+      const b = info.parts[part];
+      if (!b) continue;
+      g.strokeStyle = colour;
+      g.strokeRect(b[0], b[1], b[2], b[3]);
+    }
+  };
+  img.onerror = () => { canvas.hidden = true; }; // a tapped target has no photo
+  img.src = `/api/target/photo.jpg?${Date.now()}`;
+}
+
+/** Shows `info` (the `GET /api/target` body) or an empty panel for `null`. */
+export function showTarget(info) {
   $('target-info').hidden = !info;
   if (!info) { $('template').removeAttribute('src'); return; }
   $('template').src = `${info.template.url}?${Date.now()}`;
   $('target-confidence').textContent = info.confidence.toFixed(2);
-  const parts = ['head', 'shoulders', 'upper_body', 'lower_body', 'person']
-    .map((p) => Object.assign(document.createElement('li'), { textContent: `${p.replace('_', ' ')}: ${box(info.parts[p])}` }));
-  $('target-parts').replaceChildren(...parts);
+  $('target-source').textContent = SOURCES[info.source] || info.source;
+  $('target-parts').replaceChildren(...PARTS.filter(([p]) => info.parts[p]).map(([, colour, label]) => {
+    const li = Object.assign(document.createElement('li'), { textContent: label });
+    li.style.setProperty('--swatch', colour);
+    return li;
+  }));
+  drawPhoto(info);
 }
 
-/** Wires the upload and clear controls; `status(text)` reports the outcome. */
-export function wireTarget(status) {
+/** Loads the station's current target into the panel. */
+export async function restoreTarget() {
+  try {
+    showTarget(await api.target());
+  } catch (e) {
+    if (e.status === 404) showTarget(null);
+  }
+}
+
+/** Wires the upload and clear controls. */
+export function wireTarget() {
   $('photo').addEventListener('change', async () => {
     const file = $('photo').files[0];
     if (!file) return;
-    status('extracting the person…');
+    toast('Looking for the person in the photo…');
     try {
       showTarget(await api.uploadTarget(file));
-      status('target set');
+      toast('Target set.', 'ok');
     } catch (e) {
-      status(`photo refused: ${e.message}`);
+      toast(e.status === 422 ? 'No person found in that photo: try one with the whole person.' : `Photo refused: ${human(e)}`, 'error');
     } finally {
       $('photo').value = '';
     }
   });
   $('target-clear').addEventListener('click', async () => {
-    await api.clearTarget().then(() => { showTarget(null); status('target cleared'); }, (e) => status(e.message));
+    try {
+      await api.clearTarget();
+      showTarget(null);
+      toast('Target cleared.', 'ok');
+    } catch (e) {
+      toast(human(e), 'error');
+    }
   });
-}
-
-/** The candidate list from one telemetry message: a button per person seen. */
-export function renderCandidates(msg, status) {
-  const list = $('candidates');
-  const items = (msg.candidates || []).map((c) => {
-    const b = Object.assign(document.createElement('button'), {
-      className: 'small', textContent: `#${c.id} score ${c.score.toFixed(2)}${c.passes ? ' ✓' : ''}`,
-    });
-    b.dataset.candidate = c.id;
-    b.addEventListener('click', () => api.select(c.id).then(() => status(`tracking #${c.id}`), (e) => status(e.message)));
-    const li = document.createElement('li');
-    li.append(b);
-    return li;
-  });
-  list.replaceChildren(...items);
 }

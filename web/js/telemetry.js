@@ -1,29 +1,36 @@
-// The /ws telemetry connection (gcs.md §1.1): reconnects by itself with backoff
-// and reports its status; every message with a "t" field is telemetry.
+// The /ws connection (gcs.md §1.1): telemetry and trajectory deltas in, commands out. It
+// reconnects by itself with backoff and reports its status.
 
 const MIN_BACKOFF_MS = 500;
 const MAX_BACKOFF_MS = 5000;
 
 /**
- * Opens the telemetry socket. `onTelemetry(msg)` gets each message,
- * `onStatus(up)` the connection state, `onClosed()` runs before each reconnect
- * (the caller checks whether the session is still valid). Returns `stop()`.
+ * Opens the socket. `onTelemetry(msg)` gets each message with a "t" field, `onTrajectory(points)`
+ * each `{"trajectory"}` delta (the first one after a (re)connect is the whole path, `fresh`
+ * true), `onStatus(up)` the connection state, `onClosed()` runs before each reconnect (the
+ * caller checks the session), `onError(msg)` gets the station's reply to a bad message.
+ * Returns `{ stop(), send(obj) }`; `send` returns false while the socket is not open (the
+ * message is dropped: stick and key streams are refreshed anyway).
  */
-export function connect({ onTelemetry, onStatus, onClosed, onError }) {
+export function connect({ onTelemetry, onTrajectory, onStatus, onClosed, onError }) {
   let socket = null;
   let backoff = MIN_BACKOFF_MS;
   let stopped = false;
   let timer = null;
+  let fresh = true;
 
   const open = () => {
     const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
     socket = new WebSocket(`${scheme}://${location.host}/ws`);
+    fresh = true;
     socket.onopen = () => { backoff = MIN_BACKOFF_MS; onStatus(true); };
     socket.onmessage = (ev) => {
       let msg;
       try { msg = JSON.parse(ev.data); } catch { return; }
-      if (msg && 't' in msg) onTelemetry(msg);
-      else if (msg && msg.error) onError?.(msg);
+      if (!msg || typeof msg !== 'object') return;
+      if ('t' in msg) onTelemetry(msg);
+      else if (Array.isArray(msg.trajectory)) { onTrajectory?.(msg.trajectory, fresh); fresh = false; }
+      else if (msg.error) onError?.(msg);
     };
     socket.onclose = () => {
       onStatus(false);
@@ -34,27 +41,12 @@ export function connect({ onTelemetry, onStatus, onClosed, onError }) {
     };
   };
   open();
-  return () => { stopped = true; clearTimeout(timer); socket?.close(); };
-}
-
-const fmt = (v, digits, unit) => (v === null || v === undefined ? '–' : `${v.toFixed(digits)}${unit}`);
-
-/** Fills the telemetry panel and alert list from one message. */
-export function render(msg, doc = document) {
-  const set = (id, text) => { doc.getElementById(id).textContent = text; };
-  const nav = msg.navdata || {};
-  const link = msg.link || {};
-  set('t-state', msg.state ? msg.state.replace('_', ' ') : 'no navdata');
-  set('t-alt', fmt(nav.alt_m, 2, ' m'));
-  set('t-battery', fmt(msg.battery, 0, ' %'));
-  set('t-heading', fmt(msg.heading_deg, 0, '°'));
-  const speed = nav.vx === null || nav.vx === undefined ? null : Math.hypot(nav.vx, nav.vy || 0);
-  set('t-speed', fmt(speed, 2, ' m/s'));
-  set('t-mode', `${msg.mode}${msg.armed ? ' (armed)' : ''}`);
-  const pos = msg.pos || {};
-  set('t-pos', `${fmt(pos.x, 1, '')} N, ${fmt(pos.y, 1, '')} E m`);
-  set('t-link', `navdata ${fmt(link.navdata_age_ms, 0, ' ms')}, video ${fmt(link.video_fps, 0, ' fps')}, loss ${fmt(link.loss_pct, 1, ' %')}`);
-  set('t-time', fmt(msg.t, 1, ' s'));
-  const list = doc.getElementById('alerts');
-  list.replaceChildren(...(msg.alerts || []).map((a) => Object.assign(doc.createElement('li'), { textContent: a })));
+  return {
+    stop: () => { stopped = true; clearTimeout(timer); socket?.close(); },
+    send: (obj) => {
+      if (socket?.readyState !== WebSocket.OPEN) return false;
+      socket.send(JSON.stringify(obj));
+      return true;
+    },
+  };
 }

@@ -140,6 +140,8 @@ impl Event {
     pub fn from_command(cmd: &Command) -> Option<Self> {
         let event = match cmd {
             Command::Key { down: false, .. } => return None,
+            Command::Stick { .. } if cmd.is_stick_release() => return None,
+            Command::Stick { .. } => Self::ManualOverride,
             Command::Key { key, .. } => match key.effect(false) {
                 KeyEffect::Motion(..) => Self::ManualOverride,
                 KeyEffect::Once(once) => return Self::from_command(&once),

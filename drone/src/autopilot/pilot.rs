@@ -20,7 +20,7 @@ use crate::control::{
     self, ControlConfig, FlightInputs, Motion, Pcmd, TargetHeight, TargetObservation,
 };
 use crate::failsafe::{self, Alert, FailsafeConfig, Override};
-use crate::manual::{HeldKeys, KeyEffect, ManualConfig};
+use crate::manual::{HeldKeys, HeldStick, KeyEffect, ManualConfig};
 use crate::mapping::{self, DeadReckoning, MapConfig, MapPoint, MapScene, Pose, Trajectory};
 
 /// Every flight-logic setting, one section each (gcs.md §1.2: `PURSUIT_CONTROL__SURGE_CAP_MPS`).
@@ -88,6 +88,9 @@ pub enum PilotError {
     /// A move / goto coordinate is NaN or infinite.
     #[error("move/goto coordinates must be finite numbers")]
     NotFinite,
+    /// A stick value is NaN or infinite.
+    #[error("stick values must be finite numbers in [-1, 1]")]
+    StickNotFinite,
 }
 
 /// The target's estimated place (telemetry `target.distance_m`, the map's target marker).
@@ -121,6 +124,7 @@ pub struct Pilot {
     cfg: FlightConfig,
     autopilot: AutopilotState,
     keys: HeldKeys,
+    stick: HeldStick,
     goal: Option<MapPoint>,
     route: Vec<Waypoint>,
     height: TargetHeight,
@@ -138,6 +142,7 @@ impl Pilot {
         Self {
             autopilot: AutopilotState::new(&cfg.autopilot),
             keys: HeldKeys::new(),
+            stick: HeldStick::default(),
             goal: None,
             route: Vec::new(),
             height: TargetHeight::new(&cfg.control),
@@ -226,6 +231,25 @@ impl Pilot {
                     _ => Ok(None),
                 };
             }
+            Command::Stick {
+                roll,
+                pitch,
+                gaz,
+                yaw,
+            } => {
+                let pcmd = Pcmd {
+                    roll: *roll,
+                    pitch: *pitch,
+                    gaz: *gaz,
+                    yaw: *yaw,
+                };
+                self.stick
+                    .event(pcmd, now_ms)
+                    .ok_or(PilotError::StickNotFinite)?;
+                if !cmd.is_stick_release() {
+                    self.goal = None;
+                }
+            }
             Command::Flight { action } => self.flight(*action),
             Command::Move { dx, dy } => {
                 let p = self.dr.pose();
@@ -263,6 +287,7 @@ impl Pilot {
         }
         if matches!(action, FlightAction::LandNow | FlightAction::Emergency) {
             self.keys.clear();
+            self.stick.clear();
         }
     }
 
@@ -331,6 +356,19 @@ impl Pilot {
         out
     }
 
+    /// Held keys plus the stick (each already bounded), clamped: the manual PCMD of this tick.
+    fn manual_pcmd(&self) -> Pcmd {
+        let (m, t) = (&self.cfg.manual, self.last.t_ms);
+        let (k, s) = (self.keys.pcmd(m, t), self.stick.pcmd(m, t));
+        Pcmd {
+            roll: k.roll + s.roll,
+            pitch: k.pitch + s.pitch,
+            gaz: k.gaz + s.gaz,
+            yaw: k.yaw + s.yaw,
+        }
+        .clamped()
+    }
+
     fn take_off(&self, alerts: &mut Vec<Alert>) -> Order {
         match failsafe::may_take_off(&self.cfg.failsafe, &self.last) {
             Ok(()) => Order::Takeoff,
@@ -352,7 +390,7 @@ impl Pilot {
         out.motion = match guidance {
             Guidance::Ground | Guidance::Hold => return Order::Hover,
             Guidance::Manual => {
-                let keys = self.keys.pcmd(&self.cfg.manual, self.last.t_ms);
+                let keys = self.manual_pcmd();
                 if keys != Pcmd::ZERO {
                     return Order::Move(keys);
                 }

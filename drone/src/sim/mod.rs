@@ -64,6 +64,8 @@ pub struct SimSnapshot {
     pub frame_number: u32,
     /// Receive counters.
     pub counters: SimCounters,
+    /// The streamed camera, `video:video_channel` (0 front, 1 bottom).
+    pub video_channel: u8,
 }
 
 /// A running simulator.
@@ -271,6 +273,7 @@ impl SimHandle {
             navdata_sequence: d.sequence(),
             frame_number: d.frame_index,
             counters: d.counters,
+            video_channel: d.video_channel,
         }
     }
 

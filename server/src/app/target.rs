@@ -123,10 +123,15 @@ pub async fn upload(
         multipart.map_err(|e| ApiError::new(e.status(), "bad_request", e.body_text()))?;
     let bytes = photo_part(&mut multipart).await?;
     let limits = state.settings.upload;
-    let photo = tokio::task::spawn_blocking(move || photo::decode(&bytes, &limits))
-        .await
-        .map_err(|_| ApiError::unavailable("photo decoder stopped"))?
-        .map_err(photo_error)?;
+    let (photo, jpeg) = tokio::task::spawn_blocking(move || {
+        let photo = photo::decode(&bytes, &limits)?;
+        // Re-encoded as decoded (orientation, size), so the part boxes fit it.
+        let jpeg = encode(".jpg", &photo).map_err(PhotoError::Cv)?;
+        Ok::<_, PhotoError>((photo, jpeg))
+    })
+    .await
+    .map_err(|_| ApiError::unavailable("photo decoder stopped"))?
+    .map_err(photo_error)?;
     let info = state
         .station
         .with_core(move |core, _| {
@@ -136,6 +141,7 @@ pub async fn upload(
         .await?
         .map_err(core_error)?;
     state.set_source(Some(TargetSource::Upload));
+    state.set_photo(Some(jpeg.into()));
     Ok(Json(info))
 }
 
@@ -204,6 +210,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .with_core(|core, _| core.clear_target())
         .await?;
     state.set_source(None);
+    state.set_photo(None);
     Ok(Json(serde_json::json!({ "target": null })))
 }
 
@@ -211,7 +218,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
 pub async fn template_png(State(state): State<AppState>) -> Result<Response, ApiError> {
     let png = state
         .station
-        .with_core(|core, _| core.target().map(|t| encode_png(&t.template)))
+        .with_core(|core, _| core.target().map(|t| encode(".png", &t.template)))
         .await?
         .ok_or_else(no_target)?
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
@@ -225,9 +232,26 @@ pub async fn template_png(State(state): State<AppState>) -> Result<Response, Api
         .into_response())
 }
 
-fn encode_png(m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
+/// `GET /api/target/photo.jpg`: the uploaded photo as decoded (the part boxes of
+/// `GET /api/target` are in its pixels); 404 without an uploaded photo (a tapped target has
+/// none).
+pub async fn photo_jpg(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let jpeg = state
+        .photo()
+        .ok_or_else(|| ApiError::not_found("no target photo: upload one with POST /api/target"))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "image/jpeg"),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        jpeg,
+    )
+        .into_response())
+}
+
+fn encode(ext: &str, m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
     let mut buf = Vector::<u8>::new();
-    imgcodecs::imencode(".png", m, &mut buf, &Vector::new())?;
+    imgcodecs::imencode(ext, m, &mut buf, &Vector::new())?;
     Ok(buf.to_vec())
 }
 

@@ -25,6 +25,9 @@ pub struct TargetStatus {
     pub distance_m: Option<f64>,
     /// Whether the target was found in the last frame.
     pub found: bool,
+    /// Estimated map position `[x north, y east]`, m (drone.md §4.3), when seen: the UI's
+    /// target marker.
+    pub map: Option<[f64; 2]>,
 }
 
 /// One entry of `candidates` (vision.md §4: every person seen with its score).
@@ -132,6 +135,7 @@ impl PursuitStatus {
                 p: t.p,
                 distance_m: view.tick.target.map(|e| e.distance_m),
                 found: t.found,
+                map: view.tick.target.map(|e| [e.position.x, e.position.y]),
             }),
             candidates: view
                 .candidates

@@ -120,6 +120,18 @@ pub struct PursuitTask {
     link: Arc<Link>,
 }
 
+/// The `video:video_channel` to send (drone.md §1.3): the camera asked for, or for a toggle
+/// (`X`, `camera: None`) the other one than `current`.
+pub fn camera_channel(current: u8, asked: Option<pursuit_drone::command::Camera>) -> u8 {
+    use pursuit_drone::command::Camera;
+    match asked {
+        Some(Camera::Front) => 0,
+        Some(Camera::Bottom) => 1,
+        None if current == 0 => 1,
+        None => 0,
+    }
+}
+
 /// The link command for an order given the drone's emergency state: `None` for an emergency
 /// toggle while the motors are already cut (the toggle would restart them, drone.md §1.1).
 pub fn guarded_link_command(order: &Order, in_emergency: bool) -> Option<LinkCommand> {
@@ -198,6 +210,7 @@ impl PursuitTask {
             idle_ticks: 0,
             frame_queued: frame_queued.clone(),
             records,
+            camera: 0,
         };
         let worker = std::thread::spawn(move || worker.run(jobs_rx));
         let forwarder = tokio::spawn(forward(
@@ -304,6 +317,8 @@ struct Worker<A: Acquirer> {
     idle_ticks: u64,
     frame_queued: Arc<AtomicBool>,
     records: Option<mpsc::UnboundedSender<FrameRecord>>,
+    /// The `video:video_channel` last sent (0 front, the drone's default), so `X` alternates.
+    camera: u8,
 }
 
 impl<A: Acquirer> Worker<A> {
@@ -353,13 +368,9 @@ impl<A: Acquirer> Worker<A> {
         }
     }
 
-    fn camera(&self, camera: Option<pursuit_drone::command::Camera>) {
-        use pursuit_drone::command::Camera;
-        let channel = match camera {
-            Some(Camera::Bottom) => 1,
-            Some(Camera::Front) | None => 0,
-        };
-        self.link.send(LinkCommand::Camera(channel));
+    fn camera(&mut self, camera: Option<pursuit_drone::command::Camera>) {
+        self.camera = camera_channel(self.camera, camera);
+        self.link.send(LinkCommand::Camera(self.camera));
     }
 
     /// Sends the tick's order, except an emergency toggle while already in emergency.
@@ -452,6 +463,15 @@ impl<A: Acquirer> Worker<A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn camera_toggle_alternates() {
+        use pursuit_drone::command::Camera;
+        assert_eq!(camera_channel(0, None), 1);
+        assert_eq!(camera_channel(1, None), 0);
+        assert_eq!(camera_channel(1, Some(Camera::Front)), 0);
+        assert_eq!(camera_channel(0, Some(Camera::Bottom)), 1);
+    }
 
     #[test]
     fn emergency_is_never_sent_twice() {
