@@ -29,6 +29,7 @@ export const launch = () => chromium.launch({ executablePath: '/usr/bin/chromium
 
 /** Opens the UI and logs in; resolves once the telemetry socket is live. */
 export async function login(page, { url, token }) {
+  page.on('pageerror', (e) => console.error('page error:', e.message));
   await page.goto(url);
   await page.waitForSelector('#login:not([hidden])', WAIT);
   await page.fill('#token', token);

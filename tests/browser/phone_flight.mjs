@@ -24,17 +24,24 @@ try {
   await page.tap('#btn-takeoff');
   await textIs(page, 't-state', 'hovering');
 
-  // Right stick held forward with a real touch (CDP touch events), then released.
-  const cdp = await ctx.newCDPSession(page);
+  // Right stick held forward with the pointer (Chromium's own input pipeline), then released.
+  await page.locator('#stick-right').scrollIntoViewIfNeeded();
   const pad = await (await page.$('#stick-right')).boundingBox();
   const cx = pad.x + pad.width / 2;
   const cy = pad.y + pad.height / 2;
-  const touch = (type, y) => cdp.send('Input.dispatchTouchEvent', { type, touchPoints: type === 'touchEnd' ? [] : [{ x: cx, y, id: 1 }] });
-  await touch('touchStart', cy);
-  await touch('touchMove', cy - pad.height * 0.25);
-  await touch('touchMove', cy - pad.height * 0.45);
-  await step('holding');
-  await touch('touchEnd');
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx, cy - pad.height * 0.25, { steps: 3 });
+  await page.mouse.move(cx, cy - pad.height * 0.45, { steps: 3 });
+  await page.waitForTimeout(300);
+  const probe = await page.evaluate(([x, y]) => ({
+    hit: document.elementFromPoint(x, y)?.outerHTML.slice(0, 80),
+    active: document.getElementById('stick-right').classList.contains('active'),
+    stick: window.pursuitStick ?? null,
+  }), [cx, cy - pad.height * 0.45]);
+  const state = await page.evaluate(() => fetch('/api/state').then((r) => r.json()).then((s) => ({ order: s.loop.order, mode: s.mode, state: s.state, vx: s.navdata.vx })));
+  await step('holding', { probe, state });
+  await page.mouse.up();
   await step('released');
 
   // Route editor: three waypoints tapped on the map, sent, drawn.
@@ -59,7 +66,9 @@ try {
   await page.tap('#wp-send');
   const sendStatus = (await sent).status();
   await page.waitForFunction(() => document.getElementById('map-mode').getAttribute('aria-pressed') === 'false', null, WAIT);
-  const waypoints = await page.evaluate(() => fetch('/api/state').then((r) => r.json()).then((s) => s.waypoints));
+  // The route reaches the loop on its next tick: wait until the telemetry carries it.
+  await page.waitForFunction(() => window.pursuitLast?.waypoints?.length === 3, null, WAIT);
+  const waypoints = await page.evaluate(() => window.pursuitLast.waypoints);
   await page.waitForTimeout(300);
   const after = await magenta();
 

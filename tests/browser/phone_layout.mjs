@@ -65,7 +65,16 @@ try {
   await page.waitForFunction(() => document.getElementById('template').naturalWidth > 0, null, WAIT);
   await page.tap('#btn-takeoff');
   await page.waitForFunction(() => document.getElementById('t-state').textContent === 'hovering', null, WAIT);
-  const box = await page.waitForSelector('#boxes .person:not(.stale)', { timeout: 90000 });
+  // Closer to the people (≈ 6.5 m ahead in the default scene): W held for a moment.
+  await page.keyboard.down('w');
+  await page.waitForTimeout(1200);
+  await page.keyboard.up('w');
+  console.error(JSON.stringify({ layout: seen }));
+  const box = await page.waitForSelector('#boxes .person:not(.stale)', { timeout: 90000 }).catch(async (e) => {
+    const s = await page.evaluate(() => fetch('/api/state').then((r) => r.json()));
+    console.error('no person box; station state:', JSON.stringify({ candidates: s.candidates, target: s.target, loop: s.loop, state: s.state }));
+    throw e;
+  });
   const id = await box.getAttribute('data-candidate');
   const b = await box.boundingBox();
   const selected = page.waitForResponse((r) => r.url().endsWith('/api/target/select'), WAIT);

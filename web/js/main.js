@@ -20,6 +20,7 @@ let session = null; // { socket, map } while the station screen is up
 let cfg = null;
 let last = null;
 let camera = 'front';
+let shownMode = null;
 /** Load-time marks the browser test reads (first video frame, first telemetry), ms. */
 const marks = { video: null, telemetry: null };
 window.pursuitMarks = marks;
@@ -52,6 +53,7 @@ async function run(what, call, ok = `${what} sent.`) {
 function onTelemetry(msg) {
   if (marks.telemetry === null) marks.telemetry = performance.now();
   last = msg;
+  window.pursuitLast = msg;
   renderStrip(msg, cfg.tiers);
   renderDetails(msg);
   renderPeople(msg, cfg.frame);
@@ -60,7 +62,9 @@ function onTelemetry(msg) {
   const arm = $('ap-arm');
   arm.setAttribute('aria-pressed', String(msg.armed));
   arm.textContent = msg.armed ? 'Disarm' : 'Arm';
-  if (document.activeElement !== $('ap-mode') && $('ap-mode').value !== msg.autopilot_mode) $('ap-mode').value = msg.autopilot_mode;
+  // Follow the station's mode only when it changes there (G key, email), so a choice the
+  // user is about to arm with is not overwritten by the next message.
+  if (msg.autopilot_mode !== shownMode) { shownMode = msg.autopilot_mode; $('ap-mode').value = shownMode; }
   const rec = msg.recording || {};
   $('rec-video').setAttribute('aria-pressed', String(!!rec.video));
   $('rec-traj').setAttribute('aria-pressed', String(!!rec.trajectory));
