@@ -80,8 +80,14 @@ try {
   const selected = page.waitForResponse((r) => r.url().endsWith('/api/target/select'), WAIT);
   await page.touchscreen.tap(b.x + b.width / 2, b.y + b.height / 2);
   const selectStatus = (await selected).status();
+  console.error('tapped', id, 'select status', selectStatus);
   await page.waitForFunction(() => /^LOCKED/.test(document.getElementById('s-lock').textContent)
-    && !document.getElementById('s-lock').hidden, null, WAIT);
+    && !document.getElementById('s-lock').hidden, null, WAIT).catch(async (e) => {
+    const s = await page.evaluate(() => fetch('/api/state').then((r) => r.json()));
+    console.error('no lock shown; station state:', JSON.stringify({ candidates: s.candidates, target: s.target, loop: s.loop }),
+      await page.evaluate(() => [document.getElementById('s-lock').hidden, document.getElementById('s-lock').textContent]));
+    throw e;
+  });
   const lockText = await page.textContent('#s-lock');
 
   // A reload restores the target panel from the station.

@@ -95,6 +95,19 @@ pub struct Step {
     pub vision_error: Option<String>,
 }
 
+/// How many frames the last acquisition that saw people stays selectable after a newer one saw
+/// none (≈ 2.7 s at 15 fps). Why: GHD misses a person in some frames, so the candidate list
+/// flickers between acquisitions; the UI keeps a tapped person for 2.5 s (gcs.md §2,
+/// tap-to-select must work on the first try), and the station must still know them then.
+const RECENT_FRAMES: u64 = 40;
+
+/// An earlier acquisition with people, still selectable for [`RECENT_FRAMES`].
+struct Recent {
+    acquisition: Acquisition,
+    frame: Mat,
+    at_frame: u64,
+}
+
 /// A tracker seeded on the target: k ratio and how long it has been missing.
 #[derive(Debug, Clone, Copy)]
 struct Lock {
@@ -112,6 +125,7 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     lock: Option<Lock>,
     acquisition: Acquisition,
     acquisition_frame: Mat,
+    recent: Option<Recent>,
     countdown: u32,
     /// Frames until the next refresh of a tracked target.
     refresh_countdown: u32,
@@ -147,6 +161,7 @@ impl<A: Acquirer> PursuitCore<A> {
             lock: None,
             acquisition: Acquisition::default(),
             acquisition_frame: Mat::default(),
+            recent: None,
             countdown: 0,
             refresh_countdown: 0,
             lock_serial: 0,
@@ -203,7 +218,22 @@ impl<A: Acquirer> PursuitCore<A> {
         self.lock = None;
         self.lock_serial += 1;
         self.acquisition = Acquisition::default();
+        self.recent = None;
         self.countdown = 0;
+    }
+
+    /// Makes `found` (run on `frame`) the last acquisition; the one it replaces is kept as
+    /// [`Recent`] when it saw people, so a person tapped just before stays selectable.
+    fn keep_recent(&mut self, found: Acquisition, frame: Mat) {
+        let old = std::mem::replace(&mut self.acquisition, found);
+        let old_frame = std::mem::replace(&mut self.acquisition_frame, frame);
+        if !old.candidates.is_empty() {
+            self.recent = Some(Recent {
+                acquisition: old,
+                frame: old_frame,
+                at_frame: self.frames,
+            });
+        }
     }
 
     /// Applies the commands of one tick with the pilot's arbitration (land now and emergency
@@ -235,15 +265,24 @@ impl<A: Acquirer> PursuitCore<A> {
     }
 
     /// Tracks candidate `id` of the last acquisition (tap-to-select, vision.md §4).
+    /// A candidate the last acquisition did not report is looked up in the [`Recent`] one
+    /// (and locked on in that acquisition's frame).
     fn select(&mut self, id: u32) -> Result<(), CoreError> {
-        let c = self
-            .acquisition
-            .candidates
-            .iter()
-            .find(|c| u32::try_from(c.id) == Ok(id))
-            .copied()
-            .ok_or(CoreError::NoSuchCandidate(id))?;
-        self.lock_on_in_acquisition_frame(&c)
+        let find = |a: &Acquisition| {
+            a.candidates
+                .iter()
+                .find(|c| u32::try_from(c.id) == Ok(id))
+                .copied()
+        };
+        if let Some(c) = find(&self.acquisition) {
+            return self.lock_on_in_acquisition_frame(&c);
+        }
+        let fresh = |r: &Recent| self.frames.saturating_sub(r.at_frame) <= RECENT_FRAMES;
+        let recent = self.recent.take().filter(fresh);
+        let Some((r, c)) = recent.and_then(|r| find(&r.acquisition).map(|c| (r, c))) else {
+            return Err(CoreError::NoSuchCandidate(id));
+        };
+        self.lock_on(&r.frame, &c)
     }
 
     /// [`Self::lock_on`] in the frame the last acquisition ran on (its squares were matched

@@ -59,8 +59,8 @@ impl<A: Acquirer> PursuitCore<A> {
         if done.lock != self.lock_serial {
             return Ok(None);
         }
-        self.acquisition = done.found?;
-        self.acquisition_frame = done.frame;
+        let found = done.found?;
+        self.keep_recent(found, done.frame);
         sight.acquired = true;
         let Some(c) = self.acquisition.acquired().copied() else {
             return Ok(None);
