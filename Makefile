@@ -55,7 +55,7 @@ deps-models:
 
 deps-test: deps-build
 	$(call apt_install,$(APT_TEST) $(APT_NODE),test)
-	@if [ -f tests/browser/package.json ] && [ ! -d tests/browser/node_modules/playwright-core ]; then \
+	@if [ -f tests/browser/package.json ] && { [ ! -d tests/browser/node_modules/playwright-core ] || [ ! -d tests/browser/node_modules/axe-core ]; }; then \
 	  echo "make deps: npm install (tests/browser)"; \
 	  cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm install --no-audit --no-fund --silent; fi
 

@@ -197,8 +197,11 @@ async fn phone_layout_tap_to_track_reload_and_refusal() {
         println!(
             "{name}: first video frame {} ms, first telemetry {} ms after navigation; \
              touch targets {} (min {} px); axe (all impacts) {}",
-            p["marks"]["video"], p["marks"]["telemetry"], p["targets"]["count"],
-            p["targets"]["min"], p["axe"]
+            p["marks"]["video"],
+            p["marks"]["telemetry"],
+            p["targets"]["count"],
+            p["targets"]["min"],
+            p["axe"]
         );
     }
     for name in ["phone", "landscape"] {
@@ -262,7 +265,11 @@ async fn phone_sticks_camera_and_route_against_the_simulator() {
 
     page.step("holding").await;
     let fast = until_sim(&st, "forward at > 0.3 m/s", |s| forward_mps(s) > 0.3).await;
-    println!("stick forward: truth {:.2} m/s at t = {:.2} s", forward_mps(&fast), fast.time);
+    println!(
+        "stick forward: truth {:.2} m/s at t = {:.2} s",
+        forward_mps(&fast),
+        fast.time
+    );
     let before_release = st.sim().time;
     page.go().await;
     page.step("released").await;

@@ -363,13 +363,21 @@ mod tests {
         };
         assert_eq!(s.event(fwd, 1000), Some(()));
         assert_eq!(s.pcmd(&CFG, 1299).pitch, -1.0, "clamped, still fresh");
-        assert_eq!(s.pcmd(&CFG, 1300), Pcmd::ZERO, "300 ms without refresh: hover");
+        assert_eq!(
+            s.pcmd(&CFG, 1300),
+            Pcmd::ZERO,
+            "300 ms without refresh: hover"
+        );
         let nan = Pcmd {
             yaw: f32::NAN,
             ..Pcmd::ZERO
         };
         assert_eq!(s.event(nan, 1300), None);
-        assert_eq!(s.pcmd(&CFG, 1100).pitch, -1.0, "a refused value changes nothing");
+        assert_eq!(
+            s.pcmd(&CFG, 1100).pitch,
+            -1.0,
+            "a refused value changes nothing"
+        );
         s.event(Pcmd::ZERO, 1200);
         assert_eq!(s.pcmd(&CFG, 1201), Pcmd::ZERO, "released");
     }

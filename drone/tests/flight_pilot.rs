@@ -380,7 +380,11 @@ fn stick_flies_disarms_and_hovers_when_its_messages_stop() {
     p.commands(vec![stick(0.25, -3.0, 0.0, 0.5)], 20);
     assert!(!p.autopilot().armed(), "a moved stick is a manual override");
     let pcmd = moving(p.tick(&nav(40), &none()).order);
-    assert_eq!((pcmd.roll, pcmd.pitch, pcmd.yaw), (0.25, -1.0, 0.5), "clamped");
+    assert_eq!(
+        (pcmd.roll, pcmd.pitch, pcmd.yaw),
+        (0.25, -1.0, 0.5),
+        "clamped"
+    );
     // Added to a held key, then clamped.
     p.commands(vec![key(Key::W, true)], 50);
     assert_eq!(moving(p.tick(&nav(60), &none()).order).pitch, -1.0);

@@ -37,7 +37,6 @@ try {
   const probe = await page.evaluate(([x, y]) => ({
     hit: document.elementFromPoint(x, y)?.outerHTML.slice(0, 80),
     active: document.getElementById('stick-right').classList.contains('active'),
-    stick: window.pursuitStick ?? null,
   }), [cx, cy - pad.height * 0.45]);
   const state = await page.evaluate(() => fetch('/api/state').then((r) => r.json()).then((s) => ({ order: s.loop.order, mode: s.mode, state: s.state, vx: s.navdata.vx })));
   await step('holding', { probe, state });

@@ -21,7 +21,9 @@ let cfg = null;
 let last = null;
 let camera = 'front';
 let shownMode = null;
-/** Load-time marks the browser test reads (first video frame, first telemetry), ms. */
+/** Load-time marks (first video frame, first telemetry, ms since navigation) that the browser
+ * tests print; `window.pursuitLast` (the latest telemetry) and `window.pursuitMap` (its
+ * `project(x, y)`) let them aim at map points. */
 const marks = { video: null, telemetry: null };
 window.pursuitMarks = marks;
 

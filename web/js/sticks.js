@@ -73,8 +73,7 @@ export function wireSticks(send) {
     const active = msg.yaw !== 0 || msg.gaz !== 0 || msg.roll !== 0 || msg.pitch !== 0;
     if (active || moving) {
       for (const k of ['yaw', 'gaz', 'roll', 'pitch']) msg[k] = Math.round(msg[k] * 100) / 100 + 0;
-      const ok = send(msg);
-      window.pursuitStick = { sent: (window.pursuitStick?.sent || 0) + (ok ? 1 : 0), last: msg };
+      send(msg);
     }
     moving = active;
   }, 1000 / SEND_HZ);
