@@ -242,6 +242,11 @@ impl Running {
         urls
     }
 
+    /// The in-process simulator's true state (tests compare the UI's effect with it).
+    pub fn sim_snapshot(&self) -> Option<pursuit_drone::sim::SimSnapshot> {
+        self.sim_handle.as_ref().map(SimHandle::snapshot)
+    }
+
     /// Lands (or hovers) a flying drone, stops the HTTP server (streams end, requests drain),
     /// the telemetry, the loop and link, then the simulator.
     pub async fn shutdown(self) {

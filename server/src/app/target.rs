@@ -133,12 +133,17 @@ pub async fn upload(
         .station
         .with_core(|core, _| core.photo_analyser())
         .await?;
-    let target = tokio::task::spawn_blocking(move || {
+    let (target, jpeg) = tokio::task::spawn_blocking(move || {
         let photo = photo::decode(&bytes, &limits).map_err(photo_error)?;
         let photo = photo::downscale(photo, limits.analysis_max_pixels).map_err(photo_error)?;
-        finder
+        // Re-encoded as analysed (orientation, size), so the part boxes fit it.
+        let jpeg = encode(".jpg", &photo)
+            .map_err(PhotoError::Cv)
+            .map_err(photo_error)?;
+        let target = finder
             .photo_target(&photo, &cfg)
-            .map_err(|e| core_error(CoreError::Acquire(e)))
+            .map_err(|e| core_error(CoreError::Acquire(e)))?;
+        Ok::<_, ApiError>((target, jpeg))
     })
     .await
     .map_err(|_| ApiError::unavailable("photo analysis stopped"))??;
@@ -147,6 +152,7 @@ pub async fn upload(
         .with_core(move |core, _| TargetInfo::of(core.install_target(target), TargetSource::Upload))
         .await?;
     state.set_source(Some(TargetSource::Upload));
+    state.set_photo(Some(jpeg.into()));
     Ok(Json(info))
 }
 
@@ -215,6 +221,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .with_core(|core, _| core.clear_target())
         .await?;
     state.set_source(None);
+    state.set_photo(None);
     Ok(Json(serde_json::json!({ "target": null })))
 }
 
@@ -222,7 +229,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
 pub async fn template_png(State(state): State<AppState>) -> Result<Response, ApiError> {
     let png = state
         .station
-        .with_core(|core, _| core.target().map(|t| encode_png(&t.template)))
+        .with_core(|core, _| core.target().map(|t| encode(".png", &t.template)))
         .await?
         .ok_or_else(no_target)?
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
@@ -236,9 +243,26 @@ pub async fn template_png(State(state): State<AppState>) -> Result<Response, Api
         .into_response())
 }
 
-fn encode_png(m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
+/// `GET /api/target/photo.jpg`: the uploaded photo as decoded (the part boxes of
+/// `GET /api/target` are in its pixels); 404 without an uploaded photo (a tapped target has
+/// none).
+pub async fn photo_jpg(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let jpeg = state
+        .photo()
+        .ok_or_else(|| ApiError::not_found("no target photo: upload one with POST /api/target"))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "image/jpeg"),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        jpeg,
+    )
+        .into_response())
+}
+
+fn encode(ext: &str, m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
     let mut buf = Vector::<u8>::new();
-    imgcodecs::imencode(".png", m, &mut buf, &Vector::new())?;
+    imgcodecs::imencode(ext, m, &mut buf, &Vector::new())?;
     Ok(buf.to_vec())
 }
 
