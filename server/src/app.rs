@@ -17,6 +17,7 @@ mod limit;
 mod map;
 mod openapi;
 mod photo;
+mod recordings;
 mod session;
 mod status;
 mod target;
@@ -39,6 +40,7 @@ pub use ui::WebUi;
 use crate::auth::Auth;
 use crate::channels::AppSide;
 use crate::config::{RateLimitConfig, ServerConfig, UploadConfig};
+use crate::recorder::RecorderHandle;
 
 /// Settings the handlers read.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,6 +71,8 @@ pub struct AppState {
     pub station: AppSide,
     /// Settings.
     pub settings: Arc<AppSettings>,
+    /// The recorder (gcs.md §4), when the station runs one.
+    pub recordings: Option<RecorderHandle>,
     shared: Arc<Mutex<Shared>>,
 }
 
@@ -79,8 +83,15 @@ impl AppState {
             auth,
             station,
             settings: Arc::new(settings),
+            recordings: None,
             shared: Arc::default(),
         }
+    }
+
+    /// The same state with the recorder behind `/api/recordings`.
+    pub fn with_recordings(mut self, recorder: RecorderHandle) -> Self {
+        self.recordings = Some(recorder);
+        self
     }
 
     fn shared(&self) -> std::sync::MutexGuard<'_, Shared> {
@@ -192,6 +203,30 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             "/api/target/select",
             Command,
             post(target::select),
+        ),
+        r(
+            Method::GET,
+            "/api/recordings",
+            Read,
+            get(recordings::list),
+        ),
+        r(
+            Method::GET,
+            "/api/recordings/{id}",
+            Read,
+            get(recordings::manifest),
+        ),
+        r(
+            Method::DELETE,
+            "/api/recordings/{id}",
+            Command,
+            delete(recordings::delete),
+        ),
+        r(
+            Method::GET,
+            "/api/recordings/{id}/{file}",
+            Read,
+            get(recordings::file),
         ),
         r(
             Method::POST,

@@ -21,6 +21,7 @@ use crate::channels::{telemetry_channels, AppSide, Publisher};
 use crate::config::Config;
 use crate::pursuit::task::PursuitTask;
 use crate::pursuit::{CoreError, PursuitCore};
+use crate::recorder::Recorder;
 
 /// Why the station could not start.
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +38,9 @@ pub enum LaunchError {
     /// The pursuit loop could not be built (e.g. the detector's data files are missing).
     #[error("pursuit loop: {0}")]
     Core(#[from] CoreError),
+    /// The recorder thread did not start.
+    #[error("recorder: {0}")]
+    Recorder(std::io::Error),
     /// The HTTP listener could not be bound.
     #[error("cannot listen on {addr}: {err}")]
     Listen {
@@ -59,6 +63,7 @@ pub struct Running {
     stop_server: oneshot::Sender<()>,
     publisher: Publisher,
     pursuit: PursuitTask,
+    recorder: Recorder,
     sim_handle: Option<SimHandle>,
 }
 
@@ -75,7 +80,15 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         // The loop clock runs on the in-process simulator's time scale.
         task_cfg.time_scale = cfg.sim.time_scale;
     }
-    let (pursuit, loop_side) = PursuitTask::spawn(link, core, task_cfg, cfg.station.command_queue);
+    let recorder = spawn_recorder(&cfg)?;
+    let (pursuit, loop_side) = PursuitTask::spawn_with(
+        link,
+        core,
+        task_cfg,
+        cfg.station.command_queue,
+        None,
+        Some(recorder.handle()),
+    );
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
     let (telemetry_out, telemetry, latest) = telemetry_channels();
     let publisher = Publisher::spawn(
@@ -107,7 +120,8 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         upload: cfg.server.upload,
         depth: cfg.calibration.clone(),
     };
-    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings);
+    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings)
+        .with_recordings(recorder.handle());
     let web = cfg
         .server
         .web_dir
@@ -129,8 +143,21 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         stop_server,
         publisher,
         pursuit,
+        recorder,
         sim_handle,
     })
+}
+
+/// The recorder thread under `[recordings] dir` (gcs.md §4), with the effective config.
+fn spawn_recorder(cfg: &Config) -> Result<Recorder, LaunchError> {
+    let root = cfg.recordings.dir_in(&cfg.server.data_dir);
+    let config_json = serde_json::to_vec_pretty(cfg).unwrap_or_default();
+    let drone = if cfg.sim.enabled {
+        "sim".to_owned()
+    } else {
+        cfg.link.addr.to_string()
+    };
+    Recorder::spawn(&cfg.recordings, root, config_json, drone).map_err(LaunchError::Recorder)
 }
 
 /// The simulator (when enabled) and the link configuration pointing at the drone.
@@ -187,6 +214,14 @@ impl Running {
         }
         self.publisher.shutdown().await;
         self.pursuit.shutdown().await;
+        // The loop is gone: the recorder closes every open file (gcs.md §4).
+        let recorder = self.recorder;
+        if tokio::task::spawn_blocking(move || recorder.finish())
+            .await
+            .is_err()
+        {
+            tracing::error!("recorder did not finish");
+        }
         if let Some(sim) = self.sim_handle {
             sim.shutdown().await;
         }

@@ -34,6 +34,8 @@ enum Command {
     Bench(cmd::bench::Args),
     /// Run a scored mission in the simulator (closed loop through the real protocol).
     Mission(cmd::mission::Args),
+    /// Re-run the pursuit loop offline from a recording's blackbox (gcs.md §4).
+    Replay(cmd::replay::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -53,5 +55,6 @@ fn main() -> anyhow::Result<()> {
         Command::Track(args) => cmd::track::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Mission(args) => cmd::mission::run(args),
+        Command::Replay(args) => cmd::replay::run(args),
     }
 }

@@ -262,7 +262,7 @@ impl Telemetry {
             motion: status.motion,
             waypoints: status.waypoints.clone(),
             link,
-            recording: Recording::default(),
+            recording: status.recording,
             alerts,
             pursuit_loop: LoopTelemetry {
                 frames: status.frames,
@@ -395,6 +395,10 @@ mod tests {
             heading_deg: 270.0,
             alerts: vec!["geofence: hovering".into()],
             vision_error: None,
+            recording: Recording {
+                video: true,
+                trajectory: false,
+            },
         }
     }
 

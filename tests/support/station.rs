@@ -87,6 +87,11 @@ impl TestStation {
             .unwrap_or_else(|_| panic!("never saw: {what}"))
     }
 
+    /// The station's data directory (recordings live in `recordings/` inside it).
+    pub fn data_dir(&self) -> &std::path::Path {
+        self._data.path()
+    }
+
     /// Stops the server, the station, the link and the simulator.
     pub async fn stop(self) {
         self.running.shutdown().await;

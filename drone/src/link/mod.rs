@@ -9,11 +9,13 @@ mod command;
 mod config;
 mod health;
 mod navdata;
+mod tap;
 mod video;
 
 pub use command::{Commander, LinkCommand};
 pub use config::{DroneSetup, LinkConfig};
 pub use health::LinkHealth;
+pub use tap::{TapReceivers, Tapped, TappedFrame};
 
 use crate::protocol::navdata::Navdata;
 use health::Stats;
@@ -60,6 +62,7 @@ struct Inner {
     navdata: watch::Sender<Option<Arc<Navdata>>>,
     frames: watch::Sender<Option<Arc<Frame>>>,
     shutdown: watch::Sender<bool>,
+    taps: tap::Taps,
 }
 
 impl Inner {
@@ -100,6 +103,7 @@ impl Link {
             navdata,
             frames,
             shutdown: watch::channel(false).0,
+            taps: tap::Taps::default(),
             cfg,
         });
         let (to_decoder, decoder) =
@@ -137,6 +141,11 @@ impl Link {
     /// Latest decoded frame.
     pub fn frames(&self) -> watch::Receiver<Option<Arc<Frame>>> {
         self.inner.frames.subscribe()
+    }
+
+    /// Subscribes to the raw navdata, AT and PaVE taps (recordings, gcs.md §4).
+    pub fn taps(&self) -> TapReceivers {
+        self.inner.taps.subscribe()
     }
 
     /// Set the command; the command loop repeats it every period (latest wins).
@@ -215,6 +224,7 @@ async fn command_loop(socket: UdpSocket, drone: SocketAddr, inner: Arc<Inner>) {
                     c.encode(&cmds)
                 };
                 let _ = socket.send_to(&datagram, drone).await;
+                inner.taps.at(&datagram);
             }
         }
     }

@@ -34,6 +34,7 @@ pub async fn run(socket: UdpSocket, drone: SocketAddr, inner: Arc<Inner>) {
 }
 
 fn accept(inner: &Inner, datagram: &[u8]) {
+    inner.taps.navdata(datagram);
     let packet = match navdata::parse(datagram) {
         Ok(p) => p,
         Err(_) => return inner.stats.malformed(),

@@ -134,6 +134,7 @@ async fn read_stream(
             match item {
                 Ok(frame) => {
                     any = true;
+                    inner.taps.video(&frame);
                     forward(decoder, frame, inner, &mut gap);
                 }
                 Err(_) => inner.stats.malformed(),

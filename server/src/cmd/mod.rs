@@ -8,6 +8,7 @@ pub mod decode;
 pub mod detect;
 pub mod eval;
 pub mod mission;
+pub mod replay;
 pub mod serve;
 pub mod sim;
 pub mod track;

@@ -108,6 +108,8 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     acquirer: Arc<A>,
     pilot: Pilot,
     target: Option<Arc<PhotoTarget>>,
+    /// The photo the target came from (recordings keep it, gcs.md §4).
+    photo: Option<Mat>,
     tracker: Ttt,
     lock: Option<Lock>,
     acquisition: Acquisition,
@@ -120,6 +122,27 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     /// The GHD thread, started by the first job that runs on it.
     worker: Option<GhdWorker>,
     frames: u64,
+    /// Finished GHD results taken in the current frame (recorded for replay).
+    landed: u32,
+    /// Replay: how many finished GHD results the current frame takes, waiting for them
+    /// (`None` live: whatever has finished by then).
+    replay_landings: Option<u32>,
+    /// The inputs that changed the mission outside the ticks, while journaling.
+    journal: Option<Vec<JournalEntry>>,
+}
+
+/// An input that changed the mission between ticks, in the order applied (the blackbox of
+/// gcs.md §4 records them so `pursuit replay` re-applies them).
+#[derive(Debug)]
+pub enum JournalEntry {
+    /// A new photo target (the photo as given).
+    Target(Mat),
+    /// The target was dropped.
+    ClearTarget,
+    /// Commands of one tick, with the loop clock, ms.
+    Commands(Vec<Command>, u64),
+    /// The camera focal length after a depth calibration, px.
+    FocalPx(f64),
 }
 
 impl PursuitCore<StationGhd> {
@@ -144,6 +167,7 @@ impl<A: Acquirer> PursuitCore<A> {
             pilot: Pilot::new(cfg.flight),
             acquirer: Arc::new(acquirer),
             target: None,
+            photo: None,
             lock: None,
             acquisition: Acquisition::default(),
             acquisition_frame: Mat::default(),
@@ -152,6 +176,9 @@ impl<A: Acquirer> PursuitCore<A> {
             lock_serial: 0,
             worker: None,
             frames: 0,
+            landed: 0,
+            replay_landings: None,
+            journal: None,
             cfg,
         })
     }
@@ -183,20 +210,62 @@ impl<A: Acquirer> PursuitCore<A> {
 
     /// Sets the camera focal length after a depth calibration (drone.md §4.2).
     pub fn set_focal_px(&mut self, focal_px: f64) {
+        self.note(|| JournalEntry::FocalPx(focal_px));
         self.pilot.set_focal_px(focal_px);
     }
 
     /// Replaces the target by the person of `photo` (BGR). On error nothing changes.
     pub fn set_target(&mut self, photo: &Mat) -> Result<&PhotoTarget, CoreError> {
         let target = self.acquirer.photo_target(photo, &self.cfg.acquire)?;
+        let kept = photo.try_clone()?;
+        if self.journal.is_some() {
+            let copy = kept.try_clone()?;
+            self.note(|| JournalEntry::Target(copy));
+        }
+        self.photo = Some(kept);
         self.forget();
         Ok(self.target.insert(Arc::new(target)))
     }
 
     /// Drops the target: no template, nothing tracked.
     pub fn clear_target(&mut self) {
+        self.note(|| JournalEntry::ClearTarget);
         self.forget();
         self.target = None;
+        self.photo = None;
+    }
+
+    /// The photo of the current target.
+    pub fn photo(&self) -> Option<&Mat> {
+        self.photo.as_ref().filter(|_| self.target.is_some())
+    }
+
+    /// Starts (`true`) or stops keeping the [`JournalEntry`]s (the blackbox is on).
+    pub fn journal(&mut self, on: bool) {
+        self.journal = on.then(Vec::new);
+    }
+
+    /// The entries since the last call (empty when not journaling).
+    pub fn take_journal(&mut self) -> Vec<JournalEntry> {
+        self.journal.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    fn note(&mut self, entry: impl FnOnce() -> JournalEntry) {
+        if let Some(j) = &mut self.journal {
+            j.push(entry());
+        }
+    }
+
+    /// Finished GHD results the last frame took.
+    pub fn landed(&self) -> u32 {
+        self.landed
+    }
+
+    /// Replay: the next frame takes exactly `landings` finished GHD results, waiting for
+    /// them, as the recorded frame did (the live loop takes whatever has finished, so the
+    /// frame a result lands on depends on the machine's speed).
+    pub fn replay_landings(&mut self, landings: u32) {
+        self.replay_landings = Some(landings);
     }
 
     fn forget(&mut self) {
@@ -214,12 +283,14 @@ impl<A: Acquirer> PursuitCore<A> {
         cmds: Vec<Command>,
         now_ms: u64,
     ) -> Vec<Result<Option<Effect>, CoreError>> {
+        self.note(|| JournalEntry::Commands(cmds.clone(), now_ms));
         let results = self.pilot.commands(cmds, now_ms);
         results.into_iter().map(|r| self.effect(r)).collect()
     }
 
     /// Applies one command (no arbitration needed for a single one).
     pub fn on_command(&mut self, cmd: &Command, now_ms: u64) -> Result<Option<Effect>, CoreError> {
+        self.note(|| JournalEntry::Commands(vec![cmd.clone()], now_ms));
         let result = self.pilot.command(cmd, now_ms);
         self.effect(result)
     }
@@ -285,6 +356,7 @@ impl<A: Acquirer> PursuitCore<A> {
     /// One frame (BGR 640x360) with the navdata of the moment: vision, then the pilot's tick.
     pub fn on_frame(&mut self, frame: &Mat, inputs: &FlightInputs) -> Step {
         self.frames += 1;
+        self.landed = 0;
         let mut sight = Sight::default();
         let seen = match self.perceive(frame, &mut sight) {
             Ok(seen) => seen,
@@ -309,6 +381,9 @@ impl<A: Acquirer> PursuitCore<A> {
             vision_error: sight.error,
         };
         step.annotated = annotate::draw(frame, &step).ok();
+        if let Some(n) = &mut self.replay_landings {
+            *n = 0;
+        }
         step
     }
 

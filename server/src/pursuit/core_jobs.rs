@@ -162,7 +162,16 @@ impl<A: Acquirer> PursuitCore<A> {
     /// A finished job of the wanted kind (acquisition or refresh), if one is waiting; one
     /// of the other kind is stale (the lock was lost or found again meanwhile) and dropped.
     fn finished_job(&mut self, acquisition: bool) -> Option<GhdDone> {
-        let done = self.worker.as_mut().and_then(GhdWorker::poll)?;
+        let worker = self.worker.as_mut()?;
+        let done = match &mut self.replay_landings {
+            None => worker.poll(),
+            Some(0) => None,
+            Some(n) => {
+                *n -= 1;
+                worker.poll_wait()
+            }
+        }?;
+        self.landed += 1;
         ((done.purpose == Purpose::Acquire) == acquisition).then_some(done)
     }
 

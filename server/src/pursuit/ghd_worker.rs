@@ -139,6 +139,19 @@ impl GhdWorker {
         }
     }
 
+    /// The running job's result, waiting for it; `None` when no job runs. Replay lands a
+    /// result on the frame the recording says it landed on (gcs.md §4 `pursuit replay`).
+    pub fn poll_wait(&mut self) -> Option<GhdDone> {
+        if let Some(d) = self.poll() {
+            return Some(d);
+        }
+        if !self.busy {
+            return None;
+        }
+        self.busy = false;
+        self.done.recv().ok()
+    }
+
     /// Waits for the running job, whose result the next [`GhdWorker::poll`] returns; for
     /// tests that need the result on a given frame.
     #[cfg(test)]

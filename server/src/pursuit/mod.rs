@@ -18,4 +18,4 @@ pub mod status;
 pub mod task;
 
 pub use self::config::{PursuitConfig, RefreshWindow};
-pub use self::core::{Acquirer, CoreError, PursuitCore, StationGhd, Step, Tracked};
+pub use self::core::{Acquirer, CoreError, JournalEntry, PursuitCore, StationGhd, Step, Tracked};

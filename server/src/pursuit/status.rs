@@ -84,6 +84,8 @@ pub struct PursuitStatus {
     pub alerts: Vec<String>,
     /// The last vision failure, if the last frame had one.
     pub vision_error: Option<String>,
+    /// What is being recorded (gcs.md §4), set by the loop task.
+    pub recording: crate::telemetry::Recording,
 }
 
 fn rect(r: Rect) -> [i32; 4] {
@@ -153,6 +155,7 @@ impl PursuitStatus {
             heading_deg: pose.psi_deg,
             alerts: view.tick.alerts.iter().map(ToString::to_string).collect(),
             vision_error: view.vision_error,
+            recording: crate::telemetry::Recording::default(),
         }
     }
 }

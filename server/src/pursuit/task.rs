@@ -37,6 +37,8 @@ use super::inputs;
 use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 use crate::hud;
+use crate::recorder::RecorderHandle;
+use recording::LoopRecording;
 use crate::telemetry::Telemetry;
 
 /// Settings of the loop task.
@@ -115,6 +117,7 @@ enum Job<A: Acquirer> {
 /// The running loop; [`PursuitTask::shutdown`] stops it and returns the link.
 pub struct PursuitTask {
     forwarder: tokio::task::JoinHandle<()>,
+    taps: Option<tokio::task::JoinHandle<()>>,
     worker: std::thread::JoinHandle<()>,
     stop: watch::Sender<bool>,
     link: Arc<Link>,
@@ -165,6 +168,20 @@ impl PursuitTask {
         command_queue: usize,
         records: Option<mpsc::UnboundedSender<FrameRecord>>,
     ) -> (PursuitTask, PursuitChannels<A>) {
+        Self::spawn_with(link, core, cfg, command_queue, records, None)
+    }
+
+    /// [`PursuitTask::spawn_recorded`] with the station's recorder (gcs.md §4): the loop
+    /// carries out the recording toggles and hands it every tick, the annotated frames and
+    /// the mission's inputs; the link's raw taps are forwarded to it too.
+    pub fn spawn_with<A: Acquirer + 'static>(
+        link: Link,
+        core: PursuitCore<A>,
+        cfg: TaskConfig,
+        command_queue: usize,
+        records: Option<mpsc::UnboundedSender<FrameRecord>>,
+        recorder: Option<RecorderHandle>,
+    ) -> (PursuitTask, PursuitChannels<A>) {
         let link = Arc::new(link);
         let (cmd_tx, cmd_rx) = mpsc::channel(command_queue.max(1));
         let (core_tx, core_rx) = mpsc::channel(CORE_JOB_QUEUE);
@@ -198,7 +215,15 @@ impl PursuitTask {
             idle_ticks: 0,
             frame_queued: frame_queued.clone(),
             records,
+            rec: recorder.clone().map(LoopRecording::new),
         };
+        let taps = recorder.map(|r| {
+            tokio::spawn(crate::recorder::taps::forward(
+                link.taps(),
+                r,
+                stop_rx.clone(),
+            ))
+        });
         let worker = std::thread::spawn(move || worker.run(jobs_rx));
         let forwarder = tokio::spawn(forward(
             link.frames(),
@@ -211,6 +236,7 @@ impl PursuitTask {
         ));
         let task = PursuitTask {
             forwarder,
+            taps,
             worker,
             stop,
             link,
@@ -235,6 +261,9 @@ impl PursuitTask {
         self.stop.send_replace(true);
         if let Err(e) = self.forwarder.await {
             tracing::error!("pursuit forwarder failed: {e}");
+        }
+        if let Some(Err(e)) = futures::future::OptionFuture::from(self.taps).await {
+            tracing::error!("recorder taps failed: {e}");
         }
         // The forwarder dropped the job sender: the worker drains and ends.
         let worker = self.worker;
@@ -304,6 +333,7 @@ struct Worker<A: Acquirer> {
     idle_ticks: u64,
     frame_queued: Arc<AtomicBool>,
     records: Option<mpsc::UnboundedSender<FrameRecord>>,
+    rec: Option<LoopRecording>,
 }
 
 impl<A: Acquirer> Worker<A> {
@@ -318,6 +348,7 @@ impl<A: Acquirer> Worker<A> {
                 Job::Core(job) => {
                     let now = self.now_ms();
                     job(&mut self.core, now);
+                    self.journal();
                 }
                 Job::Idle => self.idle(),
             }
@@ -343,9 +374,12 @@ impl<A: Acquirer> Worker<A> {
 
     fn commands(&mut self, batch: Vec<Command>) {
         let now = self.now_ms();
-        for result in self.core.on_commands(batch, now) {
+        let results = self.core.on_commands(batch, now);
+        self.journal();
+        for result in results {
             match result {
                 Ok(Some(Effect::Camera(camera))) => self.camera(camera),
+                Ok(Some(Effect::Record { what, on })) => self.toggle_recording(what, on),
                 Ok(Some(effect)) => tracing::info!("effect not handled by the loop: {effect:?}"),
                 Ok(None) => {}
                 Err(e) => tracing::warn!("command refused: {e}"),
@@ -380,15 +414,22 @@ impl<A: Acquirer> Worker<A> {
         let mut step = self.core.on_frame(&frame.bgr, &inputs);
         self.send_order(&step.order);
         self.record(frame, &inputs, &step);
+        let landed = self.core.landed();
+        self.record_tick(Some(frame.number), &inputs, &step.tick, step.tracked, landed);
         let view = TickView {
             tick: &step.tick,
             tracked: step.tracked,
             candidates: &step.candidates,
             vision_error: step.vision_error.clone(),
         };
-        let status = Arc::new(PursuitStatus::new(&self.core, self.idle_ticks, view));
+        let mut status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        self.recording_status(&mut status);
+        let status = Arc::new(status);
         if let Some(jpeg) = step.annotated.as_mut().and_then(|m| self.jpeg(m, &status)) {
             self.video.send_replace(Some(jpeg));
+        }
+        if let Some(m) = step.annotated.take() {
+            self.record_annotated(m);
         }
         self.status.send_replace(status);
     }
@@ -416,13 +457,15 @@ impl<A: Acquirer> Worker<A> {
         let tick = self.core.on_idle(&inputs);
         self.idle_ticks += 1;
         self.send_order(&tick.order);
+        self.record_tick(None, &inputs, &tick, None, 0);
         let view = TickView {
             tick: &tick,
             tracked: None,
             candidates: self.core.candidates(),
             vision_error: None,
         };
-        let status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        let mut status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        self.recording_status(&mut status);
         self.status.send_replace(Arc::new(status));
     }
 
@@ -448,6 +491,9 @@ impl<A: Acquirer> Worker<A> {
             .map(Bytes::from)
     }
 }
+
+#[path = "task_recording.rs"]
+mod recording;
 
 #[cfg(test)]
 mod tests {
