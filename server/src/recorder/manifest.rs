@@ -132,7 +132,7 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
     let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
     let mp = (5 * doy + 2) / 153;
     let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let m = (if mp < 10 { mp + 3 } else { mp - 9 }) as u32;
     (yoe + era * 400 + i64::from(m <= 2), m, d)
 }
 
@@ -167,7 +167,7 @@ mod tests {
     fn ids_sort_by_time_and_read_as_utc() {
         assert_eq!(id_for(0), "19700101-000000-000");
         // 2026-12-20 16:42:10.123 UTC
-        assert_eq!(id_for(1_798_216_930_123), "20261220-164210-123");
+        assert_eq!(id_for(1_797_784_930_123), "20261220-164210-123");
         assert!(id_for(1_000_000) < id_for(2_000_000));
     }
 
