@@ -17,7 +17,7 @@ use serde_json::Value;
 
 async fn text(st: &TestStation, cmd: &str) {
     let r = st
-        .send_json("POST", "/api/command", &format!(r#"{{"text": "{cmd}"}}"#))
+        .send_json("POST", "/api/command", &format!(r#"{{"text": "ACTD {cmd}"}}"#))
         .await;
     assert_eq!(r.status, 202, "{cmd}: {}", String::from_utf8_lossy(&r.body));
 }
@@ -281,8 +281,15 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
     text(&st, "RECB").await;
     let manifest = stopped(&st, &id).await;
     assert_eq!(manifest["dropped"], 0, "{manifest}");
-    let dir = st.data_dir().join("recordings").join(&id);
+    // The station's data dir goes with the station: keep a copy of the recording.
+    let keep = tempfile::tempdir().expect("temp dir");
+    let from = st.data_dir().join("recordings").join(&id);
+    for entry in std::fs::read_dir(&from).expect("recording folder") {
+        let entry = entry.expect("entry");
+        std::fs::copy(entry.path(), keep.path().join(entry.file_name())).expect("copy");
+    }
     st.stop().await;
+    let dir = keep.path().to_path_buf();
 
     let (ticks, _) = decisions(&dir);
     assert!(
@@ -295,7 +302,9 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
         .expect("replay runs");
     eprintln!("{}", serde_json::to_string_pretty(&report).expect("json"));
     assert_eq!(report.frames + report.idle_ticks + report.frames_missing, ticks.len() as u64);
-    assert_eq!(report.frames_missing, 0, "every ticked frame is in the blackbox");
+    // Only frames before the recording's first IDR cannot be decoded again (an IDR comes
+    // every 15 frames, drone.md §1.3).
+    assert!(report.frames_missing <= 15, "{report:?}");
     assert!(report.orders_equal_share >= 0.99, "{report:?}");
     assert!(report.box_iou_mean >= 0.99, "{report:?}");
     assert!(report.boxes_compared > 0);

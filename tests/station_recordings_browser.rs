@@ -11,7 +11,7 @@ use pursuit_gcs::station::{start, TestStation, TOKEN};
 
 async fn text(st: &TestStation, cmd: &str) {
     let r = st
-        .send_json("POST", "/api/command", &format!(r#"{{"text": "{cmd}"}}"#))
+        .send_json("POST", "/api/command", &format!(r#"{{"text": "ACTD {cmd}"}}"#))
         .await;
     assert_eq!(r.status, 202, "{cmd}");
 }

@@ -97,7 +97,7 @@ fn a_killed_station_leaves_playable_video_and_a_replayable_blackbox() {
     let mut station = Station(child);
     wait(addr, "frames flowing", |s| s["loop"]["frames"].as_u64() > Some(5));
     for cmd in ["RECV", "RECB"] {
-        let r = http(addr, "POST", "/api/command", &format!(r#"{{"text": "{cmd}"}}"#));
+        let r = http(addr, "POST", "/api/command", &format!(r#"{{"text": "ACTD {cmd}"}}"#));
         assert_eq!(r.map(|r| r.0), Some(202), "{cmd}");
     }
     wait(addr, "recording", |s| {

@@ -109,7 +109,7 @@ pub enum JournalRecord {
 #[derive(Debug)]
 pub enum Data {
     /// One loop tick.
-    Tick(Box<TickRecord>),
+    Tick(Box<TickRecord>, Instant),
     /// An input between ticks.
     Journal(JournalRecord, Instant),
     /// The annotated frame (what the browser sees), BGR.

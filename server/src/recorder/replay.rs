@@ -17,7 +17,6 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use opencv::core::{Mat, Rect, Vector};
-use opencv::prelude::*;
 use pursuit_drone::video::H264Decoder;
 use serde::Serialize;
 
