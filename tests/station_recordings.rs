@@ -17,7 +17,11 @@ use serde_json::Value;
 
 async fn text(st: &TestStation, cmd: &str) {
     let r = st
-        .send_json("POST", "/api/command", &format!(r#"{{"text": "ACTD {cmd}"}}"#))
+        .send_json(
+            "POST",
+            "/api/command",
+            &format!(r#"{{"text": "ACTD {cmd}"}}"#),
+        )
         .await;
     assert_eq!(r.status, 202, "{cmd}: {}", String::from_utf8_lossy(&r.body));
 }
@@ -35,7 +39,12 @@ async fn get(st: &TestStation, path: &str, extra: &[(&str, &str)]) -> pursuit_gc
 fn ffprobe_frames(file: &Path) -> u64 {
     let out = Command::new("ffprobe")
         .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
-        .args(["-show_entries", "stream=nb_read_frames,codec_name", "-of", "json"])
+        .args([
+            "-show_entries",
+            "stream=nb_read_frames,codec_name",
+            "-of",
+            "json",
+        ])
         .arg(file)
         .output()
         .expect("ffprobe missing: run `make deps` (Debian ffmpeg)");
@@ -123,8 +132,10 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
     let f0 = st.get_json("/api/state").await["loop"]["frames"]
         .as_u64()
         .expect("frames");
-    st.wait_state("120 more frames", |s| s["loop"]["frames"].as_u64() > Some(f0 + 120))
-        .await;
+    st.wait_state("120 more frames", |s| {
+        s["loop"]["frames"].as_u64() > Some(f0 + 120)
+    })
+    .await;
 
     // The running recording cannot be deleted.
     let del = st
@@ -142,7 +153,14 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
         .iter()
         .filter_map(|f| f["name"].as_str())
         .collect();
-    for want in ["video.mp4", "video_raw.mp4", "trajectory.csv", "blackbox.bin", "map.png", "config.json"] {
+    for want in [
+        "video.mp4",
+        "video_raw.mp4",
+        "trajectory.csv",
+        "blackbox.bin",
+        "map.png",
+        "config.json",
+    ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
     }
     assert_eq!(manifest["dropped"], 0, "{manifest}");
@@ -192,7 +210,9 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
     // The list shows it with its manifest data.
     let list = st.get_json("/api/recordings").await;
     let listed = list["recordings"].as_array().expect("list");
-    assert!(listed.iter().any(|m| m["id"] == id.as_str() && m["ticks"].as_u64() == Some(rows)));
+    assert!(listed
+        .iter()
+        .any(|m| m["id"] == id.as_str() && m["ticks"].as_u64() == Some(rows)));
     assert!(list["running"].is_null());
 
     // Traversal and bad names never reach the disk.
@@ -217,7 +237,9 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
     assert_eq!(missing.status, 404);
     let no_file = get(&st, &format!("/api/recordings/{id}/nope.mp4"), &[]).await;
     assert_eq!(no_file.status, 404);
-    let unauth = request(st.addr, "GET", "/api/recordings", &[], b"").await.expect("req");
+    let unauth = request(st.addr, "GET", "/api/recordings", &[], b"")
+        .await
+        .expect("req");
     assert_eq!(unauth.status, 401);
 
     // A finished recording is deleted.
@@ -245,7 +267,10 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
             photo_path.display()
         )
     });
-    let scenario = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/drone/scenarios/standby.toml"));
+    let scenario = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/drone/scenarios/standby.toml"
+    ));
     let st = start_with(|cfg| {
         cfg.sim.scenario = Some(scenario);
         cfg.sim.persons_dir = Some(persons.clone());
@@ -268,7 +293,11 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
         .expect("upload");
     assert_eq!(up.status, 200, "{}", String::from_utf8_lossy(&up.body));
     let arm = st
-        .send_json("POST", "/api/autopilot", r#"{"armed": true, "mode": "standby"}"#)
+        .send_json(
+            "POST",
+            "/api/autopilot",
+            r#"{"armed": true, "mode": "standby"}"#,
+        )
         .await;
     assert_eq!(arm.status, 202, "{}", String::from_utf8_lossy(&arm.body));
     let f0 = st.get_json("/api/state").await["loop"]["frames"]
@@ -301,7 +330,10 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
         .expect("replay thread")
         .expect("replay runs");
     eprintln!("{}", serde_json::to_string_pretty(&report).expect("json"));
-    assert_eq!(report.frames + report.idle_ticks + report.frames_missing, ticks.len() as u64);
+    assert_eq!(
+        report.frames + report.idle_ticks + report.frames_missing,
+        ticks.len() as u64
+    );
     // Only frames before the recording's first IDR cannot be decoded again (an IDR comes
     // every 15 frames, drone.md §1.3).
     assert!(report.frames_missing <= 15, "{report:?}");

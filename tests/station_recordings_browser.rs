@@ -11,7 +11,11 @@ use pursuit_gcs::station::{start, TestStation, TOKEN};
 
 async fn text(st: &TestStation, cmd: &str) {
     let r = st
-        .send_json("POST", "/api/command", &format!(r#"{{"text": "ACTD {cmd}"}}"#))
+        .send_json(
+            "POST",
+            "/api/command",
+            &format!(r#"{{"text": "ACTD {cmd}"}}"#),
+        )
         .await;
     assert_eq!(r.status, 202, "{cmd}");
 }
@@ -37,8 +41,10 @@ async fn a_recording_plays_and_seeks_in_chromium() {
     let f0 = st.get_json("/api/state").await["loop"]["frames"]
         .as_u64()
         .unwrap_or(0);
-    st.wait_state("90 frames", |s| s["loop"]["frames"].as_u64() > Some(f0 + 90))
-        .await;
+    st.wait_state("90 frames", |s| {
+        s["loop"]["frames"].as_u64() > Some(f0 + 90)
+    })
+    .await;
     text(&st, "RECV").await;
     text(&st, "RECB").await;
     st.wait_state("stopped", |s| {
@@ -80,18 +86,29 @@ async fn a_recording_plays_and_seeks_in_chromium() {
     assert_eq!(seen["rows"].as_array().map(Vec::len), Some(1), "{seen}");
     for file in ["video.mp4", "trajectory.csv", "blackbox.bin"] {
         assert!(
-            seen["links"].as_array().is_some_and(|l| l.iter().any(|n| n == file)),
+            seen["links"]
+                .as_array()
+                .is_some_and(|l| l.iter().any(|n| n == file)),
             "download link {file}: {seen}"
         );
     }
     assert!(seen["duration"].as_f64().is_some_and(|d| d > 1.0), "{seen}");
     assert_eq!(seen["frame"]["width"], 640, "{seen}");
     assert_eq!(seen["frame"]["height"], 360, "{seen}");
-    assert!(seen["frame"]["sum"].as_u64().is_some_and(|s| s > 0), "a decoded, non-black frame: {seen}");
-    let (seek, at) = (seen["seekTo"].as_f64(), seen["frame"]["currentTime"].as_f64());
+    assert!(
+        seen["frame"]["sum"].as_u64().is_some_and(|s| s > 0),
+        "a decoded, non-black frame: {seen}"
+    );
+    let (seek, at) = (
+        seen["seekTo"].as_f64(),
+        seen["frame"]["currentTime"].as_f64(),
+    );
     assert!(
         matches!((seek, at), (Some(s), Some(a)) if (s - a).abs() < 0.5),
         "the video moved to the seek position: {seen}"
     );
-    assert_ne!(seen["indexAfter"], seen["indexBefore"], "the trajectory followed the seek");
+    assert_ne!(
+        seen["indexAfter"], seen["indexBefore"],
+        "the trajectory followed the seek"
+    );
 }

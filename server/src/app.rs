@@ -204,12 +204,7 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             Command,
             post(target::select),
         ),
-        r(
-            Method::GET,
-            "/api/recordings",
-            Read,
-            get(recordings::list),
-        ),
+        r(Method::GET, "/api/recordings", Read, get(recordings::list)),
         r(
             Method::GET,
             "/api/recordings/{id}",

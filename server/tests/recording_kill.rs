@@ -31,7 +31,9 @@ fn http(addr: SocketAddr, method: &str, path: &str, body: &str) -> Option<(u16, 
 
 fn state(addr: SocketAddr) -> Option<serde_json::Value> {
     let (status, body) = http(addr, "GET", "/api/state", "")?;
-    (status == 200).then(|| serde_json::from_str(&body).ok()).flatten()
+    (status == 200)
+        .then(|| serde_json::from_str(&body).ok())
+        .flatten()
 }
 
 /// Polls until `pred` holds on `/api/state` (a guard against hanging, not a timing check).
@@ -95,16 +97,27 @@ fn a_killed_station_leaves_playable_video_and_a_replayable_blackbox() {
         .spawn()
         .unwrap_or_else(|e| panic!("spawn pursuit serve: {e}"));
     let mut station = Station(child);
-    wait(addr, "frames flowing", |s| s["loop"]["frames"].as_u64() > Some(5));
+    wait(addr, "frames flowing", |s| {
+        s["loop"]["frames"].as_u64() > Some(5)
+    });
     for cmd in ["RECV", "RECB"] {
-        let r = http(addr, "POST", "/api/command", &format!(r#"{{"text": "ACTD {cmd}"}}"#));
+        let r = http(
+            addr,
+            "POST",
+            "/api/command",
+            &format!(r#"{{"text": "ACTD {cmd}"}}"#),
+        );
         assert_eq!(r.map(|r| r.0), Some(202), "{cmd}");
     }
     wait(addr, "recording", |s| {
         s["recording"]["video"] == true && s["recording"]["trajectory"] == true
     });
-    let f0 = state(addr).and_then(|s| s["loop"]["frames"].as_u64()).unwrap_or(0);
-    wait(addr, "90 frames recorded", |s| s["loop"]["frames"].as_u64() > Some(f0 + 90));
+    let f0 = state(addr)
+        .and_then(|s| s["loop"]["frames"].as_u64())
+        .unwrap_or(0);
+    wait(addr, "90 frames recorded", |s| {
+        s["loop"]["frames"].as_u64() > Some(f0 + 90)
+    });
     // SIGKILL: nothing is finalised.
     station.0.kill().unwrap_or_else(|e| panic!("kill: {e}"));
     let _ = station.0.wait();

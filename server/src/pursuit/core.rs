@@ -247,7 +247,10 @@ impl<A: Acquirer> PursuitCore<A> {
 
     /// The entries since the last call (empty when not journaling).
     pub fn take_journal(&mut self) -> Vec<JournalEntry> {
-        self.journal.as_mut().map(std::mem::take).unwrap_or_default()
+        self.journal
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     fn note(&mut self, entry: impl FnOnce() -> JournalEntry) {

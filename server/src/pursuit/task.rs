@@ -38,8 +38,8 @@ use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 use crate::hud;
 use crate::recorder::RecorderHandle;
-use recording::LoopRecording;
 use crate::telemetry::Telemetry;
+use recording::LoopRecording;
 
 /// Settings of the loop task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -415,7 +415,13 @@ impl<A: Acquirer> Worker<A> {
         self.send_order(&step.order);
         self.record(frame, &inputs, &step);
         let landed = self.core.landed();
-        self.record_tick(Some(frame.number), &inputs, &step.tick, step.tracked, landed);
+        self.record_tick(
+            Some(frame.number),
+            &inputs,
+            &step.tick,
+            step.tracked,
+            landed,
+        );
         let view = TickView {
             tick: &step.tick,
             tracked: step.tracked,

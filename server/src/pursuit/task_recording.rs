@@ -130,7 +130,10 @@ impl<A: Acquirer> Worker<A> {
     /// Auto recording: on at take-off, off at landing (`[recordings] auto`).
     fn auto(&mut self, flying: bool) {
         let Some(rec) = &mut self.rec else { return };
-        let (was, auto) = (std::mem::replace(&mut rec.was_flying, flying), rec.handle.auto());
+        let (was, auto) = (
+            std::mem::replace(&mut rec.was_flying, flying),
+            rec.handle.auto(),
+        );
         let idle = !rec.handle.video_on() && !rec.handle.blackbox_on();
         if auto && flying && !was && idle {
             rec.auto_started = true;

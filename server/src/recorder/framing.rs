@@ -147,7 +147,10 @@ mod tests {
         let (recs, cut) = read_all(&bytes);
         assert!(!cut);
         assert_eq!(recs.len(), 3);
-        assert_eq!((recs[0].kind, recs[0].t_us, &recs[0].payload[..]), (1, 10, &b"abc"[..]));
+        assert_eq!(
+            (recs[0].kind, recs[0].t_us, &recs[0].payload[..]),
+            (1, 10, &b"abc"[..])
+        );
         assert_eq!((recs[1].kind, recs[1].payload.len()), (2, 0));
         assert_eq!(recs[2].payload, vec![0xff; 300]);
     }
@@ -160,7 +163,11 @@ mod tests {
             let (recs, truncated) = read_all(&bytes[..cut]);
             let want = usize::from(cut >= first_end);
             assert_eq!(recs.len(), want, "cut at {cut}");
-            assert_eq!(truncated, cut != MAGIC.len() && cut != first_end, "cut at {cut}");
+            assert_eq!(
+                truncated,
+                cut != MAGIC.len() && cut != first_end,
+                "cut at {cut}"
+            );
         }
         assert_eq!(read_all(&bytes).0.len(), 2);
     }
@@ -177,6 +184,9 @@ mod tests {
             Reader::new(&b"NOTMAGIC...."[..]),
             Err(FramingError::BadMagic)
         ));
-        assert!(matches!(Reader::new(&b"PU"[..]), Err(FramingError::BadMagic)));
+        assert!(matches!(
+            Reader::new(&b"PU"[..]),
+            Err(FramingError::BadMagic)
+        ));
     }
 }

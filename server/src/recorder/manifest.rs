@@ -152,13 +152,26 @@ mod tests {
         for ok in ["20261220-164210-001", "a", "rec_1-b"] {
             assert!(valid_id(ok), "{ok}");
         }
-        for bad in ["", "..", ".", "a/b", "a\\b", "-x", "a.b", "ü", &"x".repeat(65), "a b"] {
+        for bad in [
+            "",
+            "..",
+            ".",
+            "a/b",
+            "a\\b",
+            "-x",
+            "a.b",
+            "ü",
+            &"x".repeat(65),
+            "a b",
+        ] {
             assert!(!valid_id(bad), "{bad:?}");
         }
         for ok in ["video.mp4", "trajectory.csv", "map.png", "blackbox.bin"] {
             assert!(valid_file_name(ok), "{ok}");
         }
-        for bad in ["", "..", "../x", ".hidden", "a/b", "a..b", "x%2f", "a\0", "-x"] {
+        for bad in [
+            "", "..", "../x", ".hidden", "a/b", "a..b", "x%2f", "a\0", "-x",
+        ] {
             assert!(!valid_file_name(bad), "{bad:?}");
         }
     }

@@ -308,3 +308,80 @@ impl ThreadState {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wait_for(what: &str, pred: impl Fn() -> bool) {
+        for _ in 0..500 {
+            if pred() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        panic!("never: {what}");
+    }
+
+    fn cfg() -> RecordingsConfig {
+        RecordingsConfig {
+            flush_ms: 50,
+            ..RecordingsConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_write_error_stops_the_recording_with_an_alert() {
+        let root = tempfile::tempdir().unwrap();
+        let rec = Recorder::spawn(
+            &cfg(),
+            root.path().to_path_buf(),
+            b"{}".to_vec(),
+            "sim".into(),
+        )
+        .unwrap();
+        let h = rec.handle();
+        h.set(false, true, None);
+        wait_for("running", || h.running().is_some());
+        let id = h.running().unwrap();
+        assert!(h.blackbox_on() && h.alert().is_none());
+        // The folder vanishes under the recorder (as on a failed disk): the next manifest
+        // rewrite fails, the recording ends, the alert is raised.
+        std::fs::remove_dir_all(root.path().join(&id)).unwrap();
+        wait_for("stopped", || h.running().is_none());
+        assert!(!h.blackbox_on() && !h.video_on());
+        let alert = h.alert().unwrap_or_default();
+        assert!(alert.starts_with("recording stopped:"), "{alert}");
+        // A new start clears the alert and opens a new folder.
+        h.set(false, true, None);
+        wait_for("running again", || h.running().is_some());
+        assert!(h.alert().is_none());
+        rec.finish();
+        let list = storage::list(root.path());
+        assert_eq!(list.len(), 1);
+        assert!(
+            list[0].stopped_unix_ms.is_some(),
+            "finish closes the recording"
+        );
+    }
+
+    #[test]
+    fn a_full_queue_drops_and_counts_instead_of_waiting() {
+        let root = tempfile::tempdir().unwrap();
+        let small = RecordingsConfig { queue: 1, ..cfg() };
+        let rec =
+            Recorder::spawn(&small, root.path().to_path_buf(), Vec::new(), "sim".into()).unwrap();
+        let h = rec.handle();
+        let tapped = || {
+            Data::At(pursuit_drone::link::Tapped {
+                at: Instant::now(),
+                bytes: Arc::from(&b"AT*REF=1,0\r"[..]),
+            })
+        };
+        for _ in 0..10_000 {
+            h.offer(tapped());
+        }
+        assert!(h.dropped() > 0, "offer never blocks: a full queue drops");
+        rec.finish();
+    }
+}

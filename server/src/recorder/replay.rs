@@ -118,7 +118,10 @@ fn bad(what: &'static str, detail: impl std::fmt::Display) -> ReplayError {
 
 /// Intersection over union of two boxes.
 pub fn iou(a: [i32; 4], b: [i32; 4]) -> f64 {
-    let (ra, rb) = (Rect::new(a[0], a[1], a[2], a[3]), Rect::new(b[0], b[1], b[2], b[3]));
+    let (ra, rb) = (
+        Rect::new(a[0], a[1], a[2], a[3]),
+        Rect::new(b[0], b[1], b[2], b[3]),
+    );
     let inter = ra & rb;
     let i = f64::from(inter.width.max(0)) * f64::from(inter.height.max(0));
     let u = f64::from(ra.area()) + f64::from(rb.area()) - i;

@@ -101,7 +101,10 @@ impl Session {
             raw_done: 0,
             video_done: 0,
         };
-        session.manifest.store(&session.dir).map_err(io("manifest"))?;
+        session
+            .manifest
+            .store(&session.dir)
+            .map_err(io("manifest"))?;
         Ok(session)
     }
 
@@ -269,8 +272,7 @@ impl Session {
             return Ok(());
         }
         let mut png = Vector::<u8>::new();
-        opencv::imgcodecs::imencode(".png", bgr, &mut png, &Vector::new())
-            .map_err(io("png"))?;
+        opencv::imgcodecs::imencode(".png", bgr, &mut png, &Vector::new()).map_err(io("png"))?;
         let png = png.to_vec();
         std::fs::write(self.dir.join(file), &png).map_err(io(file))?;
         self.record(kind, at, &png)
@@ -308,8 +310,7 @@ impl Session {
         m.duration_s = self.started.elapsed().as_secs_f64();
         m.dropped = dropped;
         m.raw_frames = self.raw_done + self.raw.as_ref().map_or(0, Fmp4Writer::frames);
-        m.video_frames =
-            self.video_done + self.annotated.as_ref().map_or(0, |a| a.mp4.frames());
+        m.video_frames = self.video_done + self.annotated.as_ref().map_or(0, |a| a.mp4.frames());
         m.scan_files(&self.dir).map_err(io("manifest"))?;
         m.store(&self.dir).map_err(io("manifest"))
     }
@@ -325,7 +326,9 @@ impl Session {
         let video = self.close_video();
         let bb = self.set_blackbox(false, map_png);
         self.manifest.stopped_unix_ms = Some(unix_ms_now());
-        self.manifest.error = error.or_else(|| video.clone().err()).or_else(|| bb.clone().err());
+        self.manifest.error = error
+            .or_else(|| video.clone().err())
+            .or_else(|| bb.clone().err());
         let m = self.update_manifest(dropped);
         video.and(bb).and(m)
     }

@@ -10,7 +10,8 @@ use super::events::TickRecord;
 pub const FILE: &str = "trajectory.csv";
 
 /// The header row (gcs.md §4 columns, in this order).
-pub const HEADER: &str = "t,x,y,z,yaw,vx,vy,vz,battery,mode,target_x,target_y,box_x,box_y,box_w,box_h";
+pub const HEADER: &str =
+    "t,x,y,z,yaw,vx,vy,vz,battery,mode,target_x,target_y,box_x,box_y,box_w,box_h";
 
 /// The CSV being written.
 pub struct TrajectoryCsv {
@@ -109,7 +110,10 @@ mod tests {
         k.target_xy = Some([4.0, -1.0]);
         let seen = row(0.5, &k);
         assert_eq!(seen.split(',').count(), cols);
-        assert!(seen.ends_with(",standby,4.000,-1.000,10,20,30,40"), "{seen}");
+        assert!(
+            seen.ends_with(",standby,4.000,-1.000,10,20,30,40"),
+            "{seen}"
+        );
         assert!(seen.starts_with("0.500,1.000,2.000,1.500,90.00,"), "{seen}");
     }
 }
