@@ -110,9 +110,12 @@ fn decisions(dir: &Path) -> (Vec<TickRecord>, u64) {
         .filter(|r| r.kind == Kind::Decision as u8)
         .map(|r| serde_json::from_slice(&r.payload).expect("decision JSON"))
         .collect();
+    // The raw video starts on the first IDR.
     let video = records
         .iter()
         .filter(|r| r.kind == Kind::Video as u8)
+        .filter_map(pursuit_server::recorder::blackbox::split_video)
+        .skip_while(|(h, _)| !h.is_idr())
         .count() as u64;
     (ticks, video)
 }
@@ -334,9 +337,8 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
         report.frames + report.idle_ticks + report.frames_missing,
         ticks.len() as u64
     );
-    // Only frames before the recording's first IDR cannot be decoded again (an IDR comes
-    // every 15 frames, drone.md §1.3).
-    assert!(report.frames_missing <= 15, "{report:?}");
+    // The recorder hands over the GOP in progress at the start: every ticked frame decodes.
+    assert_eq!(report.frames_missing, 0, "{report:?}");
     assert!(report.orders_equal_share >= 0.99, "{report:?}");
     assert!(report.box_iou_mean >= 0.99, "{report:?}");
     assert!(report.boxes_compared > 0);
