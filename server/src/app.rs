@@ -28,6 +28,7 @@ mod map;
 mod openapi;
 mod origin;
 mod photo;
+mod recordings;
 mod session;
 mod status;
 mod target;
@@ -57,6 +58,7 @@ pub use ui::WebUi;
 use crate::auth::{Auth, Client};
 use crate::channels::AppSide;
 use crate::config::{RateLimitConfig, ServerConfig, UploadConfig};
+use crate::recorder::RecorderHandle;
 
 /// Settings the handlers read.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,6 +103,8 @@ pub struct AppState {
     photos: Arc<Semaphore>,
     /// Becomes true when the station shuts down: open streams end.
     shutdown: watch::Receiver<bool>,
+    /// The recorder (gcs.md §4), when the station runs one.
+    pub recordings: Option<RecorderHandle>,
     shared: Arc<Mutex<Shared>>,
 }
 
@@ -126,6 +130,7 @@ impl AppState {
             limiter: Arc::new(limit::CommandLimiter::new(command_burst, command_refill_ms)),
             photos: Arc::new(Semaphore::new(cfg.upload.concurrent.max(1))),
             shutdown,
+            recordings: None,
             shared: Arc::default(),
         }
     }
@@ -160,6 +165,12 @@ impl AppState {
         }
     }
 
+    /// The same state with the recorder behind `/api/recordings`.
+    pub fn with_recordings(mut self, recorder: RecorderHandle) -> Self {
+        self.recordings = Some(recorder);
+        self
+    }
+
     fn shared(&self) -> std::sync::MutexGuard<'_, Shared> {
         // A handler that panicked mid-update left nothing half-written worth refusing.
         self.shared.lock().unwrap_or_else(PoisonError::into_inner)
@@ -191,7 +202,7 @@ pub enum Access {
     Login,
     /// Authentication.
     Read,
-    /// Authentication, a long-lived stream (no request timeout).
+    /// Authentication, a long-lived stream or a large download (no request timeout).
     Stream,
     /// Authentication and the per-client rate limit as a layer.
     Command,
@@ -353,6 +364,28 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             Command,
             Json,
             post(target::select),
+        ),
+        r(Method::GET, "/api/recordings", Read, None, get(recordings::list)),
+        r(
+            Method::GET,
+            "/api/recordings/{id}",
+            Read,
+            None,
+            get(recordings::manifest),
+        ),
+        r(
+            Method::DELETE,
+            "/api/recordings/{id}",
+            Command,
+            None,
+            delete(recordings::delete),
+        ),
+        r(
+            Method::GET,
+            "/api/recordings/{id}/{file}",
+            Stream,
+            None,
+            get(recordings::file),
         ),
         r(
             Method::POST,

@@ -31,6 +31,7 @@ use crate::config::{Config, ShutdownConfig, WhenFlying};
 use crate::pursuit::priority::PrioritySlot;
 use crate::pursuit::task::PursuitTask;
 use crate::pursuit::{CoreError, PursuitCore};
+use crate::recorder::Recorder;
 
 /// Why the station could not start.
 #[derive(Debug, thiserror::Error)]
@@ -50,6 +51,9 @@ pub enum LaunchError {
     /// TLS could not be set up.
     #[error("TLS: {0}")]
     Tls(#[from] crate::tls::TlsError),
+    /// The recorder thread did not start.
+    #[error("recorder: {0}")]
+    Recorder(std::io::Error),
     /// The HTTP listener could not be bound.
     #[error("cannot listen on {addr}: {err}")]
     Listen {
@@ -85,6 +89,7 @@ pub struct Running {
     shutdown_cfg: ShutdownConfig,
     publisher: Publisher,
     pursuit: PursuitTask,
+    recorder: Recorder,
     sim_handle: Option<SimHandle>,
 }
 
@@ -101,7 +106,15 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         // The loop clock runs on the in-process simulator's time scale.
         task_cfg.time_scale = cfg.sim.time_scale;
     }
-    let (pursuit, loop_side) = PursuitTask::spawn(link, core, task_cfg, cfg.station.command_queue);
+    let recorder = spawn_recorder(&cfg)?;
+    let (pursuit, loop_side) = PursuitTask::spawn_with(
+        link,
+        core,
+        task_cfg,
+        cfg.station.command_queue,
+        None,
+        Some(recorder.handle()),
+    );
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
     let (telemetry_out, telemetry, latest) = telemetry_channels();
     let publisher = Publisher::spawn(
@@ -164,7 +177,8 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         settings,
         &cfg.server,
         stopped.clone(),
-    );
+    )
+    .with_recordings(recorder.handle());
     let web = cfg
         .server
         .web_dir
@@ -189,8 +203,21 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         shutdown_cfg: cfg.server.shutdown,
         publisher,
         pursuit,
+        recorder,
         sim_handle,
     })
+}
+
+/// The recorder thread under `[recordings] dir` (gcs.md §4), with the effective config.
+fn spawn_recorder(cfg: &Config) -> Result<Recorder, LaunchError> {
+    let root = cfg.recordings.dir_in(&cfg.server.data_dir);
+    let config_json = serde_json::to_vec_pretty(cfg).unwrap_or_default();
+    let drone = if cfg.sim.enabled {
+        "sim".to_owned()
+    } else {
+        cfg.link.addr.to_string()
+    };
+    Recorder::spawn(&cfg.recordings, root, config_json, drone).map_err(LaunchError::Recorder)
 }
 
 /// The simulator (when enabled) and the link configuration pointing at the drone.
@@ -259,6 +286,14 @@ impl Running {
         }
         self.publisher.shutdown().await;
         self.pursuit.shutdown().await;
+        // The loop is gone: the recorder closes every open file (gcs.md §4).
+        let recorder = self.recorder;
+        if tokio::task::spawn_blocking(move || recorder.finish())
+            .await
+            .is_err()
+        {
+            tracing::error!("recorder did not finish");
+        }
         if let Some(sim) = self.sim_handle {
             sim.shutdown().await;
         }

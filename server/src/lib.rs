@@ -25,5 +25,6 @@ pub mod hud;
 pub mod launch;
 pub mod mission;
 pub mod pursuit;
+pub mod recorder;
 pub mod telemetry;
 pub mod tls;

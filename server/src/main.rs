@@ -36,6 +36,8 @@ enum Command {
     Mission(cmd::mission::Args),
     /// Show the effective configuration (`pursuit config --print`).
     Config(cmd::config::Args),
+    /// Re-run the pursuit loop offline from a recording's blackbox (gcs.md §4).
+    Replay(cmd::replay::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -56,5 +58,6 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(args) => cmd::bench::run(args),
         Command::Mission(args) => cmd::mission::run(args),
         Command::Config(args) => cmd::config::run(args),
+        Command::Replay(args) => cmd::replay::run(args),
     }
 }

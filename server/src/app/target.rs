@@ -133,7 +133,7 @@ pub async fn upload(
         .station
         .with_core(|core, _| core.photo_analyser())
         .await?;
-    let (target, jpeg) = tokio::task::spawn_blocking(move || {
+    let (target, photo, jpeg) = tokio::task::spawn_blocking(move || {
         let photo = photo::decode(&bytes, &limits).map_err(photo_error)?;
         let photo = photo::downscale(photo, limits.analysis_max_pixels).map_err(photo_error)?;
         // Re-encoded as analysed (orientation, size), so the part boxes fit it.
@@ -143,13 +143,15 @@ pub async fn upload(
         let target = finder
             .photo_target(&photo, &cfg)
             .map_err(|e| core_error(CoreError::Acquire(e)))?;
-        Ok::<_, ApiError>((target, jpeg))
+        Ok::<_, ApiError>((target, photo, jpeg))
     })
     .await
     .map_err(|_| ApiError::unavailable("photo analysis stopped"))??;
     let info = state
         .station
-        .with_core(move |core, _| TargetInfo::of(core.install_target(target), TargetSource::Upload))
+        .with_core(move |core, _| {
+            TargetInfo::of(core.install_target(target, photo), TargetSource::Upload)
+        })
         .await?;
     state.set_source(Some(TargetSource::Upload));
     state.set_photo(Some(jpeg.into()));

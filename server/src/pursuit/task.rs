@@ -43,7 +43,9 @@ use super::priority::{PrioritySlot, Raised};
 use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 use crate::hud;
+use crate::recorder::RecorderHandle;
 use crate::telemetry::Telemetry;
+use recording::LoopRecording;
 
 /// Settings of the loop task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -126,6 +128,7 @@ enum Job<A: Acquirer> {
 /// The running loop; [`PursuitTask::shutdown`] stops it and returns the link.
 pub struct PursuitTask {
     forwarder: tokio::task::JoinHandle<()>,
+    taps: Option<tokio::task::JoinHandle<()>>,
     worker: std::thread::JoinHandle<()>,
     stop: watch::Sender<bool>,
     link: Arc<Link>,
@@ -188,6 +191,20 @@ impl PursuitTask {
         command_queue: usize,
         records: Option<mpsc::UnboundedSender<FrameRecord>>,
     ) -> (PursuitTask, PursuitChannels<A>) {
+        Self::spawn_with(link, core, cfg, command_queue, records, None)
+    }
+
+    /// [`PursuitTask::spawn_recorded`] with the station's recorder (gcs.md §4): the loop
+    /// carries out the recording toggles and hands it every tick, the annotated frames and
+    /// the mission's inputs; the link's raw taps are forwarded to it too.
+    pub fn spawn_with<A: Acquirer + 'static>(
+        link: Link,
+        core: PursuitCore<A>,
+        cfg: TaskConfig,
+        command_queue: usize,
+        records: Option<mpsc::UnboundedSender<FrameRecord>>,
+        recorder: Option<RecorderHandle>,
+    ) -> (PursuitTask, PursuitChannels<A>) {
         let link = Arc::new(link);
         let (cmd_tx, cmd_rx) = mpsc::channel(command_queue.max(1));
         let (core_tx, core_rx) = mpsc::channel(CORE_JOB_QUEUE);
@@ -225,7 +242,15 @@ impl PursuitTask {
             priority: priority.clone(),
             fence: None,
             camera: 0,
+            rec: recorder.clone().map(LoopRecording::new),
         };
+        let taps = recorder.map(|r| {
+            tokio::spawn(crate::recorder::taps::forward(
+                link.taps(),
+                r,
+                stop_rx.clone(),
+            ))
+        });
         let worker = std::thread::spawn(move || worker.run(jobs_rx));
         let forwarder = tokio::spawn(forward(
             link.frames(),
@@ -239,6 +264,7 @@ impl PursuitTask {
         ));
         let task = PursuitTask {
             forwarder,
+            taps,
             worker,
             stop,
             link,
@@ -264,6 +290,9 @@ impl PursuitTask {
         self.stop.send_replace(true);
         if let Err(e) = self.forwarder.await {
             tracing::error!("pursuit forwarder failed: {e}");
+        }
+        if let Some(Err(e)) = futures::future::OptionFuture::from(self.taps).await {
+            tracing::error!("recorder taps failed: {e}");
         }
         // The forwarder dropped the job sender: the worker drains and ends.
         let worker = self.worker;
@@ -342,6 +371,7 @@ struct Worker<A: Acquirer> {
     fence: Option<Instant>,
     /// The `video:video_channel` last sent (0 front, the drone's default), so `X` alternates.
     camera: u8,
+    rec: Option<LoopRecording>,
 }
 
 impl<A: Acquirer> Worker<A> {
@@ -359,6 +389,7 @@ impl<A: Acquirer> Worker<A> {
                 Job::Core(job) => {
                     let now = self.now_ms();
                     job(&mut self.core, now);
+                    self.journal();
                 }
                 Job::Idle => self.idle(),
                 Job::Wake => {}
@@ -404,9 +435,12 @@ impl<A: Acquirer> Worker<A> {
 
     fn commands(&mut self, batch: Vec<Command>) {
         let now = self.now_ms();
-        for result in self.core.on_commands(batch, now) {
+        let results = self.core.on_commands(batch, now);
+        self.journal();
+        for result in results {
             match result {
                 Ok(Some(Effect::Camera(camera))) => self.camera(camera),
+                Ok(Some(Effect::Record { what, on })) => self.toggle_recording(what, on),
                 Ok(Some(effect)) => tracing::info!("effect not handled by the loop: {effect:?}"),
                 Ok(None) => {}
                 Err(e) => tracing::warn!("command refused: {e}"),
@@ -437,15 +471,28 @@ impl<A: Acquirer> Worker<A> {
         let mut step = self.core.on_frame(&frame.bgr, &inputs);
         self.send_order(&step.order);
         self.record(frame, &inputs, &step);
+        let landed = self.core.landed();
+        self.record_tick(
+            Some(frame.number),
+            &inputs,
+            &step.tick,
+            step.tracked,
+            landed,
+        );
         let view = TickView {
             tick: &step.tick,
             tracked: step.tracked,
             candidates: &step.candidates,
             vision_error: step.vision_error.clone(),
         };
-        let status = Arc::new(PursuitStatus::new(&self.core, self.idle_ticks, view));
+        let mut status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        self.recording_status(&mut status);
+        let status = Arc::new(status);
         if let Some(jpeg) = step.annotated.as_mut().and_then(|m| self.jpeg(m, &status)) {
             self.video.send_replace(Some(jpeg));
+        }
+        if let Some(m) = step.annotated.take() {
+            self.record_annotated(m);
         }
         self.status.send_replace(status);
     }
@@ -473,13 +520,15 @@ impl<A: Acquirer> Worker<A> {
         let tick = self.core.on_idle(&inputs);
         self.idle_ticks += 1;
         self.send_order(&tick.order);
+        self.record_tick(None, &inputs, &tick, None, 0);
         let view = TickView {
             tick: &tick,
             tracked: None,
             candidates: self.core.candidates(),
             vision_error: None,
         };
-        let status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        let mut status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        self.recording_status(&mut status);
         self.status.send_replace(Arc::new(status));
     }
 
@@ -505,6 +554,9 @@ impl<A: Acquirer> Worker<A> {
             .map(Bytes::from)
     }
 }
+
+#[path = "task_recording.rs"]
+mod recording;
 
 #[cfg(test)]
 mod tests {
