@@ -69,6 +69,8 @@ pub struct AppState {
     pub station: AppSide,
     /// Settings.
     pub settings: Arc<AppSettings>,
+    /// Placement of target photos into the in-process simulator (issue 20), when enabled.
+    pub sim: Option<crate::sim_place::SimPlacer>,
     shared: Arc<Mutex<Shared>>,
 }
 
@@ -79,8 +81,15 @@ impl AppState {
             auth,
             station,
             settings: Arc::new(settings),
+            sim: None,
             shared: Arc::default(),
         }
+    }
+
+    /// This state with target photos placed into the simulator through `sim`.
+    pub fn with_sim(mut self, sim: Option<crate::sim_place::SimPlacer>) -> Self {
+        self.sim = sim;
+        self
     }
 
     fn shared(&self) -> std::sync::MutexGuard<'_, Shared> {

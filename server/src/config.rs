@@ -170,6 +170,11 @@ pub struct SimSection {
     pub time_scale: f64,
     /// Seed of every random choice in the simulator.
     pub seed: u64,
+    /// A target photo (uploaded or mailed) also places its person into the simulated
+    /// world, with look-alikes (issue 20, docs/simulator.md); `pursuit serve` only.
+    pub place_target: bool,
+    /// Look-alikes placed with the photo's person (garment hue rotated; 0–3).
+    pub lookalikes: usize,
 }
 
 impl Default for SimSection {
@@ -180,6 +185,8 @@ impl Default for SimSection {
             persons_dir: None,
             time_scale: 1.0,
             seed: 0,
+            place_target: true,
+            lookalikes: 2,
         }
     }
 }

@@ -19,8 +19,10 @@ use crate::app::{self, AppSettings, AppState, WebUi};
 use crate::auth::{resolve_token, Auth, ResolvedToken};
 use crate::channels::{telemetry_channels, AppSide, Publisher};
 use crate::config::Config;
+use crate::pursuit::record::FrameRecord;
 use crate::pursuit::task::PursuitTask;
 use crate::pursuit::{CoreError, PursuitCore};
+use crate::sim_place::SimPlacer;
 
 /// Why the station could not start.
 #[derive(Debug, thiserror::Error)]
@@ -64,6 +66,16 @@ pub struct Running {
 
 /// Starts everything `cfg` asks for; `token` is `--token` / `PURSUIT_TOKEN`.
 pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, LaunchError> {
+    launch_recorded(cfg, token, None).await
+}
+
+/// [`launch`], also sending the loop's [`FrameRecord`] of every processed frame to `records`
+/// (end-to-end tests score the station against the simulator's truth, as missions do).
+pub async fn launch_recorded(
+    cfg: Config,
+    token: Option<String>,
+    records: Option<tokio::sync::mpsc::UnboundedSender<FrameRecord>>,
+) -> Result<Running, LaunchError> {
     let token = resolve_token(token, &cfg.server.data_dir)?;
     let core = PursuitCore::new(cfg.pursuit.clone())?;
     let (sim_handle, link_cfg) = drone_side(&cfg).await?;
@@ -75,7 +87,8 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         // The loop clock runs on the in-process simulator's time scale.
         task_cfg.time_scale = cfg.sim.time_scale;
     }
-    let (pursuit, loop_side) = PursuitTask::spawn(link, core, task_cfg, cfg.station.command_queue);
+    let (pursuit, loop_side) =
+        PursuitTask::spawn_recorded(link, core, task_cfg, cfg.station.command_queue, records);
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
     let (telemetry_out, telemetry, latest) = telemetry_channels();
     let publisher = Publisher::spawn(
@@ -107,7 +120,12 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         upload: cfg.server.upload,
         depth: cfg.calibration.clone(),
     };
-    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings);
+    let placer = sim_handle
+        .as_ref()
+        .filter(|_| cfg.sim.place_target)
+        .map(|s| SimPlacer::new(s.world_control(), cfg.sim.lookalikes, cfg.sim.seed));
+    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings)
+        .with_sim(placer);
     let web = cfg
         .server
         .web_dir
@@ -175,6 +193,11 @@ impl Running {
         let mut urls = vec![url(IpAddr::V4(Ipv4Addr::LOCALHOST))];
         urls.extend(lan_address().map(url));
         urls
+    }
+
+    /// The in-process simulator, when it runs (tests read its ground truth).
+    pub fn sim_handle(&self) -> Option<&SimHandle> {
+        self.sim_handle.as_ref()
     }
 
     /// Stops the HTTP server, the telemetry, the loop and link, then the simulator.

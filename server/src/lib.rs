@@ -21,4 +21,5 @@ pub mod hud;
 pub mod launch;
 pub mod mission;
 pub mod pursuit;
+pub mod sim_place;
 pub mod telemetry;

@@ -5,7 +5,9 @@
 use std::net::SocketAddr;
 
 use pursuit_server::config::Config;
-use pursuit_server::launch::{launch, Running};
+use pursuit_server::launch::{launch_recorded, Running};
+use pursuit_server::pursuit::record::FrameRecord;
+use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver};
 
 /// The token every test station uses.
 pub const TOKEN: &str = "e2e-test-token";
@@ -26,13 +28,29 @@ pub async fn start() -> TestStation {
 /// Starts a station with the simulator and the configuration changed by `tweak`
 /// (listen address and data directory are the test's own).
 pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
+    start_inner(tweak, None).await
+}
+
+/// [`start_with`], also returning the loop's record of every processed frame (to score the
+/// station against the simulator's ground truth, as the missions do).
+pub async fn start_recorded(
+    tweak: impl FnOnce(&mut Config),
+) -> (TestStation, UnboundedReceiver<FrameRecord>) {
+    let (tx, rx) = unbounded_channel();
+    (start_inner(tweak, Some(tx)).await, rx)
+}
+
+async fn start_inner(
+    tweak: impl FnOnce(&mut Config),
+    records: Option<tokio::sync::mpsc::UnboundedSender<FrameRecord>>,
+) -> TestStation {
     let data = tempfile::tempdir().expect("temp dir");
     let mut cfg = Config::default();
     tweak(&mut cfg);
     cfg.server.listen = "127.0.0.1:0".parse().expect("addr");
     cfg.server.data_dir = data.path().to_path_buf();
     cfg.sim.enabled = true;
-    let running = launch(cfg, Some(TOKEN.to_owned()))
+    let running = launch_recorded(cfg, Some(TOKEN.to_owned()), records)
         .await
         .expect("station starts");
     TestStation {
@@ -43,6 +61,11 @@ pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
 }
 
 impl TestStation {
+    /// The running station (its in-process simulator: `running().sim_handle()`).
+    pub fn running(&self) -> &Running {
+        &self.running
+    }
+
     /// `Authorization: Bearer` header for [`TOKEN`].
     pub fn bearer() -> (&'static str, String) {
         ("Authorization", format!("Bearer {TOKEN}"))

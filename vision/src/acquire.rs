@@ -80,6 +80,11 @@ pub struct PhotoTarget {
     pub parts: crate::ghd::Parts,
     /// GHD's probability for this person.
     pub probability: f64,
+    /// GHD's segmentation of the person at the photo's size (255 = head, upper or lower
+    /// body; vision.md §2.4): what the simulator cuts a placed person out with.
+    pub mask: Option<Mat>,
+    /// The upper garment of the graph-cut variants at the photo's size (255 = garment).
+    pub garment: Option<Mat>,
 }
 
 impl PhotoTarget {
@@ -94,13 +99,34 @@ impl PhotoTarget {
             return Err(AcquireError::TooSmall(side, cfg.min_side));
         }
         let template = Mat::roi(photo, square)?.try_clone()?;
+        let size = photo.size()?;
+        let garment = match &best.garment {
+            Some(g) => Some(mask_at(g, size)?),
+            None => None,
+        };
         Ok(Self {
             template,
             square,
+            mask: Some(mask_at(&best.mask, size)?),
+            garment,
             parts: best.parts,
             probability: best.probability,
         })
     }
+}
+
+/// A working-size GHD mask as a binary `Mat` (255 where non-zero) resized to `size`.
+fn mask_at(m: &crate::ghd::Mask, size: Size) -> Result<Mat, AcquireError> {
+    if m.w == 0 || m.h == 0 || m.data.len() != m.w * m.h {
+        return Ok(Mat::zeros_size(size, opencv::core::CV_8UC1)?.to_mat()?);
+    }
+    let bin: Vec<u8> = m.data.iter().map(|&v| if v == 0 { 0 } else { 255 }).collect();
+    let rows = i32::try_from(m.h).unwrap_or(i32::MAX);
+    let flat = Mat::from_slice(&bin)?;
+    let small = flat.reshape(1, rows)?.try_clone()?;
+    let mut out = Mat::default();
+    imgproc::resize(&small, &mut out, size, 0.0, 0.0, imgproc::INTER_NEAREST)?;
+    Ok(out)
 }
 
 /// How one candidate square compares with the photo template.

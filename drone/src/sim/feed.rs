@@ -5,6 +5,7 @@
 use super::render::{camera_pose, Renderer};
 use super::shared::{Shared, VideoPacket};
 use super::truth::TruthRecord;
+use super::world_control::{apply_pending, WorldRequest};
 use crate::protocol::pave::{PaveFrame, PaveHeader};
 use crate::video::{EncoderConfig, H264Encoder, CODED_HEIGHT, DISPLAY_HEIGHT, DISPLAY_WIDTH};
 use std::sync::atomic::Ordering;
@@ -21,6 +22,7 @@ pub fn spawn(
     shared: Arc<Shared>,
     cfg: EncoderConfig,
     renderer: Renderer,
+    requests: std::sync::mpsc::Receiver<WorldRequest>,
 ) -> Result<std::thread::JoinHandle<()>, super::SimError> {
     let encoder = H264Encoder::drone(&cfg)?;
     let thread = std::thread::Builder::new()
@@ -30,6 +32,7 @@ pub fn spawn(
                 shared,
                 encoder,
                 renderer,
+                requests,
                 number: 0,
                 position: 0,
                 due: 0.0,
@@ -44,6 +47,7 @@ struct Feed {
     shared: Arc<Shared>,
     encoder: H264Encoder,
     renderer: Renderer,
+    requests: std::sync::mpsc::Receiver<WorldRequest>,
     number: u32,
     position: u64,
     due: f64,
@@ -53,6 +57,7 @@ impl Feed {
     fn run(mut self) {
         let mut next = self.shared.clock.now();
         while !self.shared.stopping() {
+            apply_pending(&self.requests, self.renderer.world_mut());
             if self.shared.video.receiver_count() == 0 {
                 std::thread::sleep(Duration::from_millis(20));
                 next = self.shared.clock.now();

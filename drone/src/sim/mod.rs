@@ -20,12 +20,14 @@ pub mod settings;
 mod shared;
 mod truth;
 pub mod world;
+mod world_control;
 
 pub use clock::{ClockMode, SimClock};
 pub use config::{ClockSetting, SimConfig, SimError, SimPorts};
 pub use faults::FaultLogEntry;
 pub use truth::{TruthRecord, TRUTH_RING};
 pub use world::scenario::{Fault, FaultState};
+pub use world_control::{WorldControl, WorldRequest};
 
 use drone::{NavdataMode, SimCounters, SimDrone};
 use dynamics::Body;
@@ -71,6 +73,7 @@ pub struct SimHandle {
     shared: Arc<Shared>,
     scenario: Arc<world::Scenario>,
     photos: Vec<opencv::core::Mat>,
+    world: WorldControl,
     addr: IpAddr,
     ports: SimPorts,
     tasks: Vec<tokio::task::JoinHandle<()>>,
@@ -119,7 +122,9 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
     );
     let drone = SimDrone::new(flight, clock.now()).with_faults(faults);
     let shared = Shared::new(clock.clone(), drone);
-    let feed = feed::spawn(shared.clone(), cfg.video, renderer)?;
+    let (requests, inbox) = std::sync::mpsc::channel();
+    let feed = feed::spawn(shared.clone(), cfg.video, renderer, inbox)?;
+    let scenario = Arc::new(scenario);
     let tasks = vec![
         tokio::spawn(net::at::serve(at, shared.clone())),
         tokio::spawn(net::navdata::serve(nav, shared.clone())),
@@ -130,7 +135,8 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
     tracing::info!(%ip, ?ports, scenario = %scenario.name, "simulated AR.Drone 2.0 up");
     Ok(SimHandle {
         shared,
-        scenario: Arc::new(scenario),
+        world: WorldControl::new(requests, scenario.clone()),
+        scenario,
         photos,
         addr: ip,
         ports,
@@ -207,6 +213,12 @@ impl SimHandle {
     /// fault script, the mission section).
     pub fn scenario(&self) -> &world::Scenario {
         &self.scenario
+    }
+
+    /// The world channel: place people from a photo into the running world, or remove them
+    /// (issue 20). Cloneable; it outlives nothing (requests fail once the simulator stopped).
+    pub fn world_control(&self) -> WorldControl {
+        self.world.clone()
     }
 
     /// The photo person `index` of the scenario was made from (a generated look for

@@ -52,6 +52,11 @@ impl Renderer {
         &self.world
     }
 
+    /// The world, to change it between frames (issue 20: placed people).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
     /// Ground truth of the front camera at (`t`, `pose`): free right after
     /// [`Renderer::render`] of the front channel with the same inputs (it reuses that
     /// render's id buffer), a private render otherwise.

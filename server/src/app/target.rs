@@ -48,6 +48,8 @@ pub struct TargetInfo {
     pub square: [i32; 4],
     /// GHD's part boxes, `[x, y, w, h]` each.
     pub parts: PartBoxes,
+    /// The photo's person was placed into the built-in simulator's world (issue 20).
+    pub placed_in_sim: bool,
 }
 
 /// The template image of [`TargetInfo`].
@@ -110,6 +112,7 @@ impl TargetInfo {
                 person: region(&p.person),
                 face: p.face.as_ref().map(region),
             },
+            placed_in_sim: false,
         }
     }
 }
@@ -127,15 +130,21 @@ pub async fn upload(
         .await
         .map_err(|_| ApiError::unavailable("photo decoder stopped"))?
         .map_err(photo_error)?;
-    let info = state
+    let wants_sim = state.sim.is_some();
+    let (mut info, placed) = state
         .station
         .with_core(move |core, _| {
-            core.set_target(&photo)
-                .map(|t| TargetInfo::of(t, TargetSource::Upload))
+            core.set_target(&photo).map(|t| {
+                let seg = wants_sim.then(|| crate::sim_place::segmentation(t));
+                (TargetInfo::of(t, TargetSource::Upload), seg.map(|s| (photo, s)))
+            })
         })
         .await?
         .map_err(core_error)?;
     state.set_source(Some(TargetSource::Upload));
+    if let Some((photo, seg)) = placed {
+        info.placed_in_sim = crate::sim_place::after_target(state.sim.as_ref(), photo, seg).await;
+    }
     Ok(Json(info))
 }
 
@@ -204,6 +213,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .with_core(|core, _| core.clear_target())
         .await?;
     state.set_source(None);
+    crate::sim_place::after_clear(state.sim.as_ref()).await;
     Ok(Json(serde_json::json!({ "target": null })))
 }
 

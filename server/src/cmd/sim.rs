@@ -5,7 +5,14 @@
 //! a tracking sequence (evaluation.md "pursuit sim --record") instead.
 
 use anyhow::Context;
-use pursuit_drone::sim::world::{record_sequence, RecordOptions, Scenario, World};
+use pursuit_drone::sim::world::{
+    place_photo, record_sequence, PlaceOptions, PlacedPerson, RecordOptions, Scenario,
+    Segmentation, World,
+};
+use pursuit_server::pursuit::PursuitConfig;
+use pursuit_server::sim_place::segmentation;
+use pursuit_vision::acquire::PhotoTarget;
+use pursuit_vision::ghd::Ghd;
 use pursuit_drone::sim::{self, SimConfig, SimHandle, SimPorts, TruthRecord};
 use pursuit_server::eval::report;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
@@ -35,10 +42,16 @@ pub struct Args {
     /// Folder of people photos laid out like shared/data/persons/ccp.
     #[arg(long)]
     pub persons_dir: Option<PathBuf>,
-    /// Photo of a person (any photo): the scenario's target gets this look, cut
-    /// out by GrabCut; without a target, one is added walking across the view.
+    /// Photo of a person (any photo): that person is placed into the world as the
+    /// target, cut out with GHD's segmentation of the photo refined by GrabCut, walking
+    /// from a stand 3.5 m in front of the drone start (the scenario's own target walks on
+    /// as a distractor); docs/simulator.md.
     #[arg(long, value_name = "PHOTO")]
     pub person: Option<PathBuf>,
+    /// Look-alikes placed with --person: the same photo with the upper garment's hue
+    /// rotated, at other heights and on other paths (0–3).
+    #[arg(long, default_value_t = 0, requires = "person", value_parser = clap::value_parser!(u8).range(0..=3))]
+    pub lookalikes: u8,
     /// Serve the ground truth of every video frame as JSON lines (keyed by the PaVE
     /// `frame_number`) to TCP clients on this port of the bind address; 0 = any free
     /// port (printed). Never one of the AR.Drone ports. Frames, and so truth lines,
@@ -65,14 +78,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// `--record DIR --frames N`: the offline recorder (no sockets).
 fn record(args: &Args, dir: &Path) -> anyhow::Result<()> {
-    let mut scenario = match &args.scenario {
+    let scenario = match &args.scenario {
         Some(path) => Scenario::load(path)?,
         None => Scenario::default_scene(),
     };
-    if let Some(photo) = &args.person {
-        scenario.set_target_photo(photo);
-    }
     let mut world = World::new(&scenario, args.persons_dir.as_deref())?;
+    if let Some(people) = placed_people(args, &scenario)? {
+        world.place(people)?;
+    }
     let opts = RecordOptions {
         frames: args.frames,
         scenario_label: Some(args.scenario.as_ref().map_or_else(
@@ -92,9 +105,8 @@ fn serve(args: Args) -> anyhow::Result<()> {
     let cfg = SimConfig {
         bind: args.bind,
         ports: SimPorts::STANDARD,
-        scenario: args.scenario,
-        persons_dir: args.persons_dir,
-        person_photo: args.person,
+        scenario: args.scenario.clone(),
+        persons_dir: args.persons_dir.clone(),
         time_scale: args.time_scale,
         seed: args.seed,
         ..SimConfig::default()
@@ -102,6 +114,9 @@ fn serve(args: Args) -> anyhow::Result<()> {
     let rt = tokio::runtime::Runtime::new()?;
     rt.block_on(async move {
         let handle = sim::spawn(cfg).await?;
+        if let Some(people) = placed_people(&args, handle.scenario())? {
+            handle.world_control().place(people).await?;
+        }
         let p = handle.ports();
         eprintln!(
             "simulated AR.Drone 2.0 on {}: AT udp/{} navdata udp/{} video tcp/{} control tcp/{} ftp tcp/{} (Ctrl-C stops)",
@@ -122,6 +137,39 @@ fn serve(args: Args) -> anyhow::Result<()> {
         handle.shutdown().await;
         anyhow::Ok(())
     })
+}
+
+/// `--person PHOTO --lookalikes N`: the photo's person and look-alikes, cut out as the
+/// station cuts out an uploaded photo (GHD's segmentation refined by GrabCut; GrabCut alone
+/// when GHD finds no person in the photo).
+fn placed_people(args: &Args, scenario: &Scenario) -> anyhow::Result<Option<Vec<PlacedPerson>>> {
+    let Some(path) = &args.person else {
+        return Ok(None);
+    };
+    let photo = opencv::imgcodecs::imread(
+        path.to_str().context("non-UTF-8 photo path")?,
+        opencv::imgcodecs::IMREAD_COLOR,
+    )?;
+    anyhow::ensure!(
+        !opencv::prelude::MatTraitConst::empty(&photo),
+        "cannot read the photo {}",
+        path.display()
+    );
+    let cfg = PursuitConfig::default();
+    let ghd = Ghd::new(cfg.photo_ghd.clone())?;
+    let seg = match PhotoTarget::from_photo(&ghd, &photo, &cfg.acquire) {
+        Ok(t) => segmentation(&t),
+        Err(e) => {
+            eprintln!("GHD found no usable person in {} ({e}); cutting out by GrabCut alone", path.display());
+            Segmentation::default()
+        }
+    };
+    let opts = PlaceOptions {
+        lookalikes: usize::from(args.lookalikes),
+        seed: args.seed,
+        serial: 1,
+    };
+    Ok(Some(place_photo(scenario, &photo, &seg, &opts)?))
 }
 
 /// Bind the truth port on the simulator's address; an AR.Drone port is refused

@@ -12,7 +12,7 @@ use std::time::Duration;
 use pursuit_drone::command::{Command, Waypoint};
 use pursuit_drone::link::{Link, LinkConfig, LinkError};
 use pursuit_drone::sim::world::{Scenario, WorldError};
-use pursuit_drone::sim::{self, SimConfig, SimError, SimHandle, SimPorts};
+use pursuit_drone::sim::{self, SimConfig, SimError, SimHandle, SimPorts, TruthRecord};
 use tokio::sync::mpsc;
 
 use super::calibration::{self, CalibrationError};
@@ -370,17 +370,23 @@ impl Collected {
     /// Pairs a record with the truth of its frame (the simulator keeps the last ~600).
     fn add(&mut self, sim: &SimHandle, r: FrameRecord, origin: [f64; 3]) {
         if let Some(t) = sim.truth_for(r.frame_number) {
-            let d = &t.truth.drone;
-            self.samples.push(Sample {
-                time_s: t.time_s,
-                found: r.tracked.filter(|k| k.found).map(|k| k.bbox),
-                locked_on: r.locked_on,
-                distance_m: r.distance_m,
-                target: t.truth.target().cloned(),
-                drone: [d.x - origin[0], d.y - origin[1], d.z - origin[2]],
-            });
+            self.samples.push(sample_of(&r, &t, origin));
             self.write_trace(&r);
         }
         self.records.push(r);
+    }
+}
+
+/// The scored sample of one processed frame: what the loop did (`r`) next to the truth of
+/// that frame (`t`); `origin` is the drone start (map frame origin).
+pub fn sample_of(r: &FrameRecord, t: &TruthRecord, origin: [f64; 3]) -> Sample {
+    let d = &t.truth.drone;
+    Sample {
+        time_s: t.time_s,
+        found: r.tracked.filter(|k| k.found).map(|k| k.bbox),
+        locked_on: r.locked_on,
+        distance_m: r.distance_m,
+        target: t.truth.target().cloned(),
+        drone: [d.x - origin[0], d.y - origin[1], d.z - origin[2]],
     }
 }

@@ -25,6 +25,8 @@ impl Acquirer for Squares {
         Ok(PhotoTarget {
             template: photo.try_clone()?,
             square: Rect::new(0, 0, photo.cols(), photo.rows()),
+            mask: None,
+            garment: None,
             parts: Parts {
                 head: r,
                 neck: r,

@@ -1,5 +1,7 @@
-//! Cut a person out of any photo with OpenCV GrabCut (issue 4 item 2, `pursuit sim
-//! --person PHOTO`): a simple stand-in until the GHD mask refines it (drone.md §3).
+//! Cut a person out of any photo with OpenCV GrabCut (issue 4 item 2, drone.md §3 "cut out
+//! with the GHD mask refined by OpenCV GrabCut"): [`refined_mask`] starts GrabCut from the
+//! station's segmentation of the photo when there is one (issue 20), [`grabcut_mask`] from a
+//! centred rectangle when there is none.
 
 use super::error::WorldError;
 use super::sprite::{read, Sprite};
@@ -46,19 +48,77 @@ pub fn grabcut_mask(photo: &Mat) -> Result<Mat, WorldError> {
         imgproc::GC_INIT_WITH_RECT,
     )?;
     // GC_FGD = 1 and GC_PR_FGD = 3 have bit 0 set.
+    full_size_blob(&gc, photo)
+}
+
+/// The seed is grown by this share of its bounding box's width into "probably background"
+/// before everything farther out counts as sure background: GHD's blocky mask can miss an
+/// arm or a hand, GrabCut decides there.
+const SEED_GROW: f64 = 0.25;
+
+/// Person mask (255 = person) of `photo`, by GrabCut started from `seed` (non-zero = person,
+/// photo-sized, e.g. GHD's segmentation): the seed is "probably person", a band around it
+/// "probably background", the rest background. Without a usable seed: [`grabcut_mask`].
+pub fn refined_mask(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
+    // A seed GrabCut cannot start from (e.g. one covering the whole photo) is no seed.
+    seeded(photo, seed).or_else(|_| grabcut_mask(photo))
+}
+
+fn seeded(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
+    let Some(seed) = seed.filter(|m| m.size().ok() == photo.size().ok()) else {
+        return grabcut_mask(photo);
+    };
+    let mut bin = Mat::default();
+    imgproc::threshold(seed, &mut bin, 0.0, 255.0, imgproc::THRESH_BINARY)?;
+    let b = imgproc::bounding_rect(&bin)?;
+    if b.width < 4 || b.height < 8 {
+        return grabcut_mask(photo);
+    }
+    let s = (WORK_SIDE_PX / f64::from(photo.cols().max(photo.rows()))).min(1.0);
+    let (mut small, mut small_seed) = (Mat::default(), Mat::default());
+    imgproc::resize(photo, &mut small, Size::new(0, 0), s, s, imgproc::INTER_AREA)?;
+    imgproc::resize(&bin, &mut small_seed, small.size()?, 0.0, 0.0, imgproc::INTER_NEAREST)?;
+    let grow = ((f64::from(b.width) * s * SEED_GROW).round() as i32).max(3);
+    let kernel = imgproc::get_structuring_element(
+        imgproc::MORPH_ELLIPSE,
+        Size::new(2 * grow + 1, 2 * grow + 1),
+        core::Point::new(-1, -1),
+    )?;
+    let mut grown = Mat::default();
+    imgproc::dilate(
+        &small_seed,
+        &mut grown,
+        &kernel,
+        core::Point::new(-1, -1),
+        1,
+        core::BORDER_CONSTANT,
+        imgproc::morphology_default_border_value()?,
+    )?;
+    let mut gc =
+        Mat::new_rows_cols_with_default(small.rows(), small.cols(), CV_8UC1, Scalar::all(0.0))?;
+    gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_BGD)), &grown)?;
+    gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_FGD)), &small_seed)?;
+    let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
+    imgproc::grab_cut(
+        &small,
+        &mut gc,
+        Rect::default(),
+        &mut bgd,
+        &mut fgd,
+        ITERATIONS,
+        imgproc::GC_INIT_WITH_MASK,
+    )?;
+    full_size_blob(&gc, photo)
+}
+
+/// The largest foreground blob of a GrabCut label image, at the photo's size.
+fn full_size_blob(gc: &Mat, photo: &Mat) -> Result<Mat, WorldError> {
     let (mut fg, mut fg255) = (Mat::default(), Mat::default());
-    core::bitwise_and(&gc, &Scalar::all(1.0), &mut fg, &core::no_array())?;
+    core::bitwise_and(gc, &Scalar::all(1.0), &mut fg, &core::no_array())?;
     fg.convert_to(&mut fg255, CV_8UC1, 255.0, 0.0)?;
     let blob = largest_blob(&fg255)?;
     let (mut full, mut bin) = (Mat::default(), Mat::default());
-    imgproc::resize(
-        &blob,
-        &mut full,
-        photo.size()?,
-        0.0,
-        0.0,
-        imgproc::INTER_LINEAR,
-    )?;
+    imgproc::resize(&blob, &mut full, photo.size()?, 0.0, 0.0, imgproc::INTER_LINEAR)?;
     imgproc::threshold(&full, &mut bin, 127.0, 255.0, imgproc::THRESH_BINARY)?;
     Ok(bin)
 }
@@ -147,6 +207,32 @@ mod tests {
         let r = imgproc::bounding_rect(&m).unwrap();
         assert!((r.x - 80).abs() <= 4 && (r.width - 40).abs() <= 8, "{r:?}");
         assert!((r.height - 240).abs() <= 10, "{r:?}");
+    }
+
+    #[test]
+    fn a_seed_mask_is_refined_to_the_figure() {
+        let mut img = Mat::new_rows_cols_with_default(
+            300,
+            200,
+            core::CV_8UC3,
+            Scalar::new(200.0, 210.0, 220.0, 0.0),
+        )
+        .unwrap();
+        let fig = Rect::new(60, 30, 40, 240);
+        imgproc::rectangle(&mut img, fig, Scalar::new(40.0, 30.0, 140.0, 0.0), -1, imgproc::LINE_8, 0)
+            .unwrap();
+        // A blocky seed like GHD's: too wide and too short.
+        let mut seed = Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
+        imgproc::rectangle(&mut seed, Rect::new(50, 60, 60, 180), Scalar::all(3.0), -1, imgproc::LINE_8, 0)
+            .unwrap();
+        let m = refined_mask(&img, Some(&seed)).unwrap();
+        let r = imgproc::bounding_rect(&m).unwrap();
+        assert!((r.x - fig.x).abs() <= 4 && (r.width - fig.width).abs() <= 8, "{r:?}");
+        assert!((r.height - fig.height).abs() <= 12, "{r:?}");
+        // A seed of the wrong size falls back to the rectangle start.
+        let small = Mat::new_rows_cols_with_default(10, 10, CV_8UC1, Scalar::all(255.0)).unwrap();
+        let m = refined_mask(&img, Some(&small)).unwrap();
+        assert!(core::count_non_zero(&m).unwrap() > 0);
     }
 
     #[test]

@@ -16,7 +16,10 @@ pub use effects::light_at;
 use super::camera::{Camera, Mount};
 use super::error::WorldError;
 use super::pose::{CameraMotion, CameraPose};
-use super::scenario::Scenario;
+use super::placement::PlacedPerson;
+use super::scenario::{Role, Scenario};
+use super::sprite::Sprite;
+use super::walk::Walk;
 use super::texture::{backdrop, bgr_scalar, lerp};
 use super::truth::{bounds, id_stats, polygon_area, FrameTruth, IdStats, PersonTruth};
 use effects::{Effects, Lens};
@@ -62,6 +65,8 @@ pub struct World {
     bottom_fx: Effects,
     canvas_size: (i32, i32),
     last: Option<Last>,
+    /// The scenario's own target, made a distractor while a placed person is the target.
+    demoted: Option<usize>,
 }
 
 impl World {
@@ -109,12 +114,68 @@ impl World {
             canvas_size,
             scenario: scenario.clone(),
             last: None,
+            demoted: None,
         })
     }
 
     /// The scenario this world renders.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
+    }
+
+    /// Replace the people placed before (if any) by `people` (issue 20). When one of them is
+    /// the target, the scenario's own target walks on as a distractor. Every sprite is built
+    /// and every path checked before anything changes: an error leaves the world as it was.
+    pub fn place(&mut self, people: Vec<PlacedPerson>) -> Result<(), WorldError> {
+        let mut next = self.scenario.clone();
+        let keep: Vec<bool> = self.people.iter().map(|p| !p.placed).collect();
+        let mut i = 0;
+        next.people.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        let own_target = self.demoted.or_else(|| next.target_index());
+        let places_target = people.iter().any(|p| p.spec.role == Role::Target);
+        if let (Some(t), true) = (own_target, places_target) {
+            next.people[t].role = Role::Distractor;
+        }
+        if let (Some(t), false) = (self.demoted, places_target) {
+            next.people[t].role = Role::Target;
+        }
+        next.people.extend(people.iter().map(|p| p.spec.clone()));
+        next.validate()?;
+        let mut added = Vec::with_capacity(people.len());
+        for p in people {
+            added.push(Person {
+                sprite: Sprite::from_cutout(&p.bgr, &p.mask, p.photo)?,
+                walk: Walk::new(&p.spec),
+                spec: p.spec,
+                placed: true,
+            });
+        }
+        self.people.retain(|p| !p.placed);
+        for (p, spec) in self.people.iter_mut().zip(&next.people) {
+            p.spec.role = spec.role;
+        }
+        self.demoted = if places_target { own_target } else { None };
+        self.people.extend(added);
+        self.scenario = next;
+        self.last = None;
+        Ok(())
+    }
+
+    /// Remove every placed person; the scenario's own target is the target again.
+    pub fn clear_placed(&mut self) -> Result<(), WorldError> {
+        self.place(Vec::new())
+    }
+
+    /// Names of the people placed at run time, in world order.
+    pub fn placed_names(&self) -> Vec<String> {
+        self.people
+            .iter()
+            .filter(|p| p.placed)
+            .map(|p| p.spec.name.clone())
+            .collect()
     }
 
     /// The photo person `index` was made from (what a user uploads as the target photo).

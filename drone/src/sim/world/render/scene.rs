@@ -158,6 +158,8 @@ pub struct Person {
     pub sprite: Sprite,
     /// Timeline.
     pub walk: Walk,
+    /// Placed at run time from a photo ([`crate::sim::world::placement`]), not by the scenario.
+    pub placed: bool,
 }
 
 /// Where a person's billboard is at one instant.
@@ -345,6 +347,7 @@ pub fn people(s: &Scenario, persons_dir: Option<&Path>) -> Result<Vec<Person>, W
                 spec: p.clone(),
                 sprite,
                 walk: Walk::new(p),
+                placed: false,
             })
         })
         .collect()

@@ -192,7 +192,34 @@ pub fn generated_person(seed: u64) -> opencv::Result<(Mat, Mat)> {
     )?;
     p.ellipse(0.0, 0.058, 0.052, 0.058, hair)?;
     p.ellipse(0.0, 0.075, 0.045, 0.056, skin)?;
+    face(&mut p, skin, hair)?;
     Ok((p.bgr, p.mask))
+}
+
+/// Eyes, brows, nose and mouth: a face detector looks for these (MTCNN, Haar), so a
+/// figure without them is never explained by a face (issue 20: generated people were never
+/// proposed as persons). Proportions of an adult face seen from the front.
+fn face(p: &mut Painter, skin: Rgb, hair: Rgb) -> opencv::Result<()> {
+    let shade = |k: f64| [skin[0] * k, skin[1] * k, skin[2] * k];
+    for s in [-1.0, 1.0] {
+        p.ellipse(s * 0.017, 0.071, 0.009, 0.0045, [236.0, 236.0, 230.0])?;
+        p.ellipse(s * 0.017, 0.071, 0.0045, 0.0045, [40.0, 30.0, 26.0])?;
+        p.poly(
+            &[
+                (s * 0.008, 0.0615),
+                (s * 0.027, 0.0605),
+                (s * 0.027, 0.0635),
+                (s * 0.008, 0.0645),
+            ],
+            hair,
+        )?;
+    }
+    p.poly(
+        &[(-0.004, 0.075), (0.004, 0.075), (0.007, 0.092), (-0.007, 0.092)],
+        shade(0.82),
+    )?;
+    p.ellipse(0.0, 0.106, 0.014, 0.0045, [150.0, 60.0, 60.0])?;
+    Ok(())
 }
 
 /// Stripes (1), checks (2) or a colour block (3) in `second` over the torso; 0 = plain.
