@@ -13,7 +13,11 @@ use pursuit_vision::ghd::Ghd;
 /// Counts (hits, visible) of `who` (or every person) in one frame.
 fn judge(ghd: &Ghd, frame: &Mat, truth: &FrameTruth, who: Option<usize>) -> (u32, u32) {
     let det = ghd.detect_candidates(frame).expect("GHD runs");
-    let boxes: Vec<_> = det.candidates.iter().map(|c| to_rect(&c.parts.person)).collect();
+    let boxes: Vec<_> = det
+        .candidates
+        .iter()
+        .map(|c| to_rect(&c.parts.person))
+        .collect();
     let seen = |p: &PersonTruth| {
         p.full_box.is_some_and(|[x, y, w, h]| {
             boxes.iter().any(|r| {
@@ -60,7 +64,9 @@ fn ghd_proposes_the_generated_people_of_the_default_world() {
         }
     }
     let recall = f64::from(hits) / f64::from(visible.max(1));
-    eprintln!("GHD candidate recall, default world without photos, 3.5 m: {hits}/{visible} = {recall:.2}");
+    eprintln!(
+        "GHD candidate recall, default world without photos, 3.5 m: {hits}/{visible} = {recall:.2}"
+    );
     assert!(visible >= 15, "only {visible} visible person-frames");
     assert!(recall >= 0.6, "recall {recall:.2} ({hits}/{visible})");
 }

@@ -26,9 +26,9 @@ const PHOTO: &str = "0024";
 const OTHER: &str = "0003";
 
 fn photo(id: &str) -> Vec<u8> {
-    let shared = std::env::var_os("PURSUIT_SHARED").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared"))
-    });
+    let shared = std::env::var_os("PURSUIT_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
     let path = shared.join(format!("data/persons/ccp/photos/{id}.jpg"));
     std::fs::read(&path).unwrap_or_else(|e| {
         panic!(
@@ -102,16 +102,29 @@ async fn pursue(id: &str, pursue_s: f64, give_up_s: f64, scale: f64) -> Option<O
         st.stop().await;
         return None;
     }
-    assert_eq!(resp.status, 200, "{id}: {}", String::from_utf8_lossy(&resp.body));
+    assert_eq!(
+        resp.status,
+        200,
+        "{id}: {}",
+        String::from_utf8_lossy(&resp.body)
+    );
     assert_eq!(resp.json()["placed_in_sim"], true);
     let placed = world(&st).placed().await.expect("placed names");
-    assert_eq!(placed.len(), 3, "the person and two look-alikes: {placed:?}");
+    assert_eq!(
+        placed.len(),
+        3,
+        "the person and two look-alikes: {placed:?}"
+    );
 
     let sim = st.running().sim_handle().expect("simulator");
     let takeoff = st.send_json("POST", "/api/flight/takeoff", "{}").await;
     assert!(takeoff.status < 300, "take-off: {}", takeoff.status);
     let arm = st
-        .send_json("POST", "/api/autopilot", r#"{"armed": true, "mode": "standby"}"#)
+        .send_json(
+            "POST",
+            "/api/autopilot",
+            r#"{"armed": true, "mode": "standby"}"#,
+        )
         .await;
     assert_eq!(arm.status, 202, "{}", String::from_utf8_lossy(&arm.body));
     let armed_s = sim.clock().now();
@@ -184,16 +197,25 @@ async fn pursue(id: &str, pursue_s: f64, give_up_s: f64, scale: f64) -> Option<O
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_uploaded_person_is_acquired_and_followed_never_a_lookalike() {
-    let o = pursue(PHOTO, 60.0, 30.0, SCALE).await.expect("the station accepts the photo");
+    let o = pursue(PHOTO, 60.0, 30.0, SCALE)
+        .await
+        .expect("the station accepts the photo");
     eprintln!("{o:?}");
     let acquired_s = o.acquired_s.expect("the placed person was acquired");
-    assert!(acquired_s <= 10.0, "acquired {acquired_s:.1} s after arming");
+    assert!(
+        acquired_s <= 10.0,
+        "acquired {acquired_s:.1} s after arming"
+    );
     assert!(o.frames >= 100, "{} frames scored", o.frames);
     assert!(o.covered_s >= 59.0, "the run ended before 60 s of pursuit");
     assert_eq!(o.lookalike_hits, 0, "a look-alike was acquired");
     let s = o.score.expect("scored");
     assert_eq!(s.false_acquisitions, 0, "{s:?}");
-    assert!(s.in_frame_ratio >= 0.95, "in_frame_ratio {}", s.in_frame_ratio);
+    assert!(
+        s.in_frame_ratio >= 0.95,
+        "in_frame_ratio {}",
+        s.in_frame_ratio
+    );
 }
 
 /// The sweep of docs/simulator.md: `PURSUIT_SWEEP_PHOTOS=0001,0002,...` (CCP ids),
@@ -203,7 +225,8 @@ async fn the_uploaded_person_is_acquired_and_followed_never_a_lookalike() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "a measurement over many photos (minutes each): run on demand"]
 async fn sweep_placed_photos() {
-    let ids = std::env::var("PURSUIT_SWEEP_PHOTOS").expect("set PURSUIT_SWEEP_PHOTOS=0001,0002,...");
+    let ids =
+        std::env::var("PURSUIT_SWEEP_PHOTOS").expect("set PURSUIT_SWEEP_PHOTOS=0001,0002,...");
     let secs: f64 = std::env::var("PURSUIT_SWEEP_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -245,7 +268,10 @@ async fn a_new_photo_replaces_the_person_and_a_refused_one_places_no_one() {
     let blank = image::RgbImage::from_pixel(320, 480, image::Rgb([180, 190, 200]));
     let mut jpeg = Vec::new();
     image::DynamicImage::ImageRgb8(blank)
-        .write_to(&mut std::io::Cursor::new(&mut jpeg), image::ImageFormat::Jpeg)
+        .write_to(
+            &mut std::io::Cursor::new(&mut jpeg),
+            image::ImageFormat::Jpeg,
+        )
         .expect("encode");
     let resp = post_photo(&st, &jpeg).await;
     assert_eq!(resp.status, 422, "{}", String::from_utf8_lossy(&resp.body));
@@ -263,9 +289,17 @@ async fn a_new_photo_replaces_the_person_and_a_refused_one_places_no_one() {
     let second = post_photo(&st, &photo(OTHER)).await;
     assert_eq!(second.status, 200);
     let t = next_truth(&st).await;
-    assert_eq!(t.truth.people.len(), own + 3, "the old person left the world");
+    assert_eq!(
+        t.truth.people.len(),
+        own + 3,
+        "the old person left the world"
+    );
     assert_eq!(t.truth.target().map(|p| p.name.as_str()), Some("photo 2"));
-    assert!(t.truth.people.iter().all(|p| !p.name.starts_with("photo 1")));
+    assert!(t
+        .truth
+        .people
+        .iter()
+        .all(|p| !p.name.starts_with("photo 1")));
 
     // Refused again: the placed people of photo 2 stay.
     assert_eq!(post_photo(&st, &jpeg).await.status, 422);

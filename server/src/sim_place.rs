@@ -65,10 +65,9 @@ pub async fn after_target(sim: Option<&SimPlacer>, photo: Mat, seg: Segmentation
         serial,
     };
     let control = placer.control.clone();
-    let built = tokio::task::spawn_blocking(move || {
-        place_photo(control.scenario(), &photo, &seg, &opts)
-    })
-    .await;
+    let built =
+        tokio::task::spawn_blocking(move || place_photo(control.scenario(), &photo, &seg, &opts))
+            .await;
     let people = match built {
         Ok(Ok(p)) => p,
         Ok(Err(e)) => {

@@ -120,7 +120,11 @@ fn mask_at(m: &crate::ghd::Mask, size: Size) -> Result<Mat, AcquireError> {
     if m.w == 0 || m.h == 0 || m.data.len() != m.w * m.h {
         return Ok(Mat::zeros_size(size, opencv::core::CV_8UC1)?.to_mat()?);
     }
-    let bin: Vec<u8> = m.data.iter().map(|&v| if v == 0 { 0 } else { 255 }).collect();
+    let bin: Vec<u8> = m
+        .data
+        .iter()
+        .map(|&v| if v == 0 { 0 } else { 255 })
+        .collect();
     let rows = i32::try_from(m.h).unwrap_or(i32::MAX);
     let flat = Mat::from_slice(&bin)?;
     let small = flat.reshape(1, rows)?.try_clone()?;

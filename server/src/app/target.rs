@@ -136,7 +136,10 @@ pub async fn upload(
         .with_core(move |core, _| {
             core.set_target(&photo).map(|t| {
                 let seg = wants_sim.then(|| crate::sim_place::segmentation(t));
-                (TargetInfo::of(t, TargetSource::Upload), seg.map(|s| (photo, s)))
+                (
+                    TargetInfo::of(t, TargetSource::Upload),
+                    seg.map(|s| (photo, s)),
+                )
             })
         })
         .await?

@@ -9,12 +9,12 @@ use pursuit_drone::sim::world::{
     place_photo, record_sequence, PlaceOptions, PlacedPerson, RecordOptions, Scenario,
     Segmentation, World,
 };
+use pursuit_drone::sim::{self, SimConfig, SimHandle, SimPorts, TruthRecord};
+use pursuit_server::eval::report;
 use pursuit_server::pursuit::PursuitConfig;
 use pursuit_server::sim_place::segmentation;
 use pursuit_vision::acquire::PhotoTarget;
 use pursuit_vision::ghd::Ghd;
-use pursuit_drone::sim::{self, SimConfig, SimHandle, SimPorts, TruthRecord};
-use pursuit_server::eval::report;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -160,7 +160,10 @@ fn placed_people(args: &Args, scenario: &Scenario) -> anyhow::Result<Option<Vec<
     let seg = match PhotoTarget::from_photo(&ghd, &photo, &cfg.acquire) {
         Ok(t) => segmentation(&t),
         Err(e) => {
-            eprintln!("GHD found no usable person in {} ({e}); cutting out by GrabCut alone", path.display());
+            eprintln!(
+                "GHD found no usable person in {} ({e}); cutting out by GrabCut alone",
+                path.display()
+            );
             Segmentation::default()
         }
     };

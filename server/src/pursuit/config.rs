@@ -72,8 +72,8 @@ pub struct PursuitConfig {
     /// standby mission it gave k ≈ 1.5 with the matched square already the upper body's
     /// height (truth), so D read 30 % short and the drone fell behind.
     pub k_range: [f64; 2],
-    /// Human detector on live frames (vision.md §2): `ghd-cut-cnn`, MTCNN faces around
-    /// the head candidates only.
+    /// Human detector on live frames (vision.md §2): `ghd-cut-cnn` with MTCNN faces over the
+    /// whole frame ([`frames_ghd`]).
     pub ghd: GhdConfig,
     /// Human detector on the target's photo: `ghd-cut-cnn`, MTCNN faces over the whole
     /// photo (see `StationGhd` for why the two are separate settings).
@@ -88,6 +88,26 @@ pub struct PursuitConfig {
     pub flight: FlightConfig,
 }
 
+/// The live-frame detector: `ghd-cut-cnn` with MTCNN run over the whole frame instead of
+/// only around the three best gradient head candidates (`frames_around_heads` off).
+///
+/// Why (issue 20: a person standing in plain view was never proposed): in the default world
+/// the head candidates of the blob pairs lay on the backdrop's windows and the lawn, never on
+/// the person's head, so MTCNN never looked at the face; without a face the head–shoulder
+/// explanation alone stayed far under `min_probability` (0.035 at best). Measured on rendered
+/// frames of the default world (CCP photo 0003 as the target, camera 3.5 / 4.5 / 6.25 m away,
+/// debug build with optimised vision): around the heads 0 faces and 0 candidates at every
+/// distance; over the whole frame the face and the person are found at 3.5 m (probability
+/// 1.00, template test passes, P 0.833) and 4.5 m (0.91; P 0.799, just under T₂), none at
+/// 6.25 m (the face, ≈ 18 px, is under MTCNN's 24-px floor). Cost: the face stage went from
+/// 6–28 ms to 100–124 ms of a GHD call, which runs off the loop's thread.
+pub fn frames_ghd() -> GhdConfig {
+    let mut g = GhdConfig::cut_cnn();
+    g.name = "ghd-cut-cnn-frames".into();
+    g.face.frames_around_heads = false;
+    g
+}
+
 impl Default for PursuitConfig {
     fn default() -> Self {
         Self {
@@ -99,7 +119,7 @@ impl Default for PursuitConfig {
             refresh_async: true,
             acquire_async: true,
             k_range: [1.0, 1.25],
-            ghd: GhdConfig::default(),
+            ghd: frames_ghd(),
             photo_ghd: GhdConfig::cut_cnn(),
             acquire: AcquireConfig::default(),
             ttt: pursuit_vision::ttt::variants::closed_loop(),

@@ -519,7 +519,9 @@ fn a_stale_navdata_sample_makes_the_order_a_hover() {
 fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
     let cfg = PursuitConfig::default();
     assert_eq!(cfg.photo_ghd.name, "ghd-cut-cnn");
-    assert_eq!(cfg.ghd.name, "ghd-cut-cnn");
+    assert_eq!(cfg.ghd.name, "ghd-cut-cnn-frames");
+    // Live frames: MTCNN over the whole frame, not only around the head candidates.
+    assert!(!cfg.ghd.face.for_frames().around_heads);
     assert!(StationGhd::new(&cfg).is_ok());
     // The station's MTCNN detectors load no cascade: a missing one does not matter.
     let mut cfg = PursuitConfig::default();

@@ -76,8 +76,22 @@ fn seeded(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
     }
     let s = (WORK_SIDE_PX / f64::from(photo.cols().max(photo.rows()))).min(1.0);
     let (mut small, mut small_seed) = (Mat::default(), Mat::default());
-    imgproc::resize(photo, &mut small, Size::new(0, 0), s, s, imgproc::INTER_AREA)?;
-    imgproc::resize(&bin, &mut small_seed, small.size()?, 0.0, 0.0, imgproc::INTER_NEAREST)?;
+    imgproc::resize(
+        photo,
+        &mut small,
+        Size::new(0, 0),
+        s,
+        s,
+        imgproc::INTER_AREA,
+    )?;
+    imgproc::resize(
+        &bin,
+        &mut small_seed,
+        small.size()?,
+        0.0,
+        0.0,
+        imgproc::INTER_NEAREST,
+    )?;
     let grow = ((f64::from(b.width) * s * SEED_GROW).round() as i32).max(3);
     let kernel = imgproc::get_structuring_element(
         imgproc::MORPH_ELLIPSE,
@@ -118,7 +132,14 @@ fn full_size_blob(gc: &Mat, photo: &Mat) -> Result<Mat, WorldError> {
     fg.convert_to(&mut fg255, CV_8UC1, 255.0, 0.0)?;
     let blob = largest_blob(&fg255)?;
     let (mut full, mut bin) = (Mat::default(), Mat::default());
-    imgproc::resize(&blob, &mut full, photo.size()?, 0.0, 0.0, imgproc::INTER_LINEAR)?;
+    imgproc::resize(
+        &blob,
+        &mut full,
+        photo.size()?,
+        0.0,
+        0.0,
+        imgproc::INTER_LINEAR,
+    )?;
     imgproc::threshold(&full, &mut bin, 127.0, 255.0, imgproc::THRESH_BINARY)?;
     Ok(bin)
 }
@@ -219,15 +240,33 @@ mod tests {
         )
         .unwrap();
         let fig = Rect::new(60, 30, 40, 240);
-        imgproc::rectangle(&mut img, fig, Scalar::new(40.0, 30.0, 140.0, 0.0), -1, imgproc::LINE_8, 0)
-            .unwrap();
+        imgproc::rectangle(
+            &mut img,
+            fig,
+            Scalar::new(40.0, 30.0, 140.0, 0.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
         // A blocky seed like GHD's: too wide and too short.
-        let mut seed = Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
-        imgproc::rectangle(&mut seed, Rect::new(50, 60, 60, 180), Scalar::all(3.0), -1, imgproc::LINE_8, 0)
-            .unwrap();
+        let mut seed =
+            Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
+        imgproc::rectangle(
+            &mut seed,
+            Rect::new(50, 60, 60, 180),
+            Scalar::all(3.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
         let m = refined_mask(&img, Some(&seed)).unwrap();
         let r = imgproc::bounding_rect(&m).unwrap();
-        assert!((r.x - fig.x).abs() <= 4 && (r.width - fig.width).abs() <= 8, "{r:?}");
+        assert!(
+            (r.x - fig.x).abs() <= 4 && (r.width - fig.width).abs() <= 8,
+            "{r:?}"
+        );
         assert!((r.height - fig.height).abs() <= 12, "{r:?}");
         // A seed of the wrong size falls back to the rectangle start.
         let small = Mat::new_rows_cols_with_default(10, 10, CV_8UC1, Scalar::all(255.0)).unwrap();

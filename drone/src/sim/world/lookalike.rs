@@ -102,13 +102,25 @@ mod tests {
     use opencv::core::CV_8UC3;
 
     fn figure() -> (Mat, Mat) {
-        let mut img =
-            Mat::new_rows_cols_with_default(200, 100, CV_8UC3, Scalar::new(200.0, 200.0, 200.0, 0.0))
-                .unwrap();
-        let mut mask = Mat::new_rows_cols_with_default(200, 100, CV_8UC1, Scalar::all(0.0)).unwrap();
+        let mut img = Mat::new_rows_cols_with_default(
+            200,
+            100,
+            CV_8UC3,
+            Scalar::new(200.0, 200.0, 200.0, 0.0),
+        )
+        .unwrap();
+        let mut mask =
+            Mat::new_rows_cols_with_default(200, 100, CV_8UC1, Scalar::all(0.0)).unwrap();
         let body = Rect::new(30, 10, 40, 180);
-        imgproc::rectangle(&mut img, body, Scalar::new(30.0, 30.0, 200.0, 0.0), -1, imgproc::LINE_8, 0)
-            .unwrap();
+        imgproc::rectangle(
+            &mut img,
+            body,
+            Scalar::new(30.0, 30.0, 200.0, 0.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
         imgproc::rectangle(&mut mask, body, Scalar::all(255.0), -1, imgproc::LINE_8, 0).unwrap();
         (img, mask)
     }
@@ -126,7 +138,10 @@ mod tests {
         let r = imgproc::bounding_rect(&g).unwrap();
         // Band 0.171–0.447 of the 180-px person from its top at row 10.
         assert_eq!((r.x, r.width), (30, 40));
-        assert!((r.y - 41).abs() <= 1 && (r.y + r.height - 90).abs() <= 1, "{r:?}");
+        assert!(
+            (r.y - 41).abs() <= 1 && (r.y + r.height - 90).abs() <= 1,
+            "{r:?}"
+        );
     }
 
     #[test]
@@ -149,8 +164,15 @@ mod tests {
     #[test]
     fn a_grey_garment_is_tinted_and_its_brightness_moves() {
         let (mut img, mask) = figure();
-        imgproc::rectangle(&mut img, Rect::new(30, 50, 40, 40), Scalar::all(60.0), -1, imgproc::LINE_8, 0)
-            .unwrap();
+        imgproc::rectangle(
+            &mut img,
+            Rect::new(30, 50, 40, 40),
+            Scalar::all(60.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
         let g = garment_mask(&mask, Some(Rect::new(0, 50, 100, 40)), None).unwrap();
         let out = rotate_hue(&img, &g, 100.0).unwrap();
         let p = out.at_2d::<Vec3b>(60, 50).unwrap().0;
@@ -168,7 +190,8 @@ mod tests {
                 n = n.wrapping_mul(1_103_515_245).wrapping_add(12_345);
                 let k = if (x / 6 + y / 9) % 2 == 0 { 1.0 } else { 0.6 };
                 let e = f64::from((n >> 16) % 21) - 10.0;
-                let px: [u8; 3] = std::array::from_fn(|c| (base[c] * k + e).clamp(0.0, 255.0) as u8);
+                let px: [u8; 3] =
+                    std::array::from_fn(|c| (base[c] * k + e).clamp(0.0, 255.0) as u8);
                 *m.at_2d_mut::<Vec3b>(y, x).unwrap() = Vec3b::from(px);
             }
         }
@@ -178,7 +201,12 @@ mod tests {
     #[test]
     fn the_template_test_rejects_every_rotation() {
         use pursuit_vision::acquire::{score_squares, AcquireConfig};
-        for base in [[40.0, 40.0, 200.0], [60.0, 60.0, 60.0], [200.0, 120.0, 40.0], [225.0, 225.0, 225.0]] {
+        for base in [
+            [40.0, 40.0, 200.0],
+            [60.0, 60.0, 60.0],
+            [200.0, 120.0, 40.0],
+            [225.0, 225.0, 225.0],
+        ] {
             let patch = garment(base, 48);
             let all = Mat::new_rows_cols_with_default(48, 48, CV_8UC1, Scalar::all(255.0)).unwrap();
             for deg in ROTATIONS_DEG {

@@ -23,9 +23,9 @@ mod walk;
 pub mod wander;
 
 pub use cutout::{grabcut_mask, refined_mask};
+pub use error::WorldError;
 pub use lookalike::{garment_mask, mirrored, rotate_hue, ROTATIONS_DEG};
 pub use placement::{place_photo, PlaceOptions, PlacedPerson, Segmentation};
-pub use error::WorldError;
 pub use pose::{CameraMotion, CameraPose};
 pub use record::{gt_line, path_pose, record_sequence, RecordOptions, SequenceMeta, GT_CONVENTION};
 pub use render::{World, BOTTOM_SIZE, FRONT_SIZE};

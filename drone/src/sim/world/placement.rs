@@ -128,16 +128,33 @@ mod tests {
     /// A full-body "photo": a figure (red top, blue legs, skin head) on a light backdrop,
     /// and a blocky seed mask like GHD's.
     fn photo() -> (Mat, Mat) {
-        let mut img =
-            Mat::new_rows_cols_with_default(400, 240, CV_8UC3, Scalar::new(215.0, 220.0, 225.0, 0.0))
-                .unwrap();
+        let mut img = Mat::new_rows_cols_with_default(
+            400,
+            240,
+            CV_8UC3,
+            Scalar::new(215.0, 220.0, 225.0, 0.0),
+        )
+        .unwrap();
         let fill = |m: &mut Mat, r: Rect, c: Scalar| {
             imgproc::rectangle(m, r, c, -1, imgproc::LINE_8, 0).unwrap()
         };
-        fill(&mut img, Rect::new(100, 20, 40, 50), Scalar::new(120.0, 160.0, 210.0, 0.0));
-        fill(&mut img, Rect::new(80, 70, 80, 130), Scalar::new(40.0, 40.0, 200.0, 0.0));
-        fill(&mut img, Rect::new(85, 200, 70, 180), Scalar::new(120.0, 60.0, 30.0, 0.0));
-        let mut seed = Mat::new_rows_cols_with_default(400, 240, CV_8UC1, Scalar::all(0.0)).unwrap();
+        fill(
+            &mut img,
+            Rect::new(100, 20, 40, 50),
+            Scalar::new(120.0, 160.0, 210.0, 0.0),
+        );
+        fill(
+            &mut img,
+            Rect::new(80, 70, 80, 130),
+            Scalar::new(40.0, 40.0, 200.0, 0.0),
+        );
+        fill(
+            &mut img,
+            Rect::new(85, 200, 70, 180),
+            Scalar::new(120.0, 60.0, 30.0, 0.0),
+        );
+        let mut seed =
+            Mat::new_rows_cols_with_default(400, 240, CV_8UC1, Scalar::all(0.0)).unwrap();
         fill(&mut seed, Rect::new(85, 30, 70, 330), Scalar::all(255.0));
         (img, seed)
     }
@@ -161,7 +178,10 @@ mod tests {
         let people = place_photo(&s, &img, &seg, &opts(0, 1)).unwrap();
         assert_eq!(people.len(), 1);
         let r = imgproc::bounding_rect(&people[0].mask).unwrap();
-        assert!((r.y - 20).abs() <= 6 && (r.y + r.height - 380).abs() <= 8, "{r:?}");
+        assert!(
+            (r.y - 20).abs() <= 6 && (r.y + r.height - 380).abs() <= 8,
+            "{r:?}"
+        );
         assert!((r.x - 80).abs() <= 6 && (r.width - 80).abs() <= 12, "{r:?}");
         // In the world: the stand is 3.5 m ahead, so a 1.75 m person is ≈ 560 · 1.75 / 3.5 px.
         let mut w = World::new(&s, None).unwrap();
@@ -174,7 +194,10 @@ mod tests {
         assert_eq!(t.name, "photo 1");
         let h = t.full_box.unwrap()[3];
         let expect = 560.0 * TARGET_HEIGHT_M / 3.5;
-        assert!((h - expect).abs() < 0.05 * expect, "height {h} px, expected ≈ {expect}");
+        assert!(
+            (h - expect).abs() < 0.05 * expect,
+            "height {h} px, expected ≈ {expect}"
+        );
         assert!(t.visible_fraction > 0.9, "{t:?}");
     }
 
@@ -196,7 +219,9 @@ mod tests {
             }
         }
         assert!(people[1..].iter().all(|p| p.spec.role == Role::Distractor));
-        assert!(people[1..].iter().all(|p| p.spec.path != people[0].spec.path));
+        assert!(people[1..]
+            .iter()
+            .all(|p| p.spec.path != people[0].spec.path));
         let mut w = World::new(&s, None).unwrap();
         let own = s.people.len();
         w.place(people).unwrap();
@@ -207,7 +232,14 @@ mod tests {
         assert_eq!(truth.target().unwrap().name, "photo 2");
         assert!(truth.people.iter().all(|p| !p.name.starts_with("photo 1")));
         // The scenario's own target walks on as a distractor, and is the target again after.
-        assert_eq!(truth.people.iter().filter(|p| p.role == Role::Target).count(), 1);
+        assert_eq!(
+            truth
+                .people
+                .iter()
+                .filter(|p| p.role == Role::Target)
+                .count(),
+            1
+        );
         w.clear_placed().unwrap();
         let truth = w.truth(1.0, &s.hover_pose());
         assert_eq!(truth.people.len(), own);
@@ -227,6 +259,9 @@ mod tests {
         let mut w = World::new(&s, None).unwrap();
         assert!(w.place(people).is_err());
         assert!(w.placed_names().is_empty());
-        assert_eq!(w.truth(1.0, &s.hover_pose()).target().unwrap().name, "target");
+        assert_eq!(
+            w.truth(1.0, &s.hover_pose()).target().unwrap().name,
+            "target"
+        );
     }
 }

@@ -76,7 +76,10 @@ pub fn wander_path(scenario: &Scenario, start: WanderStart, seed: u64) -> Vec<Wa
                 let from = last(&path);
                 let pass = pass_behind(scenario, o, from, &mut rng);
                 if let Some(end) = pass.last() {
-                    let before = pass.len().checked_sub(2).map_or(from, |i| (pass[i].x, pass[i].y));
+                    let before = pass
+                        .len()
+                        .checked_sub(2)
+                        .map_or(from, |i| (pass[i].x, pass[i].y));
                     heading = bearing(before, (end.x, end.y));
                 }
                 path.extend(pass);
@@ -108,7 +111,8 @@ fn next_leg(
     rng: &mut ChaCha8Rng,
 ) -> Option<(Waypoint, f64)> {
     for _ in 0..TRIES {
-        let turn = rng.gen_range(TURN_DEG.0..TURN_DEG.1) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+        let turn =
+            rng.gen_range(TURN_DEG.0..TURN_DEG.1) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
         let h = heading + turn;
         let len = rng.gen_range(LEG_M.0..LEG_M.1);
         let (sn, cs) = h.to_radians().sin_cos();
@@ -139,8 +143,14 @@ fn pass_behind(
     let behind = half_extent(o) + CLEAR_M + 0.4;
     let across = half_extent(o) + CLEAR_M + 1.0;
     let pts = [
-        (o.x + ux * behind - rx * across, o.y + uy * behind - ry * across),
-        (o.x + ux * behind + rx * across, o.y + uy * behind + ry * across),
+        (
+            o.x + ux * behind - rx * across,
+            o.y + uy * behind - ry * across,
+        ),
+        (
+            o.x + ux * behind + rx * across,
+            o.y + uy * behind + ry * across,
+        ),
     ];
     pts.iter()
         .filter(|&&p| inside(s, p) && !in_any_occluder(s, p))
@@ -168,9 +178,9 @@ fn half_extent(o: &OccluderSpec) -> f64 {
 }
 
 fn in_any_occluder(s: &Scenario, p: (f64, f64)) -> bool {
-    s.occluders.iter().any(|o| {
-        ((o.x - p.0).powi(2) + (o.y - p.1).powi(2)).sqrt() < half_extent(o) + CLEAR_M
-    })
+    s.occluders
+        .iter()
+        .any(|o| ((o.x - p.0).powi(2) + (o.y - p.1).powi(2)).sqrt() < half_extent(o) + CLEAR_M)
 }
 
 /// The segment a → b keeps its clearance from every occluder.
@@ -224,11 +234,17 @@ mod tests {
             let path = wander_path(&s, WanderStart::default(), seed);
             assert!(path.len() >= 5, "seed {seed}: {} waypoints", path.len());
             let p0 = (path[0].x, path[0].y);
-            assert!(view_contains(&s, p0), "seed {seed}: start {p0:?} not in view");
+            assert!(
+                view_contains(&s, p0),
+                "seed {seed}: start {p0:?} not in view"
+            );
             assert!(path[0].pause_s > 0.0);
             for w in &path {
                 assert!(inside(&s, (w.x, w.y)), "seed {seed}: {w:?} outside");
-                assert!(!in_any_occluder(&s, (w.x, w.y)), "seed {seed}: {w:?} in an occluder");
+                assert!(
+                    !in_any_occluder(&s, (w.x, w.y)),
+                    "seed {seed}: {w:?} in an occluder"
+                );
             }
             let mut p = crate::sim::world::scenario::PersonSpec::walking(
                 "w",
@@ -260,7 +276,10 @@ mod tests {
                 .windows(2)
                 .map(|w| bearing((w[0].x, w[0].y), (w[1].x, w[1].y)))
                 .collect();
-            assert!(headings.windows(2).any(|h| (h[1] - h[0]).abs() > 20.0), "no turn");
+            assert!(
+                headings.windows(2).any(|h| (h[1] - h[0]).abs() > 20.0),
+                "no turn"
+            );
         }
         assert!(paused > 0, "no pause in 10 paths");
         assert!(behind, "no pass behind the pillar in 10 paths");

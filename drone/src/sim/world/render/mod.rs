@@ -15,13 +15,13 @@ pub use effects::light_at;
 
 use super::camera::{Camera, Mount};
 use super::error::WorldError;
-use super::pose::{CameraMotion, CameraPose};
 use super::placement::PlacedPerson;
+use super::pose::{CameraMotion, CameraPose};
 use super::scenario::{Role, Scenario};
 use super::sprite::Sprite;
-use super::walk::Walk;
 use super::texture::{backdrop, bgr_scalar, lerp};
 use super::truth::{bounds, id_stats, polygon_area, FrameTruth, IdStats, PersonTruth};
+use super::walk::Walk;
 use effects::{Effects, Lens};
 use nalgebra::Vector3;
 use opencv::core::{Mat, Rect, Scalar, CV_8UC1};
