@@ -175,6 +175,9 @@ pub struct SimSection {
     pub place_target: bool,
     /// Look-alikes placed with the photo's person (garment hue rotated; 0–3).
     pub lookalikes: usize,
+    /// Keep the cut-out of every placed photo in `<data_dir>/sim-people` (the newest 8) and
+    /// give the world's own people those looks when no `persons_dir` is set; false opts out.
+    pub keep_photos: bool,
 }
 
 impl Default for SimSection {
@@ -187,6 +190,7 @@ impl Default for SimSection {
             seed: 0,
             place_target: true,
             lookalikes: 2,
+            keep_photos: true,
         }
     }
 }

@@ -123,7 +123,10 @@ pub async fn launch_recorded(
     let placer = sim_handle
         .as_ref()
         .filter(|_| cfg.sim.place_target)
-        .map(|s| SimPlacer::new(s.world_control(), cfg.sim.lookalikes, cfg.sim.seed));
+        .map(|s| {
+            SimPlacer::new(s.world_control(), cfg.sim.lookalikes, cfg.sim.seed)
+                .keeping(cfg.sim.keep_photos.then(|| kept_photos_dir(&cfg)))
+        });
     let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings)
         .with_sim(placer);
     let web = cfg
@@ -161,6 +164,7 @@ async fn drone_side(cfg: &Config) -> Result<(Option<SimHandle>, LinkConfig), Lau
         ports: SimPorts::ANY,
         scenario: cfg.sim.scenario.clone(),
         persons_dir: cfg.sim.persons_dir.clone(),
+        given_dir: cfg.sim.keep_photos.then(|| kept_photos_dir(cfg)),
         time_scale: cfg.sim.time_scale,
         seed: cfg.sim.seed,
         ..SimConfig::default()
@@ -176,6 +180,11 @@ async fn drone_side(cfg: &Config) -> Result<(Option<SimHandle>, LinkConfig), Lau
         ..cfg.link.clone()
     };
     Ok((Some(sim), link))
+}
+
+/// Where placed photos are kept (issue 20, `sim.keep_photos`).
+fn kept_photos_dir(cfg: &Config) -> std::path::PathBuf {
+    cfg.server.data_dir.join("sim-people")
 }
 
 impl Running {

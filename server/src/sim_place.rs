@@ -13,7 +13,9 @@ use std::sync::Arc;
 
 use opencv::core::Mat;
 use opencv::prelude::*;
-use pursuit_drone::sim::world::{place_photo, PlaceOptions, Segmentation};
+use std::path::PathBuf;
+
+use pursuit_drone::sim::world::{given, place_photo, PlaceOptions, Segmentation};
 use pursuit_drone::sim::WorldControl;
 use pursuit_vision::acquire::{to_rect, PhotoTarget};
 
@@ -24,6 +26,7 @@ pub struct SimPlacer {
     lookalikes: usize,
     seed: u64,
     serial: Arc<AtomicU64>,
+    keep: Option<PathBuf>,
 }
 
 impl SimPlacer {
@@ -34,7 +37,15 @@ impl SimPlacer {
             lookalikes,
             seed,
             serial: Arc::default(),
+            keep: None,
         }
+    }
+
+    /// Also keep every placed photo's cut-out in `dir` (the world's own people take those
+    /// looks next time, `pursuit_drone::sim::world::given`); `None` keeps nothing.
+    pub fn keeping(mut self, dir: Option<PathBuf>) -> Self {
+        self.keep = dir;
+        self
     }
 
     /// The simulator's world channel.
@@ -65,9 +76,20 @@ pub async fn after_target(sim: Option<&SimPlacer>, photo: Mat, seg: Segmentation
         serial,
     };
     let control = placer.control.clone();
-    let built =
-        tokio::task::spawn_blocking(move || place_photo(control.scenario(), &photo, &seg, &opts))
-            .await;
+    let keep = placer.keep.clone();
+    let built = tokio::task::spawn_blocking(move || {
+        let people = place_photo(control.scenario(), &photo, &seg, &opts)?;
+        if let (Some(dir), Some(p)) = (keep, people.first()) {
+            let ms = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_millis());
+            if let Err(e) = given::keep(&dir, &format!("{ms:015}"), &p.photo, &p.mask) {
+                tracing::warn!("the placed photo was not kept: {e}");
+            }
+        }
+        Ok::<_, pursuit_drone::sim::world::WorldError>(people)
+    })
+    .await;
     let people = match built {
         Ok(Ok(p)) => p,
         Ok(Err(e)) => {

@@ -71,6 +71,9 @@ pub struct SimConfig {
     pub scenario: Option<PathBuf>,
     /// Folder of people photos laid out like `shared/data/persons/ccp`.
     pub persons_dir: Option<PathBuf>,
+    /// Photos users have given, kept by the station (issue 20, [`super::world::given`]):
+    /// without `persons_dir` the scenario's people take their looks from here.
+    pub given_dir: Option<PathBuf>,
     /// `pursuit sim --person PHOTO`: the scenario's target (or a target added walking
     /// across the view) gets the look of this photo, cut out by GrabCut (issue 4 item 2).
     pub person_photo: Option<PathBuf>,
@@ -93,6 +96,7 @@ impl Default for SimConfig {
             ports: SimPorts::ANY,
             scenario: None,
             persons_dir: None,
+            given_dir: None,
             person_photo: None,
             time_scale: 1.0,
             clock: ClockSetting::Scaled,

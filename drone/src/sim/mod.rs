@@ -87,6 +87,9 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         Some(path) => world::Scenario::load(path).map_err(|e| SimError::Scene(e.to_string()))?,
         None => world::Scenario::default_scene(),
     };
+    if let (None, Some(dir)) = (&cfg.persons_dir, &cfg.given_dir) {
+        world::given::use_kept(&mut scenario, dir);
+    }
     if let Some(photo) = &cfg.person_photo {
         scenario.set_target_photo(photo);
     }

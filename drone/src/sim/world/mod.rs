@@ -10,6 +10,7 @@ mod body;
 mod camera;
 mod cutout;
 mod error;
+pub mod given;
 mod lookalike;
 pub mod placement;
 mod pose;
