@@ -20,14 +20,15 @@ pub fn kept(dir: &Path) -> Vec<(PathBuf, PathBuf)> {
         return Vec::new();
     };
     let mut ids: Vec<String> = entries
-        .filter_map(|e| e.ok())
+        .flatten()
         .filter_map(|e| {
             let name = e.file_name().into_string().ok()?;
             name.strip_suffix(".jpg").map(str::to_string)
         })
         .filter(|id| dir.join("masks").join(format!("{id}.png")).is_file())
         .collect();
-    ids.sort_unstable_by(|a, b| b.cmp(a));
+    ids.sort_unstable();
+    ids.reverse();
     ids.into_iter()
         .map(|id| {
             (

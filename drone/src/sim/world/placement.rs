@@ -88,14 +88,18 @@ pub fn place_photo(
         photo: photo.try_clone()?,
     }];
     let garment = garment_mask(&mask, seg.upper_body, seg.garment.as_ref())?;
-    for i in 0..opts.lookalikes.min(MAX_LOOKALIKES) {
-        let recoloured = rotate_hue(photo, &garment, ROTATIONS_DEG[i])?;
+    let looks = ROTATIONS_DEG
+        .iter()
+        .zip(LOOKALIKE_STARTS)
+        .zip(LOOKALIKE_HEIGHTS_M)
+        .take(opts.lookalikes);
+    for (i, ((&degrees, (ahead, right)), height_m)) in looks.enumerate() {
+        let recoloured = rotate_hue(photo, &garment, degrees)?;
         let (bgr, m) = if i % 2 == 0 {
             (mirrored(&recoloured)?, mirrored(&mask)?)
         } else {
             (recoloured, mask.try_clone()?)
         };
-        let (ahead, right) = LOOKALIKE_STARTS[i];
         let start = WanderStart {
             ahead_m: ahead,
             right_m: right,
@@ -106,7 +110,7 @@ pub fn place_photo(
             Role::Distractor,
             wander_path(scenario, start, seed.wrapping_add(1 + i as u64)),
         );
-        spec.height_m = LOOKALIKE_HEIGHTS_M[i];
+        spec.height_m = height_m;
         spec.loop_path = true;
         out.push(PlacedPerson {
             spec,
