@@ -105,6 +105,8 @@ pub struct AppState {
     shutdown: watch::Receiver<bool>,
     /// The recorder (gcs.md §4), when the station runs one.
     pub recordings: Option<RecorderHandle>,
+    /// Placement of target photos into the in-process simulator (issue 20), when enabled.
+    pub sim: Option<crate::sim_place::SimPlacer>,
     shared: Arc<Mutex<Shared>>,
 }
 
@@ -131,6 +133,7 @@ impl AppState {
             photos: Arc::new(Semaphore::new(cfg.upload.concurrent.max(1))),
             shutdown,
             recordings: None,
+            sim: None,
             shared: Arc::default(),
         }
     }
@@ -168,6 +171,12 @@ impl AppState {
     /// The same state with the recorder behind `/api/recordings`.
     pub fn with_recordings(mut self, recorder: RecorderHandle) -> Self {
         self.recordings = Some(recorder);
+        self
+    }
+
+    /// This state with target photos placed into the simulator through `sim`.
+    pub fn with_sim(mut self, sim: Option<crate::sim_place::SimPlacer>) -> Self {
+        self.sim = sim;
         self
     }
 

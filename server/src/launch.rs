@@ -32,6 +32,8 @@ use crate::pursuit::priority::PrioritySlot;
 use crate::pursuit::task::PursuitTask;
 use crate::pursuit::{CoreError, PursuitCore};
 use crate::recorder::Recorder;
+use crate::pursuit::record::FrameRecord;
+use crate::sim_place::SimPlacer;
 
 /// Why the station could not start.
 #[derive(Debug, thiserror::Error)]
@@ -95,6 +97,16 @@ pub struct Running {
 
 /// Starts everything `cfg` asks for; `token` is `--token` / `PURSUIT_TOKEN`.
 pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, LaunchError> {
+    launch_recorded(cfg, token, None).await
+}
+
+/// [`launch`], also sending the loop's [`FrameRecord`] of every processed frame to `records`
+/// (end-to-end tests score the station against the simulator's truth, as missions do).
+pub async fn launch_recorded(
+    cfg: Config,
+    token: Option<String>,
+    records: Option<tokio::sync::mpsc::UnboundedSender<FrameRecord>>,
+) -> Result<Running, LaunchError> {
     let token = resolve_token(token, &cfg.server.data_dir)?;
     let core = PursuitCore::new(cfg.pursuit.clone())?;
     let (sim_handle, link_cfg) = drone_side(&cfg).await?;
@@ -112,7 +124,7 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         core,
         task_cfg,
         cfg.station.command_queue,
-        None,
+        records,
         Some(recorder.handle()),
     );
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
@@ -169,6 +181,13 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         ws_messages_per_s: cfg.server.ws_messages_per_s,
         map_max_px: cfg.server.map_max_px,
     };
+    let placer = sim_handle
+        .as_ref()
+        .filter(|_| cfg.sim.place_target)
+        .map(|s| {
+            SimPlacer::new(s.world_control(), cfg.sim.lookalikes, cfg.sim.seed)
+                .keeping(cfg.sim.keep_photos.then(|| kept_photos_dir(&cfg)))
+        });
     let auth = Auth::with_policy(token.token.clone(), cfg.server.sessions.policy());
     let (stop, stopped) = watch::channel(false);
     let state = AppState::new(
@@ -178,7 +197,8 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         &cfg.server,
         stopped.clone(),
     )
-    .with_recordings(recorder.handle());
+    .with_recordings(recorder.handle())
+    .with_sim(placer);
     let web = cfg
         .server
         .web_dir
@@ -230,6 +250,7 @@ async fn drone_side(cfg: &Config) -> Result<(Option<SimHandle>, LinkConfig), Lau
         ports: SimPorts::ANY,
         scenario: cfg.sim.scenario.clone(),
         persons_dir: cfg.sim.persons_dir.clone(),
+        given_dir: cfg.sim.keep_photos.then(|| kept_photos_dir(cfg)),
         time_scale: cfg.sim.time_scale,
         seed: cfg.sim.seed,
         ..SimConfig::default()
@@ -245,6 +266,11 @@ async fn drone_side(cfg: &Config) -> Result<(Option<SimHandle>, LinkConfig), Lau
         ..cfg.link.clone()
     };
     Ok((Some(sim), link))
+}
+
+/// Where placed photos are kept (issue 20, `sim.keep_photos`).
+fn kept_photos_dir(cfg: &Config) -> std::path::PathBuf {
+    cfg.server.data_dir.join("sim-people")
 }
 
 impl Running {
@@ -272,6 +298,11 @@ impl Running {
     /// The in-process simulator's true state (tests compare the UI's effect with it).
     pub fn sim_snapshot(&self) -> Option<pursuit_drone::sim::SimSnapshot> {
         self.sim_handle.as_ref().map(SimHandle::snapshot)
+    }
+
+    /// The in-process simulator, when it runs (tests read its ground truth).
+    pub fn sim_handle(&self) -> Option<&SimHandle> {
+        self.sim_handle.as_ref()
     }
 
     /// Lands (or hovers) a flying drone, stops the HTTP server (streams end, requests drain),

@@ -26,5 +26,6 @@ pub mod launch;
 pub mod mission;
 pub mod pursuit;
 pub mod recorder;
+pub mod sim_place;
 pub mod telemetry;
 pub mod tls;

@@ -50,6 +50,8 @@ pub struct TargetInfo {
     pub square: [i32; 4],
     /// GHD's part boxes, `[x, y, w, h]` each.
     pub parts: PartBoxes,
+    /// The photo's person was placed into the built-in simulator's world (issue 20).
+    pub placed_in_sim: bool,
 }
 
 /// The template image of [`TargetInfo`].
@@ -112,6 +114,7 @@ impl TargetInfo {
                 person: region(&p.person),
                 face: p.face.as_ref().map(region),
             },
+            placed_in_sim: false,
         }
     }
 }
@@ -133,7 +136,8 @@ pub async fn upload(
         .station
         .with_core(|core, _| core.photo_analyser())
         .await?;
-    let (target, photo, jpeg) = tokio::task::spawn_blocking(move || {
+    let wants_sim = state.sim.is_some();
+    let (target, photo, jpeg, for_sim) = tokio::task::spawn_blocking(move || {
         let photo = photo::decode(&bytes, &limits).map_err(photo_error)?;
         let photo = photo::downscale(photo, limits.analysis_max_pixels).map_err(photo_error)?;
         // Re-encoded as analysed (orientation, size), so the part boxes fit it.
@@ -143,11 +147,18 @@ pub async fn upload(
         let target = finder
             .photo_target(&photo, &cfg)
             .map_err(|e| core_error(CoreError::Acquire(e)))?;
-        Ok::<_, ApiError>((target, photo, jpeg))
+        let for_sim = match wants_sim {
+            true => Some((
+                photo.try_clone().map_err(|e| photo_error(PhotoError::Cv(e)))?,
+                crate::sim_place::segmentation(&target),
+            )),
+            false => None,
+        };
+        Ok::<_, ApiError>((target, photo, jpeg, for_sim))
     })
     .await
     .map_err(|_| ApiError::unavailable("photo analysis stopped"))??;
-    let info = state
+    let mut info = state
         .station
         .with_core(move |core, _| {
             TargetInfo::of(core.install_target(target, photo), TargetSource::Upload)
@@ -155,6 +166,9 @@ pub async fn upload(
         .await?;
     state.set_source(Some(TargetSource::Upload));
     state.set_photo(Some(jpeg.into()));
+    if let Some((photo, seg)) = for_sim {
+        info.placed_in_sim = crate::sim_place::after_target(state.sim.as_ref(), photo, seg).await;
+    }
     Ok(Json(info))
 }
 
@@ -224,6 +238,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .await?;
     state.set_source(None);
     state.set_photo(None);
+    crate::sim_place::after_clear(state.sim.as_ref()).await;
     Ok(Json(serde_json::json!({ "target": null })))
 }
 
