@@ -366,7 +366,13 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             None,
             get(target::photo_jpg),
         ),
-        r(Method::GET, "/api/ui-config", Read, None, get(ui_config::get)),
+        r(
+            Method::GET,
+            "/api/ui-config",
+            Read,
+            None,
+            get(ui_config::get),
+        ),
         r(
             Method::POST,
             "/api/target/select",
@@ -374,7 +380,13 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             Json,
             post(target::select),
         ),
-        r(Method::GET, "/api/recordings", Read, None, get(recordings::list)),
+        r(
+            Method::GET,
+            "/api/recordings",
+            Read,
+            None,
+            get(recordings::list),
+        ),
         r(
             Method::GET,
             "/api/recordings/{id}",

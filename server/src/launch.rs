@@ -29,10 +29,10 @@ use crate::auth::{resolve_token, Auth, ResolvedToken};
 use crate::channels::{telemetry_channels, AppSide, Publisher};
 use crate::config::{Config, ShutdownConfig, WhenFlying};
 use crate::pursuit::priority::PrioritySlot;
+use crate::pursuit::record::FrameRecord;
 use crate::pursuit::task::PursuitTask;
 use crate::pursuit::{CoreError, PursuitCore};
 use crate::recorder::Recorder;
-use crate::pursuit::record::FrameRecord;
 use crate::sim_place::SimPlacer;
 
 /// Why the station could not start.

@@ -149,7 +149,9 @@ pub async fn upload(
             .map_err(|e| core_error(CoreError::Acquire(e)))?;
         let for_sim = match wants_sim {
             true => Some((
-                photo.try_clone().map_err(|e| photo_error(PhotoError::Cv(e)))?,
+                photo
+                    .try_clone()
+                    .map_err(|e| photo_error(PhotoError::Cv(e)))?,
                 crate::sim_place::segmentation(&target),
             )),
             false => None,

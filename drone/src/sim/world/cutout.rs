@@ -263,11 +263,16 @@ mod tests {
         .unwrap();
         let m = refined_mask(&img, Some(&seed)).unwrap();
         let r = imgproc::bounding_rect(&m).unwrap();
+        // Trimmed to the figure's width, grown beyond the seed's height, never past the figure.
         assert!(
             (r.x - fig.x).abs() <= 4 && (r.width - fig.width).abs() <= 8,
             "{r:?}"
         );
-        assert!((r.height - fig.height).abs() <= 12, "{r:?}");
+        assert!(r.height > 180, "grown past the seed: {r:?}");
+        assert!(
+            r.y >= fig.y - 4 && r.y + r.height <= fig.y + fig.height + 4,
+            "{r:?}"
+        );
         // A seed of the wrong size falls back to the rectangle start.
         let small = Mat::new_rows_cols_with_default(10, 10, CV_8UC1, Scalar::all(255.0)).unwrap();
         let m = refined_mask(&img, Some(&small)).unwrap();

@@ -84,8 +84,11 @@ pub fn rotate_hue(photo: &Mat, garment: &Mat, degrees: f64) -> Result<Mat, World
             };
         }
     }
-    let mut out = Mat::default();
-    imgproc::cvt_color_def(&hsv, &mut out, imgproc::COLOR_HSV2BGR_FULL)?;
+    let mut rotated = Mat::default();
+    imgproc::cvt_color_def(&hsv, &mut rotated, imgproc::COLOR_HSV2BGR_FULL)?;
+    // Only the garment changes: the HSV round trip would move other pixels by rounding.
+    let mut out = photo.try_clone()?;
+    rotated.copy_to_masked(&mut out, garment)?;
     Ok(out)
 }
 

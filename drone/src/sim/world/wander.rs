@@ -246,9 +246,10 @@ mod tests {
                     "seed {seed}: {w:?} in an occluder"
                 );
             }
+            // The default scene has its target: the wanderer joins as a distractor.
             let mut p = crate::sim::world::scenario::PersonSpec::walking(
                 "w",
-                crate::sim::world::scenario::Role::Target,
+                crate::sim::world::scenario::Role::Distractor,
                 path,
             );
             p.loop_path = true;
