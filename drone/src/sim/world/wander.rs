@@ -55,7 +55,7 @@ const TRIES: usize = 24;
 /// waypoint is in view of the drone start and holds the stand; every waypoint is inside the
 /// map by [`EDGE_M`] and outside every occluder.
 pub fn wander_path(scenario: &Scenario, start: WanderStart, seed: u64) -> Vec<Waypoint> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3A4D_E2_0F_7A11);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3A4D_E20F_7A11);
     let d = &scenario.drone;
     let (s, c) = d.yaw_deg.to_radians().sin_cos();
     let p0 = (
