@@ -1,6 +1,6 @@
 //! The security battery with figures (gcs.md §5), for the closing report — measured, never
 //! asserted: `cargo test --release --test station_load -- --ignored --nocapture`. The loop's
-//! frame rate is read from `/api/state` (`pursuit_loop.frames`) idle and under each load; the
+//! frame rate is read from `/api/state` (`loop.frames`) idle and under each load; the
 //! station runs in this process, so its CPU and peak RSS are this process's.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,7 +13,7 @@ use pursuit_gcs::station::{start_with, TestStation};
 const WINDOW: Duration = Duration::from_secs(6);
 
 async fn frames(st: &TestStation) -> u64 {
-    st.get_json("/api/state").await["pursuit_loop"]["frames"]
+    st.get_json("/api/state").await["loop"]["frames"]
         .as_u64()
         .unwrap_or(0)
 }
@@ -91,7 +91,7 @@ async fn security_battery_figures() {
     })
     .await;
     st.wait_state("video flows", |s| {
-        s["pursuit_loop"]["frames"].as_u64() > Some(30)
+        s["loop"]["frames"].as_u64() > Some(30)
     })
     .await;
     let (n, v) = TestStation::bearer();

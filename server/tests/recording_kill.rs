@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-const TOKEN: &str = "kill-test-token";
+const TOKEN: &str = "kill-test-token-0001";
 
 /// One HTTP/1.1 request with the bearer token; (status, body).
 fn http(addr: SocketAddr, method: &str, path: &str, body: &str) -> Option<(u16, String)> {
