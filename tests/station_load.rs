@@ -90,10 +90,8 @@ async fn security_battery_figures() {
         (l.command_burst, l.command_refill_ms) = (1_000_000, 1);
     })
     .await;
-    st.wait_state("video flows", |s| {
-        s["loop"]["frames"].as_u64() > Some(30)
-    })
-    .await;
+    st.wait_state("video flows", |s| s["loop"]["frames"].as_u64() > Some(30))
+        .await;
     let (n, v) = TestStation::bearer();
     let auth = v.clone();
     let idle = fps(&st).await;
