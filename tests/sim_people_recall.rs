@@ -1,4 +1,4 @@
-//! People the detector can see (issue 20, docs/simulator.md): without a persons folder the
+//! People the detector can see (docs/simulator.md): without a persons folder the
 //! default world's own people are generated figures; GHD — the station's live-frame variant —
 //! must propose them as persons. Recall = share of (frame, visible person) pairs with a GHD
 //! candidate whose person-box centre lies in that person's true box. Rendered offline with

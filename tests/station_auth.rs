@@ -1,4 +1,4 @@
-//! Station authentication end to end (gcs.md §5, issue 3): real simulator,
+//! Station authentication end to end (gcs.md §5): real simulator,
 //! real link, real HTTP over loopback.
 
 use pursuit_gcs::http::{request, stream};

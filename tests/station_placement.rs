@@ -1,4 +1,4 @@
-//! Your photo in the world (issue 20, docs/simulator.md): a `pursuit serve`-equivalent station
+//! Your photo in the world (docs/simulator.md): a `pursuit serve`-equivalent station
 //! (built-in simulator, no persons folder) places the person of an uploaded photo into the
 //! simulated world, with look-alikes; armed in standby it acquires that person — never a
 //! look-alike — and keeps them in frame. Scored against the simulator's ground truth with the

@@ -1,4 +1,4 @@
-//! Recordings end to end (gcs.md §4, issue 23): a simulated flight recorded with `RECV` and
+//! Recordings end to end (gcs.md §4): a simulated flight recorded with `RECV` and
 //! `RECB` through `POST /api/command` on a real station (simulator over the real wire), then
 //! the files checked with ffprobe and the blackbox reader, the `/api/recordings` routes
 //! (list, manifest, Range downloads, traversal attempts, 409 for the running recording),

@@ -1,4 +1,4 @@
-//! `/ws` telemetry and flight commands end to end (gcs.md §1.1, issue 3): the
+//! `/ws` telemetry and flight commands end to end (gcs.md §1.1): the
 //! take-off goes REST → station → link → AT over UDP → simulator, and comes
 //! back as navdata → telemetry.
 

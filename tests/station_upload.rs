@@ -1,4 +1,4 @@
-//! `POST /api/target` end to end (gcs.md §1, §5; issue 9 "API"): bad uploads — a non-image, a
+//! `POST /api/target` end to end (gcs.md §1, §5): bad uploads — a non-image, a
 //! truncated JPEG, a 30 MB file, a PNG whose header claims 20000x20000 — each get a clear 4xx
 //! while the loop keeps processing frames (its counter in `/api/state` advances); a real CCP
 //! photo (read at run time from `$PURSUIT_SHARED/data/persons/ccp`) gives the template and part

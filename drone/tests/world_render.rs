@@ -1,4 +1,4 @@
-//! Renderer behaviour (issue 4 "must show"): ground truth matches the pixels, metric
+//! Renderer behaviour: ground truth matches the pixels, metric
 //! perspective, occlusion, determinism.
 
 mod world_support;

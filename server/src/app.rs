@@ -105,7 +105,7 @@ pub struct AppState {
     shutdown: watch::Receiver<bool>,
     /// The recorder (gcs.md §4), when the station runs one.
     pub recordings: Option<RecorderHandle>,
-    /// Placement of target photos into the in-process simulator (issue 20), when enabled.
+    /// Placement of target photos into the in-process simulator, when enabled.
     pub sim: Option<crate::sim_place::SimPlacer>,
     shared: Arc<Mutex<Shared>>,
 }

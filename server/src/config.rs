@@ -209,7 +209,7 @@ pub struct SimSection {
     /// Seed of every random choice in the simulator.
     pub seed: u64,
     /// A target photo (uploaded or mailed) also places its person into the simulated
-    /// world, with look-alikes (issue 20, docs/simulator.md); `pursuit serve` only.
+    /// world, with look-alikes (docs/simulator.md); `pursuit serve` only.
     pub place_target: bool,
     /// Look-alikes placed with the photo's person (garment hue rotated; 0–3).
     pub lookalikes: usize,

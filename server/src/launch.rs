@@ -268,7 +268,7 @@ async fn drone_side(cfg: &Config) -> Result<(Option<SimHandle>, LinkConfig), Lau
     Ok((Some(sim), link))
 }
 
-/// Where placed photos are kept (issue 20, `sim.keep_photos`).
+/// Where placed photos are kept (`sim.keep_photos`).
 fn kept_photos_dir(cfg: &Config) -> std::path::PathBuf {
     cfg.server.data_dir.join("sim-people")
 }

@@ -1,4 +1,4 @@
-//! Your photo in the world (issue 20, docs/simulator.md): with the built-in simulator, a
+//! Your photo in the world (docs/simulator.md): with the built-in simulator, a
 //! target photo the station accepted also places that person into the simulated world —
 //! cut out with the segmentation GHD computed for the photo (refined by GrabCut), walking
 //! from a stand in view of the drone start — with look-alikes beside them. A replaced photo

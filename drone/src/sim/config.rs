@@ -71,11 +71,11 @@ pub struct SimConfig {
     pub scenario: Option<PathBuf>,
     /// Folder of people photos laid out like `shared/data/persons/ccp`.
     pub persons_dir: Option<PathBuf>,
-    /// Photos users have given, kept by the station (issue 20, [`super::world::given`]):
+    /// Photos users have given, kept by the station ([`super::world::given`]):
     /// without `persons_dir` the scenario's people take their looks from here.
     pub given_dir: Option<PathBuf>,
     /// `pursuit sim --person PHOTO`: the scenario's target (or a target added walking
-    /// across the view) gets the look of this photo, cut out by GrabCut (issue 4 item 2).
+    /// across the view) gets the look of this photo, cut out by GrabCut.
     pub person_photo: Option<PathBuf>,
     /// Simulated seconds per wall second (`--time-scale`).
     pub time_scale: f64,

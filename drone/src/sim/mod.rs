@@ -220,8 +220,8 @@ impl SimHandle {
         &self.scenario
     }
 
-    /// The world channel: place people from a photo into the running world, or remove them
-    /// (issue 20). Cloneable; it outlives nothing (requests fail once the simulator stopped).
+    /// The world channel: place people from a photo into the running world, or remove them.
+    /// Cloneable; it outlives nothing (requests fail once the simulator stopped).
     pub fn world_control(&self) -> WorldControl {
         self.world.clone()
     }

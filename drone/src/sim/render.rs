@@ -52,7 +52,7 @@ impl Renderer {
         &self.world
     }
 
-    /// The world, to change it between frames (issue 20: placed people).
+    /// The world, to change it between frames (placed people).
     pub fn world_mut(&mut self) -> &mut World {
         &mut self.world
     }

@@ -1,4 +1,4 @@
-//! The simulator's in-process world channel (issue 20): the station asks the render thread
+//! The simulator's in-process world channel: the station asks the render thread
 //! to change the world — place the people of a target photo, remove them — over an mpsc,
 //! between two frames. Nothing here touches the wire protocol: what the station then sees
 //! of the new people still comes through the video stream like everything else.

@@ -50,7 +50,7 @@ pub struct TargetInfo {
     pub square: [i32; 4],
     /// GHD's part boxes, `[x, y, w, h]` each.
     pub parts: PartBoxes,
-    /// The photo's person was placed into the built-in simulator's world (issue 20).
+    /// The photo's person was placed into the built-in simulator's world.
     pub placed_in_sim: bool,
 }
 

@@ -176,7 +176,7 @@ fn placed_people(args: &Args, scenario: &Scenario) -> anyhow::Result<Option<Vec<
 }
 
 /// Bind the truth port on the simulator's address; an AR.Drone port is refused
-/// (issue 4 item 5: the truth never travels on the drone's ports).
+/// (the truth never travels on the drone's ports).
 async fn truth_listener(sim: &SimHandle, port: u16) -> anyhow::Result<TcpListener> {
     let p = sim.ports();
     let drone_ports = [p.at, p.navdata, p.video, p.control, p.ftp];

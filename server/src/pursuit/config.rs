@@ -29,40 +29,30 @@ pub struct PursuitConfig {
     /// k (vision.md §4: the matched region becomes the tracker's template). Why: in closed
     /// loop the person's size changes with the pursuit, and a tracker whose square does not
     /// follow it biases D = f · 0.276 H_T / h_T (drone.md §4.1) so the drone falls behind;
-    /// the fresh match also pulls a drifting box back onto the person. Measured in the
-    /// standby mission (180 s): see the README. `None`: never refresh.
+    /// the fresh match also pulls a drifting box back onto the person (the standby mission's
+    /// distance error, `pursuit mission --scenario drone/scenarios/standby.toml`, is what it
+    /// keeps down). `None`: never refresh.
     pub refresh_every_frames: Option<u32>,
     /// The refresh runs GHD only on this window around the tracked square (in its sides;
-    /// the candidates are still scored on the whole frame). Why: before `refresh_async`
-    /// the refresh ran on the loop's vision thread, and GHD on the whole 640x360 frame
-    /// (≈ 150–200 ms) is what delayed the PCMDs of the refresh frames; GHD's cost grows
-    /// with the pixels it sees. The measurements below are of that synchronous refresh.
-    /// Measured (standby mission 180 s @0.5, run alone, release, 2026-12-18): frame→PCMD
-    /// p50 / p95 / p99 21.7 / 142.7 / 185.9 ms on the whole frame, 20.5 / 95.3 / 125.9 ms
-    /// with `RefreshWindow::default()`; in_frame 1.000 and lock 1.000 in both, distance error
-    /// 0.90 → 0.79 m. A smaller window (2, 1.5, 2.5 sides) gave 82.4 / 106.4 ms p95 / p99
-    /// in standby, but sentry in_frame 0.910 (1.000) and search 0.810 (0.942): too little
-    /// room for a person who moves between refreshes. Off (`None`, the whole frame) by
-    /// default: in one of two clean-clone CI runs the search mission test then lost the
-    /// target for good (lock 0.41, min D 0.41 m, not reacquired), which the whole-frame
-    /// refresh has not done; why is not yet known (a crop's template square may differ in
-    /// size from the whole frame's, which biases D; drone.md §4.0).
+    /// the candidates are still scored on the whole frame). Why it exists: GHD's cost grows
+    /// with the pixels it sees. Off (`None`, the whole frame) by default: since the refresh
+    /// runs off the loop's thread (`refresh_async`) the window no longer shortens a PCMD, and
+    /// a small window leaves too little room for a person who moves between refreshes (the
+    /// sentry and search missions lose them); a crop's template square may also differ in
+    /// size from the whole frame's, which biases D (drone.md §4.0).
     pub refresh_window: Option<RefreshWindow>,
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
-    /// moved by the track's motion since its frame. Why: on the loop's thread GHD (150–300
-    /// ms a frame here) held back that frame's PCMD. Measured (standby mission 180 s @0.5,
-    /// run alone, release, 2026-12-18): frame→PCMD p50 / p95 / p99 21.7 / 142.7 / 185.9 ms
-    /// on the loop's thread, 17.4 / 31.7 / 33.0 ms on this one; in_frame and lock 1.000 in
-    /// both. false: the refresh runs on the frame it falls due on, before its PCMD.
+    /// moved by the track's motion since its frame. Why: a GHD call (≈ 100–125 ms on a live
+    /// frame with the whole-frame face search of [`frames_ghd`]) on the loop's thread would
+    /// hold back that frame's PCMD; `pursuit bench latency` gives the frame→PCMD figures.
+    /// false: the refresh runs on the frame it falls due on, before its PCMD.
     pub refresh_async: bool,
     /// Acquisition while searching runs on the same GHD thread (`pursuit::ghd_worker`): the
     /// loop hands it a copy of one frame in `acquire_every_frames` and goes on; the acquired
     /// person is locked on in that frame and tracked into the current one. Why: as for the
-    /// refresh, GHD on the loop's thread held back the PCMDs (and the video) while searching.
-    /// Measured (search mission 60 s @0.5, release, 2026-12-18, beside sentry): frame→PCMD
-    /// p99 79.4 ms on the loop's thread, 34.7 ms on this one; reacquired after the occlusion
-    /// in both. false: acquisition runs on its frame, before its PCMD.
+    /// refresh, GHD on the loop's thread would hold back the PCMDs (and the video) while
+    /// searching. false: acquisition runs on its frame, before its PCMD.
     pub acquire_async: bool,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
@@ -81,7 +71,7 @@ pub struct PursuitConfig {
     /// Acquisition test (vision.md §4).
     pub acquire: AcquireConfig,
     /// The tracker: `ttt-adaptive-bgr-stable` by default, the best benchmark variant with
-    /// its scale chosen by the acquisition template (vision.md §3, issue 9; see
+    /// its scale chosen by the acquisition template (vision.md §3; see
     /// `pursuit_vision::ttt::variants::closed_loop` for why and the measurements).
     pub ttt: TttConfig,
     /// Flight logic (drone.md §4).
@@ -91,16 +81,13 @@ pub struct PursuitConfig {
 /// The live-frame detector: `ghd-cut-cnn` with MTCNN run over the whole frame instead of
 /// only around the three best gradient head candidates (`frames_around_heads` off).
 ///
-/// Why (issue 20: a person standing in plain view was never proposed): in the default world
-/// the head candidates of the blob pairs lay on the backdrop's windows and the lawn, never on
-/// the person's head, so MTCNN never looked at the face; without a face the head–shoulder
-/// explanation alone stayed far under `min_probability` (0.035 at best). Measured on rendered
-/// frames of the default world (CCP photo 0003 as the target, camera 3.5 / 4.5 / 6.25 m away,
-/// debug build with optimised vision): around the heads 0 faces and 0 candidates at every
-/// distance; over the whole frame the face and the person are found at 3.5 m (probability
-/// 1.00, template test passes, P 0.833) and 4.5 m (0.91; P 0.799, just under T₂), none at
-/// 6.25 m (the face, ≈ 18 px, is under MTCNN's 24-px floor). Cost: the face stage went from
-/// 6–28 ms to 100–124 ms of a GHD call, which runs off the loop's thread.
+/// Why: the head candidates of the blob pairs can all lie on background texture (in the
+/// default simulated world: the backdrop's windows and the lawn), and then MTCNN never looks
+/// at the person's face; without a face the head–shoulder explanation alone stays far under
+/// `min_probability`, so a person in plain view is never proposed (vision.md §2.2). Over the
+/// whole frame the face is found whenever it is at least MTCNN's 24 px (`face.cnn.min_face`):
+/// in the default world a person up to ≈ 4.5 m away. Cost: the face stage takes ≈ 100–124 ms
+/// of a GHD call instead of 6–28 ms, on the GHD thread, never on the loop's.
 pub fn frames_ghd() -> GhdConfig {
     let mut g = GhdConfig::cut_cnn();
     g.name = "ghd-cut-cnn-frames".into();

@@ -1,4 +1,4 @@
-//! One mission's state and its per-frame step (issue 9 items 1–2, vision.md §4, drone.md §4).
+//! One mission's state and its per-frame step (vision.md §4, drone.md §4).
 //!
 //! Per frame: track the locked target (every frame), or — while no target is locked, or the
 //! locked one has been missing for a while — run acquisition on one frame in

@@ -1,8 +1,9 @@
 //! GHD off the loop's thread: the refresh of a tracked target and the acquisition of a lost
 //! one ([`super::PursuitConfig::refresh_async`], [`super::PursuitConfig::acquire_async`]).
 //!
-//! GHD costs 150–300 ms on a 640x360 frame here. On the loop's vision thread it held back the
-//! PCMD of its frame by as much. Here the loop hands a copy of the frame to this thread and goes
+//! A GHD call costs ≈ 100–125 ms on a 640x360 frame with the whole-frame face search
+//! ([`super::config::frames_ghd`]); on the loop's vision thread it would hold back the PCMD of
+//! its frame by as much. Here the loop hands a copy of the frame to this thread and goes
 //! on; a later frame picks the result up. One job at a time: a job that falls due while one
 //! runs waits (acquisition) or is skipped (refresh).
 

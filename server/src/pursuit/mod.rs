@@ -1,11 +1,11 @@
-//! The pursuit loop (architecture.md data flow, issue 9): photo → acquisition → tracking →
+//! The pursuit loop (architecture.md data flow): photo → acquisition → tracking →
 //! flight logic → one link order per frame.
 //!
 //! [`core::PursuitCore`] is the whole mission, synchronous and headless, so it is tested on
 //! constructed frames and reused by missions and benchmarks; the async task that feeds it from
 //! the link runs it on its own blocking thread (vision never runs on the executor), and the
 //! core hands its GHD jobs (refresh, acquisition) to a thread of their own ([`ghd_worker`]),
-//! so a 150–300 ms detection never holds back a PCMD.
+//! so a detection (≈ 100–125 ms on a live frame) never holds back a PCMD.
 
 pub mod acquirer;
 pub mod annotate;

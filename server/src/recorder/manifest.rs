@@ -179,7 +179,6 @@ mod tests {
     #[test]
     fn ids_sort_by_time_and_read_as_utc() {
         assert_eq!(id_for(0), "19700101-000000-000");
-        // 2026-12-20 16:42:10.123 UTC
         assert_eq!(id_for(1_797_784_930_123), "20261220-164210-123");
         assert!(id_for(1_000_000) < id_for(2_000_000));
     }

@@ -1,4 +1,4 @@
-//! Recordings (gcs.md §4, issue 23): annotated and raw video, the trajectory CSV and map,
+//! Recordings (gcs.md §4): annotated and raw video, the trajectory CSV and map,
 //! and the blackbox that `pursuit replay` re-runs the loop from.
 //!
 //! The loop and the link taps hand [`Data`] to ONE recorder thread through a bounded channel:

@@ -1,6 +1,6 @@
-//! Cut a person out of any photo with OpenCV GrabCut (issue 4 item 2, drone.md §3 "cut out
+//! Cut a person out of any photo with OpenCV GrabCut (drone.md §3 "cut out
 //! with the GHD mask refined by OpenCV GrabCut"): [`refined_mask`] starts GrabCut from the
-//! station's segmentation of the photo when there is one (issue 20), [`grabcut_mask`] from a
+//! station's segmentation of the photo when there is one, [`grabcut_mask`] from a
 //! centred rectangle when there is none.
 
 use super::error::WorldError;

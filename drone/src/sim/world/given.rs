@@ -1,4 +1,4 @@
-//! People made from photos users have given (issue 20): the station keeps the cut-out of
+//! People made from photos users have given: the station keeps the cut-out of
 //! every placed target photo in its data folder (opt-out, `sim.keep_photos`), laid out like a
 //! persons folder (`photos/<id>.jpg`, `masks/<id>.png`); a world built without a research
 //! persons folder gives its own people those looks, newest first, so the default world's

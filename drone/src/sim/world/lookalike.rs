@@ -1,4 +1,4 @@
-//! Look-alikes of a placed person (issue 20): the same photo with the upper garment's hue
+//! Look-alikes of a placed person: the same photo with the upper garment's hue
 //! rotated, so the human detector proposes them like the target but the template test of
 //! vision.md §4 (intensity NCC plus the colour back projection) must reject them.
 //!

@@ -1,4 +1,4 @@
-//! The simulated world the camera sees (drone.md §3, issue 4): scenarios, people,
+//! The simulated world the camera sees (drone.md §3): scenarios, people,
 //! rendering, ground truth and recording.
 //!
 //! Rendering is a pure function of (scenario, seed, time, camera pose): see [`World`].

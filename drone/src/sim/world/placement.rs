@@ -1,4 +1,4 @@
-//! People placed into a running world from a photo (issue 20, drone.md §3 "can add a person
+//! People placed into a running world from a photo (drone.md §3 "can add a person
 //! from any photo a user gives"): the photo's person cut out by the station's segmentation
 //! refined with GrabCut, walking a [`wander_path`] from a stand in view of the drone start,
 //! and look-alikes made from the same photo with the upper garment's hue rotated

@@ -1,4 +1,4 @@
-//! Walking paths for people placed at run time (issue 20): a person appears standing in
+//! Walking paths for people placed at run time: a person appears standing in
 //! view of the drone's start pose, then wanders with turns and pauses, passes behind one of
 //! the scenario's occluders when there is one nearby, and loops — always inside the map.
 //!

@@ -1,4 +1,4 @@
-//! The renderer (issue 4 items 2–5): `World` turns (scenario, seed, time, pose) into the
+//! The renderer: `World` turns (scenario, seed, time, pose) into the
 //! front camera's 640x360 frame, the bottom camera's 320x240 ground view and the frame's
 //! ground truth. Pure: the same inputs give byte-identical pixels; `&mut self` is only for
 //! the reusable buffers.
@@ -123,7 +123,7 @@ impl World {
         &self.scenario
     }
 
-    /// Replace the people placed before (if any) by `people` (issue 20). When one of them is
+    /// Replace the people placed before (if any) by `people`. When one of them is
     /// the target, the scenario's own target walks on as a distractor. Every sprite is built
     /// and every path checked before anything changes: an error leaves the world as it was.
     pub fn place(&mut self, people: Vec<PlacedPerson>) -> Result<(), WorldError> {

@@ -1,4 +1,4 @@
-//! Generated people (issue 4 item 2: used when no photo folder is present): a front-view
+//! Generated people (used when no photo folder is present): a front-view
 //! figure with varied skin, hair, clothing colours and patterns, proportioned by the body
 //! model of drone.md §4.0 (waist at 0.553 H, shoulders at 0.829 H, head 0.171 H).
 
@@ -197,7 +197,7 @@ pub fn generated_person(seed: u64) -> opencv::Result<(Mat, Mat)> {
 }
 
 /// Eyes, brows, nose and mouth: a face detector looks for these (MTCNN, Haar), so a
-/// figure without them is never explained by a face (issue 20: generated people were never
+/// figure without them is never explained by a face (generated people were never
 /// proposed as persons). Proportions of an adult face seen from the front.
 fn face(p: &mut Painter, skin: Rgb, hair: Rgb) -> opencv::Result<()> {
     let shade = |k: f64| [skin[0] * k, skin[1] * k, skin[2] * k];
