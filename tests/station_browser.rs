@@ -3,12 +3,9 @@
 //! Debian's /usr/bin/chromium against a station with the real simulator. It
 //! never downloads a browser.
 
-use std::path::Path;
-use std::process::Stdio;
-use std::time::Duration;
-
+use pursuit_gcs::browser::{browser_dir, run_script};
 use pursuit_gcs::http::{multipart, upload};
-use pursuit_gcs::station::{start, TestStation, TOKEN};
+use pursuit_gcs::station::{start, TestStation};
 
 /// A CCP photo (read at run time from `$PURSUIT_SHARED`) that this station accepts as a target,
 /// found through the API and cleared again; panics (saying how to get the data) without it.
@@ -36,43 +33,12 @@ async fn accepted_photo(st: &TestStation) -> std::path::PathBuf {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn login_video_and_takeoff_in_chromium() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser");
-    assert!(
-        dir.join("node_modules/playwright-core").is_dir(),
-        "playwright-core missing: run `make deps` (npm install in tests/browser)"
-    );
-    assert!(
-        Path::new("/usr/bin/chromium").exists(),
-        "Debian chromium missing: run `make deps`"
-    );
+    browser_dir();
     let st = start().await;
     let photo = accepted_photo(&st).await;
-    let mut node = tokio::process::Command::new("node");
-    node.env("STATION_PHOTO", &photo);
-    let child = node
-        .arg("station_ui.mjs")
-        .current_dir(&dir)
-        .env("STATION_URL", format!("http://{}/", st.addr))
-        .env("STATION_TOKEN", TOKEN)
-        .env("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("node runs");
-    let out = tokio::time::timeout(Duration::from_secs(240), child.wait_with_output())
-        .await
-        .expect("browser test finishes")
-        .unwrap();
+    let env = [("STATION_PHOTO", photo.display().to_string())];
+    let seen = run_script(&st, "station_ui.mjs", &env).await;
     st.stop().await;
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "browser test failed:\n{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let seen: serde_json::Value =
-        serde_json::from_str(stdout.lines().last().unwrap_or("")).expect("one JSON line");
     assert_eq!(seen["size"], serde_json::json!([640, 360]));
     assert_ne!(
         seen["altBefore"], seen["altAfter"],

@@ -17,102 +17,19 @@
 //! step, the test checks the simulator and answers `go`. Waits are guards, never assertions.
 
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
 use std::time::Duration;
 
 use pursuit_drone::sim::SimSnapshot;
-use pursuit_gcs::station::{start_with, TestStation, TOKEN};
-use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader, Lines};
-use tokio::process::{Child, ChildStdin, ChildStdout};
+use pursuit_gcs::browser::Page;
+use pursuit_gcs::station::{start_with, TestStation};
 
-/// Wall-time guard of one step.
+/// Wall-time guard of one wait on the simulator.
 const GUARD: Duration = Duration::from_secs(150);
 
 fn shared() -> PathBuf {
     std::env::var_os("PURSUIT_SHARED")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")))
-}
-
-fn browser_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser");
-    for m in ["playwright-core", "axe-core"] {
-        assert!(
-            dir.join("node_modules").join(m).is_dir(),
-            "{m} missing: run `make deps` (npm install in tests/browser)"
-        );
-    }
-    assert!(
-        Path::new("/usr/bin/chromium").exists(),
-        "Debian chromium missing: run `make deps`"
-    );
-    dir
-}
-
-/// The node process of one script, with its line protocol.
-struct Page {
-    child: Child,
-    stdin: ChildStdin,
-    lines: Lines<BufReader<ChildStdout>>,
-}
-
-impl Page {
-    fn spawn(st: &TestStation, script: &str, env: &[(&str, String)]) -> Page {
-        let mut cmd = tokio::process::Command::new("node");
-        cmd.arg(script)
-            .current_dir(browser_dir())
-            .env("STATION_URL", format!("http://{}/", st.addr))
-            .env("STATION_TOKEN", TOKEN)
-            .env("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .kill_on_drop(true);
-        for (k, v) in env {
-            cmd.env(k, v);
-        }
-        let mut child = cmd.spawn().expect("node runs");
-        let stdin = child.stdin.take().expect("stdin");
-        let lines = BufReader::new(child.stdout.take().expect("stdout")).lines();
-        Page {
-            child,
-            stdin,
-            lines,
-        }
-    }
-
-    /// The next JSON line the script prints.
-    async fn next(&mut self) -> serde_json::Value {
-        let line = tokio::time::timeout(GUARD, self.lines.next_line())
-            .await
-            .expect("the page answers in time")
-            .expect("stdout readable");
-        let Some(line) = line else {
-            let status = self.child.wait().await.expect("node exit");
-            panic!("the browser script ended early ({status}): see its stderr above");
-        };
-        println!("page: {line}");
-        serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"))
-    }
-
-    /// The next step, which must be `name`.
-    async fn step(&mut self, name: &str) -> serde_json::Value {
-        let v = self.next().await;
-        assert_eq!(v["step"], name, "step order");
-        v
-    }
-
-    async fn go(&mut self) {
-        self.stdin.write_all(b"go\n").await.expect("stdin writable");
-    }
-
-    async fn finish(mut self) {
-        let status = tokio::time::timeout(GUARD, self.child.wait())
-            .await
-            .expect("node exits")
-            .expect("node status");
-        assert!(status.success(), "browser script failed: {status}");
-    }
 }
 
 /// Polls the simulator's truth until `f` holds.

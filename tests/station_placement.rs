@@ -9,12 +9,15 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::time::Duration;
 
 use pursuit_drone::sim::{TruthRecord, WorldControl};
+use pursuit_gcs::browser::Page;
 use pursuit_gcs::http::{multipart, upload};
+use pursuit_gcs::shared::shared_data;
 use pursuit_gcs::station::{start_recorded, TestStation};
-use pursuit_server::mission::runner::sample_of;
-use pursuit_server::mission::score::{self, Sample, ScoreContext, ScoringConfig};
+use pursuit_lab::mission::runner::sample_of;
+use pursuit_lab::mission::score::{self, Sample, ScoreContext, ScoringConfig};
 use pursuit_server::pursuit::PursuitConfig;
 
 /// Simulated seconds per wall second: the loop processes enough frames on a loaded machine;
@@ -25,11 +28,12 @@ const PHOTO: &str = "0024";
 /// A second accepted photo, for the replacement.
 const OTHER: &str = "0003";
 
+fn photo_path(id: &str) -> PathBuf {
+    shared_data("persons/ccp/photos").join(format!("{id}.jpg"))
+}
+
 fn photo(id: &str) -> Vec<u8> {
-    let shared = std::env::var_os("PURSUIT_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared")));
-    let path = shared.join(format!("data/persons/ccp/photos/{id}.jpg"));
+    let path = photo_path(id);
     std::fs::read(&path).unwrap_or_else(|e| {
         panic!(
             "cannot read {} ({e}): this test needs the CCP photos; set PURSUIT_SHARED to the \
@@ -60,7 +64,7 @@ async fn next_truth(st: &TestStation) -> Arc<TruthRecord> {
     let sim = st.running().sim_handle().expect("simulator");
     let mut rx = sim.truth_stream();
     loop {
-        match tokio::time::timeout(std::time::Duration::from_secs(30), rx.recv()).await {
+        match tokio::time::timeout(Duration::from_secs(30), rx.recv()).await {
             Ok(Ok(r)) => return r,
             Ok(Err(tokio::sync::broadcast::error::RecvError::Lagged(_))) => continue,
             other => panic!("no truth record: {other:?}"),
@@ -143,9 +147,7 @@ async fn pursue(id: &str, pursue_s: f64, give_up_s: f64, scale: f64) -> Option<O
         if done {
             break;
         }
-        let Ok(Some(r)) =
-            tokio::time::timeout(std::time::Duration::from_secs(5), records.recv()).await
-        else {
+        let Ok(Some(r)) = tokio::time::timeout(Duration::from_secs(5), records.recv()).await else {
             continue;
         };
         let Some(t) = sim.truth_for(r.frame_number) else {
@@ -313,4 +315,51 @@ async fn a_new_photo_replaces_the_person_and_a_refused_one_places_no_one() {
     assert_eq!(t.truth.people.len(), own);
     assert_eq!(t.truth.target().map(|p| p.name.clone()), own_target);
     st.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn uploaded_in_chromium_the_placed_person_is_locked_and_the_page_shows_it() {
+    let (st, mut records) = start_recorded(|c| c.sim.time_scale = SCALE).await;
+    let sim = st.running().sim_handle().expect("simulator");
+    let env = [("STATION_PHOTO", photo_path(PHOTO).display().to_string())];
+    let mut page = Page::spawn(&st, "placement_ui.mjs", &env);
+    let seen = page.step("locked").await;
+    // The page shows a lock: the loop's latest locked box is on the placed person.
+    let mut last = None;
+    let until = tokio::time::Instant::now() + Duration::from_secs(60);
+    while last.is_none() && tokio::time::Instant::now() < until {
+        while let Ok(r) = records.try_recv() {
+            if let (Some(b), Some(t)) = (r.locked_on, sim.truth_for(r.frame_number)) {
+                last = Some((b, t));
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let (locked, truth) = last.expect("the loop reports the lock the page shows");
+    let target = truth.truth.target().expect("a placed target");
+    assert!(
+        target.name.starts_with("photo"),
+        "the target is the placed person: {}",
+        target.name
+    );
+    assert!(
+        centre_in(locked, target.full_box),
+        "the locked box {locked:?} is on the placed person {:?}",
+        target.full_box
+    );
+    page.go().await;
+    page.finish().await;
+    st.stop().await;
+    assert!(
+        seen["lockText"]
+            .as_str()
+            .is_some_and(|t| t.starts_with("LOCKED")),
+        "{seen}"
+    );
+    assert!(
+        seen["source"]
+            .as_str()
+            .is_some_and(|s| !s.is_empty() && s != "–"),
+        "the target panel names the source: {seen}"
+    );
 }

@@ -254,6 +254,47 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
     st.stop().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn auto_records_every_flight_from_take_off_to_landing() {
+    let st = start_with(|cfg| cfg.recordings.auto = true).await;
+    st.wait_state("landed with frames", |s| {
+        s["state"] == "landed" && s["loop"]["frames"].as_u64() > Some(5)
+    })
+    .await;
+    assert!(
+        st.get_json("/api/recordings").await["recordings"]
+            .as_array()
+            .is_some_and(|l| l.is_empty()),
+        "nothing is recorded on the ground"
+    );
+    let r = st.send_json("POST", "/api/flight/takeoff", "{}").await;
+    assert_eq!(r.status, 202, "{}", String::from_utf8_lossy(&r.body));
+    let id = running_id(&st).await;
+    st.wait_state("flying", |s| {
+        s["state"] == "hovering" || s["state"] == "flying"
+    })
+    .await;
+    let r = st.send_json("POST", "/api/flight/land", "{}").await;
+    assert_eq!(r.status, 202, "{}", String::from_utf8_lossy(&r.body));
+    st.wait_state("landed again", |s| s["state"] == "landed")
+        .await;
+    let manifest = stopped(&st, &id).await;
+    assert!(manifest["ticks"].as_u64() > Some(0), "{manifest}");
+    assert!(manifest["video_frames"].as_u64() > Some(0), "{manifest}");
+    // Landed again: the next take-off starts a second recording, the first one stays.
+    let r = st.send_json("POST", "/api/flight/takeoff", "{}").await;
+    assert_eq!(r.status, 202, "{}", String::from_utf8_lossy(&r.body));
+    let second = running_id(&st).await;
+    assert_ne!(second, id);
+    let list = st.get_json("/api/recordings").await;
+    assert_eq!(
+        list["recordings"].as_array().map(Vec::len),
+        Some(2),
+        "{list}"
+    );
+    st.stop().await;
+}
+
 fn shared() -> PathBuf {
     std::env::var_os("PURSUIT_SHARED")
         .map(PathBuf::from)

@@ -3,11 +3,10 @@
 //! `/recordings.html`, plays the recording: the `<video>` reports a duration and decodes a
 //! frame at a seek position, and the trajectory marker follows the seek.
 
-use std::path::Path;
-use std::process::Stdio;
 use std::time::Duration;
 
-use pursuit_gcs::station::{start, TestStation, TOKEN};
+use pursuit_gcs::browser::{browser_dir, run_script};
+use pursuit_gcs::station::{start, TestStation};
 
 async fn text(st: &TestStation, cmd: &str) {
     let r = st
@@ -22,15 +21,7 @@ async fn text(st: &TestStation, cmd: &str) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_recording_plays_and_seeks_in_chromium() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser");
-    assert!(
-        dir.join("node_modules/playwright-core").is_dir(),
-        "playwright-core missing: run `make deps` (npm install in tests/browser)"
-    );
-    assert!(
-        Path::new("/usr/bin/chromium").exists(),
-        "Debian chromium missing: run `make deps`"
-    );
+    browser_dir();
     let st = start().await;
     st.wait_state("frames", |s| s["loop"]["frames"].as_u64() > Some(5))
         .await;
@@ -59,30 +50,8 @@ async fn a_recording_plays_and_seeks_in_chromium() {
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
 
-    let child = tokio::process::Command::new("node")
-        .arg("recordings_ui.mjs")
-        .current_dir(&dir)
-        .env("STATION_URL", format!("http://{}/", st.addr))
-        .env("STATION_TOKEN", TOKEN)
-        .env("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("node runs");
-    let out = tokio::time::timeout(Duration::from_secs(240), child.wait_with_output())
-        .await
-        .expect("browser test finishes")
-        .expect("node output");
+    let seen = run_script(&st, "recordings_ui.mjs", &[]).await;
     st.stop().await;
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "browser test failed:\n{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let seen: serde_json::Value =
-        serde_json::from_str(stdout.lines().last().unwrap_or("")).expect("one JSON line");
     assert_eq!(seen["rows"].as_array().map(Vec::len), Some(1), "{seen}");
     for file in ["video.mp4", "trajectory.csv", "blackbox.bin"] {
         assert!(

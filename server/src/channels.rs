@@ -7,8 +7,8 @@
 //!   (lagging WebSocket clients skip) and a `watch` of the latest message (`GET /api/state`);
 //! - commands: the loop's one bounded `mpsc` of typed [`Command`]s (REST and `/ws` alike);
 //!   land-now and emergency take the loop's [`PrioritySlot`] instead, which no flood can fill;
-//! - core jobs: requests that need the mission itself (target, map, trajectory), answered on
-//!   a oneshot by the loop thread between two ticks;
+//! - core requests: typed questions and changes that need the mission itself (target, map,
+//!   trajectory: [`CoreRequest`]), answered on a oneshot by the loop thread between two ticks;
 //! - frames: the link's latest decoded frame, for measurements on raw pixels (calibration).
 
 use std::sync::Arc;
@@ -23,9 +23,9 @@ use tokio::task::JoinHandle;
 use tokio::time::MissedTickBehavior;
 
 use crate::pursuit::priority::{is_priority, PrioritySlot};
+use crate::pursuit::request::{CoreRequest, Reply};
 use crate::pursuit::status::PursuitStatus;
-use crate::pursuit::task::CoreJob;
-use crate::pursuit::PursuitCore;
+use crate::pursuit::StationGhd;
 use crate::telemetry::Telemetry;
 
 /// Telemetry messages a WebSocket client may fall behind before it skips.
@@ -64,8 +64,8 @@ pub struct AppSide {
     pub commands: mpsc::Sender<Command>,
     /// Land-now and emergency into the loop, ahead of the queue.
     pub priority: PrioritySlot,
-    /// Jobs run on the loop thread.
-    pub core: mpsc::Sender<CoreJob>,
+    /// Requests answered by the loop thread.
+    pub core: mpsc::Sender<CoreRequest<StationGhd>>,
     /// The link's latest decoded frame (no overlays).
     pub frames: watch::Receiver<Option<Arc<Frame>>>,
 }
@@ -88,15 +88,15 @@ impl AppSide {
         Ok(())
     }
 
-    /// Runs `f` with the mission on the loop thread and returns its answer.
-    pub async fn with_core<T, F>(&self, f: F) -> Result<T, LoopError>
-    where
-        T: Send + 'static,
-        F: FnOnce(&mut PursuitCore, u64) -> T + Send + 'static,
-    {
+    /// Asks the core on the loop thread and waits for its answer, e.g.
+    /// `station.ask(CoreRequest::Target)` or
+    /// `station.ask(|reply| CoreRequest::Select { candidate, reply })`.
+    pub async fn ask<T>(
+        &self,
+        request: impl FnOnce(Reply<T>) -> CoreRequest<StationGhd>,
+    ) -> Result<T, LoopError> {
         let (tx, rx) = oneshot::channel();
-        let job: CoreJob = Box::new(move |core, now_ms| drop(tx.send(f(core, now_ms))));
-        self.core.try_send(job)?;
+        self.core.try_send(request(tx))?;
         rx.await.map_err(|_| LoopError::Stopped)
     }
 }
@@ -194,8 +194,8 @@ pub struct Producers {
     pub telemetry: TelemetryOut,
     /// What the app queued.
     pub commands: mpsc::Receiver<Command>,
-    /// Core jobs the app sent.
-    pub core: mpsc::Receiver<CoreJob>,
+    /// Core requests the app sent.
+    pub core: mpsc::Receiver<CoreRequest<StationGhd>>,
     /// Publishes raw frames.
     pub frames: watch::Sender<Option<Arc<Frame>>>,
     /// What the app raised on the priority path.

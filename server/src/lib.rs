@@ -1,9 +1,11 @@
 //! # pursuit-server — the Pursuit ground station
 //!
 //! Wires the libraries together: the axum app (HTTP API, MJPEG, WebSocket, the
-//! embedded web UI), the pursuit loop, the email trigger and the evaluation
-//! harnesses behind `pursuit eval`. The `pursuit` binary (src/main.rs) is a thin
-//! clap front end over this library, so the end-to-end tests drive the same code.
+//! embedded web UI), the pursuit loop, the recorder and the simulator placement. The
+//! station depends on no evaluation, benchmark or mission-scoring code: that is the lab
+//! (`server/lab`, crate `pursuit-lab`), which depends on this crate. The `pursuit` binary
+//! (`server/cli`) is a thin clap front end over both, so the end-to-end tests drive the
+//! same code the user runs.
 //!
 //! Station data flow (architecture.md): `drone::link` → [`pursuit`] loop (vision,
 //! flight logic, HUD, JPEG, status) → [`channels`] (telemetry, commands) → [`app`]
@@ -15,15 +17,12 @@
 
 pub mod app;
 pub mod auth;
-pub mod bench;
 pub mod channels;
 pub mod command;
 pub mod config;
-pub mod eval;
 pub mod http;
 pub mod hud;
 pub mod launch;
-pub mod mission;
 pub mod pursuit;
 pub mod recorder;
 pub mod sim_place;

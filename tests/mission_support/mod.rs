@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use pursuit_server::mission::{self, MissionConfig, MissionOptions, MissionReport};
+use pursuit_lab::mission::{self, MissionConfig, MissionOptions, MissionReport};
 
 /// A shipped scenario (drone/scenarios/NAME.toml).
 pub fn scenario(name: &str) -> PathBuf {
@@ -27,6 +27,8 @@ pub fn run(name: &str, duration_s: f64, time_scale: f64) -> MissionReport {
         persons_dir: Some(persons_dir()),
         config: MissionConfig::default(),
         trace: std::env::var_os("PURSUIT_MISSION_TRACE").map(PathBuf::from),
+        record: None,
+        viewer: false,
     };
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let report = rt

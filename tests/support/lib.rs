@@ -1,5 +1,6 @@
 //! Shared support for the end-to-end tests in `tests/`.
 
+pub mod browser;
 pub mod http;
 pub mod shared;
 pub mod station;

@@ -17,6 +17,7 @@ use serde::Deserialize;
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
+use crate::pursuit::request::CoreRequest;
 
 fn conflict() -> ApiError {
     ApiError::new(
@@ -95,7 +96,7 @@ pub async fn finish(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .map_err(|e| unprocessable(e.to_string()))?;
     state
         .station
-        .with_core(move |core, _| core.set_focal_px(focal_px))
+        .ask(|reply| CoreRequest::SetFocalPx { focal_px, reply })
         .await?;
     state.shared().calibration = None;
     Ok(Json(

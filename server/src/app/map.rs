@@ -10,13 +10,12 @@ use axum::extract::rejection::QueryRejection;
 use axum::extract::{Query, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
-use pursuit_drone::command::Waypoint;
-use pursuit_drone::mapping::{render_png, MapConfig, MapError, MapPoint, MapScene, Pose};
-use pursuit_drone::video::DISPLAY_WIDTH;
+use pursuit_drone::mapping::{render_png, MapError};
 use serde::Deserialize;
 
 use super::error::ApiError;
 use super::AppState;
+use crate::pursuit::request::CoreRequest;
 
 /// Side of the map without `?size=`, px (drone.md §4.3: 250 × 250).
 pub const DEFAULT_SIDE_PX: u32 = 250;
@@ -27,30 +26,6 @@ const PATH_POINTS: usize = 2000;
 #[derive(Deserialize)]
 pub struct MapQuery {
     size: Option<u32>,
-}
-
-/// What the map shows, copied off the loop.
-struct Snapshot {
-    cfg: MapConfig,
-    path: Vec<MapPoint>,
-    drone: Option<Pose>,
-    intended: Option<MapPoint>,
-    target: Option<MapPoint>,
-    waypoints: Vec<Waypoint>,
-    fov_deg: f64,
-}
-
-impl Snapshot {
-    fn scene(&self) -> MapScene<'_> {
-        MapScene {
-            path: &self.path,
-            drone: self.drone,
-            intended: self.intended,
-            target: self.target,
-            waypoints: &self.waypoints,
-            fov_deg: self.fov_deg,
-        }
-    }
 }
 
 fn bad_size(detail: String) -> ApiError {
@@ -72,19 +47,9 @@ pub async fn png(
     }
     let snapshot = state
         .station
-        .with_core(|core, _| {
-            let pilot = core.pilot();
-            let path = pilot.trajectory().decimated(PATH_POINTS);
-            let scene = pilot.map_scene(&path, f64::from(DISPLAY_WIDTH));
-            Snapshot {
-                cfg: pilot.config().map,
-                drone: scene.drone,
-                intended: scene.intended,
-                target: scene.target,
-                waypoints: scene.waypoints.to_vec(),
-                fov_deg: scene.fov_deg,
-                path,
-            }
+        .ask(|reply| CoreRequest::Map {
+            points: PATH_POINTS,
+            reply,
         })
         .await?;
     let png =

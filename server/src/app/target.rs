@@ -5,7 +5,7 @@
 //! The photo is decoded under limits, scaled down to `upload.analysis_max_pixels` and run
 //! through GHD on a blocking thread ([`super::photo`]), at most `upload.concurrent` at once (one
 //! more gets 503 `busy` before its body is read); only the finished target is installed on the
-//! loop thread ([`crate::channels::AppSide::with_core`]), so neither the executor nor the loop
+//! loop thread (`CoreRequest::InstallTarget` through [`crate::channels::AppSide::ask`]), so neither the executor nor the loop
 //! runs a photo's vision, and the mission changes between two ticks. Any failure changes
 //! nothing: the previous target (if any) stays.
 
@@ -17,14 +17,14 @@ use axum::Json;
 use opencv::core::{Rect, Vector};
 use opencv::imgcodecs;
 use opencv::prelude::*;
-use pursuit_drone::command::Command;
-use pursuit_vision::acquire::{to_rect, AcquireError, PhotoTarget};
+use pursuit_vision::acquire::{to_rect, AcquireError};
 use pursuit_vision::ghd::Region;
 use serde::{Deserialize, Serialize};
 
 use super::error::{ApiError, JsonBody};
 use super::photo::{self, PhotoError};
 use super::AppState;
+use crate::pursuit::request::{CoreRequest, TargetSummary};
 use crate::pursuit::{Acquirer, CoreError};
 
 /// Where the current target came from.
@@ -94,15 +94,15 @@ fn region(r: &Region) -> [i32; 4] {
 
 impl TargetInfo {
     /// The API view of `t`.
-    pub fn of(t: &PhotoTarget, source: TargetSource) -> Self {
+    pub fn of(t: &TargetSummary, source: TargetSource) -> Self {
         let p = &t.parts;
         Self {
             source,
             confidence: t.probability,
             template: TemplateInfo {
                 url: "/api/target/template.png",
-                width: t.template.cols(),
-                height: t.template.rows(),
+                width: t.template_size.0,
+                height: t.template_size.1,
             },
             square: xywh(t.square),
             parts: PartBoxes {
@@ -132,10 +132,7 @@ pub async fn upload(
         })?;
     let bytes = photo_part(&mut multipart).await?;
     let limits = state.settings.upload;
-    let (finder, cfg) = state
-        .station
-        .with_core(|core, _| core.photo_analyser())
-        .await?;
+    let (finder, cfg) = state.station.ask(CoreRequest::PhotoAnalyser).await?;
     let wants_sim = state.sim.is_some();
     let (target, photo, jpeg, for_sim) = tokio::task::spawn_blocking(move || {
         let photo = photo::decode(&bytes, &limits).map_err(photo_error)?;
@@ -160,12 +157,15 @@ pub async fn upload(
     })
     .await
     .map_err(|_| ApiError::unavailable("photo analysis stopped"))??;
-    let mut info = state
+    let installed = state
         .station
-        .with_core(move |core, _| {
-            TargetInfo::of(core.install_target(target, photo), TargetSource::Upload)
+        .ask(|reply| CoreRequest::InstallTarget {
+            target: Box::new(target),
+            photo,
+            reply,
         })
         .await?;
+    let mut info = TargetInfo::of(&installed, TargetSource::Upload);
     state.set_source(Some(TargetSource::Upload));
     state.set_photo(Some(jpeg.into()));
     if let Some((photo, seg)) = for_sim {
@@ -226,18 +226,15 @@ pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiE
     let source = state.source().unwrap_or(TargetSource::Upload);
     state
         .station
-        .with_core(move |core, _| core.target().map(|t| TargetInfo::of(t, source)))
+        .ask(CoreRequest::Target)
         .await?
-        .map(Json)
+        .map(|t| Json(TargetInfo::of(&t, source)))
         .ok_or_else(no_target)
 }
 
 /// `DELETE /api/target`: no template, nothing tracked.
 pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Value>, ApiError> {
-    state
-        .station
-        .with_core(|core, _| core.clear_target())
-        .await?;
+    state.station.ask(CoreRequest::ClearTarget).await?;
     state.set_source(None);
     state.set_photo(None);
     crate::sim_place::after_clear(state.sim.as_ref()).await;
@@ -246,11 +243,12 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
 
 /// `GET /api/target/template.png`.
 pub async fn template_png(State(state): State<AppState>) -> Result<Response, ApiError> {
-    let png = state
+    let template = state
         .station
-        .with_core(|core, _| core.target().map(|t| encode(".png", &t.template)))
+        .ask(CoreRequest::Template)
         .await?
-        .ok_or_else(no_target)?
+        .ok_or_else(no_target)?;
+    let png = encode(".png", &template)
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
     Ok((
         [
@@ -299,12 +297,10 @@ pub async fn select(
     State(state): State<AppState>,
     JsonBody(body): JsonBody<SelectBody>,
 ) -> Result<Json<serde_json::Value>, ApiError> {
-    let cmd = Command::SelectCandidate {
-        candidate: body.candidate,
-    };
+    let candidate = body.candidate;
     state
         .station
-        .with_core(move |core, now_ms| core.on_command(&cmd, now_ms).map(drop))
+        .ask(|reply| CoreRequest::Select { candidate, reply })
         .await?
         .map_err(core_error)?;
     state.set_source(Some(TargetSource::Tap));

@@ -15,6 +15,7 @@ use serde::Serialize;
 use super::error::ApiError;
 use super::AppState;
 use crate::pursuit::annotate;
+use crate::pursuit::request::CoreRequest;
 
 /// One key of the table.
 #[derive(Debug, Clone, Serialize)]
@@ -75,27 +76,19 @@ pub fn keys() -> Vec<KeyInfo> {
 
 /// `GET /api/ui-config`.
 pub async fn get(State(state): State<AppState>) -> Result<Json<UiConfig>, ApiError> {
-    let (map, manual) = state
-        .station
-        .with_core(|core, _| {
-            let cfg = core.pilot().config();
-            let map = MapInfo {
-                size_m: cfg.map.size_m,
-                fov_deg: mapping::horizontal_fov_deg(
-                    f64::from(DISPLAY_WIDTH),
-                    cfg.control.focal_px,
-                ),
-                fov_line_m: cfg.map.fov_line_m,
-                arrival_radius_m: cfg.control.arrival_radius_m,
-            };
-            (map, cfg.manual)
-        })
-        .await?;
+    let cfg = state.station.ask(CoreRequest::FlightConfig).await?;
+    let map = MapInfo {
+        size_m: cfg.map.size_m,
+        fov_deg: mapping::horizontal_fov_deg(f64::from(DISPLAY_WIDTH), cfg.control.focal_px),
+        fov_line_m: cfg.map.fov_line_m,
+        arrival_radius_m: cfg.control.arrival_radius_m,
+    };
+    let manual = cfg.manual;
     let tiers = serde_json::json!({
-        "1": css(annotate::tier_colour(Some(1))),
-        "2": css(annotate::tier_colour(Some(2))),
-        "3": css(annotate::tier_colour(Some(3))),
-        "lost": css(annotate::tier_colour(None)),
+        "1": css(annotate::tier_colour(true, Some(1))),
+        "2": css(annotate::tier_colour(true, Some(2))),
+        "3": css(annotate::tier_colour(true, Some(3))),
+        "lost": css(annotate::tier_colour(false, None)),
     });
     Ok(Json(UiConfig {
         keys: keys(),

@@ -31,6 +31,7 @@ use super::error::ApiError;
 use super::AppState;
 use crate::auth::Client;
 use crate::command::{text_commands, validate};
+use crate::pursuit::request::CoreRequest;
 
 /// Largest client message accepted, bytes (commands are tiny).
 const MAX_CLIENT_MESSAGE: usize = 16 * 1024;
@@ -143,7 +144,7 @@ async fn trajectory_delta(state: &AppState, cursor: &mut Option<u64>) -> Option<
     let since = *cursor;
     let points = state
         .station
-        .with_core(move |core, _| core.pilot().trajectory().since(since).to_vec())
+        .ask(|reply| CoreRequest::Trajectory { since, reply })
         .await
         .ok()?;
     *cursor = points.last().map(|p| p.seq).or(since);

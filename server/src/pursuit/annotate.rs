@@ -11,14 +11,17 @@ use pursuit_vision::acquire::ScoredCandidate;
 
 use super::core::{Step, Tracked};
 
-/// Tier colours (BGR): tier 1 stable green, tier 2 unstable yellow, tier 3 temporary orange;
-/// a lost target's last box is red.
-pub fn tier_colour(tier: Option<u8>) -> Scalar {
-    match tier {
-        Some(1) => Scalar::new(80.0, 220.0, 80.0, 0.0),
-        Some(2) => Scalar::new(40.0, 220.0, 230.0, 0.0),
-        Some(_) => Scalar::new(30.0, 140.0, 255.0, 0.0),
-        None => Scalar::new(60.0, 60.0, 255.0, 0.0),
+/// The one table of tracked-box colours (BGR) — the live overlay, the UI (through
+/// `/api/ui-config`), the bench and `pursuit track` all draw with it: tier 1 stable green,
+/// tier 2 unstable yellow, tier 3 temporary orange, a box from a tracker without tiers (the
+/// OpenCV baselines) cyan; a lost target's last box red.
+pub fn tier_colour(found: bool, tier: Option<u8>) -> Scalar {
+    match (found, tier) {
+        (false, _) => Scalar::new(60.0, 60.0, 255.0, 0.0),
+        (true, Some(1)) => Scalar::new(80.0, 220.0, 80.0, 0.0),
+        (true, Some(2)) => Scalar::new(40.0, 220.0, 230.0, 0.0),
+        (true, Some(_)) => Scalar::new(30.0, 140.0, 255.0, 0.0),
+        (true, None) => Scalar::new(255.0, 255.0, 0.0, 0.0),
     }
 }
 
@@ -75,13 +78,7 @@ fn tracked_box(out: &mut Mat, t: &Tracked) -> Result<(), opencv::Error> {
         Some(tier) if t.found => format!("T{tier} {:.2}", t.p),
         _ => "LOST".to_string(),
     };
-    labelled_box(
-        out,
-        t.bbox,
-        &label,
-        tier_colour(t.tier.filter(|_| t.found)),
-        2,
-    )
+    labelled_box(out, t.bbox, &label, tier_colour(t.found, t.tier), 2)
 }
 
 fn labelled_box(

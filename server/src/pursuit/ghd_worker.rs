@@ -14,7 +14,7 @@ use std::thread;
 use opencv::core::{Mat, Rect};
 use pursuit_vision::acquire::{AcquireConfig, AcquireError, Acquisition, PhotoTarget};
 
-use super::core::Acquirer;
+use super::acquirer::Acquirer;
 
 /// What a GHD job is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

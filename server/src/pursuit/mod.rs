@@ -15,6 +15,7 @@ pub mod ghd_worker;
 pub mod inputs;
 pub mod priority;
 pub mod record;
+pub mod request;
 pub mod status;
 pub mod task;
 

@@ -8,12 +8,14 @@
 //! Determinism: the live loop takes a finished GHD result on whatever frame polls after the
 //! GHD thread is done, which depends on the machine's speed. The blackbox records how many
 //! results each frame took, and the replay makes the core take exactly as many, waiting for
-//! them ([`PursuitCore::replay_landings`]). What still can differ: a recording started
+//! them ([`PursuitCore::replay_landings`]). The video tap is forwarded by its own task, so a
+//! frame's record can land after the loop's decision on it: the replay holds such a decision,
+//! and everything recorded after it, until its frame arrives. What still can differ: a recording started
 //! mid-mission (the core's state before its first record is not in it — the pilot starts
 //! disarmed and landed), events the recorder dropped (counted in the manifest), and frames
 //! the live decoder skipped after a lost packet (replay decodes every frame).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::Path;
 
 use opencv::core::{Mat, Rect, Vector};
@@ -88,8 +90,10 @@ pub struct ReplayReport {
 
 /// What the replay shows the caller per frame tick (progress, annotated output).
 pub struct ReplayedFrame<'a> {
-    /// The replayed step (its `annotated` frame has the pursuit overlays).
-    pub step: &'a mut Step,
+    /// The decoded frame the step was computed on.
+    pub frame: &'a Mat,
+    /// The replayed step (draw it with [`crate::pursuit::annotate::draw`]).
+    pub step: &'a Step,
     /// Monotonic µs since the recording started.
     pub t_us: u64,
 }
@@ -188,6 +192,53 @@ pub fn recorded_config(records: &[Record]) -> Result<Config, ReplayError> {
     serde_json::from_slice(&rec.payload).map_err(|e| bad("config", e))
 }
 
+/// A blackbox record the core consumes, in recorded order.
+enum Event {
+    Photo(Mat),
+    ClearTarget,
+    FocalPx(f64),
+    Commands(CommandsRecord),
+    Tick(TickRecord, u64),
+}
+
+impl Event {
+    /// The event of a non-video record (`None` for records the replay does not use).
+    fn of(rec: &Record) -> Result<Option<Self>, ReplayError> {
+        Ok(Some(match Kind::of(rec.kind) {
+            Some(Kind::Photo) => Event::Photo(png(&rec.payload).map_err(|e| bad("photo", e))?),
+            Some(Kind::ClearTarget) => Event::ClearTarget,
+            Some(Kind::FocalPx) => {
+                Event::FocalPx(serde_json::from_slice(&rec.payload).map_err(|e| bad("focal", e))?)
+            }
+            Some(Kind::Commands) => Event::Commands(
+                serde_json::from_slice(&rec.payload).map_err(|e| bad("commands", e))?,
+            ),
+            Some(Kind::Decision) => Event::Tick(
+                serde_json::from_slice(&rec.payload).map_err(|e| bad("decision", e))?,
+                rec.t_us,
+            ),
+            _ => return Ok(None),
+        }))
+    }
+}
+
+/// The decoded frames and what the replay knows about the video so far.
+struct Video {
+    decoder: H264Decoder,
+    frames: BTreeMap<u32, Mat>,
+    /// The newest frame number recorded (decoded or not).
+    newest: Option<u32>,
+}
+
+impl Video {
+    /// Whether a tick on frame `n` must wait for video still to come: the video tap is
+    /// forwarded by its own task, so a frame's record can land after the loop's decision on
+    /// it (decisions are never reordered among themselves).
+    fn waits_for(&self, n: u32, eof: bool) -> bool {
+        !eof && !self.frames.contains_key(&n) && self.newest.is_none_or(|v| v < n)
+    }
+}
+
 /// Replays the blackbox of `dir`; `each` sees every replayed frame tick, `progress` gets
 /// (records done, records total).
 pub fn replay(
@@ -198,40 +249,70 @@ pub fn replay(
     let (records, truncated) = read_blackbox(dir)?;
     let cfg = recorded_config(&records)?;
     let mut core = PursuitCore::new(cfg.pursuit)?;
-    let mut decoder = H264Decoder::new()?;
-    let mut frames: BTreeMap<u32, Mat> = BTreeMap::new();
+    let mut video = Video {
+        decoder: H264Decoder::new()?,
+        frames: BTreeMap::new(),
+        newest: None,
+    };
+    let mut pending: VecDeque<Event> = VecDeque::new();
     let mut tally = Tally::default();
     let total = records.len() as u64;
     for (i, rec) in records.iter().enumerate() {
-        match Kind::of(rec.kind) {
-            Some(Kind::Video) => decode(&mut decoder, rec, &mut frames),
-            Some(Kind::Photo) => {
-                let photo = png(&rec.payload).map_err(|e| bad("photo", e))?;
-                core.set_target(&photo)?;
-            }
-            Some(Kind::ClearTarget) => core.clear_target(),
-            Some(Kind::FocalPx) => {
-                let f: f64 = serde_json::from_slice(&rec.payload).map_err(|e| bad("focal", e))?;
-                core.set_focal_px(f);
-            }
-            Some(Kind::Commands) => {
-                let c: CommandsRecord =
-                    serde_json::from_slice(&rec.payload).map_err(|e| bad("commands", e))?;
-                drop(core.on_commands(c.commands, c.now_ms));
-            }
-            Some(Kind::Decision) => {
-                let d: TickRecord =
-                    serde_json::from_slice(&rec.payload).map_err(|e| bad("decision", e))?;
-                tick(&mut core, &d, rec.t_us, &mut frames, &mut tally, &mut each);
-            }
-            _ => {}
+        if Kind::of(rec.kind) == Some(Kind::Video) {
+            decode(&mut video, rec);
+        } else if let Some(event) = Event::of(rec)? {
+            pending.push_back(event);
         }
+        run(
+            &mut core,
+            &mut pending,
+            &mut video,
+            false,
+            &mut tally,
+            &mut each,
+        )?;
         tally.report.records += 1;
         progress(i as u64 + 1, total);
     }
+    run(
+        &mut core,
+        &mut pending,
+        &mut video,
+        true,
+        &mut tally,
+        &mut each,
+    )?;
     let mut report = tally.finish();
     report.truncated = truncated;
     Ok(report)
+}
+
+/// Applies the pending events in order, up to the first tick whose frame may still come
+/// (all of them at the end of the blackbox, `eof`).
+fn run(
+    core: &mut PursuitCore,
+    pending: &mut VecDeque<Event>,
+    video: &mut Video,
+    eof: bool,
+    tally: &mut Tally,
+    each: &mut impl FnMut(ReplayedFrame<'_>),
+) -> Result<(), ReplayError> {
+    while let Some(event) = pending.front() {
+        if let Event::Tick(d, _) = event {
+            if d.frame.is_some_and(|n| video.waits_for(n, eof)) {
+                return Ok(());
+            }
+        }
+        match pending.pop_front() {
+            Some(Event::Photo(photo)) => drop(core.set_target(&photo)?),
+            Some(Event::ClearTarget) => core.clear_target(),
+            Some(Event::FocalPx(f)) => core.set_focal_px(f),
+            Some(Event::Commands(c)) => drop(core.on_commands(c.commands, c.now_ms)),
+            Some(Event::Tick(d, t_us)) => tick(core, &d, t_us, &mut video.frames, tally, each),
+            None => {}
+        }
+    }
+    Ok(())
 }
 
 /// One recorded tick through the core.
@@ -256,27 +337,30 @@ fn tick(
     };
     frames.retain(|k, _| *k > n);
     core.replay_landings(d.landed);
-    let mut step = core.on_frame(&frame, &d.inputs);
+    let step = core.on_frame(&frame, &d.inputs);
     tally.report.frames += 1;
     tally.order(d.tick, &d.order, &OrderRecord::from(&step.order));
     tally.boxes(d.tracked, box_of(step.tracked));
     each(ReplayedFrame {
-        step: &mut step,
+        frame: &frame,
+        step: &step,
         t_us,
     });
 }
 
 /// Decodes a recorded PaVE frame and keeps it for its tick.
-fn decode(decoder: &mut H264Decoder, rec: &Record, frames: &mut BTreeMap<u32, Mat>) {
+fn decode(video: &mut Video, rec: &Record) {
     let Some((header, h264)) = blackbox::split_video(rec) else {
         return;
     };
-    if let Ok(Some(bgr)) = decoder.decode(h264) {
-        frames.insert(header.frame_number, bgr);
+    let n = header.frame_number;
+    video.newest = Some(video.newest.map_or(n, |v| v.max(n)));
+    if let Ok(Some(bgr)) = video.decoder.decode(h264) {
+        video.frames.insert(n, bgr);
     }
     // A long run of frames nobody ticked on (video without decisions) must not pile up.
-    while frames.len() > 64 {
-        frames.pop_first();
+    while video.frames.len() > 64 {
+        video.frames.pop_first();
     }
 }
 
@@ -296,6 +380,23 @@ mod tests {
         let half = iou([0, 0, 10, 10], [5, 0, 10, 10]);
         assert!((half - 50.0 / 150.0).abs() < 1e-9, "{half}");
         assert_eq!(iou([0, 0, 0, 0], [0, 0, 0, 0]), 1.0);
+    }
+
+    #[test]
+    fn a_tick_waits_only_for_a_frame_that_may_still_come() {
+        let mut v = Video {
+            decoder: H264Decoder::new().expect("decoder"),
+            frames: BTreeMap::new(),
+            newest: None,
+        };
+        assert!(v.waits_for(3, false), "no video yet");
+        assert!(!v.waits_for(3, true), "the blackbox ended: missing");
+        v.newest = Some(2);
+        assert!(v.waits_for(3, false), "frame 3 not recorded yet");
+        v.newest = Some(4);
+        assert!(!v.waits_for(3, false), "frame 3 went by undecoded: missing");
+        v.frames.insert(3, Mat::default());
+        assert!(!v.waits_for(3, false), "decoded");
     }
 
     #[test]

@@ -3,9 +3,9 @@
 //! video or blackbox records. A lagging tap only loses its oldest datagrams (counted as
 //! dropped); the link never waits for it.
 //!
-//! The frames since the last IDR are kept while nothing records, and handed over first when
-//! a recording starts, so the first frames the loop ticks on can be decoded again (replay)
-//! and the raw video starts on an IDR.
+//! The frames since the last IDR are kept, and handed over first when a recording starts, so
+//! the first frames the loop ticks on can be decoded again (replay) and the raw video starts
+//! on an IDR.
 
 use pursuit_drone::link::{TapReceivers, TappedFrame};
 use tokio::sync::broadcast::error::RecvError;
@@ -15,7 +15,7 @@ use super::{Data, RecorderHandle};
 
 /// Forwards the taps until `stop` turns true or the link closes them.
 pub async fn forward(mut taps: TapReceivers, rec: RecorderHandle, mut stop: watch::Receiver<bool>) {
-    let mut gop: Vec<TappedFrame> = Vec::new();
+    let mut gop = Gop::default();
     loop {
         tokio::select! {
             _ = stop.wait_for(|s| *s) => return,
@@ -30,30 +30,47 @@ pub async fn forward(mut taps: TapReceivers, rec: RecorderHandle, mut stop: watc
                 Err(e) => if !lagged(&rec, e) { return },
             },
             v = taps.video.recv() => match v {
-                Ok(f) => video(&rec, &mut gop, f),
+                Ok(f) => {
+                    let recording = rec.blackbox_on() || rec.video_on();
+                    for f in gop.on_frame(f, recording) {
+                        rec.offer(Data::Video(f));
+                    }
+                }
                 Err(e) => if !lagged(&rec, e) { return },
             },
         }
     }
 }
 
-/// A PaVE frame: to the recorder while recording (after the kept GOP), else kept when it
-/// belongs to the current GOP.
-fn video(rec: &RecorderHandle, gop: &mut Vec<TappedFrame>, f: TappedFrame) {
-    let recording = rec.blackbox_on() || rec.video_on();
-    if f.frame.header.is_idr() {
-        gop.clear();
-    }
-    if !recording {
-        if f.frame.header.is_idr() || !gop.is_empty() {
-            gop.push(f);
+/// The frames since the last IDR (kept whether or not anything records, so that a recording
+/// started at any time, also right after another one stopped, begins on an IDR).
+#[derive(Default)]
+struct Gop {
+    kept: Vec<TappedFrame>,
+    recording: bool,
+}
+
+impl Gop {
+    /// A PaVE frame in: the frames to hand the recorder now, in stream order — the kept GOP
+    /// when a recording starts, then each frame as it comes; nothing while none records.
+    fn on_frame(&mut self, f: TappedFrame, recording: bool) -> Vec<TappedFrame> {
+        let idr = f.frame.header.is_idr();
+        if idr {
+            self.kept.clear();
         }
-        return;
+        if idr || !self.kept.is_empty() {
+            self.kept.push(f.clone());
+        }
+        let starts = recording && !self.recording;
+        self.recording = recording;
+        if starts && !self.kept.is_empty() {
+            self.kept.clone()
+        } else if recording {
+            vec![f]
+        } else {
+            Vec::new()
+        }
     }
-    for kept in gop.drain(..) {
-        rec.offer(Data::Video(kept));
-    }
-    rec.offer(Data::Video(f));
 }
 
 /// Counts a lag as drops; false when the tap is closed.
@@ -68,5 +85,59 @@ fn lagged(rec: &RecorderHandle, e: RecvError) -> bool {
             true
         }
         RecvError::Closed => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+    use std::time::Instant;
+
+    use pursuit_drone::protocol::pave::{PaveFrame, PaveHeader};
+
+    use super::*;
+
+    fn frame(n: u32, idr: bool) -> TappedFrame {
+        let header = PaveHeader {
+            frame_number: n,
+            frame_type: if idr {
+                PaveHeader::FRAME_IDR
+            } else {
+                PaveHeader::FRAME_P
+            },
+            ..PaveHeader::default()
+        };
+        TappedFrame {
+            at: Instant::now(),
+            frame: Arc::new(PaveFrame::new(header, vec![0, 0, 0, 1])),
+        }
+    }
+
+    fn numbers(frames: &[TappedFrame]) -> Vec<u32> {
+        frames.iter().map(|f| f.frame.header.frame_number).collect()
+    }
+
+    #[test]
+    fn a_recording_starts_with_the_gop_in_progress() {
+        let mut gop = Gop::default();
+        // P frames before the first IDR cannot be decoded: not kept.
+        assert!(gop.on_frame(frame(1, false), false).is_empty());
+        assert!(gop.on_frame(frame(2, true), false).is_empty());
+        assert!(gop.on_frame(frame(3, false), false).is_empty());
+        assert_eq!(numbers(&gop.on_frame(frame(4, false), true)), [2, 3, 4]);
+        assert_eq!(numbers(&gop.on_frame(frame(5, false), true)), [5]);
+    }
+
+    #[test]
+    fn a_new_idr_replaces_the_kept_gop() {
+        let mut gop = Gop::default();
+        for (n, idr) in [(1, true), (2, false), (3, true), (4, false)] {
+            assert!(gop.on_frame(frame(n, idr), false).is_empty());
+        }
+        assert_eq!(numbers(&gop.on_frame(frame(5, true), true)), [5]);
+        // Stopped and started again within that GOP: it is handed over from its IDR.
+        assert!(gop.on_frame(frame(6, false), false).is_empty());
+        assert_eq!(numbers(&gop.on_frame(frame(7, false), true)), [5, 6, 7]);
+        assert_eq!(numbers(&gop.on_frame(frame(8, true), true)), [8]);
     }
 }
