@@ -55,3 +55,16 @@ export const done = () => lines.close();
 
 /** The waitForFunction of a text in an element. */
 export const textIs = (page, id, text) => page.waitForFunction(([i, t]) => document.getElementById(i).textContent === t, [id, text], WAIT);
+
+/** Uploads `photo` through the page's file input; resolves once the template is shown. */
+export async function setTarget(page, photo) {
+  await page.setInputFiles('#photo', photo);
+  await page.waitForSelector('#target-info:not([hidden])', WAIT);
+  await page.waitForFunction(() => document.getElementById('template').naturalWidth > 0, null, WAIT);
+}
+
+/** Taps Take off; resolves once the telemetry says hovering. */
+export async function takeOff(page) {
+  await page.tap('#btn-takeoff');
+  await textIs(page, 't-state', 'hovering');
+}

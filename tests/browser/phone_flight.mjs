@@ -3,7 +3,7 @@
 // `video:video_channel`; holding the right stick forward flies forward and letting go
 // hovers; waypoints tapped on the map are sent, drawn and flown by search mode.
 
-import { launch, login, PROFILES, station, WAIT, step, done, textIs } from './lib.mjs';
+import { launch, login, PROFILES, station, WAIT, step, done, textIs, takeOff } from './lib.mjs';
 
 const st = station();
 const browser = await launch();
@@ -21,8 +21,7 @@ try {
   await page.keyboard.press('x');
   await step('camera', { channel: 1 });
 
-  await page.tap('#btn-takeoff');
-  await textIs(page, 't-state', 'hovering');
+  await takeOff(page);
 
   // Right stick held forward with the pointer (Chromium's own input pipeline), then released.
   await page.locator('#stick-right').scrollIntoViewIfNeeded();

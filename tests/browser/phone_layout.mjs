@@ -7,7 +7,7 @@
 import { createRequire } from 'node:module';
 import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { launch, login, PROFILES, station, WAIT, done } from './lib.mjs';
+import { launch, login, PROFILES, station, WAIT, done, setTarget, takeOff } from './lib.mjs';
 
 const require = createRequire(import.meta.url);
 const AXE = require.resolve('axe-core/axe.min.js');
@@ -60,11 +60,8 @@ try {
   const ctx = await browser.newContext({ ...PROFILES.phone });
   const page = await ctx.newPage();
   await login(page, st);
-  await page.setInputFiles('#photo', photo);
-  await page.waitForSelector('#target-info:not([hidden])', WAIT);
-  await page.waitForFunction(() => document.getElementById('template').naturalWidth > 0, null, WAIT);
-  await page.tap('#btn-takeoff');
-  await page.waitForFunction(() => document.getElementById('t-state').textContent === 'hovering', null, WAIT);
+  await setTarget(page, photo);
+  await takeOff(page);
   // Closer to the people (≈ 6.5 m ahead in the default scene): W held for a moment.
   await page.keyboard.down('w');
   await page.waitForTimeout(1200);

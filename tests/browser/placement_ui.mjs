@@ -3,7 +3,7 @@
 // takes off, arms standby, and the strip shows the lock. At the lock the Rust test checks the
 // simulator's truth (step `locked`): the locked box is on the placed person.
 
-import { PROFILES, WAIT, launch, login, station, step, done } from './lib.mjs';
+import { PROFILES, WAIT, launch, login, station, step, done, setTarget, takeOff } from './lib.mjs';
 
 const st = station();
 const photo = process.env.STATION_PHOTO;
@@ -15,12 +15,9 @@ try {
   const ctx = await browser.newContext({ ...PROFILES.phone });
   const page = await ctx.newPage();
   await login(page, st);
-  await page.setInputFiles('#photo', photo);
-  await page.waitForSelector('#target-info:not([hidden])', WAIT);
-  await page.waitForFunction(() => document.getElementById('template').naturalWidth > 0, null, WAIT);
+  await setTarget(page, photo);
   const source = await page.textContent('#target-source');
-  await page.tap('#btn-takeoff');
-  await page.waitForFunction(() => document.getElementById('t-state').textContent === 'hovering', null, WAIT);
+  await takeOff(page);
   await page.selectOption('#ap-mode', 'standby');
   await page.tap('#ap-arm');
   await page.waitForFunction(() => document.getElementById('ap-arm').getAttribute('aria-pressed') === 'true', null, WAIT);
