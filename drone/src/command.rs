@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::manual::Key;
+use crate::key::Key;
 
 /// A direct flight action (gcs.md §1 `POST /api/flight/...`, drone.md §4.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

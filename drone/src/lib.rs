@@ -19,6 +19,7 @@ pub mod autopilot;
 pub mod command;
 pub mod control;
 pub mod failsafe;
+pub mod key;
 pub mod manual;
 pub mod mapping;
 pub mod protocol;

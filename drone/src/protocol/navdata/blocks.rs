@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::options::Block;
+use super::block::Block;
 use crate::protocol::bytes::Reader;
 
 /// Tag 1: drone time, top 11 bits seconds, low 21 bits microseconds.

@@ -4,7 +4,8 @@
 
 use std::collections::BTreeMap;
 
-use super::options::{Block, NavOption, OFFICIAL};
+use super::block::Block;
+use super::options::{NavOption, OFFICIAL};
 use super::{Demo, DroneState, Navdata};
 use crate::protocol::error::NavdataError;
 

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::options::Block;
+use super::block::Block;
 use crate::protocol::bytes::Reader;
 
 /// Major control state (high 16 bits of `ctrl_state`, drone.md §1.2).

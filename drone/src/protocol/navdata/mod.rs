@@ -11,6 +11,7 @@
 //! assert!(packet.demo().is_none());
 //! ```
 
+mod block;
 mod blocks;
 mod builder;
 mod demo;
@@ -19,12 +20,12 @@ mod state;
 
 use serde::{Deserialize, Serialize};
 
+pub use block::Block;
 pub use blocks::{Gps, NavTime, RawMeasures};
 pub use builder::NavdataBuilder;
 pub use demo::{ControlState, CtrlState, Demo};
 pub use options::{
-    official_size, Block, NavOption, OptionValue, BLOCK_HEADER, CHECKSUM_SIZE, CHECKSUM_TAG,
-    OFFICIAL,
+    official_size, NavOption, OptionValue, BLOCK_HEADER, CHECKSUM_SIZE, CHECKSUM_TAG, OFFICIAL,
 };
 pub use state::{DroneState, StateBit, BOOTSTRAP_STATE};
 

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::block::Block;
 use super::blocks::{Gps, NavTime, RawMeasures};
 use super::demo::Demo;
 use crate::protocol::error::NavdataError;
@@ -54,18 +55,6 @@ const ZIMMU_3000_SIZE: usize = 12;
 /// The official size (header included) of a known tag.
 pub fn official_size(tag: u16) -> Option<u16> {
     OFFICIAL.get(usize::from(tag)).map(|(_, size)| *size)
-}
-
-/// A block type with a typed layout: how it reads from and writes to its payload.
-pub trait Block: Sized {
-    /// The option tag.
-    const TAG: u16;
-    /// Payload bytes (after the 4-byte header) the typed fields occupy.
-    const FIELDS: usize;
-    /// Read the fields from the start of `payload` (`None` if too short).
-    fn read(payload: &[u8]) -> Option<Self>;
-    /// Append the fields (exactly [`Block::FIELDS`] bytes).
-    fn write(&self, out: &mut Vec<u8>);
 }
 
 /// One option block as carried in a packet: the tag and the payload after the
