@@ -14,6 +14,7 @@ use pursuit_drone::link::LinkHealth;
 use pursuit_drone::protocol::navdata::Navdata;
 use serde::{Deserialize, Serialize};
 
+pub use crate::pursuit::status::Recording;
 use crate::pursuit::status::{PursuitStatus, TargetStatus};
 
 /// Flight state names of gcs.md §1.1.
@@ -173,15 +174,6 @@ pub struct LoopTelemetry {
     pub has_target: bool,
     /// The last vision failure, when the last frame had one.
     pub vision_error: Option<String>,
-}
-
-/// `recording` of gcs.md §1.1.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Recording {
-    /// Annotated video is being recorded.
-    pub video: bool,
-    /// The trajectory is being recorded.
-    pub trajectory: bool,
 }
 
 /// One telemetry message (gcs.md §1.1).

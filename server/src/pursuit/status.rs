@@ -7,7 +7,7 @@ use pursuit_drone::autopilot::{Order, TickOutput};
 use pursuit_drone::command::{AutopilotMode, Waypoint};
 use pursuit_drone::control::Motion;
 use pursuit_vision::acquire::ScoredCandidate;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::core::{Acquirer, PursuitCore, Tracked};
 
@@ -55,6 +55,15 @@ pub struct Position {
     pub z: f64,
 }
 
+/// `recording` of gcs.md §1.1.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Recording {
+    /// Annotated video is being recorded.
+    pub video: bool,
+    /// The trajectory is being recorded.
+    pub trajectory: bool,
+}
+
 /// The loop's state after a tick.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PursuitStatus {
@@ -88,7 +97,7 @@ pub struct PursuitStatus {
     /// The last vision failure, if the last frame had one.
     pub vision_error: Option<String>,
     /// What is being recorded (gcs.md §4), set by the loop task.
-    pub recording: crate::telemetry::Recording,
+    pub recording: Recording,
 }
 
 fn rect(r: Rect) -> [i32; 4] {
@@ -159,7 +168,7 @@ impl PursuitStatus {
             heading_deg: pose.psi_deg,
             alerts: view.tick.alerts.iter().map(ToString::to_string).collect(),
             vision_error: view.vision_error,
-            recording: crate::telemetry::Recording::default(),
+            recording: Recording::default(),
         }
     }
 }

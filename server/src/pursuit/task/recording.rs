@@ -19,7 +19,6 @@ use crate::pursuit::core::Tracked;
 use crate::pursuit::JournalEntry;
 use crate::recorder::events::{BoxRecord, OrderRecord};
 use crate::recorder::{Data, JournalRecord, RecorderHandle, TickRecord};
-use crate::telemetry;
 
 /// Side of the final map, px.
 const MAP_SIDE_PX: u32 = 500;
@@ -210,7 +209,7 @@ impl<A: Acquirer> Worker<A> {
     /// The recording flags and a recorder alert in the status (gcs.md §1.1 `recording`).
     pub(super) fn recording_status(&self, status: &mut PursuitStatus) {
         let Some(rec) = &self.rec else { return };
-        status.recording = telemetry::Recording {
+        status.recording = crate::pursuit::status::Recording {
             video: rec.handle.video_on(),
             trajectory: rec.handle.blackbox_on(),
         };
