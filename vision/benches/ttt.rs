@@ -1,11 +1,11 @@
 //! Criterion benchmark of one TTT update on a 640×360 frame (evaluation.md:
-//! TTT speed), for the faithful variants and the default, OpenCV single-threaded.
+//! TTT speed), for every named variant, OpenCV single-threaded.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
 use pursuit_vision::tracker::Tracker;
-use pursuit_vision::ttt::{variants, Ttt, TttConfig};
+use pursuit_vision::ttt::variants;
 
 fn texture(cols: i32, rows: i32) -> Mat {
     pursuit_vision::ttt::synthetic::texture(cols, rows, 99, 7, 2.0).unwrap()
@@ -22,10 +22,8 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
         })
         .collect();
-    let mut configs = variants::all();
-    configs.push(("default", TttConfig::default()));
-    for (name, cfg) in configs {
-        let mut ttt = Ttt::new(name, cfg).unwrap();
+    for (name, variant) in variants::all() {
+        let mut ttt = variant.build(name).unwrap();
         ttt.init(&frames[0], Rect::new(300, 140, 40, 90)).unwrap();
         let mut k = 0;
         c.bench_function(&format!("ttt_update_640x360/{name}"), |b| {

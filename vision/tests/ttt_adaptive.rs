@@ -6,7 +6,7 @@ use opencv::core::{Mat, Rect, Scalar, Size, Vec3b, CV_8UC3};
 use opencv::imgproc;
 use opencv::prelude::*;
 use pursuit_vision::tracker::Tracker;
-use pursuit_vision::ttt::{variants, Ttt};
+use pursuit_vision::ttt::variants;
 
 /// A textured 40×40 object (its own seed, so it differs from any background).
 fn object() -> Mat {
@@ -34,11 +34,11 @@ fn frame(obj: &Mat, side: i32, at: &[(i32, i32)]) -> Mat {
     m
 }
 
-fn variant(name: &str) -> Ttt {
-    Ttt::new(name, variants::by_name(name).unwrap()).unwrap()
+fn variant(name: &str) -> Box<dyn Tracker> {
+    variants::tracker(name).unwrap().unwrap()
 }
 
-fn adaptive() -> Ttt {
+fn adaptive() -> Box<dyn Tracker> {
     variant("ttt-adaptive")
 }
 
@@ -52,7 +52,7 @@ fn the_colour_ncc_variant_follows_shift_and_scale_too() {
     follows_shift_and_scale(variant("ttt-adaptive-bgr"));
 }
 
-fn follows_shift_and_scale(mut t: Ttt) {
+fn follows_shift_and_scale(mut t: Box<dyn Tracker>) {
     let obj = object();
     t.init(&frame(&obj, 40, &[(100, 80)]), Rect::new(100, 80, 40, 40))
         .unwrap();

@@ -4,7 +4,7 @@
 use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
 use pursuit_vision::tracker::Tracker;
-use pursuit_vision::ttt::{Ttt, TttConfig};
+use pursuit_vision::ttt::{Tiered, TttConfig};
 
 /// A deterministic smooth random BGR texture.
 fn texture(cols: i32, rows: i32, seed: u64) -> Mat {
@@ -33,7 +33,7 @@ const OFFSETS: [(i32, i32); 8] = [
 fn recovers_offsets(cfg: TttConfig) {
     let scene = texture(440, 360, 42);
     let init = Rect::new(140, 100, 30, 40);
-    let mut ttt = Ttt::new("t", cfg).unwrap();
+    let mut ttt = Tiered::new("t", cfg).unwrap();
     ttt.init(&view(&scene, 0, 0), init).unwrap();
     for (dx, dy) in OFFSETS.into_iter().skip(1) {
         let out = ttt.update(&view(&scene, dx, dy)).unwrap();
@@ -61,7 +61,7 @@ fn ttt111_recovers_known_shifts_exactly() {
 #[test]
 fn tiers_fill_by_the_policy() {
     let scene = texture(440, 360, 5);
-    let mut ttt = Ttt::new("t", TttConfig::faithful()).unwrap();
+    let mut ttt = Tiered::new("t", TttConfig::faithful()).unwrap();
     ttt.init(&view(&scene, 0, 0), Rect::new(140, 100, 30, 40))
         .unwrap();
     assert_eq!(ttt.tier_sizes(), [1, 0, 0]);
@@ -74,7 +74,7 @@ fn tiers_fill_by_the_policy() {
 #[test]
 fn a_vanished_target_is_reported_lost_and_the_last_box_kept() {
     let scene = texture(440, 360, 9);
-    let mut ttt = Ttt::new("t", TttConfig::faithful()).unwrap();
+    let mut ttt = Tiered::new("t", TttConfig::faithful()).unwrap();
     let init = Rect::new(140, 100, 30, 40);
     ttt.init(&view(&scene, 0, 0), init).unwrap();
     let other = texture(320, 240, 1234);
@@ -87,7 +87,7 @@ fn a_vanished_target_is_reported_lost_and_the_last_box_kept() {
 
 #[test]
 fn bad_input_is_an_error_not_a_panic() {
-    let mut ttt = Ttt::new("t", TttConfig::faithful()).unwrap();
+    let mut ttt = Tiered::new("t", TttConfig::faithful()).unwrap();
     let frame = texture(100, 80, 1);
     assert!(ttt.update(&frame).is_err(), "update before init");
     assert!(ttt.init(&Mat::default(), Rect::new(0, 0, 10, 10)).is_err());
@@ -96,5 +96,5 @@ fn bad_input_is_an_error_not_a_panic() {
         capacities: [1, 0, 1],
         ..TttConfig::faithful()
     };
-    assert!(Ttt::new("t", bad).is_err());
+    assert!(Tiered::new("t", bad).is_err());
 }

@@ -19,7 +19,7 @@ use pursuit_drone::control::{
 use pursuit_drone::mapping::{target_position, DeadReckoning, MapConfig, MapPoint};
 use pursuit_drone::video::{EncodedFrame, EncoderConfig, H264Decoder, H264Encoder};
 use pursuit_vision::tracker::{TrackOutput, Tracker};
-use pursuit_vision::ttt::{Ttt, TttConfig};
+use pursuit_vision::ttt::{variants, Adaptive, AdaptiveConfig};
 use serde::{Deserialize, Serialize};
 
 use super::annotate::{annotate, Overlay};
@@ -44,8 +44,8 @@ pub struct PipelineConfig {
     pub jpeg_quality: i32,
     /// The drone-side encoder.
     pub encoder: EncoderConfig,
-    /// The tracker (default = the default TTT variant).
-    pub ttt: TttConfig,
+    /// The tracker (default = the benchmark default, `ttt-adaptive-bgr`).
+    pub ttt: AdaptiveConfig,
     /// The control law.
     pub control: ControlConfig,
     /// Dead reckoning and map.
@@ -63,7 +63,7 @@ impl Default for PipelineConfig {
             max_frames: None,
             jpeg_quality: 80,
             encoder: EncoderConfig::default(),
-            ttt: TttConfig::default(),
+            ttt: variants::best(),
             control: ControlConfig::default(),
             map: MapConfig::default(),
             alt_m: 1.2,
@@ -143,7 +143,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// What the loop carries from frame to frame.
 struct LoopState {
     decoder: H264Decoder,
-    tracker: Ttt,
+    tracker: Adaptive,
     started: bool,
     reckoning: DeadReckoning,
     inputs: FlightInputs,
@@ -153,7 +153,7 @@ impl LoopState {
     fn new(cfg: &PipelineConfig) -> anyhow::Result<Self> {
         Ok(Self {
             decoder: H264Decoder::new()?,
-            tracker: Ttt::new("ttt", cfg.ttt.clone())?,
+            tracker: Adaptive::new("ttt", cfg.ttt.clone())?,
             started: false,
             reckoning: DeadReckoning::new(),
             inputs: FlightInputs {

@@ -48,8 +48,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// The configuration as TOML. TOML has no null: an option that is off (`None`) is left out, so
-/// loading the printed file gives that option its section's default again (for example
-/// `pursuit.acquire.ttt.adaptive`, off in the acquisition but on in the section's default).
+/// loading the printed file gives that option its section's default again (an option whose
+/// section default is on but which a caller turned off would come back on).
 fn render(cfg: &Config) -> anyhow::Result<String> {
     toml::to_string_pretty(cfg).context("configuration as TOML")
 }

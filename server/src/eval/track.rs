@@ -13,7 +13,7 @@ use opencv::prelude::*;
 use opencv::{imgcodecs, imgproc};
 use plotters::prelude::*;
 use pursuit_vision::tracker::{OpenCvKind, OpenCvTracker, Tracker};
-use pursuit_vision::ttt::{variants, Ttt};
+use pursuit_vision::ttt::variants;
 use serde::Serialize;
 
 /// Success-curve thresholds t = 0, 0.05, …, 1.0 (21 values, OTB).
@@ -312,8 +312,8 @@ pub fn tracker_names() -> Vec<String> {
 
 /// A fresh tracker by name (`ttt`, `ttt111`, `ttt-...`, `kcf`, `csrt`, `mil`).
 pub fn make_tracker(name: &str) -> anyhow::Result<Box<dyn Tracker>> {
-    if let Some(cfg) = variants::by_name(name) {
-        return Ok(Box::new(Ttt::new(name, cfg)?));
+    if let Some(tracker) = variants::tracker(name) {
+        return Ok(tracker?);
     }
     match OpenCvKind::ALL.into_iter().find(|k| k.name() == name) {
         Some(kind) => Ok(Box::new(OpenCvTracker::new(kind))),

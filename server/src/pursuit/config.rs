@@ -4,7 +4,7 @@ use opencv::core::Rect;
 use pursuit_drone::autopilot::FlightConfig;
 use pursuit_vision::acquire::AcquireConfig;
 use pursuit_vision::ghd::GhdConfig;
-use pursuit_vision::ttt::TttConfig;
+use pursuit_vision::ttt::AdaptiveConfig;
 use serde::{Deserialize, Serialize};
 
 /// Every tunable of one mission.
@@ -70,10 +70,10 @@ pub struct PursuitConfig {
     pub photo_ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
     pub acquire: AcquireConfig,
-    /// The tracker: `ttt-adaptive-bgr-stable` by default, the best benchmark variant with
-    /// its scale chosen by the acquisition template (vision.md §3; see
-    /// `pursuit_vision::ttt::variants::closed_loop` for why and the measurements).
-    pub ttt: TttConfig,
+    /// The tracker, the adaptive TTT (vision.md §3.5): `ttt-adaptive-bgr-stable` by
+    /// default, the best benchmark variant with its scale chosen by the acquisition
+    /// template (see `pursuit_vision::ttt::variants::closed_loop` for why).
+    pub ttt: AdaptiveConfig,
     /// Flight logic (drone.md §4).
     pub flight: FlightConfig,
 }

@@ -26,7 +26,7 @@ use pursuit_vision::acquire::{
 };
 use pursuit_vision::ghd::GhdError;
 use pursuit_vision::tracker::{TrackError, Tracker};
-use pursuit_vision::ttt::Ttt;
+use pursuit_vision::ttt::Adaptive;
 
 pub use super::acquirer::{Acquirer, StationGhd};
 use super::annotate;
@@ -125,7 +125,7 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     target: Option<Arc<PhotoTarget>>,
     /// The photo the target came from (recordings keep it, gcs.md §4).
     photo: Option<Mat>,
-    tracker: Ttt,
+    tracker: Adaptive,
     lock: Option<Lock>,
     acquisition: Acquisition,
     acquisition_frame: Mat,
@@ -179,7 +179,7 @@ impl<A: Acquirer> PursuitCore<A> {
             )));
         }
         Ok(Self {
-            tracker: Ttt::new("ttt", cfg.ttt.clone())?,
+            tracker: Adaptive::new("ttt", cfg.ttt.clone())?,
             pilot: Pilot::new(cfg.flight),
             acquirer: Arc::new(acquirer),
             target: None,

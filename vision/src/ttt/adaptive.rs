@@ -1,5 +1,6 @@
-//! The adaptive TTT variants (`ttt-adaptive`; `ttt-adaptive-bgr`, NCC on
-//! colour, is the station default): the tiers
+//! [`Adaptive`]: the improved TTT tracker behind the [`Tracker`] trait
+//! (vision.md §3.5; `ttt-adaptive`; `ttt-adaptive-bgr`, NCC on colour, the benchmark default;
+//! `ttt-adaptive-bgr-stable`, the pursuit loop's tracker): the tiers
 //! of vision.md §3 kept to the two that carry the method, with the fixes
 //! found by diagnosing where the faithful tracker loses people on real
 //! footage (`pursuit eval track` compares them; docs/results.md):
@@ -37,7 +38,7 @@ use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
 use self::response::{Peak, Prior, Response};
 use self::window::{features, Centre, Sampler};
-use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput};
+use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput, Tracker};
 
 /// A relative (width, height) scale of the box.
 type Scale = (f64, f64);
@@ -94,8 +95,48 @@ struct Found {
     tier: u8,
 }
 
-/// The adaptive tracker's state.
+/// The adaptive tracker: its settings and, once initialised, its state.
 pub struct Adaptive {
+    name: String,
+    cfg: AdaptiveConfig,
+    state: Option<State>,
+}
+
+impl Adaptive {
+    /// An adaptive tracker called `name` with `cfg` (validated).
+    pub fn new(name: impl Into<String>, cfg: AdaptiveConfig) -> Result<Self, TrackError> {
+        cfg.validate()?;
+        Ok(Self {
+            name: name.into(),
+            cfg,
+            state: None,
+        })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &AdaptiveConfig {
+        &self.cfg
+    }
+}
+
+impl Tracker for Adaptive {
+    fn init(&mut self, frame: &Mat, bbox: Rect) -> Result<(), TrackError> {
+        self.state = Some(State::init(&self.cfg, frame, bbox)?);
+        Ok(())
+    }
+
+    fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
+        let state = self.state.as_mut().ok_or(TrackError::NotInitialised)?;
+        state.update(frame)
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// The tracker's state between frames.
+struct State {
     cfg: AdaptiveConfig,
     /// Template size in working pixels.
     tsize: Size,
@@ -110,10 +151,9 @@ pub struct Adaptive {
     buf: Buffers,
 }
 
-impl Adaptive {
+impl State {
     /// Start on `bbox` of `frame`.
-    pub fn init(cfg: &AdaptiveConfig, frame: &Mat, bbox: Rect) -> Result<Self, TrackError> {
-        cfg.validate()?;
+    fn init(cfg: &AdaptiveConfig, frame: &Mat, bbox: Rect) -> Result<Self, TrackError> {
         check_frame(frame)?;
         let bbox = clip_box(frame, bbox)?;
         let (bw, bh) = (f64::from(bbox.width), f64::from(bbox.height));
@@ -257,7 +297,7 @@ impl Adaptive {
     }
 
     /// Locate the target in the next frame.
-    pub fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
+    fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
         check_frame(frame)?;
         self.buf.sampler.new_frame();
         let d = self.cfg.velocity_damping;
@@ -341,7 +381,7 @@ impl Adaptive {
     }
 
     /// The current box in frame pixels (0-based top-left, at least 1×1).
-    pub fn bbox(&self) -> Rect {
+    fn bbox(&self) -> Rect {
         let (bw, bh) = self.box_size;
         let x = self.centre.0 + 0.5 - bw / 2.0;
         let y = self.centre.1 + 0.5 - bh / 2.0;

@@ -1,15 +1,14 @@
-//! Every TTT constant and rule of vision.md §3.4 (plus the search-region,
-//! saliency-neighbourhood and minimum-size rules of §3.1–§3.2) in one typed
-//! config, and the switches of the improved `ttt-...` variants.
+//! Every constant and rule of the tiered tracker, vision.md §3.4 (plus the search-region,
+//! saliency-neighbourhood and minimum-size rules of §3.1–§3.2), in one typed config. The
+//! adaptive tracker has its own ([`super::adaptive::config::AdaptiveConfig`]).
 
 use serde::{Deserialize, Serialize};
 
-use super::adaptive::config::AdaptiveConfig;
 use crate::tracker::TrackError;
 
-/// TTT settings. [`TttConfig::faithful`] is the method exactly as specified
-/// (capacities {1, 2, 3}); [`TttConfig::default`] is the best variant on `pursuit eval track`,
-/// which the station uses.
+/// Tiered-tracker settings. [`TttConfig::faithful`] (also the default) is the method
+/// exactly as specified, capacities {1, 2, 3}; the acquisition test (vision.md §4) uses
+/// the same constants.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct TttConfig {
@@ -39,27 +38,6 @@ pub struct TttConfig {
     /// sides around the found region (§3.2 leaves it open; 1.25 allows a shift of
     /// an eighth of the side).
     pub resize_region: f64,
-    /// Search the whole frame when the local search fails (§3.1: yes).
-    pub full_frame_fallback: bool,
-    /// Improvement: run the method on a frame scaled so that the initial
-    /// template's shorter side is about this many pixels (`None` = full
-    /// resolution, as specified). Speeds every step up by the square of the factor.
-    pub work_side: Option<u32>,
-    /// Improvement: re-estimate the output box size every frame by matching the
-    /// output template at ±`size_step` (the §3.2 p_m search applied to the output).
-    pub scale_search: bool,
-    /// Improvement: when the policy finds nothing, output the best local window
-    /// if its P is at least this (following the target through appearance
-    /// changes that break the saliency test) and skip the full-frame search
-    /// for it; `None` = report "lost", as specified.
-    pub coast: Option<f64>,
-    /// Improvement: centre the local search on the position predicted by the
-    /// last displacement instead of the last position.
-    pub motion_prior: bool,
-    /// Improvement: replace the tiered detection/update/tracking by the
-    /// adaptive variant ([`super::adaptive`]) with these settings; `None` =
-    /// the tiered method of §3.
-    pub adaptive: Option<AdaptiveConfig>,
 }
 
 impl TttConfig {
@@ -78,12 +56,6 @@ impl TttConfig {
             search_factor: 5.0,
             neighbourhood: 3.0,
             resize_region: 1.25,
-            full_frame_fallback: true,
-            work_side: None,
-            scale_search: false,
-            coast: None,
-            motion_prior: false,
-            adaptive: None,
         }
     }
 
@@ -110,21 +82,13 @@ impl TttConfig {
         if !(0.0..1.0).contains(&self.size_step) || self.min_template < 1 {
             return bad("size_step must be in [0, 1) and min_template >= 1");
         }
-        if self.coast.is_some_and(|p| !(0.0..=1.0).contains(&p)) {
-            return bad("coast must be a probability in [0, 1]");
-        }
-        if self.work_side == Some(0) {
-            return bad("work_side must be positive");
-        }
-        self.adaptive
-            .as_ref()
-            .map_or(Ok(()), AdaptiveConfig::validate)
+        Ok(())
     }
 }
 
 impl Default for TttConfig {
-    /// The best variant on `pursuit eval track` (see [`super::variants`]).
+    /// The method as specified ([`TttConfig::faithful`]).
     fn default() -> Self {
-        super::variants::best()
+        Self::faithful()
     }
 }

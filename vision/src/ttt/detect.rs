@@ -345,7 +345,7 @@ pub fn match_template(
     crate::tracker::check_frame(frame)?;
     crate::tracker::check_frame(template)?;
     let mut prep = Prepared::default();
-    prep.load(frame, 1.0, cfg.rgb_bins)?;
+    prep.load(frame, cfg.rgb_bins)?;
     let base = Template::from_patch(template.try_clone()?, cfg, None)?;
     let mut searcher = Searcher::default();
     let mut best: Option<MatchResult> = None;
@@ -462,7 +462,7 @@ mod tests {
     fn colour_map_equals_a_direct_per_window_sum() {
         let frame = texture(48, 40, 7);
         let mut prep = Prepared::default();
-        prep.load(&frame, 1.0, 16).unwrap();
+        prep.load(&frame, 16).unwrap();
         let t = Template::cut(&prep, Rect::new(5, 6, 11, 9), &cfg(), None).unwrap();
         let region = Rect::new(3, 2, 40, 35);
         let map = colour_map(&prep, &t, region);
@@ -489,7 +489,7 @@ mod tests {
     fn local_search_equals_full_search_when_the_region_covers_the_frame() {
         let frame = texture(60, 45, 3);
         let mut prep = Prepared::default();
-        prep.load(&frame, 1.0, 16).unwrap();
+        prep.load(&frame, 16).unwrap();
         let t = Template::cut(&prep, Rect::new(20, 15, 12, 9), &cfg(), None).unwrap();
         let region = local_region((26.0, 19.5), t.size(), &cfg(), prep.frame_rect());
         assert_eq!(region, prep.frame_rect(), "5× a 12×9 template covers 60×45");

@@ -25,11 +25,11 @@ fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackE
     Ok(())
 }
 
-/// One frame prepared for matching at the working scale. The buffers are kept
+/// One frame prepared for matching. The buffers are kept
 /// and reused from frame to frame (no per-frame allocation once sized).
 #[derive(Default)]
 pub struct Prepared {
-    /// The frame at the working scale, BGR 8-bit.
+    /// The frame, BGR 8-bit.
     pub bgr: Mat,
     /// Its grey image (NCC is computed on grey, §3.1).
     pub grey: Mat,
@@ -38,14 +38,9 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// Prepare `frame` scaled by `scale` (≤ 1; 1 copies it unchanged).
-    pub fn load(&mut self, frame: &Mat, scale: f64, rgb_bins: u32) -> Result<(), TrackError> {
-        if scale < 1.0 {
-            let size = scaled_size(frame.size()?, scale);
-            imgproc::resize(frame, &mut self.bgr, size, 0.0, 0.0, imgproc::INTER_AREA)?;
-        } else {
-            frame.copy_to(&mut self.bgr)?;
-        }
+    /// Prepare `frame` (copied, so the caller's frame may change).
+    pub fn load(&mut self, frame: &Mat, rgb_bins: u32) -> Result<(), TrackError> {
+        frame.copy_to(&mut self.bgr)?;
         imgproc::cvt_color_def(&self.bgr, &mut self.grey, imgproc::COLOR_BGR2GRAY)?;
         fill_bins(&self.bgr, rgb_bins, &mut self.bins)?;
         Ok(())
@@ -92,8 +87,6 @@ pub struct Template {
     /// The patch as first cut (re-sampling always starts from it, so repeated
     /// re-scaling does not blur the template).
     pub origin: Mat,
-    /// The tracker's target scale when `origin` was cut (scale-search variant).
-    pub origin_scale: f64,
 }
 
 impl Template {
@@ -146,7 +139,6 @@ impl Template {
             hue_hist,
             min_size,
             origin,
-            origin_scale: 1.0,
         })
     }
 
@@ -168,22 +160,7 @@ impl Template {
         )?;
         let mut t = Self::from_patch(bgr, cfg, Some(self.min_size))?;
         t.origin = self.origin.try_clone()?;
-        t.origin_scale = self.origin_scale;
         Ok(t)
-    }
-
-    /// This template re-sampled from its origin for the target scale `scale`
-    /// (scale-search variant); `None` when the size would not change.
-    pub fn at_scale(&self, scale: f64, cfg: &TttConfig) -> Result<Option<Self>, TrackError> {
-        let base = scaled_size(self.origin.size()?, scale / self.origin_scale);
-        let size = Size::new(
-            base.width.max(self.min_size.width),
-            base.height.max(self.min_size.height),
-        );
-        if size == self.size() {
-            return Ok(None);
-        }
-        self.resized(size, cfg).map(Some)
     }
 }
 

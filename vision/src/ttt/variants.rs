@@ -1,86 +1,88 @@
-//! The named TTT variants of `pursuit eval track` (evaluation.md): the faithful
-//! references `ttt` ({1, 2, 3}) and `ttt111` ({1, 1, 1}) and the improved
-//! `ttt-...`, each the faithful method plus the improvements its name lists:
-//! `fast` (work on a frame scaled so the template's short side is 24 px),
-//! `coast` (follow the best local window with P ≥ 0.6 when the policy finds
-//! nothing), `scale` (±5 % scale search of the output) and `motion` (search
-//! centred on the predicted position); `adaptive` replaces the tier policy
-//! by the adaptive tracker of [`super::adaptive`] (`-bgr`: NCC on colour).
+//! The catalogue of named TTT trackers of `pursuit eval track` (evaluation.md): the
+//! thesis references `ttt` ({1, 2, 3}) and `ttt111` ({1, 1, 1}), both [`Tiered`], and
+//! the improved `ttt-adaptive...` trackers, all [`Adaptive`] (`-bgr`: NCC on colour;
+//! `-stable`: the scale chosen by the stable template, the pursuit loop's tracker).
+//!
+//! Why only these: the other combinations tried on the tiered method (a working scale,
+//! coasting on failed windows, a ±5 % output scale search, a motion prior) stayed far
+//! below the adaptive tracker in AUC at lower fps, and are not the thesis reference
+//! (docs/results.md), so they were removed rather than kept as options.
 
 use super::adaptive::config::AdaptiveConfig;
+use super::adaptive::Adaptive;
 use super::config::TttConfig;
+use super::tiered::Tiered;
+use crate::tracker::{TrackError, Tracker};
 
-/// Short side of the template at the working scale of `fast` variants.
-const FAST_SIDE: u32 = 24;
-/// Minimum P of a coasted window in `coast` variants (between I = 0.5, no
-/// correlation, and T₂ = 0.8).
-const COAST_P: f64 = 0.6;
+/// A named tracker's algorithm and settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Variant {
+    /// The tiered tracker of vision.md §3.
+    Tiered(TttConfig),
+    /// The adaptive tracker ([`super::adaptive`]).
+    Adaptive(AdaptiveConfig),
+}
 
-/// The faithful method plus the improvements named by `parts` (`fast`, `coast`, `scale`, `motion`).
-fn with(parts: &[&str]) -> TttConfig {
-    let has = |p: &str| parts.contains(&p);
-    TttConfig {
-        work_side: has("fast").then_some(FAST_SIDE),
-        coast: has("coast").then_some(COAST_P),
-        scale_search: has("scale"),
-        motion_prior: has("motion"),
-        ..TttConfig::faithful()
+impl Variant {
+    /// A fresh tracker of this variant called `name`.
+    pub fn build(&self, name: &str) -> Result<Box<dyn Tracker>, TrackError> {
+        Ok(match self {
+            Self::Tiered(cfg) => Box::new(Tiered::new(name, cfg.clone())?),
+            Self::Adaptive(cfg) => Box::new(Adaptive::new(name, cfg.clone())?),
+        })
+    }
+
+    /// Check the variant's settings.
+    pub fn validate(&self) -> Result<(), TrackError> {
+        match self {
+            Self::Tiered(cfg) => cfg.validate(),
+            Self::Adaptive(cfg) => cfg.validate(),
+        }
     }
 }
 
-/// The adaptive variant (see [`super::adaptive`]), NCC on colour with `bgr`.
-fn adaptive(bgr: bool) -> TttConfig {
-    adaptive_with(AdaptiveConfig {
+/// The adaptive tracker, NCC on colour with `bgr`.
+fn adaptive(bgr: bool) -> AdaptiveConfig {
+    AdaptiveConfig {
         colour_ncc: bgr,
         ..AdaptiveConfig::default()
-    })
-}
-
-fn adaptive_with(a: AdaptiveConfig) -> TttConfig {
-    TttConfig {
-        adaptive: Some(a),
-        ..TttConfig::faithful()
     }
 }
 
-/// The pursuit loop's tracker, `ttt-adaptive-bgr-stable`: the best benchmark variant with
-/// its scale chosen by the stable template ([`AdaptiveConfig::scale_by_stable`]), because
-/// in closed loop the person's size drifts slowly with the distance.
-pub fn closed_loop() -> TttConfig {
-    adaptive_with(AdaptiveConfig {
-        colour_ncc: true,
+/// The pursuit loop's tracker, `ttt-adaptive-bgr-stable`: the benchmark default with its
+/// scale chosen by the stable template ([`AdaptiveConfig::scale_by_stable`]), because in
+/// closed loop the person's size drifts slowly with the distance.
+pub fn closed_loop() -> AdaptiveConfig {
+    AdaptiveConfig {
         scale_by_stable: true,
-        ..AdaptiveConfig::default()
-    })
+        ..adaptive(true)
+    }
+}
+
+/// The best variant on `pursuit eval track` (the benchmark default, `ttt-adaptive-bgr`).
+pub fn best() -> AdaptiveConfig {
+    adaptive(true)
 }
 
 /// Every variant, by name, in report order.
-pub fn all() -> Vec<(&'static str, TttConfig)> {
+pub fn all() -> Vec<(&'static str, Variant)> {
     vec![
-        ("ttt", TttConfig::faithful()),
-        ("ttt111", TttConfig::faithful_111()),
-        ("ttt-fast", with(&["fast"])),
-        ("ttt-coast", with(&["coast"])),
-        ("ttt-fast-coast", with(&["fast", "coast"])),
-        ("ttt-fast-coast-scale", with(&["fast", "coast", "scale"])),
-        (
-            "ttt-fast-coast-scale-motion",
-            with(&["fast", "coast", "scale", "motion"]),
-        ),
-        ("ttt-adaptive", adaptive(false)),
-        ("ttt-adaptive-bgr", adaptive(true)),
-        ("ttt-adaptive-bgr-stable", closed_loop()),
+        ("ttt", Variant::Tiered(TttConfig::faithful())),
+        ("ttt111", Variant::Tiered(TttConfig::faithful_111())),
+        ("ttt-adaptive", Variant::Adaptive(adaptive(false))),
+        ("ttt-adaptive-bgr", Variant::Adaptive(best())),
+        ("ttt-adaptive-bgr-stable", Variant::Adaptive(closed_loop())),
     ]
 }
 
-/// The configuration of the variant called `name`.
-pub fn by_name(name: &str) -> Option<TttConfig> {
-    all().into_iter().find(|(n, _)| *n == name).map(|(_, c)| c)
+/// The variant called `name`.
+pub fn by_name(name: &str) -> Option<Variant> {
+    all().into_iter().find(|(n, _)| *n == name).map(|(_, v)| v)
 }
 
-/// The best variant on `pursuit eval track` (the benchmark default, [`TttConfig::default`]).
-pub fn best() -> TttConfig {
-    adaptive(true)
+/// A fresh tracker of the variant called `name`; `None` when no variant has that name.
+pub fn tracker(name: &str) -> Option<Result<Box<dyn Tracker>, TrackError>> {
+    by_name(name).map(|v| v.build(name))
 }
 
 #[cfg(test)]
@@ -89,7 +91,9 @@ mod tests {
 
     #[test]
     fn faithful_references_are_the_spec_constants() {
-        let t = by_name("ttt").unwrap();
+        let Some(Variant::Tiered(t)) = by_name("ttt") else {
+            panic!("ttt is the tiered tracker");
+        };
         assert_eq!(
             (t.colour_weight, t.probability, t.saliency, t.overlap),
             (0.25, 0.8, 0.5, 0.25)
@@ -99,21 +103,25 @@ mod tests {
             (16, 12, 0.05, 16)
         );
         assert_eq!(t.capacities, [1, 2, 3]);
-        assert_eq!(by_name("ttt111").unwrap().capacities, [1, 1, 1]);
-        assert!(t.work_side.is_none() && t.coast.is_none() && !t.scale_search && !t.motion_prior);
-        assert!(t.adaptive.is_none());
+        let Some(Variant::Tiered(fast)) = by_name("ttt111") else {
+            panic!("ttt111 is the tiered tracker");
+        };
+        assert_eq!(fast.capacities, [1, 1, 1]);
     }
 
     #[test]
-    fn every_variant_is_valid_and_named_uniquely() {
+    fn every_variant_is_valid_named_uniquely_and_builds_under_its_name() {
         let all = all();
-        for (name, cfg) in &all {
-            cfg.validate().unwrap();
+        for (name, v) in &all {
+            v.validate().unwrap();
             assert_eq!(all.iter().filter(|(n, _)| n == name).count(), 1, "{name}");
+            assert_eq!(tracker(name).unwrap().unwrap().name(), *name);
         }
+        assert!(tracker("ttt-nope").is_none());
         assert!(
-            all.iter().any(|(_, c)| *c == TttConfig::default()),
-            "the default is a listed variant"
+            all.iter()
+                .any(|(_, v)| *v == Variant::Adaptive(closed_loop())),
+            "the loop's tracker is a listed variant"
         );
     }
 }

@@ -1,11 +1,13 @@
-//! [`Ttt`]: tiered-template tracking behind the [`Tracker`] trait. Per frame
-//! (vision.md §3): detection in tiers 1 → 3, then the update policy, then the
-//! tracking policy; tier 3 is emptied when it received no template.
+//! [`Tiered`]: the tiered-template tracker of the thesis (`ttt`, `ttt111`) behind the
+//! [`Tracker`] trait, exactly as vision.md §3 specifies it. Per frame: detection in
+//! tiers 1 → 3 (§3.1), then the update policy (§3.2), then the tracking policy (§3.3);
+//! tier 3 is emptied when it received no template. It is the reference the improved
+//! tracker ([`super::adaptive::Adaptive`]) is measured against, so it has no switches
+//! beyond the constants of §3.4.
 
 use opencv::core::{Mat, Rect, Size};
 use opencv::prelude::*;
 
-use super::adaptive::Adaptive;
 use super::config::TttConfig;
 use super::detect::{local_region, score_template, Hit, Searcher};
 use super::policy::{self, Fact, Facts, FoundIn, Source};
@@ -21,31 +23,19 @@ struct Found {
 }
 
 /// The tiered-template tracker.
-pub struct Ttt {
+pub struct Tiered {
     name: String,
     cfg: TttConfig,
     tiers: [Vec<Template>; 3],
     prep: Prepared,
     searcher: Searcher,
-    /// Working scale (frame pixels × scale = working pixels).
-    scale: f64,
-    /// Last output region, working pixels.
+    /// Last output region (also what is reported while lost).
     last: Option<Rect>,
-    /// Last output in frame pixels (reported while lost).
-    last_frame_box: Rect,
-    /// Last displacement of the output centre (motion prior), working pixels.
-    velocity: (f64, f64),
     min_size: Size,
-    /// Target scale relative to the initial box (scale-search variant; 1 otherwise).
-    box_scale: f64,
-    /// The best local window that failed the success test this frame (coast variant).
-    fallback: Option<(u8, Hit)>,
-    /// The adaptive variant's state, when `cfg.adaptive` selects it.
-    adaptive: Option<Adaptive>,
 }
 
-impl Ttt {
-    /// A TTT tracker called `name` with `cfg` (validated).
+impl Tiered {
+    /// A tiered tracker called `name` with `cfg` (validated).
     pub fn new(name: impl Into<String>, cfg: TttConfig) -> Result<Self, TrackError> {
         cfg.validate()?;
         Ok(Self {
@@ -54,23 +44,13 @@ impl Ttt {
             tiers: Default::default(),
             prep: Prepared::default(),
             searcher: Searcher::default(),
-            scale: 1.0,
             last: None,
-            last_frame_box: Rect::default(),
-            velocity: (0.0, 0.0),
             min_size: Size::default(),
-            box_scale: 1.0,
-            fallback: None,
-            adaptive: None,
         })
     }
 
-    /// How many templates each tier holds now (the adaptive variant keeps
-    /// one stable and one blended template, tier 3 unused).
+    /// How many templates each tier holds now.
     pub fn tier_sizes(&self) -> [usize; 3] {
-        if self.adaptive.is_some() {
-            return [1, 1, 0];
-        }
         [
             self.tiers[0].len(),
             self.tiers[1].len(),
@@ -83,45 +63,18 @@ impl Ttt {
         &self.cfg
     }
 
-    fn to_frame(&self, r: Rect) -> Rect {
-        let s = self.scale;
-        let v = |x: i32| (f64::from(x) / s).round() as i32;
-        Rect::new(v(r.x), v(r.y), v(r.width).max(1), v(r.height).max(1))
-    }
-
-    fn to_work(&self, r: Rect) -> Rect {
-        let s = self.scale;
-        let v = |x: i32| (f64::from(x) * s).round() as i32;
-        Rect::new(v(r.x), v(r.y), v(r.width).max(1), v(r.height).max(1)) & self.prep.frame_rect()
-    }
-
     /// Detection (§3.1): for each tier, its newest template first, the first
     /// found ends that tier's search. Local region first, the full frame when it fails.
     fn detect(&mut self) -> Result<[Option<Found>; 3], TrackError> {
         let frame = self.prep.frame_rect();
-        let last = self.last.unwrap_or(frame);
-        let (cx, cy) = centre(last);
-        let centre = if self.cfg.motion_prior {
-            (cx + self.velocity.0, cy + self.velocity.1)
-        } else {
-            (cx, cy)
-        };
+        let centre = centre(self.last.unwrap_or(frame));
         let mut found = [None; 3];
-        self.fallback = None;
-        for (k, (tier, slot)) in self.tiers.iter().zip(found.iter_mut()).enumerate() {
+        for (tier, slot) in self.tiers.iter().zip(found.iter_mut()) {
             for index in (0..tier.len()).rev() {
                 let t = &tier[index];
                 let region = local_region(centre, t.size(), &self.cfg, frame);
                 let mut hit = self.searcher.search(&self.prep, t, region, &self.cfg)?;
-                let local = hit.filter(|h| !h.found);
-                if let Some(h) =
-                    local.filter(|h| self.fallback.is_none_or(|(_, b)| h.score.p > b.score.p))
-                {
-                    self.fallback = Some((k as u8 + 1, h));
-                }
-                let coasting =
-                    local.is_some_and(|h| self.cfg.coast.is_some_and(|m| h.score.p >= m));
-                if local.is_some() && !coasting && self.cfg.full_frame_fallback && region != frame {
+                if hit.is_some_and(|h| !h.found) && region != frame {
                     hit = self.searcher.search(&self.prep, t, frame, &self.cfg)?;
                 }
                 if let Some(hit) = hit.filter(|h| h.found) {
@@ -225,44 +178,25 @@ impl Facts for FrameFacts<'_> {
     }
 }
 
-impl Tracker for Ttt {
+impl Tracker for Tiered {
     fn init(&mut self, frame: &Mat, bbox: Rect) -> Result<(), TrackError> {
-        if let Some(cfg) = &self.cfg.adaptive {
-            self.adaptive = Some(Adaptive::init(cfg, frame, bbox)?);
-            return Ok(());
-        }
         check_frame(frame)?;
         let bbox = clip_box(frame, bbox)?;
-        self.scale = match self.cfg.work_side {
-            Some(side) => (f64::from(side) / f64::from(bbox.width.min(bbox.height))).min(1.0),
-            None => 1.0,
-        };
-        self.prep.load(frame, self.scale, self.cfg.rgb_bins)?;
-        let region = self.to_work(bbox);
-        if region.width <= 0 || region.height <= 0 {
-            return Err(TrackError::BadBox(bbox));
-        }
-        let first = Template::cut(&self.prep, region, &self.cfg, None)?;
+        self.prep.load(frame, self.cfg.rgb_bins)?;
+        let first = Template::cut(&self.prep, bbox, &self.cfg, None)?;
         self.min_size = first.min_size;
         self.tiers = [vec![first], Vec::new(), Vec::new()];
-        self.last = Some(region);
-        self.last_frame_box = bbox;
-        self.velocity = (0.0, 0.0);
-        self.box_scale = 1.0;
+        self.last = Some(bbox);
         Ok(())
     }
 
     fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
-        if self.cfg.adaptive.is_some() {
-            let state = self.adaptive.as_mut().ok_or(TrackError::NotInitialised)?;
-            return state.update(frame);
-        }
         check_frame(frame)?;
-        if self.last.is_none() {
+        let Some(last) = self.last else {
             return Err(TrackError::NotInitialised);
-        }
-        self.prep.load(frame, self.scale, self.cfg.rgb_bins)?;
-        let mut found = self.detect()?;
+        };
+        self.prep.load(frame, self.cfg.rgb_bins)?;
+        let found = self.detect()?;
         let set = FoundIn([found[0].is_some(), found[1].is_some(), found[2].is_some()]);
         let mut facts = FrameFacts {
             cfg: &self.cfg,
@@ -280,17 +214,23 @@ impl Tracker for Ttt {
         if let Some(e) = facts.error {
             return Err(e);
         }
-        let rescaled = match tracked {
-            Some(tier) if self.cfg.scale_search => {
-                self.search_scale(&mut found[usize::from(tier - 1)], tier)?
-            }
-            _ => false,
-        };
         self.apply(updates, &found, resized)?;
-        if rescaled {
-            self.rescale_templates()?;
-        }
-        Ok(self.output(tracked, &found))
+        let hit = tracked.and_then(|t| Some((t, found[usize::from(t - 1)]?.hit)));
+        let Some((tier, hit)) = hit else {
+            return Ok(TrackOutput {
+                bbox: last,
+                confidence: 0.0,
+                tier: None,
+                found: false,
+            });
+        };
+        self.last = Some(hit.rect);
+        Ok(TrackOutput {
+            bbox: hit.rect,
+            confidence: hit.score.p,
+            tier: Some(tier),
+            found: true,
+        })
     }
 
     fn name(&self) -> &str {
@@ -298,7 +238,7 @@ impl Tracker for Ttt {
     }
 }
 
-impl Ttt {
+impl Tiered {
     /// Add the chosen regions to their tiers and empty tier 3 when it got none (§3, §3.2).
     fn apply(
         &mut self,
@@ -313,8 +253,7 @@ impl Ttt {
                 None => None,
             };
             let Some(rect) = rect else { continue };
-            let mut candidate = Template::cut(&self.prep, rect, &self.cfg, Some(self.min_size))?;
-            candidate.origin_scale = self.box_scale;
+            let candidate = Template::cut(&self.prep, rect, &self.cfg, Some(self.min_size))?;
             let index = found[tier].map(|f| f.index);
             add_to_tier(
                 &mut self.tiers[tier],
@@ -328,69 +267,5 @@ impl Ttt {
             self.tiers[2].clear();
         }
         Ok(())
-    }
-
-    /// Scale-search variant: try the tracked template at ±`size_step` around its
-    /// hit; when a size wins, move the target scale and the hit there.
-    fn search_scale(&mut self, found: &mut Option<Found>, tier: u8) -> Result<bool, TrackError> {
-        let Some(f) = found.as_mut() else {
-            return Ok(false);
-        };
-        let Some(t) = self.tiers[usize::from(tier - 1)].get(f.index) else {
-            return Ok(false);
-        };
-        let best = best_size(&mut self.searcher, &self.prep, t, f.hit, &self.cfg)?;
-        if best.rect.size() == f.hit.rect.size() {
-            return Ok(false);
-        }
-        let (old, new) = (t.size(), best.rect.size());
-        let ratio = (f64::from(new.width) / f64::from(old.width)
-            + f64::from(new.height) / f64::from(old.height))
-            / 2.0;
-        self.box_scale *= ratio;
-        f.hit = best;
-        Ok(true)
-    }
-
-    /// Re-sample every template for the current target scale (scale-search variant).
-    fn rescale_templates(&mut self) -> Result<(), TrackError> {
-        for tier in self.tiers.iter_mut() {
-            for t in tier.iter_mut() {
-                if let Some(scaled) = t.at_scale(self.box_scale, &self.cfg)? {
-                    *t = scaled;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The output of the tracking policy (§3.3); lost keeps the last box.
-    fn output(&mut self, tracked: Option<u8>, found: &[Option<Found>; 3]) -> TrackOutput {
-        let coast = self
-            .fallback
-            .filter(|(_, h)| self.cfg.coast.is_some_and(|m| h.score.p >= m));
-        let Some((tier, hit)) = tracked
-            .and_then(|t| Some((t, found[usize::from(t - 1)]?.hit)))
-            .or(coast)
-        else {
-            return TrackOutput {
-                bbox: self.last_frame_box,
-                confidence: 0.0,
-                tier: None,
-                found: false,
-            };
-        };
-        if let Some(last) = self.last {
-            let (a, b) = (centre(last), centre(hit.rect));
-            self.velocity = (b.0 - a.0, b.1 - a.1);
-        }
-        self.last = Some(hit.rect);
-        self.last_frame_box = self.to_frame(hit.rect);
-        TrackOutput {
-            bbox: self.last_frame_box,
-            confidence: hit.score.p,
-            tier: Some(tier),
-            found: true,
-        }
     }
 }
