@@ -384,6 +384,203 @@ pub fn run_ope(
     Ok((pred, spent))
 }
 
+/// A named subset of the sequence folders (`--split`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// Every sequence except the validation ones: what changes are tuned on.
+    Dev,
+    /// The validation sequences ([`VALIDATION`]): never tuned on, only checked.
+    Val,
+    /// Every sequence.
+    All,
+}
+
+/// The validation split: sequence folder names, chosen before any tracker was scored on
+/// them, by what the unseen footage holds (issue: drone views with small, fast targets and
+/// several-fold scale change): two of the newer UAV123 sequences (a cyclist; a wakeboarder)
+/// and one older one (a wakeboarder whose side changes 2.3-fold). Sequences from one
+/// setting stay on one side (the UAV123 wakeboard sequences share the boat and lake), so
+/// nothing tuned on dev has seen the val scenes. Folders of another data set of the same
+/// layout are all `dev` unless they carry one of these names.
+pub const VALIDATION: [&str; 3] = [
+    "UAV123_10fps_bike1",
+    "UAV123_10fps_wakeboard3",
+    "UAV123_10fps_wakeboard4",
+];
+
+impl Split {
+    /// Whether the sequence folder called `name` belongs to this split.
+    pub fn contains(self, name: &str) -> bool {
+        let val = VALIDATION.contains(&name);
+        match self {
+            Self::Dev => !val,
+            Self::Val => val,
+            Self::All => true,
+        }
+    }
+}
+
+/// Per-frame attributes from the ground truth (`--attributes`), so a failure mode shows as
+/// a number. Thresholds are relative to the target or the frame, never to a sequence:
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Attribute {
+    /// The target's side √(w·h) is under 1/20 of the frame width (32 px at 640 px): a
+    /// template of a few hundred pixels.
+    Small,
+    /// The target's centre moved more than 0.3 of its side √(w·h) since the previous
+    /// visible frame (UAV123 at 10 fps: a person crossing a third of a body per frame).
+    Fast,
+    /// The side √(w·h) is outside [2/3, 3/2] of the initial box's (an area ratio beyond
+    /// 2.25): a fixed-size template no longer fits.
+    Scale,
+    /// Within [`OCCLUSION_AFTER`] frames after the ground truth marked the target not
+    /// visible (NaN rows): the re-detection after an occlusion.
+    Occlusion,
+}
+
+/// Frames after a not-visible run that count as [`Attribute::Occlusion`].
+pub const OCCLUSION_AFTER: usize = 20;
+
+impl Attribute {
+    /// Every attribute, in report order.
+    pub const ALL: [Self; 4] = [Self::Small, Self::Fast, Self::Scale, Self::Occlusion];
+
+    /// The name used in the JSON and the plot.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Small => "small",
+            Self::Fast => "fast",
+            Self::Scale => "scale",
+            Self::Occlusion => "occlusion",
+        }
+    }
+}
+
+/// The attributes of every frame of `truth` at frame width `width` (same index; invisible
+/// frames and the start frame get none: they are not scored as attributes).
+pub fn frame_attributes(truth: &[Option<BoxF>], start: usize, width: f64) -> Vec<Vec<Attribute>> {
+    let side = |b: BoxF| (b.w * b.h).sqrt();
+    let first = truth.get(start).copied().flatten().map(side);
+    let mut out = vec![Vec::new(); truth.len()];
+    let (mut prev, mut since_hidden) = (None::<BoxF>, None::<usize>);
+    for (k, gt) in truth.iter().enumerate().skip(start) {
+        let Some(b) = *gt else {
+            since_hidden = Some(0);
+            continue;
+        };
+        let s = side(b);
+        let tags = &mut out[k];
+        if k > start {
+            if s < width / 20.0 {
+                tags.push(Attribute::Small);
+            }
+            if prev.is_some_and(|p| centre_error(p, b) > 0.3 * s) {
+                tags.push(Attribute::Fast);
+            }
+            if first.is_some_and(|f| f > 0.0 && !(2.0 / 3.0..=1.5).contains(&(s / f))) {
+                tags.push(Attribute::Scale);
+            }
+            if since_hidden.is_some_and(|n| n < OCCLUSION_AFTER) {
+                tags.push(Attribute::Occlusion);
+            }
+        }
+        since_hidden = since_hidden.map(|n| n + 1);
+        prev = Some(b);
+    }
+    out
+}
+
+/// One row of `attributes` in the JSON: the frames of one attribute pooled over the
+/// split's sequences (a frame-weighted mean, since an attribute covers only some frames
+/// of a sequence).
+#[derive(Debug, Clone, Serialize)]
+pub struct AttributeRow {
+    /// Tracker name.
+    pub tracker: String,
+    /// The attribute.
+    pub attribute: Attribute,
+    /// Sequences with at least one frame of it.
+    pub sequences: usize,
+    /// Frames with it.
+    pub frames: usize,
+    /// Mean of the success curve over those frames.
+    pub auc: f64,
+    /// Share of those frames with IoU > 0.5.
+    pub success_50: f64,
+    /// Share of those frames with centre error ≤ 20 px.
+    pub precision_20: f64,
+    /// Success curve over those frames (for the plot).
+    #[serde(skip)]
+    pub curve: [f64; THRESHOLDS],
+}
+
+/// Pool the per-frame scores of `tracker`'s rows that carry `attribute`.
+fn attribute_row(tracker: &str, attribute: Attribute, results: &[ResultRow]) -> AttributeRow {
+    let mut frames = Vec::new();
+    let mut sequences = 0;
+    for row in results.iter().filter(|r| r.tracker == tracker) {
+        let before = frames.len();
+        frames.extend(
+            row.per_frame
+                .iter()
+                .filter(|f| f.attributes.contains(&attribute))
+                .map(|f| (f.iou, f.error)),
+        );
+        sequences += usize::from(frames.len() > before);
+    }
+    let n = frames.len().max(1) as f64;
+    let mut curve = [0.0; THRESHOLDS];
+    for (j, c) in curve.iter_mut().enumerate() {
+        let t = j as f64 / (THRESHOLDS - 1) as f64;
+        *c = frames.iter().filter(|f| f.0 > t).count() as f64 / n;
+    }
+    AttributeRow {
+        tracker: tracker.to_string(),
+        attribute,
+        sequences,
+        frames: frames.len(),
+        auc: curve.iter().sum::<f64>() / THRESHOLDS as f64,
+        success_50: curve[(THRESHOLDS - 1) / 2],
+        precision_20: frames.iter().filter(|f| f.1 <= PRECISION_PX).count() as f64 / n,
+        curve,
+    }
+}
+
+/// One scored frame of a result: IoU, centre error and attributes (`--attributes`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameScore {
+    /// IoU with the ground truth.
+    pub iou: f64,
+    /// Centre error, pixels at the evaluated width.
+    pub error: f64,
+    /// The frame's attributes.
+    pub attributes: Vec<Attribute>,
+}
+
+/// The scored frames after the start frame of `pred` (frame `start + k`), with their
+/// attributes from `tags` (see [`frame_attributes`]).
+pub fn frame_scores(
+    truth: &[Option<BoxF>],
+    start: usize,
+    pred: &[BoxF],
+    tags: &[Vec<Attribute>],
+) -> Vec<FrameScore> {
+    pred.iter()
+        .enumerate()
+        .skip(1)
+        .filter_map(|(k, p)| {
+            let gt = truth.get(start + k).copied().flatten()?;
+            Some(FrameScore {
+                iou: iou(gt, *p),
+                error: centre_error(gt, *p),
+                attributes: tags.get(start + k).cloned().unwrap_or_default(),
+            })
+        })
+        .collect()
+}
+
 /// One row of `results` in the JSON.
 #[derive(Debug, Clone, Serialize)]
 pub struct ResultRow {
@@ -400,6 +597,9 @@ pub struct ResultRow {
     tracked: usize,
     #[serde(skip)]
     seconds: f64,
+    /// Per scored frame (for the attribute breakdown).
+    #[serde(skip)]
+    per_frame: Vec<FrameScore>,
 }
 
 /// One row of `summary`: means over sequences, fps over all frames.
@@ -427,18 +627,36 @@ pub struct SummaryRow {
 pub struct Report {
     /// `--width` (0 = frames unscaled).
     pub width: i32,
+    /// `--split`, when given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
     /// Per tracker and sequence.
     pub results: Vec<ResultRow>,
     /// Per tracker.
     pub summary: Vec<SummaryRow>,
+    /// Per tracker and attribute (`--attributes`; absent without it).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub attributes: Vec<AttributeRow>,
 }
 
-/// Evaluate `trackers` on `dirs` at `width` (OpenCV single-threaded).
+/// What [`evaluate`] runs: the frame width and the optional parts of the report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EvalOptions {
+    /// Scale frames down to this width when wider (`--width`).
+    pub width: Option<i32>,
+    /// The split the sequences were chosen by (only recorded in the report).
+    pub split: Option<Split>,
+    /// Add the per-attribute breakdown (`--attributes`).
+    pub attributes: bool,
+}
+
+/// Evaluate `trackers` on `dirs` (OpenCV single-threaded).
 pub fn evaluate(
     dirs: &[PathBuf],
     trackers: &[String],
-    width: Option<i32>,
+    opts: EvalOptions,
 ) -> anyhow::Result<Report> {
+    let width = opts.width;
     opencv::core::set_num_threads(1)?;
     for name in trackers {
         make_tracker(name)?;
@@ -464,6 +682,8 @@ pub fn evaluate(
             .iter()
             .map(|b| b.map(|b| b.scaled(loaded.scale)))
             .collect();
+        let frame_width = loaded.frames.first().map_or(0, |f| f.cols());
+        let tags = frame_attributes(&truth, start, f64::from(frame_width));
         for name in trackers {
             bar.set_message(format!("{name} {}", seq.name));
             let mut tracker = make_tracker(name)?;
@@ -477,15 +697,26 @@ pub fn evaluate(
                 fps: pred.len() as f64 / seconds.max(1e-9),
                 tracked: pred.len(),
                 seconds,
+                per_frame: frame_scores(&truth, start, &pred, &tags),
             });
         }
     }
     bar.finish_and_clear();
     let summary = trackers.iter().map(|t| summarise(t, &results)).collect();
+    let attributes = if opts.attributes {
+        trackers
+            .iter()
+            .flat_map(|t| Attribute::ALL.map(|a| attribute_row(t, a, &results)))
+            .collect()
+    } else {
+        Vec::new()
+    };
     Ok(Report {
         width: width.unwrap_or(0),
+        split: opts.split,
         results,
         summary,
+        attributes,
     })
 }
 
@@ -510,12 +741,57 @@ fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
     }
 }
 
-/// Draw the success plot (OTB style): one curve per tracker, legend "name [AUC]".
-pub fn plot_success(path: &Path, summary: &[SummaryRow]) -> anyhow::Result<()> {
-    let root = SVGBackend::new(path, (720, 540)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Success plots of OPE", ("sans-serif", 22))
+/// One curve of a success plot: label, AUC, curve.
+type Curve<'a> = (&'a str, f64, &'a [f64; THRESHOLDS]);
+
+/// Draw the success plot (OTB style): one curve per tracker, legend "name [AUC]"; with an
+/// attribute breakdown in `report`, one more panel per attribute (frames of that attribute).
+pub fn plot_success(path: &Path, report: &Report) -> anyhow::Result<()> {
+    let overall: Vec<Curve> = report
+        .summary
+        .iter()
+        .map(|r| (r.tracker.as_str(), r.auc, &r.curve))
+        .collect();
+    if report.attributes.is_empty() {
+        let root = SVGBackend::new(path, (720, 540)).into_drawing_area();
+        draw_curves(&root, "Success plots of OPE", overall, 22)?;
+        root.present()?;
+        return Ok(());
+    }
+    let root = SVGBackend::new(path, (1440, 810)).into_drawing_area();
+    let panels = root.split_evenly((2, 3));
+    draw_curves(&panels[0], "Success plots of OPE", overall, 18)?;
+    for (a, area) in Attribute::ALL.iter().zip(&panels[1..]) {
+        let rows: Vec<&AttributeRow> = report
+            .attributes
+            .iter()
+            .filter(|r| r.attribute == *a)
+            .collect();
+        let frames = rows.first().map_or(0, |r| r.frames);
+        let curves = rows
+            .iter()
+            .map(|r| (r.tracker.as_str(), r.auc, &r.curve))
+            .collect();
+        let title = format!("{} ({frames} frames)", a.name());
+        draw_curves(area, &title, curves, 18)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Success curves on one drawing area, sorted by AUC, legend "name [AUC]".
+fn draw_curves<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    mut rows: Vec<Curve>,
+    font: u32,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", font))
         .margin(14)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -525,18 +801,16 @@ pub fn plot_success(path: &Path, summary: &[SummaryRow]) -> anyhow::Result<()> {
         .x_desc("Overlap threshold")
         .y_desc("Success rate")
         .draw()?;
-    let mut rows: Vec<&SummaryRow> = summary.iter().collect();
-    rows.sort_by(|a, b| b.auc.total_cmp(&a.auc));
-    for (k, row) in rows.iter().enumerate() {
+    rows.sort_by(|a, b| b.1.total_cmp(&a.1));
+    for (k, (name, auc, curve)) in rows.iter().enumerate() {
         let colour = Palette99::pick(k).to_rgba();
-        let points = row
-            .curve
+        let points = curve
             .iter()
             .enumerate()
             .map(|(j, &v)| (j as f64 / (THRESHOLDS - 1) as f64, v));
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
-            .label(format!("{} [{:.3}]", row.tracker, row.auc))
+            .label(format!("{name} [{auc:.3}]"))
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
             });
@@ -547,7 +821,6 @@ pub fn plot_success(path: &Path, summary: &[SummaryRow]) -> anyhow::Result<()> {
         .border_style(BLACK)
         .background_style(WHITE)
         .draw()?;
-    root.present()?;
     Ok(())
 }
 
@@ -608,5 +881,66 @@ mod tests {
         assert_eq!(s.success_50, 0.5);
         assert_eq!(s.precision_20, 1.0);
         assert_eq!(s.curve[THRESHOLDS - 1], 0.0, "IoU > 1 never holds");
+    }
+
+    #[test]
+    fn the_splits_partition_the_sequences() {
+        for name in ["OTB_Crossing", VALIDATION[0], "any_other_folder"] {
+            let val = VALIDATION.contains(&name);
+            assert_eq!(Split::Val.contains(name), val, "{name}");
+            assert_eq!(Split::Dev.contains(name), !val, "{name}");
+            assert!(Split::All.contains(name));
+        }
+    }
+
+    #[test]
+    fn attributes_follow_size_motion_scale_and_hidden_frames() {
+        let truth = vec![
+            Some(b(100.0, 100.0, 40.0, 40.0)),
+            Some(b(102.0, 100.0, 40.0, 40.0)),
+            Some(b(120.0, 100.0, 40.0, 40.0)),
+            None,
+            Some(b(130.0, 110.0, 20.0, 20.0)),
+            Some(b(121.0, 100.0, 90.0, 90.0)),
+        ];
+        let tags = frame_attributes(&truth, 0, 640.0);
+        assert!(tags[0].is_empty(), "the start frame is not scored");
+        assert!(tags[1].is_empty(), "{:?}", tags[1]);
+        assert_eq!(tags[2], vec![Attribute::Fast], "moved 18 px, side 40");
+        assert!(tags[3].is_empty(), "hidden");
+        assert_eq!(
+            tags[4],
+            vec![Attribute::Small, Attribute::Scale, Attribute::Occlusion],
+            "side 20 < 32, half the first, right after a hidden frame"
+        );
+        assert_eq!(tags[5], vec![Attribute::Fast, Attribute::Scale, Attribute::Occlusion]);
+    }
+
+    #[test]
+    fn an_attribute_row_pools_only_its_frames() {
+        let row = |tracker: &str, per_frame: Vec<FrameScore>| ResultRow {
+            tracker: tracker.into(),
+            sequence: "s".into(),
+            score: score(&[Some(b(0.0, 0.0, 1.0, 1.0))], 0, &[b(0.0, 0.0, 1.0, 1.0)]),
+            fps: 1.0,
+            tracked: 1,
+            seconds: 1.0,
+            per_frame,
+        };
+        let f = |iou, error, attributes: &[Attribute]| FrameScore {
+            iou,
+            error,
+            attributes: attributes.to_vec(),
+        };
+        let results = vec![
+            row("a", vec![f(0.9, 1.0, &[Attribute::Small]), f(0.0, 50.0, &[])]),
+            row("a", vec![f(0.0, 30.0, &[Attribute::Small])]),
+            row("b", vec![f(1.0, 0.0, &[Attribute::Small])]),
+        ];
+        let r = attribute_row("a", Attribute::Small, &results);
+        assert_eq!((r.sequences, r.frames), (2, 2));
+        assert_eq!((r.success_50, r.precision_20), (0.5, 0.5));
+        let none = attribute_row("a", Attribute::Fast, &results);
+        assert_eq!((none.sequences, none.frames, none.auc), (0, 0, 0.0));
     }
 }

@@ -14,6 +14,14 @@ pub struct Args {
     /// Evaluate only these sequence folders (repeatable; default: all).
     #[arg(long = "seq")]
     seqs: Vec<String>,
+    /// Keep only the sequences of this split: `val` = the validation sequences that are
+    /// never tuned on (`eval::track::VALIDATION`), `dev` = all others.
+    #[arg(long, value_enum)]
+    split: Option<track::Split>,
+    /// Add the per-attribute breakdown (small, fast, scale, occlusion; from the ground
+    /// truth) to the JSON and the plot.
+    #[arg(long)]
+    attributes: bool,
     /// Comma-separated trackers (default: every tracker: ttt variants, kcf, csrt, mil).
     #[arg(long, value_delimiter = ',')]
     trackers: Vec<String>,
@@ -31,15 +39,31 @@ pub struct Args {
 /// Run the evaluation and print the report.
 pub fn run(args: Args) -> anyhow::Result<()> {
     anyhow::ensure!(args.width > 0, "--width must be positive");
-    let dirs = track::sequence_dirs(&args.data, &args.seqs)?;
+    let mut dirs = track::sequence_dirs(&args.data, &args.seqs)?;
+    if let Some(split) = args.split {
+        dirs.retain(|d| {
+            d.file_name()
+                .is_some_and(|n| split.contains(&n.to_string_lossy()))
+        });
+        anyhow::ensure!(
+            !dirs.is_empty(),
+            "no sequence of split {split:?} under {}",
+            args.data.display()
+        );
+    }
     let trackers = if args.trackers.is_empty() {
         track::tracker_names()
     } else {
         args.trackers
     };
-    let report = track::evaluate(&dirs, &trackers, Some(args.width))?;
+    let opts = track::EvalOptions {
+        width: Some(args.width),
+        split: args.split,
+        attributes: args.attributes,
+    };
+    let report = track::evaluate(&dirs, &trackers, opts)?;
     if let Some(plot) = &args.plot {
-        track::plot_success(plot, &report.summary)?;
+        track::plot_success(plot, &report)?;
         eprintln!("wrote {}", plot.display());
     }
     report::emit_json(&report, args.json.as_deref())
