@@ -913,7 +913,10 @@ mod tests {
             vec![Attribute::Small, Attribute::Scale, Attribute::Occlusion],
             "side 20 < 32, half the first, right after a hidden frame"
         );
-        assert_eq!(tags[5], vec![Attribute::Fast, Attribute::Scale, Attribute::Occlusion]);
+        assert_eq!(
+            tags[5],
+            vec![Attribute::Fast, Attribute::Scale, Attribute::Occlusion]
+        );
     }
 
     #[test]
@@ -933,7 +936,10 @@ mod tests {
             attributes: attributes.to_vec(),
         };
         let results = vec![
-            row("a", vec![f(0.9, 1.0, &[Attribute::Small]), f(0.0, 50.0, &[])]),
+            row(
+                "a",
+                vec![f(0.9, 1.0, &[Attribute::Small]), f(0.0, 50.0, &[])],
+            ),
             row("a", vec![f(0.0, 30.0, &[Attribute::Small])]),
             row("b", vec![f(1.0, 0.0, &[Attribute::Small])]),
         ];

@@ -219,4 +219,3 @@ impl GhdConfig {
         Self::variants().into_iter().find(|v| v.name == name)
     }
 }
-

@@ -24,6 +24,9 @@
 //! - While P is below `lost_below` the target is reported lost, the box and
 //!   the models are kept, and the search widens (full-frame fallback of §3.1
 //!   bounded to a neighbourhood, since a person reappears near where they were lost).
+//! - Drift guard (`learn_min_stable`, the loop's tracker): tier 2 and the colour model learn
+//!   only from a box the stable template still recognises (the S₁₂ check of §3.2), so a
+//!   box that slid onto background texture is not learned and cannot pull tier 2 after it.
 
 pub mod colour;
 pub mod config;
@@ -36,7 +39,7 @@ use opencv::prelude::*;
 
 use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
-use self::response::{Peak, Prior, Response};
+use self::response::{intensity, Peak, Prior, Response};
 use self::window::{features, Centre, Sampler};
 use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput, Tracker};
 
@@ -93,6 +96,8 @@ struct Found {
     /// Relative (width, height) scale of the box it was searched at.
     scale: Scale,
     tier: u8,
+    /// I of the stable (tier-1) template at the found box.
+    i_stable: f64,
 }
 
 /// The adaptive tracker: its settings and, once initialised, its state.
@@ -278,11 +283,8 @@ impl State {
         } else {
             *b.ncc_adaptive.at_2d::<f32>(y, x)?
         };
-        let tier = if *b.ncc_stable.at_2d::<f32>(y, x)? >= adaptive_here {
-            1
-        } else {
-            2
-        };
+        let stable_here = *b.ncc_stable.at_2d::<f32>(y, x)?;
+        let tier = if stable_here >= adaptive_here { 1 } else { 2 };
         let moved = (
             (peak.x - f64::from(margin)) / f.0,
             (peak.y - f64::from(margin)) / f.1,
@@ -293,6 +295,7 @@ impl State {
             centre: (centre.0 + moved.0, centre.1 + moved.1),
             scale,
             tier,
+            i_stable: intensity(stable_here),
         }))
     }
 
@@ -332,7 +335,8 @@ impl State {
             self.box_size.0 * best.scale.0,
             self.box_size.1 * best.scale.1,
         );
-        if best.peak.p >= self.cfg.update_min {
+        let resembles = self.cfg.learn_min_stable.is_none_or(|m| best.i_stable >= m);
+        if best.peak.p >= self.cfg.update_min && resembles {
             self.learn(frame)?;
         }
         Ok(self.output(Some(best)))

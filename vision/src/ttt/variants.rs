@@ -51,10 +51,14 @@ fn adaptive(bgr: bool) -> AdaptiveConfig {
 
 /// The pursuit loop's tracker, `ttt-adaptive-bgr-stable`: the benchmark default with its
 /// scale chosen by the stable template ([`AdaptiveConfig::scale_by_stable`]), because in
-/// closed loop the person's size drifts slowly with the distance.
+/// closed loop the person's size drifts slowly with the distance, and the drift guard
+/// ([`AdaptiveConfig::learn_min_stable`], I ≥ 0.65: NCC ≥ 0.3 with the first template),
+/// because over drone footage the box slides onto background texture and learning it there
+/// keeps it there (vision.md §3.5).
 pub fn closed_loop() -> AdaptiveConfig {
     AdaptiveConfig {
         scale_by_stable: true,
+        learn_min_stable: Some(0.65),
         ..adaptive(true)
     }
 }

@@ -68,6 +68,12 @@ pub struct AdaptiveConfig {
     /// Update the models only when P is at least this (a confident match:
     /// no drift from occluded or wrong windows).
     pub update_min: f64,
+    /// Blend the tier-2 template and the colour model only when the stable template's I at
+    /// the found box is at least this (the similarity check S₁₂ of vision.md §3.2, §3.5): a
+    /// box that no longer resembles the first template — the tracker sliding onto
+    /// background texture — is not learned, so tier 2 cannot follow it there. `None`: no
+    /// check.
+    pub learn_min_stable: Option<f64>,
     /// Below this P the target is reported lost: the box stays, the models
     /// are frozen and the next search is widened.
     pub lost_below: f64,
@@ -93,6 +99,7 @@ impl Default for AdaptiveConfig {
             update_min: 0.7,
             lost_below: 0.6,
             lost_widen: 2.0,
+            learn_min_stable: None,
         }
     }
 }
@@ -128,6 +135,12 @@ impl AdaptiveConfig {
         }
         if self.lost_widen < 1.0 {
             return bad("lost_widen must be >= 1");
+        }
+        if self
+            .learn_min_stable
+            .is_some_and(|m| !(0.0..=1.0).contains(&m))
+        {
+            return bad("learn_min_stable must be in [0, 1]");
         }
         Ok(())
     }
