@@ -1,5 +1,6 @@
-//! The adaptive TTT variants (`ttt-adaptive`; `ttt-adaptive-bgr`, NCC on
-//! colour, is the station default): the tiers
+//! [`Adaptive`]: the improved TTT tracker behind the [`Tracker`] trait
+//! (vision.md §3.5; `ttt-adaptive`; `ttt-adaptive-bgr`, NCC on colour, the benchmark default;
+//! `ttt-adaptive-bgr-stable`, the pursuit loop's tracker): the tiers
 //! of vision.md §3 kept to the two that carry the method, with the fixes
 //! found by diagnosing where the faithful tracker loses people on real
 //! footage (`pursuit eval track` compares them; docs/results.md):
@@ -23,6 +24,9 @@
 //! - While P is below `lost_below` the target is reported lost, the box and
 //!   the models are kept, and the search widens (full-frame fallback of §3.1
 //!   bounded to a neighbourhood, since a person reappears near where they were lost).
+//! - Drift guard (`learn_min_stable`, the loop's tracker): tier 2 and the colour model learn
+//!   only from a box the stable template still recognises (the S₁₂ check of §3.2), so a
+//!   box that slid onto background texture is not learned and cannot pull tier 2 after it.
 
 pub mod colour;
 pub mod config;
@@ -35,9 +39,9 @@ use opencv::prelude::*;
 
 use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
-use self::response::{Peak, Prior, Response};
+use self::response::{intensity, Peak, Prior, Response};
 use self::window::{features, Centre, Sampler};
-use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput};
+use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput, Tracker};
 
 /// A relative (width, height) scale of the box.
 type Scale = (f64, f64);
@@ -92,10 +96,52 @@ struct Found {
     /// Relative (width, height) scale of the box it was searched at.
     scale: Scale,
     tier: u8,
+    /// I of the stable (tier-1) template at the found box.
+    i_stable: f64,
 }
 
-/// The adaptive tracker's state.
+/// The adaptive tracker: its settings and, once initialised, its state.
 pub struct Adaptive {
+    name: String,
+    cfg: AdaptiveConfig,
+    state: Option<State>,
+}
+
+impl Adaptive {
+    /// An adaptive tracker called `name` with `cfg` (validated).
+    pub fn new(name: impl Into<String>, cfg: AdaptiveConfig) -> Result<Self, TrackError> {
+        cfg.validate()?;
+        Ok(Self {
+            name: name.into(),
+            cfg,
+            state: None,
+        })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &AdaptiveConfig {
+        &self.cfg
+    }
+}
+
+impl Tracker for Adaptive {
+    fn init(&mut self, frame: &Mat, bbox: Rect) -> Result<(), TrackError> {
+        self.state = Some(State::init(&self.cfg, frame, bbox)?);
+        Ok(())
+    }
+
+    fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
+        let state = self.state.as_mut().ok_or(TrackError::NotInitialised)?;
+        state.update(frame)
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// The tracker's state between frames.
+struct State {
     cfg: AdaptiveConfig,
     /// Template size in working pixels.
     tsize: Size,
@@ -110,10 +156,9 @@ pub struct Adaptive {
     buf: Buffers,
 }
 
-impl Adaptive {
+impl State {
     /// Start on `bbox` of `frame`.
-    pub fn init(cfg: &AdaptiveConfig, frame: &Mat, bbox: Rect) -> Result<Self, TrackError> {
-        cfg.validate()?;
+    fn init(cfg: &AdaptiveConfig, frame: &Mat, bbox: Rect) -> Result<Self, TrackError> {
         check_frame(frame)?;
         let bbox = clip_box(frame, bbox)?;
         let (bw, bh) = (f64::from(bbox.width), f64::from(bbox.height));
@@ -238,11 +283,8 @@ impl Adaptive {
         } else {
             *b.ncc_adaptive.at_2d::<f32>(y, x)?
         };
-        let tier = if *b.ncc_stable.at_2d::<f32>(y, x)? >= adaptive_here {
-            1
-        } else {
-            2
-        };
+        let stable_here = *b.ncc_stable.at_2d::<f32>(y, x)?;
+        let tier = if stable_here >= adaptive_here { 1 } else { 2 };
         let moved = (
             (peak.x - f64::from(margin)) / f.0,
             (peak.y - f64::from(margin)) / f.1,
@@ -253,11 +295,12 @@ impl Adaptive {
             centre: (centre.0 + moved.0, centre.1 + moved.1),
             scale,
             tier,
+            i_stable: intensity(stable_here),
         }))
     }
 
     /// Locate the target in the next frame.
-    pub fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
+    fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
         check_frame(frame)?;
         self.buf.sampler.new_frame();
         let d = self.cfg.velocity_damping;
@@ -292,7 +335,8 @@ impl Adaptive {
             self.box_size.0 * best.scale.0,
             self.box_size.1 * best.scale.1,
         );
-        if best.peak.p >= self.cfg.update_min {
+        let resembles = self.cfg.learn_min_stable.is_none_or(|m| best.i_stable >= m);
+        if best.peak.p >= self.cfg.update_min && resembles {
             self.learn(frame)?;
         }
         Ok(self.output(Some(best)))
@@ -341,7 +385,7 @@ impl Adaptive {
     }
 
     /// The current box in frame pixels (0-based top-left, at least 1×1).
-    pub fn bbox(&self) -> Rect {
+    fn bbox(&self) -> Rect {
         let (bw, bh) = self.box_size;
         let x = self.centre.0 + 0.5 - bw / 2.0;
         let y = self.centre.1 + 0.5 - bh / 2.0;
