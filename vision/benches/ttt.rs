@@ -4,7 +4,6 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
-use pursuit_vision::tracker::Tracker;
 use pursuit_vision::ttt::variants;
 
 fn texture(cols: i32, rows: i32) -> Mat {

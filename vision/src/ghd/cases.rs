@@ -10,6 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::blobs::Blob;
+use super::confidence::confidence_curve;
 use super::face::Face;
 use super::geom::{Region, PHI};
 
@@ -132,19 +133,6 @@ pub struct Hypothesis {
     pub case: Case,
 }
 
-/// The face confidence curve of §2.2: √(x/(4c)) below the cut-off c, else
-/// √(¼ − √(c/(16x))) + ½ (continuous at x = c with value ½, → 1 as x grows).
-pub fn confidence_curve(x: f64, cut: f64) -> f64 {
-    if x <= 0.0 || cut <= 0.0 {
-        return 0.0;
-    }
-    if x < cut {
-        (x / (4.0 * cut)).sqrt()
-    } else {
-        (0.25 - (cut / (16.0 * x)).sqrt()).max(0.0).sqrt() + 0.5
-    }
-}
-
 /// The pair probability Π exp(−((η_k − δ_k)/σ_k)²) of head-or-face `a` over shoulder `b`
 /// in an image of height `image_h` (§2.2, measures A–E).
 pub fn pair_probability(a: &Part, b: &Part, image_h: f64, t: &PairTable) -> f64 {
@@ -157,19 +145,6 @@ pub fn pair_probability(a: &Part, b: &Part, image_h: f64, t: &PairTable) -> f64 
         p *= area.score((a.region.area() + b.region.area()) / (image_h * image_h).max(1e-9));
     }
     p
-}
-
-/// The confidence `x` at which [`confidence_curve`]`(x, cut)` is `p`: how a
-/// detector that scores faces as probabilities (MTCNN) enters the case model
-/// so that a lone face's probability is its score. `p` is clamped to [0, 0.9999].
-pub fn confidence_for(p: f64, cut: f64) -> f64 {
-    let p = p.clamp(0.0, 0.9999);
-    if p <= 0.5 {
-        4.0 * cut * p * p
-    } else {
-        let d = 0.25 - (p - 0.5) * (p - 0.5);
-        cut / (16.0 * d * d)
-    }
 }
 
 /// The head rebuilt from a face: as wide as the face, φ times as tall (the
@@ -278,25 +253,6 @@ pub fn face_cases(scene: &Scene, t: &PairTable, floor: f64) -> Vec<Hypothesis> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn confidence_for_inverts_the_curve() {
-        for p in [0.0, 0.1, 0.25, 0.5, 0.7, 0.9, 0.99, 0.9999] {
-            let x = confidence_for(p, 24.0);
-            assert!((confidence_curve(x, 24.0) - p).abs() < 1e-9, "{p} -> {x}");
-        }
-        assert_eq!(confidence_for(2.0, 8.0), confidence_for(0.9999, 8.0));
-    }
-
-    #[test]
-    fn confidence_curve_is_continuous_and_bounded() {
-        assert_eq!(confidence_curve(0.0, 8.0), 0.0);
-        assert!((confidence_curve(8.0, 8.0) - 0.5).abs() < 1e-12);
-        assert!((confidence_curve(7.999_999, 8.0) - 0.5).abs() < 1e-6);
-        assert!((confidence_curve(2.0, 8.0) - 0.25).abs() < 1e-12);
-        assert!(confidence_curve(1e9, 8.0) < 1.0);
-        assert!(confidence_curve(1e9, 8.0) > 0.99);
-    }
 
     #[test]
     fn ideal_pair_scores_one_and_offsets_lower_it() {

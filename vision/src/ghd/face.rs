@@ -16,8 +16,10 @@ use opencv::objdetect::CascadeClassifier;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::confidence::confidence_for;
 use super::geom::Region;
-use super::mtcnn::MtcnnConfig;
+use super::model_file::load_model;
+use super::mtcnn::{CnnFace, MtcnnConfig};
 use super::GhdError;
 
 /// Tunables of the face detector (vision.md §2.2).
@@ -180,23 +182,6 @@ pub fn load_cascade(path: &Path) -> Result<CascadeClassifier, GhdError> {
     )
 }
 
-/// Load the model file at `path` with `open`; `missing(path)` when the file
-/// is absent, `open` fails or the model it gives is `empty`.
-pub(super) fn load_model<T>(
-    path: &Path,
-    missing: fn(PathBuf) -> GhdError,
-    open: impl FnOnce(&str) -> opencv::Result<T>,
-    empty: impl FnOnce(&T) -> bool,
-) -> Result<T, GhdError> {
-    let err = || missing(path.to_path_buf());
-    let name = path.to_str().filter(|_| path.is_file()).ok_or_else(err)?;
-    let model = open(name).map_err(|_| err())?;
-    if empty(&model) {
-        return Err(err());
-    }
-    Ok(model)
-}
-
 impl FaceDetector {
     /// Load the cascade named by `cfg`.
     pub fn new(cfg: &FaceConfig) -> Result<Self, GhdError> {
@@ -325,6 +310,23 @@ pub fn dedupe(mut faces: Vec<Face>) -> Vec<Face> {
 pub fn head_search_region(head: &Region, scale: f64) -> Region {
     let side = head.w.max(head.h) * scale;
     Region::centred(head.cx(), head.cy() + head.w / 2.0, side, side)
+}
+
+impl CnnFace {
+    /// The face as the case model takes it ([`Face`]): a Haar-like square
+    /// and a confidence whose lone-face probability is the score
+    /// ([`confidence_for`] at the image's high cut-off `f_h`). Why the
+    /// square: MTCNN's box is about 3/4 as wide as Haar's, with the same top,
+    /// bottom and centre (94 CCP faces both found, medians: width ratio
+    /// 1.34, height ratio 1.01, centre offset 0.01 widths, bottom 0.02),
+    /// and the head, shoulders and cut anchor are proportioned on Haar's.
+    pub fn as_face(&self, f_h: f64) -> Face {
+        let r = &self.region;
+        Face {
+            region: Region::centred(r.cx(), r.cy(), r.h, r.h),
+            confidence: confidence_for(self.score, f_h),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -18,11 +18,13 @@
 pub mod blobs;
 pub mod body;
 pub mod cases;
+pub mod confidence;
 pub mod cut;
 pub mod face;
 pub mod figure;
 pub mod geom;
 pub mod gradients;
+mod model_file;
 pub mod mtcnn;
 pub mod person;
 pub mod plausible;

@@ -27,9 +27,8 @@ use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::cases::confidence_for;
-use super::face::{load_model, Face};
 use super::geom::Region;
+use super::model_file::load_model;
 use super::GhdError;
 
 /// P-Net's window and stride, pixels (its 12-px input, two-pixel map step).
@@ -79,23 +78,6 @@ pub struct CnnFace {
     pub score: f64,
     /// Left eye, right eye, nose, left and right mouth corner.
     pub landmarks: [(f64, f64); 5],
-}
-
-impl CnnFace {
-    /// The face as the case model takes it ([`Face`]): a Haar-like square
-    /// and a confidence whose lone-face probability is the score
-    /// ([`confidence_for`] at the image's high cut-off `f_h`). Why the
-    /// square: MTCNN's box is about 3/4 as wide as Haar's, with the same top,
-    /// bottom and centre (94 CCP faces both found, medians: width ratio
-    /// 1.34, height ratio 1.01, centre offset 0.01 widths, bottom 0.02),
-    /// and the head, shoulders and cut anchor are proportioned on Haar's.
-    pub fn as_face(&self, f_h: f64) -> Face {
-        let r = &self.region;
-        Face {
-            region: Region::centred(r.cx(), r.cy(), r.h, r.h),
-            confidence: confidence_for(self.score, f_h),
-        }
-    }
 }
 
 /// A candidate window: corners (inclusive, pixels), score, regression.
