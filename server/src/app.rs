@@ -16,7 +16,7 @@ mod flight;
 mod limit;
 mod map;
 mod openapi;
-mod photo;
+pub(crate) mod photo;
 mod session;
 mod status;
 mod target;
@@ -33,7 +33,7 @@ use axum::Router;
 use pursuit_vision::depth::{CalibrationSample, DepthConfig};
 
 pub use error::ApiError;
-pub use target::TargetSource;
+pub use target::{PartBoxes, TargetInfo, TargetSource};
 pub use ui::WebUi;
 
 use crate::auth::Auth;
@@ -57,6 +57,7 @@ pub struct AppSettings {
 #[derive(Debug, Default)]
 struct Shared {
     source: Option<TargetSource>,
+    source_from: Option<String>,
     calibration: Option<Vec<CalibrationSample>>,
 }
 
@@ -93,7 +94,20 @@ impl AppState {
     }
 
     fn set_source(&self, source: Option<TargetSource>) {
-        self.shared().source = source;
+        let mut shared = self.shared();
+        shared.source = source;
+        shared.source_from = None;
+    }
+
+    fn source_from(&self) -> Option<String> {
+        self.shared().source_from.clone()
+    }
+
+    /// The current target came from a mail of `from` (gcs.md §3; set by the mail module).
+    pub fn set_email_source(&self, from: String) {
+        let mut shared = self.shared();
+        shared.source = Some(TargetSource::Email);
+        shared.source_from = Some(from);
     }
 }
 

@@ -24,6 +24,7 @@ use tokio::time::MissedTickBehavior;
 use crate::pursuit::status::PursuitStatus;
 use crate::pursuit::task::CoreJob;
 use crate::pursuit::PursuitCore;
+use crate::mail::MailTelemetry;
 use crate::telemetry::Telemetry;
 
 /// Telemetry messages a WebSocket client may fall behind before it skips.
@@ -133,13 +134,15 @@ pub struct Publisher {
 
 impl Publisher {
     /// Publishes at `hz` (clamped to 1–100) from `link` and the loop's `status`; `stale_ms` is
-    /// the navdata age that raises the stale alert (drone.md §4.7).
+    /// the navdata age that raises the stale alert (drone.md §4.7); `mail` is the email
+    /// trigger's status (gcs.md §3), copied into every message.
     pub fn spawn(
         link: Arc<Link>,
         status: watch::Receiver<Arc<PursuitStatus>>,
         out: TelemetryOut,
         hz: f64,
         stale_ms: u64,
+        mail: watch::Receiver<MailTelemetry>,
     ) -> Publisher {
         let (stop, mut stopped) = watch::channel(false);
         let period = Duration::from_secs_f64(1.0 / hz.clamp(1.0, 100.0));
@@ -155,13 +158,15 @@ impl Publisher {
                 }
                 let nav = navdata.borrow().clone();
                 let status = status.borrow().clone();
-                out.publish(Telemetry::from_link_and_loop(
+                let mut msg = Telemetry::from_link_and_loop(
                     started.elapsed().as_secs_f64(),
                     nav.as_deref(),
                     &link.health(),
                     &status,
                     stale_ms,
-                ));
+                );
+                msg.mail = mail.borrow().clone();
+                out.publish(msg);
             }
         });
         Publisher { stop, task }

@@ -41,6 +41,8 @@ pub struct Config {
     /// The AR.Drone link (drone.md §2); its `addr` is ignored when the
     /// simulator runs in-process (the link then uses the simulator's ports).
     pub link: pursuit_drone::link::LinkConfig,
+    /// The email photo trigger (gcs.md §3).
+    pub mail: crate::mail::MailConfig,
 }
 
 /// `[server]`: the axum app (gcs.md §1, §5).

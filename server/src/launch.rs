@@ -37,6 +37,9 @@ pub enum LaunchError {
     /// The pursuit loop could not be built (e.g. the detector's data files are missing).
     #[error("pursuit loop: {0}")]
     Core(#[from] CoreError),
+    /// The email trigger's configuration is unusable (gcs.md §3).
+    #[error(transparent)]
+    Mail(#[from] crate::mail::MailError),
     /// The HTTP listener could not be bound.
     #[error("cannot listen on {addr}: {err}")]
     Listen {
@@ -60,6 +63,7 @@ pub struct Running {
     publisher: Publisher,
     pursuit: PursuitTask,
     sim_handle: Option<SimHandle>,
+    mail: Option<crate::mail::MailHandle>,
 }
 
 /// Starts everything `cfg` asks for; `token` is `--token` / `PURSUIT_TOKEN`.
@@ -78,12 +82,14 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
     let (pursuit, loop_side) = PursuitTask::spawn(link, core, task_cfg, cfg.station.command_queue);
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
     let (telemetry_out, telemetry, latest) = telemetry_channels();
+    let (mail_status, mail_rx) = tokio::sync::watch::channel(crate::mail::MailTelemetry::default());
     let publisher = Publisher::spawn(
         pursuit.link().clone(),
         loop_side.status.clone(),
         telemetry_out,
         cfg.station.telemetry_hz,
         stale_ms,
+        mail_rx,
     );
     let app_side = AppSide {
         video: loop_side.video,
@@ -107,7 +113,12 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         upload: cfg.server.upload,
         depth: cfg.calibration.clone(),
     };
-    let state = AppState::new(Arc::new(Auth::new(token.token.clone())), app_side, settings);
+    let state = AppState::new(
+        Arc::new(Auth::new(token.token.clone())),
+        app_side.clone(),
+        settings,
+    );
+    let mail = start_mail(&cfg.mail, &cfg.server, &state, app_side, mail_status)?;
     let web = cfg
         .server
         .web_dir
@@ -130,7 +141,33 @@ pub async fn launch(cfg: Config, token: Option<String>) -> Result<Running, Launc
         publisher,
         pursuit,
         sim_handle,
+        mail,
     })
+}
+
+/// The email trigger beside the loop when `mail.enabled` (gcs.md §3); a mail target sets the
+/// app's target source to `email` with the sender.
+fn start_mail(
+    mail: &crate::mail::MailConfig,
+    server: &crate::config::ServerConfig,
+    state: &AppState,
+    station: AppSide,
+    status: tokio::sync::watch::Sender<crate::mail::MailTelemetry>,
+) -> Result<Option<crate::mail::MailHandle>, LaunchError> {
+    if !mail.enabled {
+        return Ok(None);
+    }
+    let app = state.clone();
+    let hook: crate::mail::SourceHook = Arc::new(move |from| app.set_email_source(from));
+    let handle = crate::mail::spawn(
+        mail.clone(),
+        &server.data_dir,
+        station,
+        hook,
+        server.upload,
+        status,
+    )?;
+    Ok(Some(handle))
 }
 
 /// The simulator (when enabled) and the link configuration pointing at the drone.
@@ -179,6 +216,9 @@ impl Running {
 
     /// Stops the HTTP server, the telemetry, the loop and link, then the simulator.
     pub async fn shutdown(self) {
+        if let Some(mail) = self.mail {
+            mail.shutdown().await;
+        }
         let _ = self.stop_server.send(()); // the server may already be gone
         match self.server.await {
             Ok(Err(e)) => tracing::error!("http server: {e}"),

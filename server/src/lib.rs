@@ -19,6 +19,7 @@ pub mod config;
 pub mod eval;
 pub mod hud;
 pub mod launch;
+pub mod mail;
 pub mod mission;
 pub mod pursuit;
 pub mod telemetry;

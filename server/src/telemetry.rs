@@ -222,6 +222,8 @@ pub struct Telemetry {
     /// The loop's counters.
     #[serde(rename = "loop")]
     pub pursuit_loop: LoopTelemetry,
+    /// The email trigger (gcs.md §3); filled in by the publisher.
+    pub mail: crate::mail::MailTelemetry,
 }
 
 impl Telemetry {
@@ -271,6 +273,7 @@ impl Telemetry {
                 has_target: status.has_target,
                 vision_error: status.vision_error.clone(),
             },
+            mail: crate::mail::MailTelemetry::default(),
         }
     }
 

@@ -1,4 +1,5 @@
 //! Shared support for the end-to-end tests in `tests/`.
 
 pub mod http;
+pub mod mail;
 pub mod station;

@@ -26,7 +26,12 @@ pub async fn start() -> TestStation {
 /// Starts a station with the simulator and the configuration changed by `tweak`
 /// (listen address and data directory are the test's own).
 pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
-    let data = tempfile::tempdir().expect("temp dir");
+    start_in(tempfile::tempdir().expect("temp dir"), tweak).await
+}
+
+/// [`start_with`] on a data directory the test already has (e.g. a restart that must find
+/// the previous run's files).
+pub async fn start_in(data: tempfile::TempDir, tweak: impl FnOnce(&mut Config)) -> TestStation {
     let mut cfg = Config::default();
     tweak(&mut cfg);
     cfg.server.listen = "127.0.0.1:0".parse().expect("addr");
@@ -90,5 +95,12 @@ impl TestStation {
     /// Stops the server, the station, the link and the simulator.
     pub async fn stop(self) {
         self.running.shutdown().await;
+    }
+
+    /// Stops the station and hands back its data directory (for a restart with
+    /// [`start_in`]).
+    pub async fn stop_keep_data(self) -> tempfile::TempDir {
+        self.running.shutdown().await;
+        self._data
     }
 }

@@ -33,6 +33,8 @@ pub enum TargetSource {
     Upload,
     /// A person tapped in the live video (`POST /api/target/select`).
     Tap,
+    /// A photo mailed to the station (gcs.md §3).
+    Email,
 }
 
 /// The target as the API shows it (photo pixels).
@@ -40,6 +42,9 @@ pub enum TargetSource {
 pub struct TargetInfo {
     /// Where it came from.
     pub source: TargetSource,
+    /// The sender, when the source is `email`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source_from: Option<String>,
     /// GHD's probability for the person (vision.md §2.3).
     pub confidence: f64,
     /// The template image: URL, size.
@@ -94,6 +99,7 @@ impl TargetInfo {
         let p = &t.parts;
         Self {
             source,
+            source_from: None,
             confidence: t.probability,
             template: TemplateInfo {
                 url: "/api/target/template.png",
@@ -189,11 +195,12 @@ fn no_target() -> ApiError {
 /// `GET /api/target`.
 pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiError> {
     let source = state.source().unwrap_or(TargetSource::Upload);
+    let from = state.source_from();
     state
         .station
         .with_core(move |core, _| core.target().map(|t| TargetInfo::of(t, source)))
         .await?
-        .map(Json)
+        .map(|info| Json(TargetInfo { source_from: from, ..info }))
         .ok_or_else(no_target)
 }
 
