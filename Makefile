@@ -4,7 +4,7 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 APT_BUILD := libopencv-dev clang libclang-dev opencv-data pkg-config
-APT_TEST := opensmtpd dovecot-core dovecot-pop3d dovecot-imapd chromium
+APT_TEST := opensmtpd dovecot-core dovecot-pop3d dovecot-imapd openssl chromium
 # Node.js and npm: only when no `npm` is on PATH (a NodeSource nodejs ships its own npm and
 # conflicts with Debian's npm package).
 APT_NODE := $(if $(shell command -v npm),,nodejs npm)

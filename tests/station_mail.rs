@@ -174,17 +174,26 @@ async fn imap_idle_photo_and_commands_from_an_allowed_sender_only() {
     assert_eq!(replies.len(), 1, "one reply, to the allowed sender only");
     let reply = text(&replies[0]);
     assert!(reply.contains("Target accepted"), "{reply}");
-    assert!(reply.contains("template.png") && reply.contains("image/png"), "{reply}");
+    assert!(
+        reply.contains("template.png") && reply.contains("image/png"),
+        "{reply}"
+    );
     assert!(reply.contains("parts.jpg"), "{reply}");
     assert!(reply.contains("<photo-1@test.local>"), "threaded: {reply}");
     assert!(reply.contains("Auto-Submitted: auto-replied"));
     assert!(
-        server.fetch_all(MALLORY, password(MALLORY)).await.is_empty(),
+        server
+            .fetch_all(MALLORY, password(MALLORY))
+            .await
+            .is_empty(),
         "no backscatter to the stranger"
     );
     let inbox = server.maildir(STATION);
     assert_eq!(inbox.len(), 3);
-    assert!(inbox.iter().all(|(_, seen)| *seen), "all three flagged seen: {inbox:?}");
+    assert!(
+        inbox.iter().all(|(_, seen)| *seen),
+        "all three flagged seen: {inbox:?}"
+    );
     st.stop().await;
     server.stop();
 }
@@ -193,7 +202,12 @@ async fn imap_idle_photo_and_commands_from_an_allowed_sender_only() {
 async fn pop3_over_tls_triggers_once_per_message_id_across_a_restart() {
     let _serial = serial();
     let server = MailServer::start();
-    let cfg = mail_cfg(&server, Protocol::Pop3, TlsMode::Implicit, server.ports.pop3s);
+    let cfg = mail_cfg(
+        &server,
+        Protocol::Pop3,
+        TlsMode::Implicit,
+        server.ports.pop3s,
+    );
     let st = station(cfg.clone()).await;
     let photos = photos();
     let mail = Mail {
@@ -205,7 +219,10 @@ async fn pop3_over_tls_triggers_once_per_message_id_across_a_restart() {
         attachments: attachments(&photos),
     };
     server.send(&mail).await;
-    let m = wait_mail(&st, "the photo triggers over POP3S", |m| n(m, "triggers") == 1).await;
+    let m = wait_mail(&st, "the photo triggers over POP3S", |m| {
+        n(m, "triggers") == 1
+    })
+    .await;
     assert_eq!(m["connected"], true);
     assert_eq!(st.get_json("/api/target").await["source"], "email");
     server.wait_messages(ALICE, password(ALICE), 1).await;
@@ -220,7 +237,10 @@ async fn pop3_over_tls_triggers_once_per_message_id_across_a_restart() {
     })
     .await;
     assert_eq!(n(&m, "triggers"), 1, "{m}");
-    wait_until("the duplicate is deleted too", || server.maildir(STATION).is_empty()).await;
+    wait_until("the duplicate is deleted too", || {
+        server.maildir(STATION).is_empty()
+    })
+    .await;
 
     // A third copy arrives while the station is down; the restarted station finds the
     // Message-ID in its store and only deletes it.
@@ -253,7 +273,12 @@ async fn pop3_over_tls_triggers_once_per_message_id_across_a_restart() {
 async fn imaps_polling_and_starttls_idle_with_the_test_ca() {
     let _serial = serial();
     let server = MailServer::start();
-    let mut cfg = mail_cfg(&server, Protocol::Imap, TlsMode::Implicit, server.ports.imaps);
+    let mut cfg = mail_cfg(
+        &server,
+        Protocol::Imap,
+        TlsMode::Implicit,
+        server.ports.imaps,
+    );
     cfg.idle = false;
     let st = station(cfg).await;
     let m = wait_mail(&st, "IMAPS logged in, polling", |m| m["connected"] == true).await;
@@ -273,7 +298,12 @@ async fn imaps_polling_and_starttls_idle_with_the_test_ca() {
     assert_eq!(st.get_json("/api/target").await["source"], "email");
     st.stop().await;
 
-    let mut cfg = mail_cfg(&server, Protocol::Imap, TlsMode::Starttls, server.ports.imap);
+    let mut cfg = mail_cfg(
+        &server,
+        Protocol::Imap,
+        TlsMode::Starttls,
+        server.ports.imap,
+    );
     cfg.idle = true;
     let st = station(cfg).await;
     wait_mail(&st, "STARTTLS logged in with IDLE", |m| {
@@ -299,7 +329,12 @@ async fn imaps_polling_and_starttls_idle_with_the_test_ca() {
     st.stop().await;
 
     // Without the test CA the server's certificate is not trusted: no login, an error shown.
-    let mut cfg = mail_cfg(&server, Protocol::Imap, TlsMode::Implicit, server.ports.imaps);
+    let mut cfg = mail_cfg(
+        &server,
+        Protocol::Imap,
+        TlsMode::Implicit,
+        server.ports.imaps,
+    );
     cfg.ca_file = PathBuf::new();
     let st = station(cfg).await;
     let m = wait_mail(&st, "an untrusted certificate is an error", |m| {
@@ -379,7 +414,13 @@ fn raw_with(subject: &str, ctype: &str, name: &str, encoded: &str) -> Vec<u8> {
 async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
     let _serial = serial();
     let server = MailServer::start();
-    let st = station(mail_cfg(&server, Protocol::Imap, TlsMode::None, server.ports.imap)).await;
+    let st = station(mail_cfg(
+        &server,
+        Protocol::Imap,
+        TlsMode::None,
+        server.ports.imap,
+    ))
+    .await;
     wait_mail(&st, "connected", |m| m["connected"] == true).await;
     st.wait_state("frames flowing", |s| s["loop"]["frames"].as_u64() > Some(2))
         .await;
@@ -443,10 +484,16 @@ async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
         })
         .await;
         let outcome = m["last_trigger"]["outcome"].as_str().unwrap_or("");
-        assert!(outcome.contains(expect), "{what}: {outcome:?} lacks {expect:?}");
+        assert!(
+            outcome.contains(expect),
+            "{what}: {outcome:?} lacks {expect:?}"
+        );
         let replies = server.wait_messages(ALICE, password(ALICE), i + 1).await;
         let reply = replies.last().map(|r| text(r)).unwrap_or_default();
-        assert!(reply.contains(expect), "{what}: the reply names the problem: {reply}");
+        assert!(
+            reply.contains(expect),
+            "{what}: the reply names the problem: {reply}"
+        );
         st.wait_state(&format!("frames advance after the {what}"), |s| {
             s["loop"]["frames"].as_u64() > Some(frames)
         })
@@ -454,7 +501,11 @@ async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
     }
     let m = mail_state(&st).await;
     assert_eq!(m["connected"], true, "the poller is still up: {m}");
-    assert_eq!(n(&m, "triggers"), 1, "only the 8-bit mail's ACTD counted: {m}");
+    assert_eq!(
+        n(&m, "triggers"),
+        1,
+        "only the 8-bit mail's ACTD counted: {m}"
+    );
     assert_eq!(st.get_json("/api/state").await["loop"]["has_target"], false);
     st.stop().await;
     server.stop();
@@ -464,16 +515,27 @@ async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
 async fn the_station_reconnects_when_the_mail_server_comes_back() {
     let _serial = serial();
     let mut server = MailServer::start();
-    let st = station(mail_cfg(&server, Protocol::Imap, TlsMode::None, server.ports.imap)).await;
-    wait_mail(&st, "connected", |m| m["connected"] == true && m["idle"] == true).await;
+    let st = station(mail_cfg(
+        &server,
+        Protocol::Imap,
+        TlsMode::None,
+        server.ports.imap,
+    ))
+    .await;
+    wait_mail(&st, "connected", |m| {
+        m["connected"] == true && m["idle"] == true
+    })
+    .await;
     server.stop_dovecot();
     let m = wait_mail(&st, "the outage is seen", |m| {
         m["connected"] == false && n(m, "errors") >= 1
     })
     .await;
     assert!(m["last_error"].is_string());
-    st.wait_state("the loop runs meanwhile", |s| s["loop"]["frames"].as_u64() > Some(2))
-        .await;
+    st.wait_state("the loop runs meanwhile", |s| {
+        s["loop"]["frames"].as_u64() > Some(2)
+    })
+    .await;
     server.start_dovecot();
     wait_mail(&st, "reconnected by itself", |m| m["connected"] == true).await;
     server
@@ -487,7 +549,8 @@ async fn the_station_reconnects_when_the_mail_server_comes_back() {
         })
         .await;
     wait_mail(&st, "mail after the outage", |m| n(m, "triggers") == 1).await;
-    st.wait_state("search armed", |s| s["mode"] == "search").await;
+    st.wait_state("search armed", |s| s["mode"] == "search")
+        .await;
     st.stop().await;
     server.stop();
 }
@@ -582,7 +645,11 @@ async fn measure_mail_latency_and_idle_cpu() {
         let used = cpu_s() - c0;
         println!(
             "station CPU over 30 s, mail {}: {used:.2} s ({:.1} % of one core)",
-            if enabled { "on, idle in IMAP IDLE" } else { "off" },
+            if enabled {
+                "on, idle in IMAP IDLE"
+            } else {
+                "off"
+            },
             used / 30.0 * 100.0
         );
         st.stop().await;

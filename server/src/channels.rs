@@ -21,10 +21,10 @@ use tokio::sync::{broadcast, mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use tokio::time::MissedTickBehavior;
 
+use crate::mail::MailTelemetry;
 use crate::pursuit::status::PursuitStatus;
 use crate::pursuit::task::CoreJob;
 use crate::pursuit::PursuitCore;
-use crate::mail::MailTelemetry;
 use crate::telemetry::Telemetry;
 
 /// Telemetry messages a WebSocket client may fall behind before it skips.

@@ -100,7 +100,10 @@ impl MailServer {
                     .expect("maildir");
             }
         }
-        run(Command::new("chown").arg("-R").arg(format!("{MAIL_UID}:{MAIL_UID}")).arg(m.join("vmail")));
+        run(Command::new("chown")
+            .arg("-R")
+            .arg(format!("{MAIL_UID}:{MAIL_UID}"))
+            .arg(m.join("vmail")));
         write_smtpd(m, ports.smtp);
         write_dovecot(m, &ports);
         let mut server = MailServer {
@@ -131,7 +134,9 @@ impl MailServer {
     /// Starts Dovecot (again).
     pub fn start_dovecot(&mut self) {
         let m = self.dir.path();
-        run(Command::new("dovecot").arg("-c").arg(m.join("dovecot.conf")));
+        run(Command::new("dovecot")
+            .arg("-c")
+            .arg(m.join("dovecot.conf")));
         self.dovecot = true;
         wait_port(self.ports.imap, "dovecot imap");
         wait_port(self.ports.pop3, "dovecot pop3");
@@ -152,7 +157,9 @@ impl MailServer {
         };
         run(Command::new("kill").arg(pid.to_string()));
         let start = Instant::now();
-        while Path::new(&format!("/proc/{pid}")).exists() && start.elapsed() < Duration::from_secs(10) {
+        while Path::new(&format!("/proc/{pid}")).exists()
+            && start.elapsed() < Duration::from_secs(10)
+        {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -177,7 +184,10 @@ impl MailServer {
             parts = parts.singlepart(Attachment::new((*name).to_owned()).body(bytes.clone(), ct));
         }
         let msg = b.multipart(parts).expect("message");
-        self.transport().send(msg).await.expect("SMTP accepts the test mail");
+        self.transport()
+            .send(msg)
+            .await
+            .expect("SMTP accepts the test mail");
     }
 
     /// Sends raw bytes (for malformed messages) from `from` to `to`.
@@ -226,7 +236,11 @@ impl MailServer {
             .expect("imap connect");
         let mut client = async_imap::Client::new(tcp);
         let _greeting = client.read_response().await.expect("greeting");
-        let mut s = client.login(user, password).await.map_err(|(e, _)| e).expect("login");
+        let mut s = client
+            .login(user, password)
+            .await
+            .map_err(|(e, _)| e)
+            .expect("login");
         let mbox = s.examine("INBOX").await.expect("examine");
         if mbox.exists == 0 {
             let _ = s.logout().await;
@@ -309,7 +323,10 @@ fn mailbox(addr: &str) -> Mailbox {
 fn wait_port(port: u16, what: &str) {
     let start = Instant::now();
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(start.elapsed() < Duration::from_secs(15), "{what} never listened on {port}");
+        assert!(
+            start.elapsed() < Duration::from_secs(15),
+            "{what} never listened on {port}"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -320,7 +337,13 @@ fn set_mode(p: &Path, mode: u32) {
 }
 
 fn make_certs(m: &Path) {
-    let ec = ["-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"];
+    let ec = [
+        "-newkey",
+        "ec",
+        "-pkeyopt",
+        "ec_paramgen_curve:prime256v1",
+        "-nodes",
+    ];
     run(Command::new("openssl")
         .args(["req", "-x509"])
         .args(ec)
@@ -365,8 +388,11 @@ fn write_smtpd(m: &Path, port: u16) {
     let d = m.display();
     let users: String = USERS.iter().map(|(u, _)| format!("{u} vmail\n")).collect();
     std::fs::write(m.join("vusers"), users).expect("vusers");
-    std::fs::write(m.join("vbase"), format!("vmail {MAIL_UID}:{MAIL_UID}:{d}/vmail\n"))
-        .expect("vbase");
+    std::fs::write(
+        m.join("vbase"),
+        format!("vmail {MAIL_UID}:{MAIL_UID}:{d}/vmail\n"),
+    )
+    .expect("vbase");
     std::fs::write(
         m.join("smtpd.conf"),
         format!(

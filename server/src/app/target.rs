@@ -200,7 +200,12 @@ pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiE
         .station
         .with_core(move |core, _| core.target().map(|t| TargetInfo::of(t, source)))
         .await?
-        .map(|info| Json(TargetInfo { source_from: from, ..info }))
+        .map(|info| {
+            Json(TargetInfo {
+                source_from: from,
+                ..info
+            })
+        })
         .ok_or_else(no_target)
 }
 

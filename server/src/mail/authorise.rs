@@ -140,13 +140,19 @@ mod tests {
     fn allow_list_by_address_and_domain() {
         let allow = list();
         let p = policy(&allow);
-        assert_eq!(authorise(&msg("alice@example.org"), &p).as_deref(), Ok("alice@example.org"));
+        assert_eq!(
+            authorise(&msg("alice@example.org"), &p).as_deref(),
+            Ok("alice@example.org")
+        );
         assert!(authorise(&msg("bob@team.example"), &p).is_ok());
         assert_eq!(
             authorise(&msg("mallory@example.org"), &p),
             Err(Refusal::NotAllowed("mallory@example.org".into()))
         );
-        assert!(authorise(&msg("x@sub.team.example"), &p).is_err(), "subdomains are not the domain");
+        assert!(
+            authorise(&msg("x@sub.team.example"), &p).is_err(),
+            "subdomains are not the domain"
+        );
         assert!(authorise(&msg("team.example"), &p).is_err());
         let none = Inbound::default();
         assert_eq!(authorise(&none, &p), Err(Refusal::NoSender));
@@ -181,8 +187,12 @@ mod tests {
         let mut m = msg("alice@example.org");
         assert!(matches!(authorise(&m, &p), Err(Refusal::NoDmarcPass(_))));
         m.auth_results = vec!["evil.example; dmarc=pass header.from=example.org".into()];
-        assert!(authorise(&m, &p).is_err(), "another authserv-id is not trusted");
-        m.auth_results = vec!["mx.example.org; spf=pass; dmarc=fail header.from=example.org".into()];
+        assert!(
+            authorise(&m, &p).is_err(),
+            "another authserv-id is not trusted"
+        );
+        m.auth_results =
+            vec!["mx.example.org; spf=pass; dmarc=fail header.from=example.org".into()];
         assert!(authorise(&m, &p).is_err());
         m.auth_results = vec!["mx.example.org; dmarc=pass header.from=other.example".into()];
         assert!(authorise(&m, &p).is_err(), "pass for another domain");

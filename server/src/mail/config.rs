@@ -255,7 +255,12 @@ impl MailConfig {
             if self.smtp.from.is_empty() {
                 return Err(MailConfigError::Missing("smtp.from"));
             }
-            plaintext_ok("mail.smtp", &self.smtp.host, self.smtp.tls, self.allow_plaintext)?;
+            plaintext_ok(
+                "mail.smtp",
+                &self.smtp.host,
+                self.smtp.tls,
+                self.allow_plaintext,
+            )?;
             self.smtp.password()?;
         }
         if !self.ca_file.as_os_str().is_empty() {
@@ -302,17 +307,16 @@ fn allow_entry_ok(entry: &str) -> bool {
     let e = entry.trim();
     match e.strip_prefix('@') {
         Some(domain) => !domain.is_empty() && !domain.contains('@'),
-        None => e.split_once('@').is_some_and(|(l, d)| {
-            !l.is_empty() && !d.is_empty() && !d.contains('@')
-        }),
+        None => e
+            .split_once('@')
+            .is_some_and(|(l, d)| !l.is_empty() && !d.is_empty() && !d.contains('@')),
     }
 }
 
 /// Whether `host` names this machine: an IP in 127.0.0.0/8 or ::1, or `localhost`.
 pub fn is_loopback(host: &str) -> bool {
     let h = host.trim().trim_start_matches('[').trim_end_matches(']');
-    h.eq_ignore_ascii_case("localhost")
-        || h.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
+    h.eq_ignore_ascii_case("localhost") || h.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
 }
 
 fn plaintext_ok(
@@ -438,7 +442,15 @@ mod tests {
         }
         assert_eq!(json["protocol"], "imap");
         assert_eq!(json["tls"], "implicit");
-        for key in ["host", "port", "tls", "username", "password", "password_file", "from"] {
+        for key in [
+            "host",
+            "port",
+            "tls",
+            "username",
+            "password",
+            "password_file",
+            "from",
+        ] {
             assert!(json["smtp"].get(key).is_some(), "smtp.{key}");
         }
         assert_eq!(json["notify"]["acquired"], false);

@@ -29,7 +29,11 @@ pub struct Imap {
 
 impl Imap {
     /// Connects and logs in per `cfg`.
-    pub async fn connect(cfg: &MailConfig, password: &str, tls: Option<&Tls>) -> Result<Imap, String> {
+    pub async fn connect(
+        cfg: &MailConfig,
+        password: &str,
+        tls: Option<&Tls>,
+    ) -> Result<Imap, String> {
         let timeout = Duration::from_secs(cfg.timeout_s);
         let tcp = tcp(&cfg.host, cfg.port, timeout)
             .await
@@ -66,8 +70,11 @@ impl Imap {
         })
     }
 
-    /// UIDs of the unseen messages, oldest first.
+    /// UIDs of the unseen messages, oldest first. The server's unsolicited news so far is
+    /// dropped first: the search sees everything it announced, and anything announced after
+    /// this point wakes the next [`Imap::wait`] at once.
     pub async fn pending(&mut self) -> Result<Vec<u32>, String> {
+        while self.session.unsolicited_responses.try_recv().is_ok() {}
         let uids = bounded(self.timeout, self.session.uid_search("UNSEEN")).await?;
         let mut uids: Vec<u32> = uids.into_iter().collect();
         uids.sort_unstable();
@@ -100,7 +107,11 @@ impl Imap {
         })
     }
 
-    async fn one(&mut self, uid: u32, query: &str) -> Result<Option<async_imap::types::Fetch>, String> {
+    async fn one(
+        &mut self,
+        uid: u32,
+        query: &str,
+    ) -> Result<Option<async_imap::types::Fetch>, String> {
         let timeout = self.timeout;
         bounded(timeout, async {
             let stream = self.session.uid_fetch(uid.to_string(), query).await?;
@@ -153,9 +164,14 @@ impl Imap {
         let Imap {
             session, timeout, ..
         } = self;
+        let news = session.unsolicited_responses.clone();
         let mut handle = session.idle();
         bounded(timeout, handle.init()).await?;
-        let woke = {
+        // Mail that arrived since the last search (announced before IDLE began) must not wait
+        // for the next renewal.
+        let woke = if news.try_recv().is_ok() {
+            Some(Ok(IdleResponse::Timeout))
+        } else {
             let (wait, _interrupt) = handle.wait_with_timeout(renew);
             tokio::select! {
                 r = wait => Some(r),

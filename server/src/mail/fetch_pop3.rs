@@ -6,9 +6,9 @@
 
 use std::time::Duration;
 
+use async_pop::response::list::ListResponse;
 use async_pop::response::types::DataType;
 use async_pop::response::uidl::UidlResponse;
-use async_pop::response::list::ListResponse;
 
 use super::config::{MailConfig, TlsMode};
 use super::poller::Fetched;
@@ -33,7 +33,11 @@ pub struct Pop3 {
 
 impl Pop3 {
     /// Connects and logs in per `cfg`.
-    pub async fn connect(cfg: &MailConfig, password: &str, tls: Option<&Tls>) -> Result<Pop3, String> {
+    pub async fn connect(
+        cfg: &MailConfig,
+        password: &str,
+        tls: Option<&Tls>,
+    ) -> Result<Pop3, String> {
         let timeout = Duration::from_secs(cfg.timeout_s);
         let tcp = tcp(&cfg.host, cfg.port, timeout)
             .await
@@ -106,7 +110,9 @@ impl Pop3 {
 
     /// Marks a message for deletion at [`Pop3::quit`].
     pub async fn dele(&mut self, number: usize) -> Result<(), String> {
-        bounded(self.timeout, self.client.dele(number)).await.map(drop)
+        bounded(self.timeout, self.client.dele(number))
+            .await
+            .map(drop)
     }
 
     /// Ends the session; the server deletes the `DELE`d messages now.

@@ -333,7 +333,11 @@ mod tests {
     #[test]
     fn content_is_sniffed_not_trusted() {
         let zip = b"PK\x03\x04 a zip file";
-        let m = parse(&with_attachment("image/jpeg", "x.jpg", zip), &Limits::default()).unwrap();
+        let m = parse(
+            &with_attachment("image/jpeg", "x.jpg", zip),
+            &Limits::default(),
+        )
+        .unwrap();
         assert!(m.images.is_empty());
         assert!(matches!(&m.skipped[0], Skipped::NotImage { name, .. } if name == "x.jpg"));
         let m = parse(
@@ -341,7 +345,11 @@ mod tests {
             &Limits::default(),
         )
         .unwrap();
-        assert_eq!(m.images.len(), 1, "a JPEG sent as octet-stream is still a JPEG");
+        assert_eq!(
+            m.images.len(),
+            1,
+            "a JPEG sent as octet-stream is still a JPEG"
+        );
     }
 
     #[test]
@@ -375,8 +383,12 @@ mod tests {
 
     #[test]
     fn forwarded_messages_are_searched() {
-        let inner = String::from_utf8(with_attachment("image/png", "fw.png", b"\x89PNG\r\n\x1a\nxx"))
-            .unwrap();
+        let inner = String::from_utf8(with_attachment(
+            "image/png",
+            "fw.png",
+            b"\x89PNG\r\n\x1a\nxx",
+        ))
+        .unwrap();
         let raw = format!(
             "From: bob@example.org\r\nSubject: Fwd\r\nMIME-Version: 1.0\r\n\
              Content-Type: multipart/mixed; boundary=\"OUT\"\r\n\r\n\
@@ -413,17 +425,18 @@ mod tests {
             Some("ACTD AUTO3")
         );
         assert_eq!(command_line("> ACTD AUTO1\nok", ""), None, "quoted");
-        assert_eq!(command_line("hello\n-- \nACTD AUTO1", ""), None, "signature");
+        assert_eq!(
+            command_line("hello\n-- \nACTD AUTO1", ""),
+            None,
+            "signature"
+        );
         assert_eq!(
             command_line("AUTO9 now", "").as_deref(),
             Some("AUTO9 now"),
             "a bad command line is still returned (and then refused by name)"
         );
         assert_eq!(command_line("Automobile", ""), None, "prose");
-        assert_eq!(
-            command_line("movxp3yq2", "").as_deref(),
-            Some("movxp3yq2")
-        );
+        assert_eq!(command_line("movxp3yq2", "").as_deref(), Some("movxp3yq2"));
         assert_eq!(command_line("just a photo", ""), None);
     }
 }

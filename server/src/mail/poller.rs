@@ -110,7 +110,10 @@ impl Context {
 
     /// Remembers who gets the acquired / lost notifications.
     pub fn set_notify_to(&self, sender: &str) {
-        *self.notify_to.lock().unwrap_or_else(PoisonError::into_inner) = Some(sender.to_owned());
+        *self
+            .notify_to
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner) = Some(sender.to_owned());
     }
 
     /// The sender of the last trigger.

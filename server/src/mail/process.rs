@@ -67,7 +67,10 @@ pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
     let msg = match parsed {
         Ok(m) => m,
         Err(e) => {
-            tracing::warn!("mail: unreadable message ({} bytes) dropped: {e}", fetched.size);
+            tracing::warn!(
+                "mail: unreadable message ({} bytes) dropped: {e}",
+                fetched.size
+            );
             ctx.count(|s| s.processed += 1);
             return Disposition::Rejected;
         }

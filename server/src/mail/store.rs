@@ -45,7 +45,9 @@ impl SeenStore {
             for line in BufReader::new(f).split(b'\n') {
                 let line = line?;
                 match serde_json::from_slice::<Line>(&line) {
-                    Ok(l) => drop(keys.insert(l.key)),
+                    Ok(l) => {
+                        keys.insert(l.key);
+                    }
                     Err(_) => torn = !line.is_empty(),
                 }
             }

@@ -70,12 +70,9 @@ pub async fn apply(
         .map_err(|e| TargetError::Internal(e.to_string()))??;
     let (photo, set) = station
         .with_core(move |core, _| {
-            let set = core.set_target(&photo).map(|t| {
-                (
-                    TargetInfo::of(t, TargetSource::Email),
-                    t.template.clone(),
-                )
-            });
+            let set = core
+                .set_target(&photo)
+                .map(|t| (TargetInfo::of(t, TargetSource::Email), t.template.clone()));
             (photo, set)
         })
         .await?;
