@@ -60,6 +60,9 @@ impl Tls {
         if !ca_file.as_os_str().is_empty() {
             add_ca_file(&mut roots, ca_file)?;
         }
+        // ring (no aws-lc/cmake build) is the station's provider; rustls marks it deprecated
+        // only for its lack of post-quantum key exchange.
+        #[allow(deprecated)]
         let provider = Arc::new(rustls::crypto::ring::default_provider());
         let config = ClientConfig::builder_with_provider(provider)
             .with_safe_default_protocol_versions()
