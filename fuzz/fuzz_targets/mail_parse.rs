@@ -6,15 +6,14 @@
 
 use libfuzzer_sys::fuzz_target;
 
-mod mail {
-    #[path = "../../../server/src/mail/authorise.rs"]
-    pub mod authorise;
-    #[path = "../../../server/src/mail/parse.rs"]
-    pub mod parse;
-}
+// Siblings at the crate root, as in server/src/mail/ (authorise.rs uses `super::parse`).
+#[path = "../../server/src/mail/authorise.rs"]
+mod authorise;
+#[path = "../../server/src/mail/parse.rs"]
+mod parse;
 
-use mail::authorise::{authorise, Policy};
-use mail::parse::{command_line, is_jpeg_or_png, parse, parse_headers, Limits};
+use authorise::{authorise, Policy};
+use parse::{command_line, is_jpeg_or_png, parse, parse_headers, Limits};
 
 fuzz_target!(|data: &[u8]| {
     let limits = Limits {
