@@ -1,20 +1,13 @@
-//! `POST /api/target` end to end (gcs.md §1, §5; issue 9 "API"): bad uploads — a non-image, a
+//! `POST /api/target` end to end (gcs.md §1, §5): bad uploads — a non-image, a
 //! truncated JPEG, a 30 MB file, a PNG whose header claims 20000x20000 — each get a clear 4xx
 //! while the loop keeps processing frames (its counter in `/api/state` advances); a real CCP
 //! photo (read at run time from `$PURSUIT_SHARED/data/persons/ccp`) gives the template and part
 //! boxes, `template.png` decodes, `DELETE` clears it. Real simulator, link and HTTP on loopback.
 
 use std::io::Cursor;
-use std::path::PathBuf;
 
 use pursuit_gcs::http::{multipart, request, upload};
 use pursuit_gcs::station::{start, TestStation};
-
-fn shared() -> PathBuf {
-    std::env::var_os("PURSUIT_SHARED")
-        .map(Into::into)
-        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into())
-}
 
 /// POSTs `data` as the photo file part.
 async fn post_photo(st: &TestStation, data: &[u8], ctype: &str) -> pursuit_gcs::http::Response {
@@ -145,14 +138,13 @@ async fn bad_uploads_get_a_clear_4xx_and_the_loop_keeps_running() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_real_photo_sets_the_target_and_delete_clears_it() {
-    let dir = shared().join("data/persons/ccp/photos");
+    let dir = pursuit_gcs::shared::shared_data("persons/ccp/photos");
     let photos: Vec<Vec<u8>> = (1..=5)
-        .filter_map(|i| std::fs::read(dir.join(format!("{i:04}.jpg"))).ok())
+        .map(|i| {
+            let p = dir.join(format!("{i:04}.jpg"));
+            std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        })
         .collect();
-    if photos.is_empty() {
-        println!("skipped: no CCP photos under {}", dir.display());
-        return;
-    }
     let st = start().await;
     let mut accepted = None;
     for photo in &photos {

@@ -2,4 +2,5 @@
 
 pub mod http;
 pub mod mail;
+pub mod shared;
 pub mod station;

@@ -5,10 +5,12 @@
 use std::net::SocketAddr;
 
 use pursuit_server::config::Config;
-use pursuit_server::launch::{launch, Running};
+use pursuit_server::launch::{launch_recorded, Running};
+use pursuit_server::pursuit::record::FrameRecord;
+use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver};
 
 /// The token every test station uses.
-pub const TOKEN: &str = "e2e-test-token";
+pub const TOKEN: &str = "e2e-test-token-16chars";
 
 /// A running station and what a client needs to reach it.
 pub struct TestStation {
@@ -26,18 +28,36 @@ pub async fn start() -> TestStation {
 /// Starts a station with the simulator and the configuration changed by `tweak`
 /// (listen address and data directory are the test's own).
 pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
-    start_in(tempfile::tempdir().expect("temp dir"), tweak).await
+    start_inner(tempfile::tempdir().expect("temp dir"), tweak, None).await
 }
 
 /// [`start_with`] on a data directory the test already has (e.g. a restart that must find
 /// the previous run's files).
 pub async fn start_in(data: tempfile::TempDir, tweak: impl FnOnce(&mut Config)) -> TestStation {
+    start_inner(data, tweak, None).await
+}
+
+/// [`start_with`], also returning the loop's record of every processed frame (to score the
+/// station against the simulator's ground truth, as the missions do).
+pub async fn start_recorded(
+    tweak: impl FnOnce(&mut Config),
+) -> (TestStation, UnboundedReceiver<FrameRecord>) {
+    let (tx, rx) = unbounded_channel();
+    let data = tempfile::tempdir().expect("temp dir");
+    (start_inner(data, tweak, Some(tx)).await, rx)
+}
+
+async fn start_inner(
+    data: tempfile::TempDir,
+    tweak: impl FnOnce(&mut Config),
+    records: Option<tokio::sync::mpsc::UnboundedSender<FrameRecord>>,
+) -> TestStation {
     let mut cfg = Config::default();
     tweak(&mut cfg);
     cfg.server.listen = "127.0.0.1:0".parse().expect("addr");
     cfg.server.data_dir = data.path().to_path_buf();
     cfg.sim.enabled = true;
-    let running = launch(cfg, Some(TOKEN.to_owned()))
+    let running = launch_recorded(cfg, Some(TOKEN.to_owned()), records)
         .await
         .expect("station starts");
     TestStation {
@@ -48,6 +68,16 @@ pub async fn start_in(data: tempfile::TempDir, tweak: impl FnOnce(&mut Config)) 
 }
 
 impl TestStation {
+    /// The TLS certificate, when the station serves HTTPS.
+    pub fn certificate(&self) -> Option<&pursuit_server::launch::Certificate> {
+        self.running.certificate.as_ref()
+    }
+
+    /// The running station (its in-process simulator: `running().sim_handle()`).
+    pub fn running(&self) -> &Running {
+        &self.running
+    }
+
     /// `Authorization: Bearer` header for [`TOKEN`].
     pub fn bearer() -> (&'static str, String) {
         ("Authorization", format!("Bearer {TOKEN}"))
@@ -90,6 +120,18 @@ impl TestStation {
         tokio::time::timeout(std::time::Duration::from_secs(90), poll)
             .await
             .unwrap_or_else(|_| panic!("never saw: {what}"))
+    }
+
+    /// The simulator's true state (the station always runs the in-process simulator).
+    pub fn sim(&self) -> pursuit_drone::sim::SimSnapshot {
+        self.running
+            .sim_snapshot()
+            .expect("test stations run the simulator")
+    }
+
+    /// The station's data directory (recordings live in `recordings/` inside it).
+    pub fn data_dir(&self) -> &std::path::Path {
+        self._data.path()
     }
 
     /// Stops the server, the station, the link and the simulator.

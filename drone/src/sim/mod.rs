@@ -20,12 +20,14 @@ pub mod settings;
 mod shared;
 mod truth;
 pub mod world;
+mod world_control;
 
 pub use clock::{ClockMode, SimClock};
 pub use config::{ClockSetting, SimConfig, SimError, SimPorts};
 pub use faults::FaultLogEntry;
 pub use truth::{TruthRecord, TRUTH_RING};
 pub use world::scenario::{Fault, FaultState};
+pub use world_control::{WorldControl, WorldRequest};
 
 use drone::{NavdataMode, SimCounters, SimDrone};
 use dynamics::Body;
@@ -64,6 +66,8 @@ pub struct SimSnapshot {
     pub frame_number: u32,
     /// Receive counters.
     pub counters: SimCounters,
+    /// The streamed camera, `video:video_channel` (0 front, 1 bottom).
+    pub video_channel: u8,
 }
 
 /// A running simulator.
@@ -71,6 +75,7 @@ pub struct SimHandle {
     shared: Arc<Shared>,
     scenario: Arc<world::Scenario>,
     photos: Vec<opencv::core::Mat>,
+    world: WorldControl,
     addr: IpAddr,
     ports: SimPorts,
     tasks: Vec<tokio::task::JoinHandle<()>>,
@@ -84,6 +89,9 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
         Some(path) => world::Scenario::load(path).map_err(|e| SimError::Scene(e.to_string()))?,
         None => world::Scenario::default_scene(),
     };
+    if let (None, Some(dir)) = (&cfg.persons_dir, &cfg.given_dir) {
+        world::given::use_kept(&mut scenario, dir);
+    }
     if let Some(photo) = &cfg.person_photo {
         scenario.set_target_photo(photo);
     }
@@ -119,7 +127,9 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
     );
     let drone = SimDrone::new(flight, clock.now()).with_faults(faults);
     let shared = Shared::new(clock.clone(), drone);
-    let feed = feed::spawn(shared.clone(), cfg.video, renderer)?;
+    let (requests, inbox) = std::sync::mpsc::channel();
+    let feed = feed::spawn(shared.clone(), cfg.video, renderer, inbox)?;
+    let scenario = Arc::new(scenario);
     let tasks = vec![
         tokio::spawn(net::at::serve(at, shared.clone())),
         tokio::spawn(net::navdata::serve(nav, shared.clone())),
@@ -130,7 +140,8 @@ pub async fn spawn(cfg: SimConfig) -> Result<SimHandle, SimError> {
     tracing::info!(%ip, ?ports, scenario = %scenario.name, "simulated AR.Drone 2.0 up");
     Ok(SimHandle {
         shared,
-        scenario: Arc::new(scenario),
+        world: WorldControl::new(requests, scenario.clone()),
+        scenario,
         photos,
         addr: ip,
         ports,
@@ -209,6 +220,12 @@ impl SimHandle {
         &self.scenario
     }
 
+    /// The world channel: place people from a photo into the running world, or remove them.
+    /// Cloneable; it outlives nothing (requests fail once the simulator stopped).
+    pub fn world_control(&self) -> WorldControl {
+        self.world.clone()
+    }
+
     /// The photo person `index` of the scenario was made from (a generated look for
     /// people without a photo) — what a user would upload as the target photo.
     pub fn person_photo(&self, index: usize) -> Option<&opencv::core::Mat> {
@@ -271,6 +288,7 @@ impl SimHandle {
             navdata_sequence: d.sequence(),
             frame_number: d.frame_index,
             counters: d.counters,
+            video_channel: d.video_channel,
         }
     }
 

@@ -2,9 +2,11 @@
 //! boxes), `GET` / `DELETE /api/target`, `GET /api/target/template.png`, and
 //! `POST /api/target/select {"candidate": ID}` (tap to track a person seen live, vision.md §4).
 //!
-//! The photo is decoded under limits on a blocking thread ([`super::photo`]); GHD and the
-//! target swap run on the loop thread ([`crate::channels::AppSide::with_core`]), so the
-//! executor never runs vision and the mission changes between two ticks. Any failure changes
+//! The photo is decoded under limits, scaled down to `upload.analysis_max_pixels` and run
+//! through GHD on a blocking thread ([`super::photo`]), at most `upload.concurrent` at once (one
+//! more gets 503 `busy` before its body is read); only the finished target is installed on the
+//! loop thread ([`crate::channels::AppSide::with_core`]), so neither the executor nor the loop
+//! runs a photo's vision, and the mission changes between two ticks. Any failure changes
 //! nothing: the previous target (if any) stays.
 
 use axum::extract::multipart::{Multipart, MultipartError, MultipartRejection};
@@ -23,7 +25,8 @@ use serde::{Deserialize, Serialize};
 use super::error::{ApiError, JsonBody};
 use super::photo::{self, PhotoError};
 use super::AppState;
-use crate::pursuit::CoreError;
+use crate::channels::LoopError;
+use crate::pursuit::{Acquirer, CoreError};
 
 /// Where the current target came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -53,6 +56,8 @@ pub struct TargetInfo {
     pub square: [i32; 4],
     /// GHD's part boxes, `[x, y, w, h]` each.
     pub parts: PartBoxes,
+    /// The photo's person was placed into the built-in simulator's world.
+    pub placed_in_sim: bool,
 }
 
 /// The template image of [`TargetInfo`].
@@ -116,6 +121,7 @@ impl TargetInfo {
                 person: region(&p.person),
                 face: p.face.as_ref().map(region),
             },
+            placed_in_sim: false,
         }
     }
 }
@@ -127,22 +133,112 @@ pub async fn upload(
 ) -> Result<Json<TargetInfo>, ApiError> {
     let mut multipart =
         multipart.map_err(|e| ApiError::new(e.status(), "bad_request", e.body_text()))?;
+    let _permit =
+        state.photos.clone().try_acquire_owned().map_err(|_| {
+            ApiError::busy("other photos are being analysed: try again in a moment", 1)
+        })?;
     let bytes = photo_part(&mut multipart).await?;
-    let limits = state.settings.upload;
-    let photo = tokio::task::spawn_blocking(move || photo::decode(&bytes, &limits))
+    let installed = state
+        .target_from_photo(bytes, TargetSource::Upload, None)
         .await
-        .map_err(|_| ApiError::unavailable("photo decoder stopped"))?
-        .map_err(photo_error)?;
-    let info = state
-        .station
-        .with_core(move |core, _| {
-            core.set_target(&photo)
-                .map(|t| TargetInfo::of(t, TargetSource::Upload))
+        .map_err(|e| match e {
+            PhotoTargetError::Photo(e) => photo_error(e),
+            PhotoTargetError::Core(e) => core_error(e),
+            PhotoTargetError::Loop(e) => ApiError::from(e),
+            PhotoTargetError::Stopped => ApiError::unavailable("photo analysis stopped"),
+        })?;
+    Ok(Json(installed.info))
+}
+
+/// Why a photo did not become the target; nothing changed (the previous target stays).
+#[derive(Debug, thiserror::Error)]
+pub enum PhotoTargetError {
+    /// Not an image, too large, corrupt.
+    #[error(transparent)]
+    Photo(#[from] PhotoError),
+    /// GHD found no usable person.
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    /// The loop is busy or stopped.
+    #[error(transparent)]
+    Loop(#[from] LoopError),
+    /// The blocking analysis task died (the station is stopping).
+    #[error("photo analysis stopped")]
+    Stopped,
+}
+
+/// A photo that became the target.
+#[derive(Debug)]
+pub struct Installed {
+    /// The API's view (with the sender for a mailed photo).
+    pub info: TargetInfo,
+    /// The template cut from the photo.
+    pub template: opencv::core::Mat,
+    /// The photo as analysed (orientation, size), JPEG; the part boxes are in its pixels.
+    pub jpeg: bytes::Bytes,
+}
+
+impl AppState {
+    /// The one way a photo becomes the target, for uploads and mailed photos alike (gcs.md
+    /// §3 "Photos run through GHD exactly like an upload"): decoded under the upload limits,
+    /// scaled down and run through GHD on a blocking thread, installed on the loop thread
+    /// between two ticks, kept for `GET /api/target/photo.jpg` and placed into the built-in
+    /// simulator's world when configured. `from` is the sender of a mailed photo.
+    pub async fn target_from_photo(
+        &self,
+        bytes: bytes::Bytes,
+        source: TargetSource,
+        from: Option<String>,
+    ) -> Result<Installed, PhotoTargetError> {
+        let limits = self.settings.upload;
+        let (finder, cfg) = self
+            .station
+            .with_core(|core, _| core.photo_analyser())
+            .await?;
+        let wants_sim = self.sim.is_some();
+        let (target, photo, jpeg, for_sim) = tokio::task::spawn_blocking(move || {
+            let photo = photo::decode(&bytes, &limits)?;
+            let photo = photo::downscale(photo, limits.analysis_max_pixels)?;
+            // Re-encoded as analysed (orientation, size), so the part boxes fit it.
+            let jpeg = encode(".jpg", &photo).map_err(PhotoError::Cv)?;
+            let target = finder
+                .photo_target(&photo, &cfg)
+                .map_err(CoreError::Acquire)?;
+            let for_sim = match wants_sim {
+                true => Some((
+                    photo.try_clone().map_err(PhotoError::Cv)?,
+                    crate::sim_place::segmentation(&target),
+                )),
+                false => None,
+            };
+            Ok::<_, PhotoTargetError>((target, photo, jpeg, for_sim))
         })
-        .await?
-        .map_err(core_error)?;
-    state.set_source(Some(TargetSource::Upload));
-    Ok(Json(info))
+        .await
+        .map_err(|_| PhotoTargetError::Stopped)??;
+        let (mut info, template) = self
+            .station
+            .with_core(move |core, _| {
+                let t = core.install_target(target, photo);
+                (TargetInfo::of(t, source), t.template.try_clone())
+            })
+            .await?;
+        let template = template.map_err(PhotoError::Cv)?;
+        match &from {
+            Some(sender) if source == TargetSource::Email => self.set_email_source(sender.clone()),
+            _ => self.set_source(Some(source)),
+        }
+        info.source_from = from;
+        let jpeg = bytes::Bytes::from(jpeg);
+        self.set_photo(Some(jpeg.clone()));
+        if let Some((photo, seg)) = for_sim {
+            info.placed_in_sim = crate::sim_place::after_target(self.sim.as_ref(), photo, seg).await;
+        }
+        Ok(Installed {
+            info,
+            template,
+            jpeg,
+        })
+    }
 }
 
 /// The bytes of the first part that carries a file name (or of the part named `photo`).
@@ -216,6 +312,8 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .with_core(|core, _| core.clear_target())
         .await?;
     state.set_source(None);
+    state.set_photo(None);
+    crate::sim_place::after_clear(state.sim.as_ref()).await;
     Ok(Json(serde_json::json!({ "target": null })))
 }
 
@@ -223,7 +321,7 @@ pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Va
 pub async fn template_png(State(state): State<AppState>) -> Result<Response, ApiError> {
     let png = state
         .station
-        .with_core(|core, _| core.target().map(|t| encode_png(&t.template)))
+        .with_core(|core, _| core.target().map(|t| encode(".png", &t.template)))
         .await?
         .ok_or_else(no_target)?
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
@@ -237,9 +335,26 @@ pub async fn template_png(State(state): State<AppState>) -> Result<Response, Api
         .into_response())
 }
 
-fn encode_png(m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
+/// `GET /api/target/photo.jpg`: the uploaded photo as decoded (the part boxes of
+/// `GET /api/target` are in its pixels); 404 without an uploaded photo (a tapped target has
+/// none).
+pub async fn photo_jpg(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let jpeg = state
+        .photo()
+        .ok_or_else(|| ApiError::not_found("no target photo: upload one with POST /api/target"))?;
+    Ok((
+        [
+            (header::CONTENT_TYPE, "image/jpeg"),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        jpeg,
+    )
+        .into_response())
+}
+
+fn encode(ext: &str, m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
     let mut buf = Vector::<u8>::new();
-    imgcodecs::imencode(".png", m, &mut buf, &Vector::new())?;
+    imgcodecs::imencode(ext, m, &mut buf, &Vector::new())?;
     Ok(buf.to_vec())
 }
 

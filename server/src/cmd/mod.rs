@@ -4,10 +4,12 @@ use pursuit_vision::ghd::GhdConfig;
 
 pub mod bench;
 pub mod colour;
+pub mod config;
 pub mod decode;
 pub mod detect;
 pub mod eval;
 pub mod mission;
+pub mod replay;
 pub mod serve;
 pub mod sim;
 pub mod track;

@@ -5,8 +5,9 @@
 //! Files: [`config`] (`[mail]`), [`tls`], [`fetch_imap`] / [`fetch_pop3`] (the two ways in),
 //! [`parse`] and [`authorise`] (pure, fuzzed), [`store`] (handled Message-IDs), [`process`]
 //! (one message), [`target`] (photo → target), [`reply`] (SMTP), [`notify`], [`poller`] (the
-//! task), [`status`] (the telemetry's `mail` object). No HTTP here: the module talks to the
-//! loop through [`crate::channels::AppSide`] only.
+//! task), [`status`] (the telemetry's `mail` object). No HTTP here: photos and commands go
+//! through the app's state ([`crate::app::AppState`]) exactly as an upload or a REST command
+//! does, with the sender as the client.
 
 pub mod authorise;
 pub mod config;
@@ -31,10 +32,8 @@ use tokio::task::JoinHandle;
 
 pub use config::{MailConfig, MailConfigError};
 pub use status::MailTelemetry;
-pub use target::SourceHook;
 
-use crate::channels::AppSide;
-use crate::config::UploadConfig;
+use crate::app::AppState;
 
 /// Why the mail trigger could not start (a configuration problem: the station refuses to
 /// start rather than silently not reading mail).
@@ -67,9 +66,7 @@ pub struct MailHandle {
 pub fn spawn(
     cfg: MailConfig,
     data_dir: &Path,
-    station: AppSide,
-    hook: SourceHook,
-    upload: UploadConfig,
+    app: AppState,
     status: watch::Sender<MailTelemetry>,
 ) -> Result<MailHandle, MailError> {
     cfg.validate()?;
@@ -83,7 +80,7 @@ pub fn spawn(
     status.send_modify(|s| s.enabled = true);
     let notify = cfg.notify.acquired || cfg.notify.lost;
     let ctx = Arc::new(poller::Context::new(
-        cfg, station, hook, upload, replier, password, tls, store, status,
+        cfg, app, replier, password, tls, store, status,
     ));
     let (stop, stopped) = watch::channel(false);
     let mut tasks = vec![tokio::spawn(poller::run(ctx.clone(), stopped.clone()))];

@@ -17,10 +17,10 @@ use super::process::{handle, limits_of, Disposition};
 use super::reply::{Outgoing, Replier};
 use super::status::{now_s, MailTelemetry, StatusTx};
 use super::store::{uidl_key, SeenStore};
-use super::target::SourceHook;
 use super::tls::Tls;
+use crate::app::AppState;
+use crate::auth::Client;
 use crate::channels::AppSide;
-use crate::config::UploadConfig;
 
 /// A message as fetched from the server.
 #[derive(Debug, Clone)]
@@ -37,12 +37,10 @@ pub struct Fetched {
 pub struct Context {
     /// `[mail]`.
     pub cfg: MailConfig,
-    /// The loop's ends.
+    /// The app's state: the same target and command paths as the HTTP clients.
+    pub app: AppState,
+    /// The loop's ends (telemetry and video for the notifications).
     pub station: AppSide,
-    /// Sets the target's source to email.
-    pub hook: SourceHook,
-    /// Photo decoding limits (the upload's).
-    pub upload: UploadConfig,
     /// The SMTP client, when configured.
     pub replier: Option<Replier>,
     /// The mailbox password.
@@ -59,9 +57,7 @@ impl Context {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         cfg: MailConfig,
-        station: AppSide,
-        hook: SourceHook,
-        upload: UploadConfig,
+        app: AppState,
         replier: Option<Replier>,
         password: String,
         tls: Option<Tls>,
@@ -70,9 +66,8 @@ impl Context {
     ) -> Context {
         Context {
             cfg,
-            station,
-            hook,
-            upload,
+            station: app.station.clone(),
+            app,
             replier,
             password,
             tls,
@@ -125,7 +120,8 @@ impl Context {
     }
 
     /// Text commands from mail go the REST path's way (`command::text_commands`, then
-    /// `AppSide::submit`), logged with the sender. The answer says what was queued.
+    /// [`AppState::submit`] as a [`Client::Mail`] with its own rate-limit bucket), logged
+    /// with the sender. The answer says what was queued.
     pub fn commands(&self, line: &str, sender: &str) -> Result<String, String> {
         let cmds = crate::command::text_commands(line).map_err(|e| e.to_string())?;
         for c in &cmds {
@@ -138,7 +134,9 @@ impl Context {
             let list: Vec<String> = cmds.iter().map(|c| format!("{c:?}")).collect();
             format!("{line} → {}", list.join(", "))
         };
-        self.station.submit(cmds).map_err(|e| e.to_string())?;
+        self.app
+            .submit(&Client::Mail(sender.to_owned()), cmds)
+            .map_err(|e| e.detail)?;
         Ok(done)
     }
 

@@ -154,15 +154,7 @@ async fn run(ctx: &Context, msg: &Inbound, sender: &str) -> Report {
             .push("a part of the message is damaged (bad transfer encoding)".into());
     }
     for image in &msg.images {
-        match target::apply(
-            &ctx.station,
-            &ctx.hook,
-            ctx.upload,
-            image.bytes.clone(),
-            sender,
-        )
-        .await
-        {
+        match target::apply(&ctx.app, image.bytes.clone(), sender).await {
             Ok(acc) => {
                 report.accepted = Some((image.name.clone(), acc));
                 break;

@@ -1,8 +1,8 @@
 //! A mailed photo becomes the target exactly like an upload (gcs.md §3 "Photos run through GHD
-//! exactly like an upload"): decoded under the upload limits on a blocking thread, GHD and
-//! the target swap on the loop thread between two ticks, then the target's source is set to
-//! `email` with the sender. [`apply`] is the one entry point, so the path can be re-pointed
-//! at a station targeting service without touching the rest of the mail module.
+//! exactly like an upload"): [`apply`] hands it to the app's one photo path
+//! ([`AppState::target_from_photo`]: decode under the upload limits, GHD off the loop thread,
+//! the swap between two ticks, placement into the simulator), with the sender recorded so that
+//! `GET /api/target` reports `source: "email"` and who sent it.
 //!
 //! The reply's pictures (the template PNG, the photo with GHD's part boxes as a JPEG) are
 //! drawn and encoded off the loop thread.
@@ -12,15 +12,7 @@ use opencv::imgcodecs;
 use opencv::imgproc;
 use opencv::prelude::*;
 
-use crate::app::photo::{self, PhotoError};
-use crate::app::{TargetInfo, TargetSource};
-use crate::channels::{AppSide, LoopError};
-use crate::config::UploadConfig;
-use crate::pursuit::CoreError;
-
-/// Tells the app that the current target came from mail `from` (sets `GET /api/target`'s
-/// `source: "email"` and `source_from`).
-pub type SourceHook = std::sync::Arc<dyn Fn(String) + Send + Sync>;
+use crate::app::{AppState, PhotoTargetError, TargetInfo, TargetSource};
 
 /// An accepted photo, for the reply.
 #[derive(Debug, Clone)]
@@ -36,15 +28,9 @@ pub struct Accepted {
 /// Why a photo did not become the target (nothing changed).
 #[derive(Debug, thiserror::Error)]
 pub enum TargetError {
-    /// Not decodable, too large, corrupt.
+    /// Not decodable, too large, corrupt, no person, or the loop refused.
     #[error(transparent)]
-    Photo(#[from] PhotoError),
-    /// GHD found no usable person, or the loop refused.
-    #[error(transparent)]
-    Core(#[from] CoreError),
-    /// The loop is busy or stopped.
-    #[error(transparent)]
-    Loop(#[from] LoopError),
+    Target(#[from] PhotoTargetError),
     /// A blocking task died, or OpenCV failed drawing the reply pictures.
     #[error("internal: {0}")]
     Internal(String),
@@ -53,37 +39,37 @@ pub enum TargetError {
 impl TargetError {
     /// Whether the photo itself is at fault (the next image of the message may be better).
     pub fn is_photo_problem(&self) -> bool {
-        matches!(self, TargetError::Photo(_) | TargetError::Core(_))
+        matches!(
+            self,
+            TargetError::Target(PhotoTargetError::Photo(_) | PhotoTargetError::Core(_))
+        )
     }
 }
 
 /// Makes `photo_bytes` the target; on success the source becomes `email` from `sender`.
 pub async fn apply(
-    station: &AppSide,
-    hook: &SourceHook,
-    limits: UploadConfig,
+    app: &AppState,
     photo_bytes: Vec<u8>,
     sender: &str,
 ) -> Result<Accepted, TargetError> {
-    let photo = tokio::task::spawn_blocking(move || photo::decode(&photo_bytes, &limits))
-        .await
-        .map_err(|e| TargetError::Internal(e.to_string()))??;
-    let (photo, set) = station
-        .with_core(move |core, _| {
-            let set = core
-                .set_target(&photo)
-                .map(|t| (TargetInfo::of(t, TargetSource::Email), t.template.clone()));
-            (photo, set)
-        })
+    let installed = app
+        .target_from_photo(
+            photo_bytes.into(),
+            TargetSource::Email,
+            Some(sender.to_owned()),
+        )
         .await?;
-    let (info, template) = set?;
-    hook(sender.to_owned());
+    let info = installed.info;
     let parts = info.parts.clone();
-    let (template_png, annotated_jpeg) =
-        tokio::task::spawn_blocking(move || pictures(&template, photo, &parts))
-            .await
-            .map_err(|e| TargetError::Internal(e.to_string()))?
-            .map_err(|e| TargetError::Internal(e.to_string()))?;
+    let template = installed.template;
+    let jpeg = installed.jpeg;
+    let (template_png, annotated_jpeg) = tokio::task::spawn_blocking(move || {
+        let photo = imgcodecs::imdecode(&Vector::from_slice(&jpeg), imgcodecs::IMREAD_COLOR)?;
+        pictures(&template, photo, &parts)
+    })
+    .await
+    .map_err(|e| TargetError::Internal(e.to_string()))?
+    .map_err(|e| TargetError::Internal(e.to_string()))?;
     Ok(Accepted {
         info,
         template_png,

@@ -1,4 +1,4 @@
-//! One mission's state and its per-frame step (issue 9 items 1–2, vision.md §4, drone.md §4).
+//! One mission's state and its per-frame step (vision.md §4, drone.md §4).
 //!
 //! Per frame: track the locked target (every frame), or — while no target is locked, or the
 //! locked one has been missing for a while — run acquisition on one frame in
@@ -21,7 +21,9 @@ use opencv::prelude::*;
 use pursuit_drone::autopilot::{Effect, Order, Perception, Pilot, PilotError, TickOutput};
 use pursuit_drone::command::Command;
 use pursuit_drone::control::{FlightInputs, TargetObservation};
-use pursuit_vision::acquire::{AcquireError, Acquisition, PhotoTarget, ScoredCandidate};
+use pursuit_vision::acquire::{
+    AcquireConfig, AcquireError, Acquisition, PhotoTarget, ScoredCandidate,
+};
 use pursuit_vision::ghd::GhdError;
 use pursuit_vision::tracker::{TrackError, Tracker};
 use pursuit_vision::ttt::Ttt;
@@ -95,6 +97,19 @@ pub struct Step {
     pub vision_error: Option<String>,
 }
 
+/// How many frames the last acquisition that saw people stays selectable after a newer one saw
+/// none (≈ 2.7 s at 15 fps). Why: GHD misses a person in some frames, so the candidate list
+/// flickers between acquisitions; the UI keeps a tapped person for 2.5 s (gcs.md §2,
+/// tap-to-select must work on the first try), and the station must still know them then.
+const RECENT_FRAMES: u64 = 40;
+
+/// An earlier acquisition with people, still selectable for [`RECENT_FRAMES`].
+struct Recent {
+    acquisition: Acquisition,
+    frame: Mat,
+    at_frame: u64,
+}
+
 /// A tracker seeded on the target: k ratio and how long it has been missing.
 #[derive(Debug, Clone, Copy)]
 struct Lock {
@@ -108,10 +123,13 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     acquirer: Arc<A>,
     pilot: Pilot,
     target: Option<Arc<PhotoTarget>>,
+    /// The photo the target came from (recordings keep it, gcs.md §4).
+    photo: Option<Mat>,
     tracker: Ttt,
     lock: Option<Lock>,
     acquisition: Acquisition,
     acquisition_frame: Mat,
+    recent: Option<Recent>,
     countdown: u32,
     /// Frames until the next refresh of a tracked target.
     refresh_countdown: u32,
@@ -120,6 +138,27 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     /// The GHD thread, started by the first job that runs on it.
     worker: Option<GhdWorker>,
     frames: u64,
+    /// Finished GHD results taken in the current frame (recorded for replay).
+    landed: u32,
+    /// Replay: how many finished GHD results the current frame takes, waiting for them
+    /// (`None` live: whatever has finished by then).
+    replay_landings: Option<u32>,
+    /// The inputs that changed the mission outside the ticks, while journaling.
+    journal: Option<Vec<JournalEntry>>,
+}
+
+/// An input that changed the mission between ticks, in the order applied (the blackbox of
+/// gcs.md §4 records them so `pursuit replay` re-applies them).
+#[derive(Debug)]
+pub enum JournalEntry {
+    /// A new photo target (the photo as given).
+    Target(Mat),
+    /// The target was dropped.
+    ClearTarget,
+    /// Commands of one tick, with the loop clock, ms.
+    Commands(Vec<Command>, u64),
+    /// The camera focal length after a depth calibration, px.
+    FocalPx(f64),
 }
 
 impl PursuitCore<StationGhd> {
@@ -144,14 +183,19 @@ impl<A: Acquirer> PursuitCore<A> {
             pilot: Pilot::new(cfg.flight),
             acquirer: Arc::new(acquirer),
             target: None,
+            photo: None,
             lock: None,
             acquisition: Acquisition::default(),
             acquisition_frame: Mat::default(),
+            recent: None,
             countdown: 0,
             refresh_countdown: 0,
             lock_serial: 0,
             worker: None,
             frames: 0,
+            landed: 0,
+            replay_landings: None,
+            journal: None,
             cfg,
         })
     }
@@ -183,27 +227,101 @@ impl<A: Acquirer> PursuitCore<A> {
 
     /// Sets the camera focal length after a depth calibration (drone.md §4.2).
     pub fn set_focal_px(&mut self, focal_px: f64) {
+        self.note(|| JournalEntry::FocalPx(focal_px));
         self.pilot.set_focal_px(focal_px);
     }
 
-    /// Replaces the target by the person of `photo` (BGR). On error nothing changes.
+    /// Replaces the target by the person of `photo` (BGR). On error nothing changes. This runs
+    /// GHD here; the station analyses photos off the loop thread with [`Self::photo_analyser`]
+    /// and only installs the result ([`Self::install_target`]).
     pub fn set_target(&mut self, photo: &Mat) -> Result<&PhotoTarget, CoreError> {
         let target = self.acquirer.photo_target(photo, &self.cfg.acquire)?;
+        Ok(self.install_target(target, photo.try_clone()?))
+    }
+
+    /// The person finder and acquisition settings, to extract a target from a photo on another
+    /// thread (the finder is shared: its detectors lock themselves).
+    pub fn photo_analyser(&self) -> (Arc<A>, AcquireConfig) {
+        (self.acquirer.clone(), self.cfg.acquire.clone())
+    }
+
+    /// Replaces the target by `target`, extracted from `photo`; the old lock is dropped.
+    pub fn install_target(&mut self, target: PhotoTarget, photo: Mat) -> &PhotoTarget {
+        if self.journal.is_some() {
+            match photo.try_clone() {
+                Ok(copy) => self.note(|| JournalEntry::Target(copy)),
+                Err(e) => tracing::warn!("target photo not journaled: {e}"),
+            }
+        }
+        self.photo = Some(photo);
         self.forget();
-        Ok(self.target.insert(Arc::new(target)))
+        self.target.insert(Arc::new(target))
     }
 
     /// Drops the target: no template, nothing tracked.
     pub fn clear_target(&mut self) {
+        self.note(|| JournalEntry::ClearTarget);
         self.forget();
         self.target = None;
+        self.photo = None;
+    }
+
+    /// The photo of the current target.
+    pub fn photo(&self) -> Option<&Mat> {
+        self.photo.as_ref().filter(|_| self.target.is_some())
+    }
+
+    /// Starts (`true`) or stops keeping the [`JournalEntry`]s (the blackbox is on).
+    pub fn journal(&mut self, on: bool) {
+        self.journal = on.then(Vec::new);
+    }
+
+    /// The entries since the last call (empty when not journaling).
+    pub fn take_journal(&mut self) -> Vec<JournalEntry> {
+        self.journal
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+    }
+
+    fn note(&mut self, entry: impl FnOnce() -> JournalEntry) {
+        if let Some(j) = &mut self.journal {
+            j.push(entry());
+        }
+    }
+
+    /// Finished GHD results the last frame took.
+    pub fn landed(&self) -> u32 {
+        self.landed
+    }
+
+    /// Replay: the next frame takes exactly `landings` finished GHD results, waiting for
+    /// them, as the recorded frame did (the live loop takes whatever has finished, so the
+    /// frame a result lands on depends on the machine's speed).
+    pub fn replay_landings(&mut self, landings: u32) {
+        self.replay_landings = Some(landings);
     }
 
     fn forget(&mut self) {
         self.lock = None;
         self.lock_serial += 1;
         self.acquisition = Acquisition::default();
+        self.recent = None;
         self.countdown = 0;
+    }
+
+    /// Makes `found` (run on `frame`) the last acquisition; the one it replaces is kept as
+    /// [`Recent`] when it saw people, so a person tapped just before stays selectable.
+    fn keep_recent(&mut self, found: Acquisition, frame: Mat) {
+        let old = std::mem::replace(&mut self.acquisition, found);
+        let old_frame = std::mem::replace(&mut self.acquisition_frame, frame);
+        if !old.candidates.is_empty() {
+            self.recent = Some(Recent {
+                acquisition: old,
+                frame: old_frame,
+                at_frame: self.frames,
+            });
+        }
     }
 
     /// Applies the commands of one tick with the pilot's arbitration (land now and emergency
@@ -214,12 +332,14 @@ impl<A: Acquirer> PursuitCore<A> {
         cmds: Vec<Command>,
         now_ms: u64,
     ) -> Vec<Result<Option<Effect>, CoreError>> {
+        self.note(|| JournalEntry::Commands(cmds.clone(), now_ms));
         let results = self.pilot.commands(cmds, now_ms);
         results.into_iter().map(|r| self.effect(r)).collect()
     }
 
     /// Applies one command (no arbitration needed for a single one).
     pub fn on_command(&mut self, cmd: &Command, now_ms: u64) -> Result<Option<Effect>, CoreError> {
+        self.note(|| JournalEntry::Commands(vec![cmd.clone()], now_ms));
         let result = self.pilot.command(cmd, now_ms);
         self.effect(result)
     }
@@ -235,15 +355,24 @@ impl<A: Acquirer> PursuitCore<A> {
     }
 
     /// Tracks candidate `id` of the last acquisition (tap-to-select, vision.md §4).
+    /// A candidate the last acquisition did not report is looked up in the [`Recent`] one
+    /// (and locked on in that acquisition's frame).
     fn select(&mut self, id: u32) -> Result<(), CoreError> {
-        let c = self
-            .acquisition
-            .candidates
-            .iter()
-            .find(|c| u32::try_from(c.id) == Ok(id))
-            .copied()
-            .ok_or(CoreError::NoSuchCandidate(id))?;
-        self.lock_on_in_acquisition_frame(&c)
+        let find = |a: &Acquisition| {
+            a.candidates
+                .iter()
+                .find(|c| u32::try_from(c.id) == Ok(id))
+                .copied()
+        };
+        if let Some(c) = find(&self.acquisition) {
+            return self.lock_on_in_acquisition_frame(&c);
+        }
+        let fresh = |r: &Recent| self.frames.saturating_sub(r.at_frame) <= RECENT_FRAMES;
+        let recent = self.recent.take().filter(fresh);
+        let Some((r, c)) = recent.and_then(|r| find(&r.acquisition).map(|c| (r, c))) else {
+            return Err(CoreError::NoSuchCandidate(id));
+        };
+        self.lock_on(&r.frame, &c)
     }
 
     /// [`Self::lock_on`] in the frame the last acquisition ran on (its squares were matched
@@ -285,6 +414,7 @@ impl<A: Acquirer> PursuitCore<A> {
     /// One frame (BGR 640x360) with the navdata of the moment: vision, then the pilot's tick.
     pub fn on_frame(&mut self, frame: &Mat, inputs: &FlightInputs) -> Step {
         self.frames += 1;
+        self.landed = 0;
         let mut sight = Sight::default();
         let seen = match self.perceive(frame, &mut sight) {
             Ok(seen) => seen,
@@ -309,6 +439,9 @@ impl<A: Acquirer> PursuitCore<A> {
             vision_error: sight.error,
         };
         step.annotated = annotate::draw(frame, &step).ok();
+        if let Some(n) = &mut self.replay_landings {
+            *n = 0;
+        }
         step
     }
 

@@ -25,6 +25,9 @@ pub struct TargetStatus {
     pub distance_m: Option<f64>,
     /// Whether the target was found in the last frame.
     pub found: bool,
+    /// Estimated map position `[x north, y east]`, m (drone.md §4.3), when seen: the UI's
+    /// target marker.
+    pub map: Option<[f64; 2]>,
 }
 
 /// One entry of `candidates` (vision.md §4: every person seen with its score).
@@ -84,6 +87,8 @@ pub struct PursuitStatus {
     pub alerts: Vec<String>,
     /// The last vision failure, if the last frame had one.
     pub vision_error: Option<String>,
+    /// What is being recorded (gcs.md §4), set by the loop task.
+    pub recording: crate::telemetry::Recording,
 }
 
 fn rect(r: Rect) -> [i32; 4] {
@@ -132,6 +137,7 @@ impl PursuitStatus {
                 p: t.p,
                 distance_m: view.tick.target.map(|e| e.distance_m),
                 found: t.found,
+                map: view.tick.target.map(|e| [e.position.x, e.position.y]),
             }),
             candidates: view
                 .candidates
@@ -153,6 +159,7 @@ impl PursuitStatus {
             heading_deg: pose.psi_deg,
             alerts: view.tick.alerts.iter().map(ToString::to_string).collect(),
             vision_error: view.vision_error,
+            recording: crate::telemetry::Recording::default(),
         }
     }
 }

@@ -17,6 +17,11 @@
 //! Requests that need the mission itself (set a target from a photo, render the map, read the
 //! trajectory) travel as [`CoreJob`]s through the same forwarder, so they run on the loop thread
 //! between two ticks, in arrival order with the commands.
+//!
+//! Land-now and emergency bypass the queue ([`super::priority`]): the thread takes the priority
+//! slot before every job, and flight commands that reached the forwarder before the priority
+//! command was raised lose their flight effect (passive toggles are kept), so nothing queued
+//! before an emergency can undo it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc as std_mpsc, Arc};
@@ -34,10 +39,13 @@ use tokio::sync::{mpsc, watch};
 
 use super::core::{Acquirer, PursuitCore, StationGhd, Step};
 use super::inputs;
+use super::priority::{PrioritySlot, Raised};
 use super::record::FrameRecord;
 use super::status::{PursuitStatus, TickView};
 use crate::hud;
+use crate::recorder::RecorderHandle;
 use crate::telemetry::Telemetry;
+use recording::LoopRecording;
 
 /// Settings of the loop task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -102,22 +110,40 @@ pub struct PursuitChannels<A: Acquirer = StationGhd> {
     pub video: watch::Receiver<Option<Bytes>>,
     /// The latest status.
     pub status: watch::Receiver<Arc<PursuitStatus>>,
+    /// Land-now and emergency, ahead of everything else.
+    pub priority: PrioritySlot,
 }
 
 /// One unit of work for the loop thread.
 enum Job<A: Acquirer> {
     Frame(Arc<Frame>),
-    Commands(Vec<Command>),
+    /// Commands and when the forwarder received them.
+    Commands(Vec<Command>, Instant),
     Core(CoreJob<A>),
     Idle,
+    /// A priority command was raised (the slot is read before every job anyway).
+    Wake,
 }
 
 /// The running loop; [`PursuitTask::shutdown`] stops it and returns the link.
 pub struct PursuitTask {
     forwarder: tokio::task::JoinHandle<()>,
+    taps: Option<tokio::task::JoinHandle<()>>,
     worker: std::thread::JoinHandle<()>,
     stop: watch::Sender<bool>,
     link: Arc<Link>,
+}
+
+/// The `video:video_channel` to send (drone.md §1.3): the camera asked for, or for a toggle
+/// (`X`, `camera: None`) the other one than `current`.
+pub fn camera_channel(current: u8, asked: Option<pursuit_drone::command::Camera>) -> u8 {
+    use pursuit_drone::command::Camera;
+    match asked {
+        Some(Camera::Front) => 0,
+        Some(Camera::Bottom) => 1,
+        None if current == 0 => 1,
+        None => 0,
+    }
 }
 
 /// The link command for an order given the drone's emergency state: `None` for an emergency
@@ -165,6 +191,20 @@ impl PursuitTask {
         command_queue: usize,
         records: Option<mpsc::UnboundedSender<FrameRecord>>,
     ) -> (PursuitTask, PursuitChannels<A>) {
+        Self::spawn_with(link, core, cfg, command_queue, records, None)
+    }
+
+    /// [`PursuitTask::spawn_recorded`] with the station's recorder (gcs.md §4): the loop
+    /// carries out the recording toggles and hands it every tick, the annotated frames and
+    /// the mission's inputs; the link's raw taps are forwarded to it too.
+    pub fn spawn_with<A: Acquirer + 'static>(
+        link: Link,
+        core: PursuitCore<A>,
+        cfg: TaskConfig,
+        command_queue: usize,
+        records: Option<mpsc::UnboundedSender<FrameRecord>>,
+        recorder: Option<RecorderHandle>,
+    ) -> (PursuitTask, PursuitChannels<A>) {
         let link = Arc::new(link);
         let (cmd_tx, cmd_rx) = mpsc::channel(command_queue.max(1));
         let (core_tx, core_rx) = mpsc::channel(CORE_JOB_QUEUE);
@@ -187,6 +227,7 @@ impl PursuitTask {
         let (stop, stop_rx) = watch::channel(false);
         let (jobs_tx, jobs_rx) = std_mpsc::channel();
         let frame_queued = Arc::new(AtomicBool::new(false));
+        let priority = PrioritySlot::default();
         let worker = Worker {
             core,
             link: link.clone(),
@@ -198,7 +239,18 @@ impl PursuitTask {
             idle_ticks: 0,
             frame_queued: frame_queued.clone(),
             records,
+            priority: priority.clone(),
+            fence: None,
+            camera: 0,
+            rec: recorder.clone().map(LoopRecording::new),
         };
+        let taps = recorder.map(|r| {
+            tokio::spawn(crate::recorder::taps::forward(
+                link.taps(),
+                r,
+                stop_rx.clone(),
+            ))
+        });
         let worker = std::thread::spawn(move || worker.run(jobs_rx));
         let forwarder = tokio::spawn(forward(
             link.frames(),
@@ -206,11 +258,13 @@ impl PursuitTask {
             core_rx,
             jobs_tx,
             frame_queued,
+            priority.clone(),
             cfg,
             stop_rx,
         ));
         let task = PursuitTask {
             forwarder,
+            taps,
             worker,
             stop,
             link,
@@ -220,6 +274,7 @@ impl PursuitTask {
             core: core_tx,
             video: video_rx,
             status: status_rx,
+            priority,
         };
         (task, channels)
     }
@@ -236,6 +291,9 @@ impl PursuitTask {
         if let Err(e) = self.forwarder.await {
             tracing::error!("pursuit forwarder failed: {e}");
         }
+        if let Some(Err(e)) = futures::future::OptionFuture::from(self.taps).await {
+            tracing::error!("recorder taps failed: {e}");
+        }
         // The forwarder dropped the job sender: the worker drains and ends.
         let worker = self.worker;
         if tokio::task::spawn_blocking(move || worker.join())
@@ -251,13 +309,15 @@ impl PursuitTask {
     }
 }
 
-/// Turns the async inputs into jobs, in arrival order.
+/// Turns the async inputs into jobs, in arrival order (a raised priority command first).
+#[allow(clippy::too_many_arguments)] // one channel per input of the loop
 async fn forward<A: Acquirer>(
     mut frames: watch::Receiver<Option<Arc<Frame>>>,
     mut commands: mpsc::Receiver<Command>,
     mut core_jobs: mpsc::Receiver<CoreJob<A>>,
     jobs: std_mpsc::Sender<Job<A>>,
     frame_queued: Arc<AtomicBool>,
+    priority: PrioritySlot,
     cfg: TaskConfig,
     mut stop: watch::Receiver<bool>,
 ) {
@@ -265,7 +325,9 @@ async fn forward<A: Acquirer>(
     let (mut open, mut core_open) = (true, true);
     loop {
         let job = tokio::select! {
+            biased;
             _ = stop.wait_for(|s| *s) => return,
+            () = priority.raised() => Job::Wake,
             changed = frames.changed() => {
                 if changed.is_err() { return }
                 let Some(frame) = frames.borrow_and_update().clone() else { continue };
@@ -276,7 +338,7 @@ async fn forward<A: Acquirer>(
                 Some(first) => {
                     let mut batch = vec![first];
                     while let Ok(more) = commands.try_recv() { batch.push(more) }
-                    Job::Commands(batch)
+                    Job::Commands(batch, Instant::now())
                 }
                 None => { open = false; continue }
             },
@@ -304,23 +366,53 @@ struct Worker<A: Acquirer> {
     idle_ticks: u64,
     frame_queued: Arc<AtomicBool>,
     records: Option<mpsc::UnboundedSender<FrameRecord>>,
+    priority: PrioritySlot,
+    /// When the last priority command was raised.
+    fence: Option<Instant>,
+    /// The `video:video_channel` last sent (0 front, the drone's default), so `X` alternates.
+    camera: u8,
+    rec: Option<LoopRecording>,
 }
 
 impl<A: Acquirer> Worker<A> {
     fn run(mut self, jobs: std_mpsc::Receiver<Job<A>>) {
         while let Ok(job) = jobs.recv() {
+            if let Some(raised) = self.priority.take() {
+                self.priority_command(raised);
+            }
             match job {
                 Job::Frame(frame) => {
                     self.frame_queued.store(false, Ordering::Release);
                     self.frame(&frame);
                 }
-                Job::Commands(batch) => self.commands(batch),
+                Job::Commands(batch, received) => self.commands(self.fenced(batch, received)),
                 Job::Core(job) => {
                     let now = self.now_ms();
                     job(&mut self.core, now);
+                    self.journal();
                 }
                 Job::Idle => self.idle(),
+                Job::Wake => {}
             }
+        }
+    }
+
+    /// Applies a land-now or emergency at once and fences off what was queued before it.
+    fn priority_command(&mut self, raised: Raised) {
+        tracing::info!("priority command: {:?}", raised.command);
+        self.fence = Some(self.fence.map_or(raised.at, |f| f.max(raised.at)));
+        self.commands(vec![raised.command]);
+    }
+
+    /// `batch` without its flight and autopilot commands when it was received before the
+    /// last priority command was raised (only passive toggles survive the fence).
+    fn fenced(&self, batch: Vec<Command>, received: Instant) -> Vec<Command> {
+        match self.fence {
+            Some(fence) if received < fence => batch
+                .into_iter()
+                .filter(|c| c.authority() == pursuit_drone::command::Authority::Passive)
+                .collect(),
+            _ => batch,
         }
     }
 
@@ -343,9 +435,12 @@ impl<A: Acquirer> Worker<A> {
 
     fn commands(&mut self, batch: Vec<Command>) {
         let now = self.now_ms();
-        for result in self.core.on_commands(batch, now) {
+        let results = self.core.on_commands(batch, now);
+        self.journal();
+        for result in results {
             match result {
                 Ok(Some(Effect::Camera(camera))) => self.camera(camera),
+                Ok(Some(Effect::Record { what, on })) => self.toggle_recording(what, on),
                 Ok(Some(effect)) => tracing::info!("effect not handled by the loop: {effect:?}"),
                 Ok(None) => {}
                 Err(e) => tracing::warn!("command refused: {e}"),
@@ -353,13 +448,9 @@ impl<A: Acquirer> Worker<A> {
         }
     }
 
-    fn camera(&self, camera: Option<pursuit_drone::command::Camera>) {
-        use pursuit_drone::command::Camera;
-        let channel = match camera {
-            Some(Camera::Bottom) => 1,
-            Some(Camera::Front) | None => 0,
-        };
-        self.link.send(LinkCommand::Camera(channel));
+    fn camera(&mut self, camera: Option<pursuit_drone::command::Camera>) {
+        self.camera = camera_channel(self.camera, camera);
+        self.link.send(LinkCommand::Camera(self.camera));
     }
 
     /// Sends the tick's order, except an emergency toggle while already in emergency.
@@ -380,15 +471,28 @@ impl<A: Acquirer> Worker<A> {
         let mut step = self.core.on_frame(&frame.bgr, &inputs);
         self.send_order(&step.order);
         self.record(frame, &inputs, &step);
+        let landed = self.core.landed();
+        self.record_tick(
+            Some(frame.number),
+            &inputs,
+            &step.tick,
+            step.tracked,
+            landed,
+        );
         let view = TickView {
             tick: &step.tick,
             tracked: step.tracked,
             candidates: &step.candidates,
             vision_error: step.vision_error.clone(),
         };
-        let status = Arc::new(PursuitStatus::new(&self.core, self.idle_ticks, view));
+        let mut status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        self.recording_status(&mut status);
+        let status = Arc::new(status);
         if let Some(jpeg) = step.annotated.as_mut().and_then(|m| self.jpeg(m, &status)) {
             self.video.send_replace(Some(jpeg));
+        }
+        if let Some(m) = step.annotated.take() {
+            self.record_annotated(m);
         }
         self.status.send_replace(status);
     }
@@ -416,13 +520,15 @@ impl<A: Acquirer> Worker<A> {
         let tick = self.core.on_idle(&inputs);
         self.idle_ticks += 1;
         self.send_order(&tick.order);
+        self.record_tick(None, &inputs, &tick, None, 0);
         let view = TickView {
             tick: &tick,
             tracked: None,
             candidates: self.core.candidates(),
             vision_error: None,
         };
-        let status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        let mut status = PursuitStatus::new(&self.core, self.idle_ticks, view);
+        self.recording_status(&mut status);
         self.status.send_replace(Arc::new(status));
     }
 
@@ -449,9 +555,21 @@ impl<A: Acquirer> Worker<A> {
     }
 }
 
+#[path = "task_recording.rs"]
+mod recording;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn camera_toggle_alternates() {
+        use pursuit_drone::command::Camera;
+        assert_eq!(camera_channel(0, None), 1);
+        assert_eq!(camera_channel(1, None), 0);
+        assert_eq!(camera_channel(1, Some(Camera::Front)), 0);
+        assert_eq!(camera_channel(0, Some(Camera::Bottom)), 1);
+    }
 
     #[test]
     fn emergency_is_never_sent_twice() {

@@ -1,4 +1,4 @@
-//! The simulated world the camera sees (drone.md §3, issue 4): scenarios, people,
+//! The simulated world the camera sees (drone.md §3): scenarios, people,
 //! rendering, ground truth and recording.
 //!
 //! Rendering is a pure function of (scenario, seed, time, camera pose): see [`World`].
@@ -10,6 +10,9 @@ mod body;
 mod camera;
 mod cutout;
 mod error;
+pub mod given;
+mod lookalike;
+pub mod placement;
 mod pose;
 mod record;
 mod render;
@@ -18,9 +21,12 @@ mod sprite;
 mod texture;
 mod truth;
 mod walk;
+pub mod wander;
 
-pub use cutout::grabcut_mask;
+pub use cutout::{grabcut_mask, refined_mask};
 pub use error::WorldError;
+pub use lookalike::{garment_mask, mirrored, rotate_hue, ROTATIONS_DEG};
+pub use placement::{place_photo, PlaceOptions, PlacedPerson, Segmentation};
 pub use pose::{CameraMotion, CameraPose};
 pub use record::{gt_line, path_pose, record_sequence, RecordOptions, SequenceMeta, GT_CONVENTION};
 pub use render::{World, BOTTOM_SIZE, FRONT_SIZE};
