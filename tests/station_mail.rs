@@ -30,27 +30,16 @@ fn password(user: &str) -> &'static str {
         .expect("a test user")
 }
 
-fn shared() -> PathBuf {
-    std::env::var_os("PURSUIT_SHARED")
-        .map(Into::into)
-        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared").into())
-}
-
 /// The first CCP photos, read at run time; GHD accepts at least one of them.
 fn photos() -> Vec<(String, Vec<u8>)> {
-    let dir = shared().join("data/persons/ccp/photos");
+    let dir = pursuit_gcs::shared::shared_data("persons/ccp/photos");
     let photos: Vec<_> = (1..=5)
         .filter_map(|i| {
             let name = format!("{i:04}.jpg");
             std::fs::read(dir.join(&name)).ok().map(|b| (name, b))
         })
         .collect();
-    assert!(
-        !photos.is_empty(),
-        "no CCP photos under {}: set PURSUIT_SHARED to the shared folder holding \
-         data/persons/ccp (see README, 'Data')",
-        dir.display()
-    );
+    assert!(!photos.is_empty(), "no CCP photos in {}", dir.display());
     photos
 }
 

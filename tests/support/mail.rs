@@ -56,8 +56,12 @@ pub struct MailServer {
     /// Its ports.
     pub ports: Ports,
     smtpd: Option<Child>,
-    dovecot: bool,
+    dovecot: Option<Child>,
 }
+
+/// Every exchange with the test servers is bounded: a stuck server fails the test with a
+/// message instead of hanging it.
+const STEP: Duration = Duration::from_secs(30);
 
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
@@ -79,6 +83,11 @@ impl MailServer {
     /// Writes the configuration and starts both servers (panics with the reason when the
     /// packages of `make deps` are missing).
     pub fn start() -> MailServer {
+        assert!(
+            is_root(),
+            "the mail tests run OpenSMTPD and Dovecot, which need root to drop privileges to \
+             the mail uid {MAIL_UID}: run them as root (as `make test` does on the test machine)"
+        );
         let dir = tempfile::Builder::new()
             .prefix("pmail")
             .tempdir_in("/tmp")
@@ -110,7 +119,7 @@ impl MailServer {
             dir,
             ports,
             smtpd: None,
-            dovecot: false,
+            dovecot: None,
         };
         server.start_smtpd();
         server.start_dovecot();
@@ -119,48 +128,49 @@ impl MailServer {
 
     fn start_smtpd(&mut self) {
         let m = self.dir.path();
+        let log = m.join("smtpd.log");
         let child = Command::new("smtpd")
             .arg("-d")
             .arg("-f")
             .arg(m.join("smtpd.conf"))
+            .stdin(Stdio::null())
             .stdout(Stdio::null())
-            .stderr(std::fs::File::create(m.join("smtpd.log")).map_or(Stdio::null(), Stdio::from))
+            .stderr(std::fs::File::create(&log).map_or(Stdio::null(), Stdio::from))
             .spawn()
             .expect("smtpd starts (apt-get install opensmtpd: make deps)");
         self.smtpd = Some(child);
-        wait_port(self.ports.smtp, "smtpd");
+        // One smtpd per machine (its control socket and queue are fixed): a system smtpd
+        // already running shows up in the log as "already running".
+        wait_port(self.ports.smtp, "smtpd", &log);
     }
 
-    /// Starts Dovecot (again).
+    /// Starts Dovecot (again). `-F` keeps it in the foreground as our child: daemonised,
+    /// it would keep the pipes of `Command::output` open and hang the caller, and the
+    /// child handle is what lets a failing test still stop it (Drop).
     pub fn start_dovecot(&mut self) {
+        assert!(self.dovecot.is_none(), "dovecot already running");
         let m = self.dir.path();
-        run(Command::new("dovecot")
+        let child = Command::new("dovecot")
+            .arg("-F")
             .arg("-c")
-            .arg(m.join("dovecot.conf")));
-        self.dovecot = true;
-        wait_port(self.ports.imap, "dovecot imap");
-        wait_port(self.ports.pop3, "dovecot pop3");
+            .arg(m.join("dovecot.conf"))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(
+                std::fs::File::create(m.join("dovecot.stderr")).map_or(Stdio::null(), Stdio::from),
+            )
+            .spawn()
+            .expect("dovecot starts (apt-get install dovecot-core dovecot-imapd dovecot-pop3d: make deps)");
+        self.dovecot = Some(child);
+        let log = m.join("dovecot.log");
+        wait_port(self.ports.imap, "dovecot imap", &log);
+        wait_port(self.ports.pop3, "dovecot pop3", &log);
     }
 
-    /// Stops Dovecot by the PID it wrote and waits until it is gone.
+    /// Stops Dovecot by its PID and waits until it is gone (its listeners with it).
     pub fn stop_dovecot(&mut self) {
-        if !self.dovecot {
-            return;
-        }
-        self.dovecot = false;
-        let pidfile = self.dir.path().join("run/master.pid");
-        let Some(pid) = std::fs::read_to_string(&pidfile)
-            .ok()
-            .and_then(|p| p.trim().parse::<i32>().ok())
-        else {
-            return;
-        };
-        run(Command::new("kill").arg(pid.to_string()));
-        let start = Instant::now();
-        while Path::new(&format!("/proc/{pid}")).exists()
-            && start.elapsed() < Duration::from_secs(10)
-        {
-            std::thread::sleep(Duration::from_millis(20));
+        if let Some(child) = self.dovecot.take() {
+            stop_child(child, "dovecot");
         }
     }
 
@@ -184,9 +194,9 @@ impl MailServer {
             parts = parts.singlepart(Attachment::new((*name).to_owned()).body(bytes.clone(), ct));
         }
         let msg = b.multipart(parts).expect("message");
-        self.transport()
-            .send(msg)
+        tokio::time::timeout(STEP, self.transport().send(msg))
             .await
+            .expect("SMTP answers within 30 s")
             .expect("SMTP accepts the test mail");
     }
 
@@ -197,15 +207,16 @@ impl MailServer {
             vec![to.parse().expect("to")],
         )
         .expect("envelope");
-        self.transport()
-            .send_raw(&env, raw)
+        tokio::time::timeout(STEP, self.transport().send_raw(&env, raw))
             .await
+            .expect("SMTP answers within 30 s")
             .expect("SMTP accepts the raw mail");
     }
 
     fn transport(&self) -> AsyncSmtpTransport<Tokio1Executor> {
         AsyncSmtpTransport::<Tokio1Executor>::builder_dangerous("127.0.0.1")
             .port(self.ports.smtp)
+            .timeout(Some(STEP))
             .build()
     }
 
@@ -229,8 +240,15 @@ impl MailServer {
         out
     }
 
-    /// Every message in `user`'s INBOX, fetched over plain IMAP (without changing flags).
+    /// Every message in `user`'s INBOX, fetched over plain IMAP (without changing flags);
+    /// fails the test when the server does not answer within 30 s.
     pub async fn fetch_all(&self, user: &str, password: &str) -> Vec<Vec<u8>> {
+        tokio::time::timeout(STEP, self.fetch_all_unbounded(user, password))
+            .await
+            .unwrap_or_else(|_| panic!("IMAP fetch of {user}'s INBOX took over 30 s"))
+    }
+
+    async fn fetch_all_unbounded(&self, user: &str, password: &str) -> Vec<Vec<u8>> {
         let tcp = tokio::net::TcpStream::connect(("127.0.0.1", self.ports.imap))
             .await
             .expect("imap connect");
@@ -286,10 +304,8 @@ impl MailServer {
 
     fn shutdown(&mut self) {
         self.stop_dovecot();
-        if let Some(mut child) = self.smtpd.take() {
-            // smtpd -d runs in the foreground: SIGTERM by its PID, then reap it.
-            let _ = Command::new("kill").arg(child.id().to_string()).status();
-            let _ = child.wait();
+        if let Some(child) = self.smtpd.take() {
+            stop_child(child, "smtpd");
         }
     }
 }
@@ -320,15 +336,44 @@ fn mailbox(addr: &str) -> Mailbox {
     addr.parse().expect("address")
 }
 
-fn wait_port(port: u16, what: &str) {
+fn wait_port(port: u16, what: &str, log: &Path) {
     let start = Instant::now();
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(
             start.elapsed() < Duration::from_secs(15),
-            "{what} never listened on {port}"
+            "{what} never listened on 127.0.0.1:{port}; its log {}:\n{}",
+            log.display(),
+            std::fs::read_to_string(log).unwrap_or_default()
         );
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+/// SIGTERM by the child's PID, up to 10 s for it to exit (the daemons take about a second
+/// to stop their workers), then SIGKILL; always reaped, so no zombie or listener outlives
+/// the test.
+fn stop_child(mut child: Child, what: &str) {
+    let _ = Command::new("kill")
+        .arg(child.id().to_string())
+        .stderr(Stdio::null())
+        .status();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(10) {
+        if !matches!(child.try_wait(), Ok(None)) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    eprintln!("{what} ignored SIGTERM for 10 s: killing it");
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+fn is_root() -> bool {
+    use std::os::unix::fs::MetadataExt;
+    // A file we just created is owned by our effective uid.
+    let probe = tempfile::tempfile_in("/tmp").and_then(|f| f.metadata());
+    probe.is_ok_and(|m| m.uid() == 0)
 }
 
 fn set_mode(p: &Path, mode: u32) {
