@@ -8,7 +8,7 @@ import { connect } from './telemetry.js';
 import { fillHelp, listen } from './keys.js';
 import { renderDetails, renderStrip } from './strip.js';
 import { clearPeople, renderPeople } from './people.js';
-import { restoreTarget, wireTarget } from './target.js';
+import { renderMail, restoreTarget, wireTarget } from './target.js';
 import { wireSticks } from './sticks.js';
 import { createMap } from './map.js';
 import { alertList, human, toast } from './toast.js';
@@ -59,6 +59,7 @@ function onTelemetry(msg) {
   renderStrip(msg, cfg.tiers);
   renderDetails(msg);
   renderPeople(msg, cfg.frame);
+  renderMail(msg.mail);
   session.alerts(msg.alerts || []);
   session.map.telemetry(msg);
   const arm = $('ap-arm');

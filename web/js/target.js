@@ -40,7 +40,8 @@ export function showTarget(info) {
   if (!info) { $('template').removeAttribute('src'); return; }
   $('template').src = `${info.template.url}?${Date.now()}`;
   $('target-confidence').textContent = info.confidence.toFixed(2);
-  $('target-source').textContent = SOURCES[info.source] || info.source;
+  const source = SOURCES[info.source] || info.source;
+  $('target-source').textContent = info.source_from ? `${source} from ${info.source_from}` : source;
   $('target-parts').replaceChildren(...PARTS.filter(([p]) => info.parts[p]).map(([, colour, label]) => {
     const li = Object.assign(document.createElement('li'), { textContent: label });
     li.style.setProperty('--swatch', colour);
@@ -55,6 +56,34 @@ export async function restoreTarget() {
     showTarget(await api.target());
   } catch (e) {
     if (e.status === 404) showTarget(null);
+  }
+}
+
+const ago = (t) => {
+  const s = Math.max(0, Date.now() / 1000 - t);
+  return s < 90 ? `${Math.round(s)} s ago` : `${Math.round(s / 60)} min ago`;
+};
+let lastMailTrigger = null;
+
+/** The mail trigger's line in the target panel from the telemetry's `mail` object (hidden
+ * when mail is off); a new mailed photo reloads the panel, since it changed the target. */
+export function renderMail(mail) {
+  const el = $('mail-status');
+  el.hidden = !mail || !mail.enabled;
+  if (el.hidden) return;
+  const link = mail.connected ? `connected${mail.idle ? ' (IDLE)' : ''}` : 'not connected';
+  const errors = mail.errors ? ` · ${mail.errors} error${mail.errors === 1 ? '' : 's'}` : '';
+  $('mail-link').textContent = `Mail: ${link}${errors}`;
+  $('mail-link').className = mail.connected ? '' : 'bad';
+  const t = mail.last_trigger;
+  $('mail-last').textContent = t
+    ? `Last: ${t.from} “${t.subject}” → ${t.outcome} (${ago(t.t)})`
+    : 'No mail trigger yet';
+  const key = t ? `${t.t}|${t.from}` : null;
+  if (key !== lastMailTrigger) {
+    const first = lastMailTrigger === null;
+    lastMailTrigger = key;
+    if (!first && t && t.outcome === 'target') restoreTarget();
   }
 }
 
