@@ -102,7 +102,7 @@ fn text(raw: &[u8]) -> String {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn imap_idle_photo_and_commands_from_an_allowed_sender_only() {
-    let _serial = serial();
+    let _serial = serial().await;
     let server = MailServer::start();
     let mut cfg = mail_cfg(&server, Protocol::Imap, TlsMode::None, server.ports.imap);
     cfg.secret = "sesame".into();
@@ -189,7 +189,7 @@ async fn imap_idle_photo_and_commands_from_an_allowed_sender_only() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn pop3_over_tls_triggers_once_per_message_id_across_a_restart() {
-    let _serial = serial();
+    let _serial = serial().await;
     let server = MailServer::start();
     let cfg = mail_cfg(
         &server,
@@ -260,7 +260,7 @@ async fn pop3_over_tls_triggers_once_per_message_id_across_a_restart() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn imaps_polling_and_starttls_idle_with_the_test_ca() {
-    let _serial = serial();
+    let _serial = serial().await;
     let server = MailServer::start();
     let mut cfg = mail_cfg(
         &server,
@@ -401,7 +401,7 @@ fn raw_with(subject: &str, ctype: &str, name: &str, encoded: &str) -> Vec<u8> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
-    let _serial = serial();
+    let _serial = serial().await;
     let server = MailServer::start();
     let st = station(mail_cfg(
         &server,
@@ -502,7 +502,7 @@ async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_station_reconnects_when_the_mail_server_comes_back() {
-    let _serial = serial();
+    let _serial = serial().await;
     let mut server = MailServer::start();
     let st = station(mail_cfg(
         &server,
@@ -610,7 +610,7 @@ async fn latencies(server: &MailServer, idle: bool, count: usize) -> (Vec<f64>, 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[ignore = "measurement, run by hand"]
 async fn measure_mail_latency_and_idle_cpu() {
-    let _serial = serial();
+    let _serial = serial().await;
     let server = MailServer::start();
     for idle in [true, false] {
         let (target, reply) = latencies(&server, idle, 20).await;

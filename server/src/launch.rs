@@ -247,12 +247,7 @@ fn start_mail(
     if !mail.enabled {
         return Ok(None);
     }
-    let handle = crate::mail::spawn(
-        mail.clone(),
-        &server.data_dir,
-        state.clone(),
-        status,
-    )?;
+    let handle = crate::mail::spawn(mail.clone(), &server.data_dir, state.clone(), status)?;
     Ok(Some(handle))
 }
 

@@ -10,7 +10,6 @@
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::{Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 use futures::TryStreamExt;
@@ -27,11 +26,15 @@ pub const USERS: [(&str, &str); 3] = [
     ("mallory@test.local", "mallory-pw"),
 ];
 
-static SERIAL: Mutex<()> = Mutex::new(());
+/// An async mutex: the guard is held across the whole test's awaits, and each test has its
+/// own runtime (tokio's mutex wakes waiters on any runtime). A panicking test releases it
+/// while unwinding; there is no poisoning to step around.
+static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
-/// Serialises the tests that run a mail chain (one OpenSMTPD queue per machine).
-pub fn serial() -> MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(PoisonError::into_inner)
+/// Serialises the tests of one test binary that run a mail chain (OpenSMTPD has one queue
+/// and one control socket per machine).
+pub async fn serial() -> tokio::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().await
 }
 
 /// Ports of a running chain.

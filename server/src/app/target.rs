@@ -231,7 +231,8 @@ impl AppState {
         let jpeg = bytes::Bytes::from(jpeg);
         self.set_photo(Some(jpeg.clone()));
         if let Some((photo, seg)) = for_sim {
-            info.placed_in_sim = crate::sim_place::after_target(self.sim.as_ref(), photo, seg).await;
+            info.placed_in_sim =
+                crate::sim_place::after_target(self.sim.as_ref(), photo, seg).await;
         }
         Ok(Installed {
             info,
