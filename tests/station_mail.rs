@@ -473,6 +473,8 @@ async fn bad_mails_get_their_outcome_and_the_loop_keeps_running() {
         })
         .await;
         let outcome = m["last_trigger"]["outcome"].as_str().unwrap_or("");
+        // The corpus with each outcome, for the closing note (`--nocapture`).
+        eprintln!("bad mail: {what} -> {outcome}");
         assert!(
             outcome.contains(expect),
             "{what}: {outcome:?} lacks {expect:?}"
