@@ -27,7 +27,7 @@ mod limit;
 mod map;
 mod openapi;
 mod origin;
-mod photo;
+pub(crate) mod photo;
 mod recordings;
 mod session;
 mod status;
@@ -52,7 +52,7 @@ use tower_http::timeout::TimeoutLayer;
 
 pub use error::ApiError;
 pub use origin::OriginPolicy;
-pub use target::TargetSource;
+pub use target::{Installed, PartBoxes, PhotoTargetError, TargetInfo, TargetSource};
 pub use ui::WebUi;
 
 use crate::auth::{Auth, Client};
@@ -84,6 +84,7 @@ pub struct AppSettings {
 #[derive(Debug, Default)]
 struct Shared {
     source: Option<TargetSource>,
+    source_from: Option<String>,
     photo: Option<bytes::Bytes>,
     calibration: Option<Vec<CalibrationSample>>,
 }
@@ -141,6 +142,10 @@ impl AppState {
     /// Submits `client`'s commands: land-now and emergency at once on the priority path,
     /// the others after one request from the client's bucket.
     pub fn submit(&self, client: &Client, cmds: Vec<Command>) -> Result<(), ApiError> {
+        if let Client::Mail(from) = client {
+            // Mail has no request log of its own: the sender is the audit trail.
+            tracing::info!("commands from mail of {from}: {cmds:?}");
+        }
         let ordinary = cmds
             .iter()
             .any(|c| !crate::pursuit::priority::is_priority(c));
@@ -190,7 +195,20 @@ impl AppState {
     }
 
     fn set_source(&self, source: Option<TargetSource>) {
-        self.shared().source = source;
+        let mut shared = self.shared();
+        shared.source = source;
+        shared.source_from = None;
+    }
+
+    fn source_from(&self) -> Option<String> {
+        self.shared().source_from.clone()
+    }
+
+    /// The current target came from a mail of `from` (gcs.md §3).
+    fn set_email_source(&self, from: String) {
+        let mut shared = self.shared();
+        shared.source = Some(TargetSource::Email);
+        shared.source_from = Some(from);
     }
 
     fn photo(&self) -> Option<bytes::Bytes> {

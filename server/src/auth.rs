@@ -176,6 +176,9 @@ pub enum Client {
     Bearer,
     /// A browser session (its id).
     Session(String),
+    /// A mail from this (allowed) sender (gcs.md §3): commands from mail take the same path
+    /// as the API's, logged with the sender and limited per sender.
+    Mail(String),
 }
 
 impl std::fmt::Debug for Client {
@@ -183,6 +186,7 @@ impl std::fmt::Debug for Client {
         match self {
             Self::Bearer => f.write_str("Bearer"),
             Self::Session(_) => f.write_str("Session(<redacted>)"),
+            Self::Mail(from) => write!(f, "Mail({from})"),
         }
     }
 }
@@ -309,7 +313,7 @@ impl Auth {
     /// Whether `client` may still use its open stream (a bearer client always may).
     pub fn still_valid(&self, client: &Client) -> bool {
         match client {
-            Client::Bearer => true,
+            Client::Bearer | Client::Mail(_) => true,
             Client::Session(id) => self.session_valid(id),
         }
     }

@@ -47,6 +47,8 @@ pub struct Config {
     pub link: pursuit_drone::link::LinkConfig,
     /// Recordings: folder, auto recording, disk budget (gcs.md §4).
     pub recordings: crate::recorder::RecordingsConfig,
+    /// The email photo trigger (gcs.md §3).
+    pub mail: crate::mail::MailConfig,
 }
 
 /// `[server]`: the axum app (gcs.md §1, §5).

@@ -50,6 +50,9 @@ pub enum LaunchError {
     /// The pursuit loop could not be built (e.g. the detector's data files are missing).
     #[error("pursuit loop: {0}")]
     Core(#[from] CoreError),
+    /// The email trigger's configuration is unusable (gcs.md §3).
+    #[error(transparent)]
+    Mail(#[from] crate::mail::MailError),
     /// TLS could not be set up.
     #[error("TLS: {0}")]
     Tls(#[from] crate::tls::TlsError),
@@ -93,6 +96,7 @@ pub struct Running {
     pursuit: PursuitTask,
     recorder: Recorder,
     sim_handle: Option<SimHandle>,
+    mail: Option<crate::mail::MailHandle>,
 }
 
 /// Starts everything `cfg` asks for; `token` is `--token` / `PURSUIT_TOKEN`.
@@ -129,12 +133,14 @@ pub async fn launch_recorded(
     );
     let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
     let (telemetry_out, telemetry, latest) = telemetry_channels();
+    let (mail_status, mail_rx) = tokio::sync::watch::channel(crate::mail::MailTelemetry::default());
     let publisher = Publisher::spawn(
         pursuit.link().clone(),
         loop_side.status.clone(),
         telemetry_out,
         cfg.station.telemetry_hz,
         stale_ms,
+        mail_rx,
     );
     let priority = loop_side.priority.clone();
     let app_side = AppSide {
@@ -199,6 +205,7 @@ pub async fn launch_recorded(
     )
     .with_recordings(recorder.handle())
     .with_sim(placer);
+    let mail = start_mail(&cfg.mail, &cfg.server, &state, mail_status)?;
     let web = cfg
         .server
         .web_dir
@@ -225,7 +232,23 @@ pub async fn launch_recorded(
         pursuit,
         recorder,
         sim_handle,
+        mail,
     })
+}
+
+/// The email trigger beside the loop when `mail.enabled` (gcs.md §3); a mail target sets the
+/// app's target source to `email` with the sender.
+fn start_mail(
+    mail: &crate::mail::MailConfig,
+    server: &crate::config::ServerConfig,
+    state: &AppState,
+    status: tokio::sync::watch::Sender<crate::mail::MailTelemetry>,
+) -> Result<Option<crate::mail::MailHandle>, LaunchError> {
+    if !mail.enabled {
+        return Ok(None);
+    }
+    let handle = crate::mail::spawn(mail.clone(), &server.data_dir, state.clone(), status)?;
+    Ok(Some(handle))
 }
 
 /// The recorder thread under `[recordings] dir` (gcs.md §4), with the effective config.
@@ -310,6 +333,9 @@ impl Running {
     pub async fn shutdown(self) {
         self.stop.send_replace(true);
         self.secure_the_drone().await;
+        if let Some(mail) = self.mail {
+            mail.shutdown().await;
+        }
         match self.server.await {
             Ok(Err(e)) => tracing::error!("http server: {e}"),
             Err(e) => tracing::error!("http server task: {e}"),

@@ -1,8 +1,8 @@
 //! # pursuit-server — the Pursuit ground station
 //!
 //! Wires the libraries together: the axum app (HTTP API, MJPEG, WebSocket, the
-//! embedded web UI), the pursuit loop, the recorder and the simulator placement. The
-//! station depends on no evaluation, benchmark or mission-scoring code: that is the lab
+//! embedded web UI), the pursuit loop, the recorder, the email trigger and the simulator
+//! placement. The station depends on no evaluation, benchmark or mission-scoring code: that is the lab
 //! (`server/lab`, crate `pursuit-lab`), which depends on this crate. The `pursuit` binary
 //! (`server/cli`) is a thin clap front end over both, so the end-to-end tests drive the
 //! same code the user runs.
@@ -23,6 +23,7 @@ pub mod config;
 pub mod http;
 pub mod hud;
 pub mod launch;
+pub mod mail;
 pub mod pursuit;
 pub mod recorder;
 pub mod sim_place;

@@ -2,5 +2,6 @@
 
 pub mod browser;
 pub mod http;
+pub mod mail;
 pub mod shared;
 pub mod station;

@@ -28,7 +28,13 @@ pub async fn start() -> TestStation {
 /// Starts a station with the simulator and the configuration changed by `tweak`
 /// (listen address and data directory are the test's own).
 pub async fn start_with(tweak: impl FnOnce(&mut Config)) -> TestStation {
-    start_inner(tweak, None).await
+    start_inner(tempfile::tempdir().expect("temp dir"), tweak, None).await
+}
+
+/// [`start_with`] on a data directory the test already has (e.g. a restart that must find
+/// the previous run's files).
+pub async fn start_in(data: tempfile::TempDir, tweak: impl FnOnce(&mut Config)) -> TestStation {
+    start_inner(data, tweak, None).await
 }
 
 /// [`start_with`], also returning the loop's record of every processed frame (to score the
@@ -37,14 +43,15 @@ pub async fn start_recorded(
     tweak: impl FnOnce(&mut Config),
 ) -> (TestStation, UnboundedReceiver<FrameRecord>) {
     let (tx, rx) = unbounded_channel();
-    (start_inner(tweak, Some(tx)).await, rx)
+    let data = tempfile::tempdir().expect("temp dir");
+    (start_inner(data, tweak, Some(tx)).await, rx)
 }
 
 async fn start_inner(
+    data: tempfile::TempDir,
     tweak: impl FnOnce(&mut Config),
     records: Option<tokio::sync::mpsc::UnboundedSender<FrameRecord>>,
 ) -> TestStation {
-    let data = tempfile::tempdir().expect("temp dir");
     let mut cfg = Config::default();
     tweak(&mut cfg);
     cfg.server.listen = "127.0.0.1:0".parse().expect("addr");
@@ -130,5 +137,12 @@ impl TestStation {
     /// Stops the server, the station, the link and the simulator.
     pub async fn stop(self) {
         self.running.shutdown().await;
+    }
+
+    /// Stops the station and hands back its data directory (for a restart with
+    /// [`start_in`]).
+    pub async fn stop_keep_data(self) -> tempfile::TempDir {
+        self.running.shutdown().await;
+        self._data
     }
 }

@@ -109,6 +109,7 @@ impl CommandLimiter {
         let key = match client {
             Client::Bearer => String::from("bearer"),
             Client::Session(id) => format!("session:{id}"),
+            Client::Mail(from) => format!("mail:{from}"),
         };
         self.buckets.check_key(&key).map_err(|not_until| {
             let wait = not_until.wait_time_from(DefaultClock::default().now());

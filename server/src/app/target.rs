@@ -25,6 +25,7 @@ use super::error::{ApiError, JsonBody};
 use super::photo::{self, PhotoError};
 use super::AppState;
 use crate::pursuit::request::{CoreRequest, TargetSummary};
+use crate::channels::LoopError;
 use crate::pursuit::{Acquirer, CoreError};
 
 /// Where the current target came from.
@@ -35,6 +36,8 @@ pub enum TargetSource {
     Upload,
     /// A person tapped in the live video (`POST /api/target/select`).
     Tap,
+    /// A photo mailed to the station (gcs.md §3).
+    Email,
 }
 
 /// The target as the API shows it (photo pixels).
@@ -42,6 +45,9 @@ pub enum TargetSource {
 pub struct TargetInfo {
     /// Where it came from.
     pub source: TargetSource,
+    /// The sender, when the source is `email`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source_from: Option<String>,
     /// GHD's probability for the person (vision.md §2.3).
     pub confidence: f64,
     /// The template image: URL, size.
@@ -98,6 +104,7 @@ impl TargetInfo {
         let p = &t.parts;
         Self {
             source,
+            source_from: None,
             confidence: t.probability,
             template: TemplateInfo {
                 url: "/api/target/template.png",
@@ -131,47 +138,107 @@ pub async fn upload(
             ApiError::busy("other photos are being analysed: try again in a moment", 1)
         })?;
     let bytes = photo_part(&mut multipart).await?;
-    let limits = state.settings.upload;
-    let (finder, cfg) = state.station.ask(CoreRequest::PhotoAnalyser).await?;
-    let wants_sim = state.sim.is_some();
-    let (target, photo, jpeg, for_sim) = tokio::task::spawn_blocking(move || {
-        let photo = photo::decode(&bytes, &limits).map_err(photo_error)?;
-        let photo = photo::downscale(photo, limits.analysis_max_pixels).map_err(photo_error)?;
-        // Re-encoded as analysed (orientation, size), so the part boxes fit it.
-        let jpeg = encode(".jpg", &photo)
-            .map_err(PhotoError::Cv)
-            .map_err(photo_error)?;
-        let target = finder
-            .photo_target(&photo, &cfg)
-            .map_err(|e| core_error(CoreError::Acquire(e)))?;
-        let for_sim = match wants_sim {
-            true => Some((
-                photo
-                    .try_clone()
-                    .map_err(|e| photo_error(PhotoError::Cv(e)))?,
-                crate::sim_place::segmentation(&target),
-            )),
-            false => None,
-        };
-        Ok::<_, ApiError>((target, photo, jpeg, for_sim))
-    })
-    .await
-    .map_err(|_| ApiError::unavailable("photo analysis stopped"))??;
     let installed = state
-        .station
-        .ask(|reply| CoreRequest::InstallTarget {
-            target: Box::new(target),
-            photo,
-            reply,
+        .target_from_photo(bytes, TargetSource::Upload, None)
+        .await
+        .map_err(|e| match e {
+            PhotoTargetError::Photo(e) => photo_error(e),
+            PhotoTargetError::Core(e) => core_error(e),
+            PhotoTargetError::Loop(e) => ApiError::from(e),
+            PhotoTargetError::Stopped => ApiError::unavailable("photo analysis stopped"),
+        })?;
+    Ok(Json(installed.info))
+}
+
+/// Why a photo did not become the target; nothing changed (the previous target stays).
+#[derive(Debug, thiserror::Error)]
+pub enum PhotoTargetError {
+    /// Not an image, too large, corrupt.
+    #[error(transparent)]
+    Photo(#[from] PhotoError),
+    /// GHD found no usable person.
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    /// The loop is busy or stopped.
+    #[error(transparent)]
+    Loop(#[from] LoopError),
+    /// The blocking analysis task died (the station is stopping).
+    #[error("photo analysis stopped")]
+    Stopped,
+}
+
+/// A photo that became the target.
+#[derive(Debug)]
+pub struct Installed {
+    /// The API's view (with the sender for a mailed photo).
+    pub info: TargetInfo,
+    /// The template cut from the photo.
+    pub template: opencv::core::Mat,
+    /// The photo as analysed (orientation, size), JPEG; the part boxes are in its pixels.
+    pub jpeg: bytes::Bytes,
+}
+
+impl AppState {
+    /// The one way a photo becomes the target, for uploads and mailed photos alike (gcs.md
+    /// §3 "Photos run through GHD exactly like an upload"): decoded under the upload limits,
+    /// scaled down and run through GHD on a blocking thread, installed on the loop thread
+    /// between two ticks, kept for `GET /api/target/photo.jpg` and placed into the built-in
+    /// simulator's world when configured. `from` is the sender of a mailed photo.
+    pub async fn target_from_photo(
+        &self,
+        bytes: bytes::Bytes,
+        source: TargetSource,
+        from: Option<String>,
+    ) -> Result<Installed, PhotoTargetError> {
+        let limits = self.settings.upload;
+        let (finder, cfg) = self.station.ask(CoreRequest::PhotoAnalyser).await?;
+        let wants_sim = self.sim.is_some();
+        let (target, photo, jpeg, for_sim) = tokio::task::spawn_blocking(move || {
+            let photo = photo::decode(&bytes, &limits)?;
+            let photo = photo::downscale(photo, limits.analysis_max_pixels)?;
+            // Re-encoded as analysed (orientation, size), so the part boxes fit it.
+            let jpeg = encode(".jpg", &photo).map_err(PhotoError::Cv)?;
+            let target = finder
+                .photo_target(&photo, &cfg)
+                .map_err(CoreError::Acquire)?;
+            let for_sim = match wants_sim {
+                true => Some((
+                    photo.try_clone().map_err(PhotoError::Cv)?,
+                    crate::sim_place::segmentation(&target),
+                )),
+                false => None,
+            };
+            Ok::<_, PhotoTargetError>((target, photo, jpeg, for_sim))
         })
-        .await?;
-    let mut info = TargetInfo::of(&installed, TargetSource::Upload);
-    state.set_source(Some(TargetSource::Upload));
-    state.set_photo(Some(jpeg.into()));
-    if let Some((photo, seg)) = for_sim {
-        info.placed_in_sim = crate::sim_place::after_target(state.sim.as_ref(), photo, seg).await;
+        .await
+        .map_err(|_| PhotoTargetError::Stopped)??;
+        let installed = self
+            .station
+            .ask(|reply| CoreRequest::InstallTarget {
+                target: Box::new(target),
+                photo,
+                reply,
+            })
+            .await?;
+        let mut info = TargetInfo::of(&installed.summary, source);
+        let template = installed.template.map_err(PhotoError::Cv)?;
+        match &from {
+            Some(sender) if source == TargetSource::Email => self.set_email_source(sender.clone()),
+            _ => self.set_source(Some(source)),
+        }
+        info.source_from = from;
+        let jpeg = bytes::Bytes::from(jpeg);
+        self.set_photo(Some(jpeg.clone()));
+        if let Some((photo, seg)) = for_sim {
+            info.placed_in_sim =
+                crate::sim_place::after_target(self.sim.as_ref(), photo, seg).await;
+        }
+        Ok(Installed {
+            info,
+            template,
+            jpeg,
+        })
     }
-    Ok(Json(info))
 }
 
 /// The bytes of the first part that carries a file name (or of the part named `photo`).
@@ -224,11 +291,17 @@ fn no_target() -> ApiError {
 /// `GET /api/target`.
 pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiError> {
     let source = state.source().unwrap_or(TargetSource::Upload);
+    let from = state.source_from();
     state
         .station
         .ask(CoreRequest::Target)
         .await?
-        .map(|t| Json(TargetInfo::of(&t, source)))
+        .map(|t| {
+            Json(TargetInfo {
+                source_from: from,
+                ..TargetInfo::of(&t, source)
+            })
+        })
         .ok_or_else(no_target)
 }
 

@@ -46,6 +46,16 @@ impl TargetSummary {
     }
 }
 
+/// What [`CoreRequest::InstallTarget`] answers: the new target and a copy of its template
+/// (a mail reply attaches it).
+#[derive(Debug)]
+pub struct InstalledTarget {
+    /// The installed target.
+    pub summary: TargetSummary,
+    /// A copy of its template (BGR).
+    pub template: opencv::Result<Mat>,
+}
+
 /// What the trajectory map shows (drone.md §4.3), copied off the loop to be drawn elsewhere.
 #[derive(Debug, Clone)]
 pub struct MapSnapshot {
@@ -106,7 +116,7 @@ pub enum CoreRequest<A> {
         /// The photo it came from (BGR, as analysed).
         photo: Mat,
         /// The installed target.
-        reply: Reply<TargetSummary>,
+        reply: Reply<InstalledTarget>,
     },
     /// The current target, if any.
     Target(Reply<Option<TargetSummary>>),
@@ -158,7 +168,10 @@ impl<A: Acquirer> CoreRequest<A> {
                 reply,
             } => {
                 let installed = core.install_target(*target, photo);
-                drop(reply.send(TargetSummary::of(installed)));
+                drop(reply.send(InstalledTarget {
+                    summary: TargetSummary::of(installed),
+                    template: installed.template.try_clone(),
+                }));
             }
             CoreRequest::Target(reply) => drop(reply.send(core.target().map(TargetSummary::of))),
             CoreRequest::Template(reply) => {
