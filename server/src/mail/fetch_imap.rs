@@ -74,6 +74,9 @@ impl Imap {
     /// dropped first: the search sees everything it announced, and anything announced after
     /// this point wakes the next [`Imap::wait`] at once.
     pub async fn pending(&mut self) -> Result<Vec<u32>, String> {
+        // NOOP is IMAP's poll (RFC 3501 §6.1.2): it lets the server sync the selected mailbox,
+        // so mail delivered since the last command is in the search below, not the next one.
+        bounded(self.timeout, self.session.noop()).await?;
         while self.session.unsolicited_responses.try_recv().is_ok() {}
         let uids = bounded(self.timeout, self.session.uid_search("UNSEEN")).await?;
         let mut uids: Vec<u32> = uids.into_iter().collect();
