@@ -24,8 +24,8 @@ use serde::{Deserialize, Serialize};
 use super::error::{ApiError, JsonBody};
 use super::photo::{self, PhotoError};
 use super::AppState;
-use crate::pursuit::request::{CoreRequest, TargetSummary};
 use crate::channels::LoopError;
+use crate::pursuit::request::{CoreRequest, TargetSummary};
 use crate::pursuit::{Acquirer, CoreError};
 
 /// Where the current target came from.

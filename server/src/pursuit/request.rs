@@ -192,7 +192,7 @@ impl<A: Acquirer> CoreRequest<A> {
             CoreRequest::Map { points, reply } => {
                 drop(reply.send(MapSnapshot::of(core, points)));
             }
-            CoreRequest::FlightConfig(reply) => drop(reply.send(core.pilot().config().clone())),
+            CoreRequest::FlightConfig(reply) => drop(reply.send(*core.pilot().config())),
             CoreRequest::SetFocalPx { focal_px, reply } => {
                 core.set_focal_px(focal_px);
                 let _ = reply.send(());

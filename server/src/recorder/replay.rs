@@ -198,7 +198,7 @@ enum Event {
     ClearTarget,
     FocalPx(f64),
     Commands(CommandsRecord),
-    Tick(TickRecord, u64),
+    Tick(Box<TickRecord>, u64),
 }
 
 impl Event {
@@ -214,7 +214,7 @@ impl Event {
                 serde_json::from_slice(&rec.payload).map_err(|e| bad("commands", e))?,
             ),
             Some(Kind::Decision) => Event::Tick(
-                serde_json::from_slice(&rec.payload).map_err(|e| bad("decision", e))?,
+                Box::new(serde_json::from_slice(&rec.payload).map_err(|e| bad("decision", e))?),
                 rec.t_us,
             ),
             _ => return Ok(None),
