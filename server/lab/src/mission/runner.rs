@@ -9,7 +9,7 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use pursuit_drone::command::{Command, Waypoint};
+use pursuit_drone::command::{Command, Recording, Waypoint};
 use pursuit_drone::link::{Link, LinkConfig, LinkError};
 use pursuit_drone::sim::world::{Scenario, WorldError};
 use pursuit_drone::sim::{self, SimConfig, SimError, SimHandle, SimPorts, TruthRecord};
@@ -235,7 +235,10 @@ async fn start(opts: &MissionOptions, scenario: &Scenario) -> Result<Rig, Missio
         ..opts.config.task
     };
     let recorder = match &opts.record {
-        Some(dir) => Some(start_recording(dir, &opts.config)?),
+        Some(dir) => Some(start_recording(
+            dir,
+            pursuit_config(&opts.config, scenario),
+        )?),
         None => None,
     };
     let (tx, records) = mpsc::unbounded_channel();
@@ -252,9 +255,15 @@ async fn start(opts: &MissionOptions, scenario: &Scenario) -> Result<Rig, Missio
     })
 }
 
-/// The station's recorder writing into `dir`, video and blackbox on.
-fn start_recording(dir: &Path, cfg: &MissionConfig) -> Result<Recorder, MissionError> {
-    let config_json = serde_json::to_vec(cfg).unwrap_or_default();
+/// The station's recorder writing into `dir` (the loop switches it on, see [`pursue`]).
+/// Its configuration record is the station's, with the mission's pursuit settings: what
+/// `pursuit replay` rebuilds the loop from.
+fn start_recording(dir: &Path, pursuit: PursuitConfig) -> Result<Recorder, MissionError> {
+    let station = pursuit_server::config::Config {
+        pursuit,
+        ..pursuit_server::config::Config::default()
+    };
+    let config_json = serde_json::to_vec(&station).unwrap_or_default();
     let recorder = Recorder::spawn(
         &RecordingsConfig::default(),
         dir.to_path_buf(),
@@ -262,7 +271,6 @@ fn start_recording(dir: &Path, cfg: &MissionConfig) -> Result<Recorder, MissionE
         "sim".into(),
     )
     .map_err(MissionError::Record)?;
-    recorder.handle().set(true, true, None);
     Ok(recorder)
 }
 
@@ -276,6 +284,16 @@ async fn pursue(
     let mut rig = start(opts, &scenario).await?;
     let route = patrol(&opts.config, &scenario);
     let mut orders = Vec::new();
+    if opts.record.is_some() {
+        // Through the loop, as RECV/RECB are: it starts the blackbox with the target's photo
+        // and the journal, so `pursuit replay` can re-run the flight.
+        for what in [Recording::Video, Recording::Trajectory] {
+            orders.push(Command::Record {
+                what,
+                on: Some(true),
+            });
+        }
+    }
     if !route.is_empty() {
         orders.push(Command::Waypoints { waypoints: route });
     }

@@ -434,6 +434,10 @@ impl<A: Acquirer> Worker<A> {
 
     fn commands(&mut self, batch: Vec<Command>) {
         let now = self.now_ms();
+        let journaling = self.blackbox_recording();
+        // A batch that starts the blackbox (`RECB` with `ACTD AUTO1` after it) is journaled
+        // whole once it has started: the core noted nothing while the journal was off.
+        let late = (!journaling && self.rec.is_some()).then(|| batch.clone());
         let results = self.core.on_commands(batch, now);
         self.journal();
         for result in results {
@@ -444,6 +448,9 @@ impl<A: Acquirer> Worker<A> {
                 Ok(None) => {}
                 Err(e) => tracing::warn!("command refused: {e}"),
             }
+        }
+        if let Some(batch) = late.filter(|_| self.blackbox_recording()) {
+            self.journal_batch(batch, now);
         }
     }
 

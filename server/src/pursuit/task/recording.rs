@@ -9,7 +9,7 @@ use std::time::Instant;
 use opencv::core::Mat;
 use opencv::prelude::*;
 use pursuit_drone::autopilot::TickOutput;
-use pursuit_drone::command::Recording;
+use pursuit_drone::command::{Command, Recording};
 use pursuit_drone::control::FlightInputs;
 use pursuit_drone::mapping::render_png;
 use pursuit_drone::video::DISPLAY_WIDTH;
@@ -193,6 +193,19 @@ impl<A: Acquirer> Worker<A> {
     }
 
     /// The annotated frame (after the HUD: what the browser sees) to the video.
+    /// Whether the blackbox (and with it the core's journal) is recording.
+    pub(super) fn blackbox_recording(&self) -> bool {
+        self.rec.as_ref().is_some_and(|r| r.handle.blackbox_on())
+    }
+
+    /// A whole command batch into the blackbox, as the core's journal would have noted it.
+    pub(super) fn journal_batch(&self, batch: Vec<Command>, now_ms: u64) {
+        if let Some(rec) = &self.rec {
+            let record = JournalRecord::Commands(batch, now_ms);
+            rec.handle.offer(Data::Journal(record, Instant::now()));
+        }
+    }
+
     /// Whether the annotated view is being recorded.
     pub(super) fn annotated_recording(&self) -> bool {
         self.rec.as_ref().is_some_and(|r| r.handle.video_on())
