@@ -322,7 +322,9 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
     })
     .await;
     st.wait_state("landed", |s| s["state"] == "landed").await;
-    text(&st, "RECB").await;
+    // One message that starts the blackbox and arms standby: the arming, in the same batch
+    // as the start, must be in the blackbox too, or the replayed pilot never arms.
+    text(&st, "RECB AUTO1").await;
     st.wait_state("blackbox on", |s| s["recording"]["trajectory"] == true)
         .await;
     let id = st.get_json("/api/recordings").await["running"]
@@ -336,14 +338,6 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
         .await
         .expect("upload");
     assert_eq!(up.status, 200, "{}", String::from_utf8_lossy(&up.body));
-    let arm = st
-        .send_json(
-            "POST",
-            "/api/autopilot",
-            r#"{"armed": true, "mode": "standby"}"#,
-        )
-        .await;
-    assert_eq!(arm.status, 202, "{}", String::from_utf8_lossy(&arm.body));
     let f0 = st.get_json("/api/state").await["loop"]["frames"]
         .as_u64()
         .expect("frames");

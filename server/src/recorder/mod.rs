@@ -198,12 +198,16 @@ impl ThreadState {
         let flush_every = Duration::from_millis(self.cfg.flush_ms.max(50));
         let mut last_flush = Instant::now();
         loop {
-            while let Ok(c) = control.try_recv() {
-                if !self.control(c) {
-                    return self.stop(None, None);
-                }
+            if !self.drain(control) {
+                return self.stop(None, None);
             }
             match data.recv_timeout(Duration::from_millis(20)) {
+                // A start and its first data race over the two channels (the start is sent
+                // first): without a session, the pending control is applied before the data.
+                Ok(d) if self.session.is_none() && !self.drain(control) => {
+                    drop(d);
+                    return self.stop(None, None);
+                }
                 Ok(d) => self.data(d),
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => {
@@ -224,6 +228,16 @@ impl ThreadState {
                 }
             }
         }
+    }
+
+    /// Applies every pending control message; false for shutdown.
+    fn drain(&mut self, control: &Receiver<Control>) -> bool {
+        while let Ok(c) = control.try_recv() {
+            if !self.control(c) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Applies a control message; false for shutdown.
