@@ -243,6 +243,9 @@ async fn imap_session(ctx: &Context, stop: &mut watch::Receiver<bool>) -> Result
 /// One POP3 session: list, handle what is new, DELE the processed ones, QUIT.
 async fn pop3_cycle(ctx: &Context) -> Result<(), String> {
     let mut pop = Pop3::connect(&ctx.cfg, &ctx.password, ctx.tls.as_ref()).await?;
+    // Logged in: the server is reachable now, before this cycle's mail is handled (a trigger
+    // in it must not show a station that looks disconnected).
+    ctx.count(|s| s.connected = true);
     for m in pop.list().await? {
         let kept = uidl_key(&m.uidl);
         if ctx.seen(&kept) {
