@@ -22,7 +22,7 @@ use tokio::sync::{broadcast, mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use tokio::time::MissedTickBehavior;
 
-use crate::mail::MailTelemetry;
+use crate::mail::status::MailTelemetry;
 use crate::pursuit::priority::{is_priority, PrioritySlot};
 use crate::pursuit::request::{CoreRequest, Reply};
 use crate::pursuit::status::PursuitStatus;

@@ -48,7 +48,7 @@ pub struct Config {
     /// Recordings: folder, auto recording, disk budget (gcs.md §4).
     pub recordings: crate::recorder::RecordingsConfig,
     /// The email photo trigger (gcs.md §3).
-    pub mail: crate::mail::MailConfig,
+    pub mail: crate::mail::config::MailConfig,
 }
 
 /// `[server]`: the axum app (gcs.md §1, §5).

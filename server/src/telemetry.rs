@@ -215,7 +215,7 @@ pub struct Telemetry {
     #[serde(rename = "loop")]
     pub pursuit_loop: LoopTelemetry,
     /// The email trigger (gcs.md §3); filled in by the publisher.
-    pub mail: crate::mail::MailTelemetry,
+    pub mail: crate::mail::status::MailTelemetry,
 }
 
 impl Telemetry {
@@ -265,7 +265,7 @@ impl Telemetry {
                 has_target: status.has_target,
                 vision_error: status.vision_error.clone(),
             },
-            mail: crate::mail::MailTelemetry::default(),
+            mail: crate::mail::status::MailTelemetry::default(),
         }
     }
 
