@@ -13,6 +13,7 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use pursuit_gcs::images::png_bomb;
 use pursuit_gcs::mail::{serial, Mail, MailServer, USERS};
 use pursuit_gcs::station::{start_in, start_with, TestStation};
 use pursuit_server::config::Config;
@@ -335,35 +336,6 @@ async fn imaps_polling_and_starttls_idle_with_the_test_ca() {
     assert!(err.contains("certificate"), "{err}");
     st.stop().await;
     server.stop();
-}
-
-/// A 1x1 PNG whose IHDR claims 20000x20000 (a few dozen bytes that would decode to 1.2 GB).
-fn png_bomb() -> Vec<u8> {
-    let mut out = std::io::Cursor::new(Vec::new());
-    image::RgbImage::new(1, 1)
-        .write_to(&mut out, image::ImageFormat::Png)
-        .expect("encode");
-    let mut png = out.into_inner();
-    png[16..20].copy_from_slice(&20_000u32.to_be_bytes());
-    png[20..24].copy_from_slice(&20_000u32.to_be_bytes());
-    let crc = crc32(&png[12..29]);
-    png[29..33].copy_from_slice(&crc.to_be_bytes());
-    png
-}
-
-fn crc32(data: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in data {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
 }
 
 fn b64(data: &[u8]) -> String {

@@ -2,6 +2,7 @@
 
 pub mod browser;
 pub mod http;
+pub mod images;
 pub mod mail;
 pub mod shared;
 pub mod station;

@@ -437,7 +437,8 @@ impl<A: Acquirer> Worker<A> {
         let journaling = self.blackbox_recording();
         // A batch that starts the blackbox (`RECB` with `ACTD AUTO1` after it) is journaled
         // whole once it has started: the core noted nothing while the journal was off.
-        let late = (!journaling && self.rec.is_some()).then(|| batch.clone());
+        let starts = |b: &[Command]| b.iter().any(|c| matches!(c, Command::Record { .. }));
+        let late = (!journaling && self.rec.is_some() && starts(&batch)).then(|| batch.clone());
         let results = self.core.on_commands(batch, now);
         self.journal();
         for result in results {
