@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::key::Key;
 
 /// A direct flight action (gcs.md §1 `POST /api/flight/...`, drone.md §4.5).
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightAction {
@@ -32,6 +33,7 @@ pub enum FlightAction {
 }
 
 /// The three autopilot modes of drone.md §4.4, in the `G` key's cycle order.
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AutopilotMode {
@@ -66,13 +68,15 @@ impl AutopilotMode {
 }
 
 /// A waypoint of the search route (gcs.md `PUT /api/waypoints`): map metres and reach radius.
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Waypoint {
     /// North (m) from the take-off point.
     pub x: f64,
     /// East (m) from the take-off point.
     pub y: f64,
-    /// Reached when the drone is within this distance (m, drone.md §4.4).
+    /// Reached when the drone is within this distance (m, drone.md §4.4); positive.
+    #[cfg_attr(feature = "openapi", schema(exclusive_minimum = 0))]
     pub r: f64,
 }
 

@@ -49,6 +49,11 @@ pub enum Key {
 #[error("unknown key {0:?} (expected one of W S A D Z C Q E X V B F G Space Esc)")]
 pub struct UnknownKey(pub String);
 
+/// The names [`Key::from_str`] accepts, as a JSON-schema (ECMA/Rust) regular expression: the
+/// station's API document declares it, so a client knows exactly which names pass.
+pub const PATTERN: &str =
+    "^([WwSsAaDdZzCcQqEeXxVvBbFfGg ]|[Ss][Pp][Aa][Cc][Ee]|[Ee][Ss][Cc]([Aa][Pp][Ee])?)$";
+
 impl FromStr for Key {
     type Err = UnknownKey;
 
@@ -137,6 +142,39 @@ impl Key {
             Key::G => "cycle autopilot mode",
             Key::Space => "take off / land",
             Key::Esc => "land now, disarm everything",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn pattern() -> regex::Regex {
+        regex::Regex::new(PATTERN).expect("the key pattern compiles")
+    }
+
+    #[test]
+    fn the_pattern_takes_every_key_name() {
+        let re = pattern();
+        for key in Key::ALL {
+            let name = key.to_string();
+            assert!(re.is_match(&name), "{name}");
+            assert!(re.is_match(&name.to_lowercase()), "{name}");
+        }
+        for other in ["", "WW", "Spac", "Escap", "escapee", "1", "\u{e9}"] {
+            assert!(
+                !re.is_match(other) && other.parse::<Key>().is_err(),
+                "{other:?}"
+            );
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn the_pattern_and_the_parser_agree(s in "[ a-zA-Z\\u{e9}]{0,7}") {
+            prop_assert_eq!(pattern().is_match(&s), s.parse::<Key>().is_ok(), "{:?}", s);
         }
     }
 }

@@ -42,6 +42,26 @@ pub enum TextError {
     },
 }
 
+/// Whitespace as `str::split_whitespace` sees it (Unicode `White_Space`), as a regex class.
+macro_rules! ws {
+    () => {
+        "[\\t\\n\\x0B\\x0C\\r \\x85\\xA0\\u1680\\u2000-\\u200A\\u2028\\u2029\\u202F\\u205F\\u3000]"
+    };
+}
+
+/// The messages [`parse`] accepts, as a regular expression (the station's API document
+/// declares it): `ACTD` first, then any of the command tokens, case-insensitive, separated by
+/// whitespace. A test checks that the two agree.
+pub const PATTERN: &str = concat!(
+    "^",
+    ws!(),
+    "*[Aa][Cc][Tt][Dd](",
+    ws!(),
+    "+([Rr][Ee][Cc][VvBb]|[Aa][Uu][Tt][Oo][1-3]|[Mm][Oo][Vv][Xx][PpNn][0-9][Yy][PpNn][0-9]))*",
+    ws!(),
+    "*$"
+);
+
 /// One parsed token.
 #[derive(Debug, Clone, PartialEq)]
 enum Token {
@@ -159,6 +179,48 @@ fn single_digit(s: &[u8]) -> Option<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    fn pattern() -> regex::Regex {
+        regex::Regex::new(PATTERN).expect("the text pattern compiles")
+    }
+
+    /// Messages built from real tokens, near-misses and odd whitespace.
+    fn message() -> impl Strategy<Value = String> {
+        let token = prop::sample::select(vec![
+            "ACTD",
+            "actd",
+            "RECV",
+            "recb",
+            "AUTO1",
+            "auto3",
+            "AUTO4",
+            "AUTO",
+            "MOVXP3YN2",
+            "movxn0yp9",
+            "MOVXP3Y2",
+            "MOVXQ1YP1",
+            "ACT",
+            "x",
+            "\u{e9}",
+        ]);
+        let space = prop::sample::select(vec![
+            " ", "  ", "\t", "\n", "\u{a0}", "\u{3000}", "\u{1c}", "",
+        ]);
+        prop::collection::vec((space, token), 0..5).prop_map(|parts| {
+            parts
+                .into_iter()
+                .map(|(s, t)| format!("{s}{t}"))
+                .collect::<String>()
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn the_pattern_and_the_parser_agree(m in message()) {
+            prop_assert_eq!(pattern().is_match(&m), parse(&m).is_ok(), "{:?}", m);
+        }
+    }
 
     fn mv(dx: f64, dy: f64) -> Command {
         Command::Move { dx, dy }

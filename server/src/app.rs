@@ -16,8 +16,8 @@
 //! Every answer carries the security headers of [`security_headers`]. Request bodies are capped
 //! at `body_limit_bytes`, the photo upload at `upload.max_bytes`. Handlers live in small
 //! modules, one per concern; they only talk to the pursuit loop through
-//! [`crate::channels::AppSide`]. The routes are documented by the hand-written OpenAPI file
-//! served at `/api/openapi.json`.
+//! [`crate::channels::AppSide`]. The OpenAPI document served at `/api/openapi.json` is generated
+//! from the handlers' types and this table ([`openapi`]).
 
 mod calibration;
 mod control;
@@ -25,7 +25,7 @@ mod error;
 mod flight;
 mod limit;
 mod map;
-mod openapi;
+pub mod openapi;
 mod origin;
 pub(crate) mod photo;
 mod recordings;
@@ -52,7 +52,7 @@ use tower_http::timeout::TimeoutLayer;
 
 pub use error::ApiError;
 pub use origin::OriginPolicy;
-pub use target::{Installed, PartBoxes, PhotoTargetError, TargetInfo, TargetSource};
+pub use target::{Installed, PartBoxes, PhotoTargetError, PhotoUpload, TargetInfo, TargetSource};
 pub use ui::WebUi;
 
 use crate::auth::{Auth, Client};
@@ -264,6 +264,10 @@ pub struct Route {
 
 type Handler = MethodRouter<AppState>;
 
+/// The WebSocket route: a GET, but its upgrade opens a channel that changes state, so it
+/// passes the same-origin check like a state change.
+pub const WS_PATH: &str = "/ws";
+
 /// Every route with its handler (the static UI is the fallback, public).
 fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
     use Access::{Command, Control, Login, Public, Read, Stream};
@@ -316,7 +320,7 @@ fn route_table(upload_limit: usize) -> Vec<(Route, Handler)> {
             get(video::snapshot),
         ),
         r(Method::GET, "/video.mjpeg", Stream, None, get(video::mjpeg)),
-        r(Method::GET, "/ws", Stream, None, get(ws::upgrade)),
+        r(Method::GET, WS_PATH, Stream, None, get(ws::upgrade)),
         r(Method::GET, "/api/map.png", Read, None, get(map::png)),
         r(
             Method::POST,

@@ -18,7 +18,7 @@ pub use crate::pursuit::status::Recording;
 use crate::pursuit::status::{PursuitStatus, TargetStatus};
 
 /// Flight state names of gcs.md §1.1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightState {
     /// On the ground, motors off.
@@ -88,7 +88,7 @@ pub struct NavSample {
 }
 
 /// Link health as shown to the user.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct LinkTelemetry {
     /// Age of the latest navdata, ms.
     pub navdata_age_ms: Option<u64>,
@@ -99,7 +99,7 @@ pub struct LinkTelemetry {
 }
 
 /// `navdata` of gcs.md §1.1, SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct NavTelemetry {
     /// Altitude, m.
     pub alt_m: Option<f64>,
@@ -118,7 +118,7 @@ pub struct NavTelemetry {
 }
 
 /// `mode` of gcs.md §1.1: `manual` while the autopilot is disarmed, else its mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// Flown by the operator; the autopilot is not in charge.
@@ -148,7 +148,7 @@ impl Mode {
 pub type Position = crate::pursuit::status::Position;
 
 /// One entry of `candidates` (gcs.md §1.1 `{"id", "box", "score"}`, vision.md §4).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Candidate {
     /// The id `POST /api/target/select` takes.
     pub id: usize,
@@ -162,7 +162,7 @@ pub struct Candidate {
 }
 
 /// The loop's own counters (not in gcs.md §1.1; scripts and tests watch them).
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct LoopTelemetry {
     /// Frames the pursuit loop has processed.
     pub frames: u64,
@@ -177,7 +177,7 @@ pub struct LoopTelemetry {
 }
 
 /// One telemetry message (gcs.md §1.1).
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct Telemetry {
     /// Seconds since the station started.
     pub t: f64,

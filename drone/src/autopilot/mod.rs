@@ -22,7 +22,7 @@ pub use machine::step;
 pub use pilot::{
     Effect, FlightConfig, Order, Perception, Pilot, PilotError, TargetEstimate, TickOutput,
 };
-pub use route::{nearest_waypoint, validate_route, RouteError};
+pub use route::{nearest_waypoint, validate_route, RouteError, MAX_WAYPOINTS};
 
 use serde::{Deserialize, Serialize};
 

@@ -50,6 +50,7 @@ pub const KNEE_UP_RATIO: f64 = (2.0 * PHI + 1.0) / (3.0 * PHI + 1.0);
 
 /// Heave, yaw and surge, each in [−1, 1] as a fraction of the autopilot cap (§4.1). Serialised
 /// as the telemetry `motion` object (gcs.md §1.1).
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Motion {
     /// Heave (positive = up).

@@ -14,7 +14,7 @@ mod trajectory;
 pub use dead_reckoning::{DeadReckoning, Pose};
 pub use draw::{map_primitives, Colour, MapScene, MapView, Primitive};
 #[cfg(feature = "runtime")]
-pub use raster::{render_png, MapError};
+pub use raster::{render_png, MapError, MAX_SIDE_PX, MIN_SIDE_PX};
 pub use target::{horizontal_fov_deg, target_position};
 pub use trajectory::{TrackPoint, Trajectory};
 

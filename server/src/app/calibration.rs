@@ -13,7 +13,7 @@ use axum::http::StatusCode;
 use axum::Json;
 use pursuit_vision::colour::ColourConfig;
 use pursuit_vision::depth::{detect_template, recover_focal_length, CalibrationSample};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
@@ -35,25 +35,58 @@ fn unprocessable(detail: String) -> ApiError {
     )
 }
 
+/// Samples so far, and the one just measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Progress {
+    /// Samples recorded in this calibration.
+    pub samples: usize,
+    /// Side of the red square in the sample just taken, px (not after `start`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub size_px: Option<f64>,
+}
+
+/// The recovered focal length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Calibrated {
+    /// f, px: the flight logic's depth D = f H / h uses it from now on.
+    pub focal_px: f64,
+    /// Samples it came from.
+    pub samples: usize,
+}
+
 /// `POST /api/calibration/start`: forgets earlier samples.
-pub async fn start(State(state): State<AppState>) -> Json<serde_json::Value> {
+#[utoipa::path(post, path = "/api/calibration/start", tag = "calibration",
+    request_body(content = serde_json::Value, description = "`{}` or empty", content_type = "application/json"),
+    responses((status = 200, description = "A new calibration is open", body = Progress)))]
+pub async fn start(State(state): State<AppState>) -> Json<Progress> {
     state.shared().calibration = Some(Vec::new());
-    Json(serde_json::json!({ "samples": 0 }))
+    Json(Progress {
+        samples: 0,
+        size_px: None,
+    })
 }
 
 /// `{"delta_mm": 50}`: distance moved since the previous sample, mm.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SampleBody {
+    /// Moved since the previous sample, mm (ignored for the first; 0 when left out).
     #[serde(default)]
     delta_mm: f64,
 }
 
 /// `POST /api/calibration/sample`: measures the template in the latest frame.
+#[utoipa::path(post, path = "/api/calibration/sample", tag = "calibration", request_body = SampleBody,
+    responses(
+        (status = 200, description = "Measured and recorded", body = Progress),
+        (status = 409, description = "No calibration open", body = super::error::ErrorBody),
+        (status = 422, description = "No usable template in the frame; nothing recorded", body = super::error::ErrorBody),
+        (status = 503, description = "No video frame yet", body = super::error::ErrorBody),
+    ))]
 pub async fn sample(
     State(state): State<AppState>,
     JsonBody(body): JsonBody<SampleBody>,
-) -> Result<Json<serde_json::Value>, ApiError> {
+) -> Result<Json<Progress>, ApiError> {
     if state.shared().calibration.is_none() {
         return Err(conflict());
     }
@@ -84,13 +117,22 @@ pub async fn sample(
         size_px,
         moved_mm: body.delta_mm,
     });
-    Ok(Json(
-        serde_json::json!({ "samples": samples.len(), "size_px": size_px }),
-    ))
+    Ok(Json(Progress {
+        samples: samples.len(),
+        size_px: Some(size_px),
+    }))
 }
 
 /// `POST /api/calibration/finish`: f from the samples; the flight logic uses it from now on.
-pub async fn finish(State(state): State<AppState>) -> Result<Json<serde_json::Value>, ApiError> {
+#[utoipa::path(post, path = "/api/calibration/finish", tag = "calibration",
+    request_body(content = serde_json::Value, description = "`{}` or empty", content_type = "application/json"),
+    responses(
+        (status = 200, description = "f recovered and in use", body = Calibrated),
+        (status = 409, description = "No calibration open", body = super::error::ErrorBody),
+        (status = 422, description = "No usable step among the samples; nothing changed", body = super::error::ErrorBody),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
+pub async fn finish(State(state): State<AppState>) -> Result<Json<Calibrated>, ApiError> {
     let samples = state.shared().calibration.clone().ok_or_else(conflict)?;
     let focal_px = recover_focal_length(&samples, &state.settings.depth)
         .map_err(|e| unprocessable(e.to_string()))?;
@@ -99,7 +141,8 @@ pub async fn finish(State(state): State<AppState>) -> Result<Json<serde_json::Va
         .ask(|reply| CoreRequest::SetFocalPx { focal_px, reply })
         .await?;
     state.shared().calibration = None;
-    Ok(Json(
-        serde_json::json!({ "focal_px": focal_px, "samples": samples.len() }),
-    ))
+    Ok(Json(Calibrated {
+        focal_px,
+        samples: samples.len(),
+    }))
 }

@@ -10,17 +10,27 @@ use axum::extract::State;
 use axum::http::StatusCode;
 use axum::Extension;
 use axum::Json;
+use pursuit_drone::autopilot::MAX_WAYPOINTS;
 use pursuit_drone::command::{AutopilotMode, Command, Waypoint};
 use pursuit_drone::manual::Key;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
+use utoipa::openapi::{ArrayBuilder, Object, ObjectBuilder, Ref, RefOr, Schema, Type};
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
 use crate::auth::Client;
 use crate::command::{text_commands, validate, InputError};
 
+/// The body of a 202: the commands as queued (`Command` of drone.md §4.3–4.6, tagged by `type`).
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Queued {
+    /// The commands, in order.
+    #[schema(value_type = Vec<Object>)]
+    pub accepted: Vec<Command>,
+}
+
 /// 202 with what was queued.
-type Accepted = (StatusCode, Json<serde_json::Value>);
+type Accepted = (StatusCode, Json<Queued>);
 
 fn bad(e: InputError) -> ApiError {
     ApiError::new(StatusCode::BAD_REQUEST, "bad_request", e.to_string())
@@ -31,22 +41,51 @@ fn accept(state: &AppState, client: &Client, cmds: Vec<Command>) -> Result<Accep
     for c in &cmds {
         validate(c).map_err(bad)?;
     }
-    let shown = serde_json::to_value(&cmds).unwrap_or_default();
-    state.submit(client, cmds)?;
-    Ok((
-        StatusCode::ACCEPTED,
-        Json(serde_json::json!({ "accepted": shown })),
-    ))
+    state.submit(client, cmds.clone())?;
+    Ok((StatusCode::ACCEPTED, Json(Queued { accepted: cmds })))
+}
+
+/// A string matching `pattern`.
+fn string_matching(pattern: &str, description: &str) -> Object {
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .pattern(Some(pattern))
+        .description(Some(description))
+        .build()
+}
+
+/// The key names the parser takes (drone.md §4.5).
+fn key_name() -> Object {
+    string_matching(
+        pursuit_drone::key::PATTERN,
+        "A key of `GET /api/ui-config`, case-insensitive (`\" \"` is Space, `Escape` is Esc)",
+    )
+}
+
+/// The text messages the parser takes (drone.md §4.6).
+fn text_message() -> Object {
+    string_matching(
+        pursuit_drone::text::PATTERN,
+        "`ACTD` then command tokens (drone.md §4.6), case-insensitive",
+    )
 }
 
 /// `{"text": "ACTD AUTO3"}`.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TextBody {
+    /// Space-separated tokens of drone.md §4.6.
+    #[schema(schema_with = text_message)]
     text: String,
 }
 
 /// `POST /api/command`: a text command message (drone.md §4.6), whole or not at all.
+#[utoipa::path(post, path = "/api/command", tag = "control", request_body = TextBody,
+    responses(
+        (status = 202, description = "Queued, whole", body = Queued),
+        (status = 400, description = "Refused before queueing (bad value or text token)", body = super::error::ErrorBody),
+        (status = 503, description = "The command queue is full; nothing was queued", body = super::error::ErrorBody),
+    ))]
 pub async fn text(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,
@@ -57,14 +96,23 @@ pub async fn text(
 }
 
 /// `{"key": "W", "down": true}`.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct KeyBody {
+    /// A key of `GET /api/ui-config`, case-insensitive (`" "` is Space, `Escape` is Esc).
+    #[schema(schema_with = key_name)]
     key: Key,
+    /// `true` on press and every repeat, `false` on release.
     down: bool,
 }
 
 /// `POST /api/key`: a key press / repeat / release (drone.md §4.5).
+#[utoipa::path(post, path = "/api/key", tag = "control", request_body = KeyBody,
+    responses(
+        (status = 202, description = "Queued", body = Queued),
+        (status = 400, description = "Refused before queueing (bad value or text token)", body = super::error::ErrorBody),
+        (status = 503, description = "The command queue is full; nothing was queued", body = super::error::ErrorBody),
+    ))]
 pub async fn key(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,
@@ -81,14 +129,22 @@ pub async fn key(
 }
 
 /// `{"dx": 1.5, "dy": -2.0}`, metres north / east.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MoveBody {
+    /// North, m.
     dx: f64,
+    /// East, m.
     dy: f64,
 }
 
 /// `POST /api/move`: move by a map offset (drone.md §4.3).
+#[utoipa::path(post, path = "/api/move", tag = "control", request_body = MoveBody,
+    responses(
+        (status = 202, description = "Queued", body = Queued),
+        (status = 400, description = "Refused before queueing (bad value or text token)", body = super::error::ErrorBody),
+        (status = 503, description = "The command queue is full; nothing was queued", body = super::error::ErrorBody),
+    ))]
 pub async fn move_by(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,
@@ -98,14 +154,22 @@ pub async fn move_by(
 }
 
 /// `{"x": .., "y": ..}`, map metres.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GotoBody {
+    /// North, m.
     x: f64,
+    /// East, m.
     y: f64,
 }
 
 /// `POST /api/goto`: fly to a map point (a map click, drone.md §4.3).
+#[utoipa::path(post, path = "/api/goto", tag = "control", request_body = GotoBody,
+    responses(
+        (status = 202, description = "Queued", body = Queued),
+        (status = 400, description = "Refused before queueing (bad value or text token)", body = super::error::ErrorBody),
+        (status = 503, description = "The command queue is full; nothing was queued", body = super::error::ErrorBody),
+    ))]
 pub async fn goto(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,
@@ -114,25 +178,63 @@ pub async fn goto(
     accept(&state, &client, vec![Command::Goto { x: b.x, y: b.y }])
 }
 
+/// The body of `PUT /api/waypoints`: the closed route in patrol order.
+#[derive(Deserialize)]
+#[serde(transparent)]
+pub struct WaypointList(Vec<Waypoint>);
+
+impl utoipa::PartialSchema for WaypointList {
+    /// An array of [`Waypoint`]s, at most [`MAX_WAYPOINTS`] (what `validate_route` accepts).
+    fn schema() -> RefOr<Schema> {
+        ArrayBuilder::new()
+            .items(Ref::from_schema_name("Waypoint"))
+            .max_items(Some(MAX_WAYPOINTS))
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for WaypointList {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        schemas.push((
+            "Waypoint".to_owned(),
+            <Waypoint as utoipa::PartialSchema>::schema(),
+        ));
+    }
+}
+
 /// `PUT /api/waypoints [{"x", "y", "r"}, ...]`: the search route (drone.md §4.4).
+#[utoipa::path(put, path = "/api/waypoints", tag = "control", request_body = WaypointList,
+    responses(
+        (status = 202, description = "The route is queued", body = Queued),
+        (status = 400, description = "Refused before queueing (bad value or text token)", body = super::error::ErrorBody),
+        (status = 503, description = "The command queue is full; nothing was queued", body = super::error::ErrorBody),
+    ))]
 pub async fn waypoints(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,
-    JsonBody(waypoints): JsonBody<Vec<Waypoint>>,
+    JsonBody(WaypointList(waypoints)): JsonBody<WaypointList>,
 ) -> Result<Accepted, ApiError> {
     accept(&state, &client, vec![Command::Waypoints { waypoints }])
 }
 
 /// `{"armed": true, "mode": "search"}`; `mode` may be left out.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AutopilotBody {
+    /// Armed after this command.
     armed: bool,
+    /// The new mode; left out or `null` keeps the current one.
     #[serde(default)]
     mode: Option<AutopilotMode>,
 }
 
 /// `POST /api/autopilot`: arm / disarm, optionally choosing the mode (drone.md §4.4).
+#[utoipa::path(post, path = "/api/autopilot", tag = "control", request_body = AutopilotBody,
+    responses(
+        (status = 202, description = "Queued", body = Queued),
+        (status = 400, description = "Refused before queueing (bad value or text token)", body = super::error::ErrorBody),
+        (status = 503, description = "The command queue is full; nothing was queued", body = super::error::ErrorBody),
+    ))]
 pub async fn autopilot(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,

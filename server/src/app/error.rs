@@ -77,9 +77,21 @@ impl From<LoopError> for ApiError {
     }
 }
 
+/// The body of every error answer.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, utoipa::ToSchema)]
+pub struct ErrorBody {
+    /// Short machine-readable code, e.g. `unauthorized`, `rate_limited`, `busy`.
+    pub error: &'static str,
+    /// What went wrong, for a human.
+    pub detail: String,
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let body = Json(serde_json::json!({ "error": self.error, "detail": self.detail }));
+        let body = Json(ErrorBody {
+            error: self.error,
+            detail: self.detail,
+        });
         let mut resp = (self.status, body).into_response();
         if self.status == StatusCode::UNAUTHORIZED {
             resp.headers_mut().insert(

@@ -23,8 +23,10 @@ pub const DEFAULT_SIDE_PX: u32 = 250;
 const PATH_POINTS: usize = 2000;
 
 /// `?size=N`.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct MapQuery {
+    /// Side, px (default 250; the range is the renderer's, capped at `server.map_max_px`).
     size: Option<u32>,
 }
 
@@ -33,6 +35,12 @@ fn bad_size(detail: String) -> ApiError {
 }
 
 /// The map as PNG; a size outside the renderer's range or over the cap → 400.
+#[utoipa::path(get, path = "/api/map.png", tag = "telemetry", params(MapQuery),
+    responses(
+        (status = 200, description = "The trajectory map (drone.md §4.3)", content_type = "image/png", body = Vec<u8>),
+        (status = 400, description = "Size outside the range", body = super::error::ErrorBody),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
 pub async fn png(
     State(state): State<AppState>,
     query: Result<Query<MapQuery>, QueryRejection>,

@@ -13,8 +13,9 @@ use tower_http::services::ServeFile;
 
 use super::error::ApiError;
 use super::AppState;
-use crate::recorder::manifest::{valid_file_name, valid_id, Manifest};
+use crate::recorder::manifest::{valid_file_name, valid_id, Manifest, FILE_PATTERN, ID_PATTERN};
 use crate::recorder::{storage, RecorderHandle};
+use utoipa::openapi::{Object, ObjectBuilder, Type};
 
 fn recorder(state: &AppState) -> Result<&RecorderHandle, ApiError> {
     state
@@ -39,34 +40,110 @@ fn folder(rec: &RecorderHandle, id: &str) -> Result<std::path::PathBuf, ApiError
     Ok(dir)
 }
 
+/// The answer of `GET /api/recordings`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, utoipa::ToSchema)]
+pub struct RecordingList {
+    /// Every recording's manifest, oldest first.
+    pub recordings: Vec<Manifest>,
+    /// The id of the recording being written, if any.
+    pub running: Option<String>,
+}
+
+/// `{id}` of the recording routes.
+#[derive(serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Path)]
+pub struct IdPath {
+    /// A recording id: 1-64 of A-Z a-z 0-9 _ - (not starting with -).
+    #[param(schema_with = id_schema)]
+    pub id: String,
+}
+
+/// `{id}/{file}` of a file download.
+#[derive(serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Path)]
+pub struct FilePath {
+    /// A recording id.
+    #[param(schema_with = id_schema)]
+    pub id: String,
+    /// A file of its manifest: 1-64 of A-Z a-z 0-9 _ . - (no ..).
+    #[param(schema_with = file_schema)]
+    pub file: String,
+}
+
+fn id_schema() -> Object {
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .pattern(Some(ID_PATTERN))
+        .build()
+}
+
+fn file_schema() -> Object {
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .pattern(Some(FILE_PATTERN))
+        .min_length(Some(1))
+        .max_length(Some(64))
+        .build()
+}
+
 /// `GET /api/recordings`: `{recordings: [manifest…], running}` oldest first.
+#[utoipa::path(get, path = "/api/recordings", tag = "recordings",
+    responses(
+        (status = 200, description = "The recordings", body = RecordingList),
+        (status = 503, description = "This station records nothing", body = super::error::ErrorBody),
+    ))]
 pub async fn list(State(state): State<AppState>) -> Result<Response, ApiError> {
     let rec = recorder(&state)?.clone();
     let root = rec.root().to_path_buf();
-    let list = tokio::task::spawn_blocking(move || storage::list(&root))
+    let recordings = tokio::task::spawn_blocking(move || storage::list(&root))
         .await
         .map_err(|e| ApiError::unavailable(e.to_string()))?;
-    Ok(Json(serde_json::json!({ "recordings": list, "running": rec.running() })).into_response())
+    let running = rec.running();
+    Ok(Json(RecordingList {
+        recordings,
+        running,
+    })
+    .into_response())
 }
 
 /// `GET /api/recordings/{id}`: the manifest.
+#[utoipa::path(get, path = "/api/recordings/{id}", tag = "recordings",
+    params(IdPath),
+    responses(
+        (status = 200, description = "The manifest", body = Manifest),
+        (status = 400, description = "Not a recording id", body = super::error::ErrorBody),
+        (status = 404, description = "No such recording", body = super::error::ErrorBody),
+        (status = 503, description = "This station records nothing", body = super::error::ErrorBody),
+    ))]
 pub async fn manifest(
     State(state): State<AppState>,
-    id: Result<Path<String>, PathRejection>,
+    path: Result<Path<IdPath>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(id) = id.map_err(|e| bad(&e.body_text()))?;
+    let Path(IdPath { id }) = path.map_err(|e| bad(&e.body_text()))?;
     let dir = folder(recorder(&state)?, &id)?;
     let m = Manifest::load(&dir).map_err(|e| ApiError::not_found(e.to_string()))?;
     Ok(Json(m).into_response())
 }
 
 /// `GET /api/recordings/{id}/{file}`: the file, with Range support (206).
+#[utoipa::path(get, path = "/api/recordings/{id}/{file}", tag = "recordings",
+    params(FilePath),
+    responses(
+        (status = 200, description = "The file", content(
+            ("video/mp4"), ("text/csv"), ("application/json"), ("image/png"),
+            ("application/octet-stream"), ("application/x-ndjson"))),
+        (status = 206, description = "The requested range"),
+        (status = 416, description = "The range is outside the file"),
+        (status = 400, description = "Not a recording id or file name", body = super::error::ErrorBody),
+        (status = 404, description = "No such recording or file", body = super::error::ErrorBody),
+        (status = 503, description = "This station records nothing", body = super::error::ErrorBody),
+    ))]
 pub async fn file(
     State(state): State<AppState>,
-    path: Result<Path<(String, String)>, PathRejection>,
+    path: Result<Path<FilePath>, PathRejection>,
     req: Request,
 ) -> Result<Response, ApiError> {
-    let Path((id, name)) = path.map_err(|e| bad(&e.body_text()))?;
+    let Path(FilePath { id, file: name }) = path.map_err(|e| bad(&e.body_text()))?;
     let dir = folder(recorder(&state)?, &id)?;
     if !valid_file_name(&name) {
         return Err(bad("a file name is 1-64 of A-Z a-z 0-9 _ . - (no ..)"));
@@ -82,11 +159,20 @@ pub async fn file(
 }
 
 /// `DELETE /api/recordings/{id}`: 204, or 409 while it is being recorded.
+#[utoipa::path(delete, path = "/api/recordings/{id}", tag = "recordings",
+    params(IdPath),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 400, description = "Not a recording id", body = super::error::ErrorBody),
+        (status = 404, description = "No such recording", body = super::error::ErrorBody),
+        (status = 409, description = "It is being recorded", body = super::error::ErrorBody),
+        (status = 503, description = "This station records nothing, or the folder could not be removed", body = super::error::ErrorBody),
+    ))]
 pub async fn delete(
     State(state): State<AppState>,
-    id: Result<Path<String>, PathRejection>,
+    path: Result<Path<IdPath>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(id) = id.map_err(|e| bad(&e.body_text()))?;
+    let Path(IdPath { id }) = path.map_err(|e| bad(&e.body_text()))?;
     let rec = recorder(&state)?;
     let dir = folder(rec, &id)?;
     if rec.running().as_deref() == Some(id.as_str()) {

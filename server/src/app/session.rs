@@ -12,24 +12,37 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use axum_extra::extract::cookie::{Cookie, CookieJar, SameSite};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
 use crate::auth::{Auth, Client, SESSION_COOKIE};
 
 /// Body of `POST /api/login`.
-#[derive(Deserialize)]
+#[derive(Deserialize, utoipa::ToSchema)]
 pub struct LoginBody {
+    /// The station's access token.
     token: String,
 }
 
+/// `{"ok": true}`: login or logout done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+pub struct Done {
+    /// Always `true`.
+    pub ok: bool,
+}
+
 /// `POST /api/login {"token"}`: a session cookie for the right token, 401 and no cookie otherwise.
+#[utoipa::path(post, path = "/api/login", tag = "session", request_body = LoginBody,
+    responses(
+        (status = 200, description = "Logged in; the session cookie is set", body = Done),
+        (status = 401, description = "Wrong token", body = super::error::ErrorBody),
+    ))]
 pub async fn login(
     State(state): State<AppState>,
     jar: CookieJar,
     JsonBody(body): JsonBody<LoginBody>,
-) -> Result<(CookieJar, Json<serde_json::Value>), ApiError> {
+) -> Result<(CookieJar, Json<Done>), ApiError> {
     let id = state
         .auth
         .login(&body.token)
@@ -39,18 +52,21 @@ pub async fn login(
         .same_site(SameSite::Strict)
         .secure(state.settings.tls)
         .path("/");
-    Ok((jar.add(cookie), Json(serde_json::json!({ "ok": true }))))
+    Ok((jar.add(cookie), Json(Done { ok: true })))
 }
 
 /// `POST /api/logout`: ends the session (its WebSockets and video streams close) and clears
 /// the cookie.
+#[utoipa::path(post, path = "/api/logout", tag = "session",
+    request_body(content = serde_json::Value, description = "`{}`", content_type = "application/json"),
+    responses((status = 200, description = "Logged out; the cookie is cleared", body = Done)))]
 pub async fn logout(State(state): State<AppState>, jar: CookieJar) -> impl IntoResponse {
     if let Some(c) = jar.get(SESSION_COOKIE) {
         state.auth.logout(c.value());
     }
     (
         jar.remove(Cookie::build(SESSION_COOKIE).path("/")),
-        Json(serde_json::json!({ "ok": true })),
+        Json(Done { ok: true }),
     )
 }
 

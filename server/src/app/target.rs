@@ -29,7 +29,7 @@ use crate::pursuit::request::{CoreRequest, TargetSummary};
 use crate::pursuit::{Acquirer, CoreError};
 
 /// Where the current target came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TargetSource {
     /// A photo uploaded through `POST /api/target`.
@@ -41,7 +41,7 @@ pub enum TargetSource {
 }
 
 /// The target as the API shows it (photo pixels).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TargetInfo {
     /// Where it came from.
     pub source: TargetSource,
@@ -61,7 +61,7 @@ pub struct TargetInfo {
 }
 
 /// The template image of [`TargetInfo`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TemplateInfo {
     /// Where to fetch it.
     pub url: &'static str,
@@ -72,7 +72,7 @@ pub struct TemplateInfo {
 }
 
 /// GHD's parts (vision.md §2.3) as boxes.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PartBoxes {
     /// Head.
     pub head: [i32; 4],
@@ -126,7 +126,27 @@ impl TargetInfo {
     }
 }
 
+/// The multipart body of `POST /api/target`: the photo is the one part documented (other parts
+/// are skipped, but a client has no reason to send them).
+#[derive(Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PhotoUpload {
+    /// The photo (JPEG or PNG): the first part with a file name, or the part named `photo`.
+    #[schema(value_type = String, format = Binary)]
+    pub photo: Vec<u8>,
+}
+
 /// `POST /api/target`: the first file part of a multipart body is the photo.
+#[utoipa::path(post, path = "/api/target", tag = "target",
+    request_body(content = PhotoUpload, content_type = "multipart/form-data"),
+    responses(
+        (status = 200, description = "The photo's person is the target now", body = TargetInfo),
+        (status = 415, description = "Not an image; nothing changed", body = super::error::ErrorBody),
+        (status = 422, description = "Corrupt image or no usable person; nothing changed", body = super::error::ErrorBody),
+        (status = 500, description = "The image library failed; nothing changed", body = super::error::ErrorBody),
+        (status = 503, description = "Other photos are being analysed (Retry-After), or the loop did not answer", body = super::error::ErrorBody,
+            headers(("Retry-After" = u64, description = "Seconds"))),
+    ))]
 pub async fn upload(
     State(state): State<AppState>,
     multipart: Result<Multipart, MultipartRejection>,
@@ -289,6 +309,12 @@ fn no_target() -> ApiError {
 }
 
 /// `GET /api/target`.
+#[utoipa::path(get, path = "/api/target", tag = "target",
+    responses(
+        (status = 200, description = "The target", body = TargetInfo),
+        (status = 404, description = "No target", body = super::error::ErrorBody),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
 pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiError> {
     let source = state.source().unwrap_or(TargetSource::Upload);
     let from = state.source_from();
@@ -305,16 +331,35 @@ pub async fn get(State(state): State<AppState>) -> Result<Json<TargetInfo>, ApiE
         .ok_or_else(no_target)
 }
 
+/// The answer of `DELETE /api/target`.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Cleared {
+    /// Always `null`: there is no target now.
+    pub target: Option<TargetInfo>,
+}
+
 /// `DELETE /api/target`: no template, nothing tracked.
-pub async fn delete(State(state): State<AppState>) -> Result<Json<serde_json::Value>, ApiError> {
+#[utoipa::path(delete, path = "/api/target", tag = "target",
+    responses(
+        (status = 200, description = "No target now", body = Cleared),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
+pub async fn delete(State(state): State<AppState>) -> Result<Json<Cleared>, ApiError> {
     state.station.ask(CoreRequest::ClearTarget).await?;
     state.set_source(None);
     state.set_photo(None);
     crate::sim_place::after_clear(state.sim.as_ref()).await;
-    Ok(Json(serde_json::json!({ "target": null })))
+    Ok(Json(Cleared { target: None }))
 }
 
 /// `GET /api/target/template.png`.
+#[utoipa::path(get, path = "/api/target/template.png", tag = "target",
+    responses(
+        (status = 200, description = "The template", content_type = "image/png", body = Vec<u8>),
+        (status = 404, description = "No target", body = super::error::ErrorBody),
+        (status = 500, description = "PNG encoding failed", body = super::error::ErrorBody),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
 pub async fn template_png(State(state): State<AppState>) -> Result<Response, ApiError> {
     let template = state
         .station
@@ -336,6 +381,11 @@ pub async fn template_png(State(state): State<AppState>) -> Result<Response, Api
 /// `GET /api/target/photo.jpg`: the uploaded photo as decoded (the part boxes of
 /// `GET /api/target` are in its pixels); 404 without an uploaded photo (a tapped target has
 /// none).
+#[utoipa::path(get, path = "/api/target/photo.jpg", tag = "target",
+    responses(
+        (status = 200, description = "The photo as decoded", content_type = "image/jpeg", body = Vec<u8>),
+        (status = 404, description = "No uploaded photo", body = super::error::ErrorBody),
+    ))]
 pub async fn photo_jpg(State(state): State<AppState>) -> Result<Response, ApiError> {
     let jpeg = state
         .photo()
@@ -357,19 +407,47 @@ fn encode(ext: &str, m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
 }
 
 /// Body of `POST /api/target/select`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SelectBody {
-    /// A candidate id from the telemetry's `candidates`.
+    /// A candidate id from the telemetry's `candidates` (JSON Schema counts `3.0` as an integer,
+    /// so it is taken too).
+    #[serde(deserialize_with = "integral_u32")]
+    #[schema(minimum = 0, maximum = 4_294_967_295_u32)]
     pub candidate: u32,
 }
 
 /// `POST /api/target/select`: track this candidate of the last acquisition; 404 when the last
+/// A `u32` written as an integer or as a float with no fraction (`3.0`).
+fn integral_u32<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let v = f64::deserialize(d)?;
+    if v.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&v) {
+        Ok(v as u32)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "candidate {v} is not an id (a whole number ≥ 0)"
+        )))
+    }
+}
+
+/// The answer of `POST /api/target/select`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+pub struct Tracking {
+    /// The candidate now tracked.
+    pub tracking: u32,
+}
+
 /// acquisition did not report it.
+#[utoipa::path(post, path = "/api/target/select", tag = "target", request_body = SelectBody,
+    responses(
+        (status = 200, description = "Tracking this candidate", body = Tracking),
+        (status = 404, description = "The last acquisition did not report it", body = super::error::ErrorBody),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
 pub async fn select(
     State(state): State<AppState>,
     JsonBody(body): JsonBody<SelectBody>,
-) -> Result<Json<serde_json::Value>, ApiError> {
+) -> Result<Json<Tracking>, ApiError> {
     let candidate = body.candidate;
     state
         .station
@@ -377,5 +455,7 @@ pub async fn select(
         .await?
         .map_err(core_error)?;
     state.set_source(Some(TargetSource::Tap));
-    Ok(Json(serde_json::json!({ "tracking": body.candidate })))
+    Ok(Json(Tracking {
+        tracking: body.candidate,
+    }))
 }

@@ -79,8 +79,8 @@ fn protected() -> Vec<(String, String)> {
 
 #[test]
 fn every_route_is_in_the_openapi_document() {
-    let doc: serde_json::Value = serde_json::from_str(openapi::OPENAPI_JSON).unwrap();
-    assert_eq!(doc["openapi"], "3.0.3");
+    let doc: serde_json::Value = serde_json::from_str(&openapi::document(1024)).unwrap();
+    assert_eq!(doc["openapi"], "3.1.0");
     let table = routes();
     assert!(table.len() >= 24, "{} routes", table.len());
     for r in &table {
@@ -92,8 +92,7 @@ fn every_route_is_in_the_openapi_document() {
             r.path
         );
         let documents = |code: &str| op["responses"][code].is_object();
-        let changes_state =
-            r.method != Method::GET || r.access == Access::Stream && r.path == "/ws";
+        let changes_state = r.method != Method::GET || r.path == WS_PATH;
         if changes_state {
             assert!(
                 documents("403"),
@@ -120,7 +119,7 @@ fn every_route_is_in_the_openapi_document() {
         }
         let public = matches!(r.access, Access::Public | Access::Login);
         assert_eq!(
-            op["security"] == serde_json::json!([]),
+            !op["security"].is_array(),
             public,
             "{} {}: security matches the access class",
             r.method,

@@ -18,7 +18,7 @@ use crate::pursuit::annotate;
 use crate::pursuit::request::CoreRequest;
 
 /// One key of the table.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
 pub struct KeyInfo {
     /// Station key name (`POST /api/key`).
     pub key: String,
@@ -29,7 +29,7 @@ pub struct KeyInfo {
 }
 
 /// The map settings the canvas needs.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
 pub struct MapInfo {
     /// Side of the square map, m.
     pub size_m: f64,
@@ -42,7 +42,7 @@ pub struct MapInfo {
 }
 
 /// The whole answer.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
 pub struct UiConfig {
     /// The key table, in help order.
     pub keys: Vec<KeyInfo>,
@@ -75,6 +75,11 @@ pub fn keys() -> Vec<KeyInfo> {
 }
 
 /// `GET /api/ui-config`.
+#[utoipa::path(get, path = "/api/ui-config", tag = "station",
+    responses(
+        (status = 200, description = "What the UI reads from the station", body = UiConfig),
+        (status = 503, description = "The loop did not answer", body = super::error::ErrorBody),
+    ))]
 pub async fn get(State(state): State<AppState>) -> Result<Json<UiConfig>, ApiError> {
     let cfg = state.station.ask(CoreRequest::FlightConfig).await?;
     let map = MapInfo {

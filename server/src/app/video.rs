@@ -24,6 +24,9 @@ use crate::auth::Client;
 pub const BOUNDARY: &str = "pursuitframe";
 
 /// The annotated live video as `multipart/x-mixed-replace`.
+#[utoipa::path(get, path = "/video.mjpeg", tag = "video",
+    responses((status = 200, description = "One JPEG part per frame, until the session or the station ends",
+        content_type = "multipart/x-mixed-replace")))]
 pub async fn mjpeg(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,
@@ -60,6 +63,11 @@ fn parts(rx: watch::Receiver<Option<Bytes>>) -> impl Stream<Item = Result<Bytes,
 }
 
 /// The latest annotated frame; 503 before the first one.
+#[utoipa::path(get, path = "/api/snapshot.jpg", tag = "video",
+    responses(
+        (status = 200, description = "The latest annotated frame", content_type = "image/jpeg", body = Vec<u8>),
+        (status = 503, description = "No video frame yet", body = super::error::ErrorBody),
+    ))]
 pub async fn snapshot(State(state): State<AppState>) -> Result<Response, ApiError> {
     let frame = state.station.video.borrow().clone();
     let jpeg = frame.ok_or_else(|| ApiError::unavailable("no video frame yet"))?;

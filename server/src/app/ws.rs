@@ -44,6 +44,12 @@ enum TextMessage {
 }
 
 /// Upgrades to a WebSocket (origin and authentication already passed).
+#[utoipa::path(get, path = "/ws", tag = "telemetry",
+    responses(
+        (status = 101, description = "Telemetry out, commands in (gcs.md §1.1)"),
+        (status = 400, description = "Not a WebSocket upgrade request", content_type = "text/plain"),
+        (status = 426, description = "The connection cannot be upgraded", content_type = "text/plain"),
+    ))]
 pub async fn upgrade(
     State(state): State<AppState>,
     Extension(client): Extension<Client>,

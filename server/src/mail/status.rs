@@ -6,7 +6,7 @@ use serde::Serialize;
 use tokio::sync::watch;
 
 /// The mail trigger as the UI sees it. Times are Unix seconds.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct MailTelemetry {
     /// `mail.enabled`.
     pub enabled: bool,
@@ -35,7 +35,7 @@ pub struct MailTelemetry {
 }
 
 /// One entry of [`MailTelemetry::last_trigger`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct LastTrigger {
     /// The sender.
     pub from: String,

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::core::{Acquirer, PursuitCore, Tracked};
 
 /// `target` of gcs.md §1.1.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TargetStatus {
     /// `[x, y, w, h]`, frame pixels.
     #[serde(rename = "box")]
@@ -45,7 +45,7 @@ pub struct CandidateStatus {
 }
 
 /// Map position `pos` (m, from take-off).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct Position {
     /// North, m.
     pub x: f64,
@@ -56,7 +56,7 @@ pub struct Position {
 }
 
 /// `recording` of gcs.md §1.1.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Recording {
     /// Annotated video is being recorded.
     pub video: bool,

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 pub const MANIFEST: &str = "manifest.json";
 
 /// One file of a recording.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct FileEntry {
     /// File name inside the recording folder.
     pub name: String,
@@ -20,7 +20,7 @@ pub struct FileEntry {
 }
 
 /// The manifest.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Manifest {
     /// The recording id (its folder name, see [`valid_id`]).
     pub id: String,
@@ -88,6 +88,13 @@ impl Manifest {
     }
 }
 
+/// [`valid_id`] as a regular expression (the API document declares it; a test checks they agree).
+pub const ID_PATTERN: &str = "^[A-Za-z0-9_][A-Za-z0-9_-]{0,63}$";
+
+/// [`valid_file_name`] as a regular expression, with a length of 1–64 declared beside it: an
+/// alphanumeric first, then no two dots in a row.
+pub const FILE_PATTERN: &str = "^[A-Za-z0-9](\\.?[A-Za-z0-9_-])*\\.?$";
+
 /// Whether `id` may name a recording folder: 1–64 of `[A-Za-z0-9_-]`, not starting with `-`
 /// (no `.`, so no `..`, no `/`, no hidden folders; gcs.md §5 bad input changes nothing).
 pub fn valid_id(id: &str) -> bool {
@@ -146,6 +153,18 @@ pub fn unix_ms_now() -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn the_patterns_and_the_checks_agree(s in "[a-zA-Z0-9_./-]{0,70}") {
+            let id = regex::Regex::new(ID_PATTERN).unwrap();
+            prop_assert_eq!(id.is_match(&s), valid_id(&s), "id {:?}", s);
+            let file = regex::Regex::new(FILE_PATTERN).unwrap();
+            let by_pattern = file.is_match(&s) && (1..=64).contains(&s.len());
+            prop_assert_eq!(by_pattern, valid_file_name(&s), "file {:?}", s);
+        }
+    }
 
     #[test]
     fn ids_and_file_names_are_strict() {
