@@ -60,14 +60,10 @@ async fn schemathesis_finds_no_disagreement_with_the_generated_document() {
         .rev()
         .collect::<Vec<_>>()
         .join("\n");
+    // The summary line: "  11516 generated, 11516 passed, 51 skipped".
     let generated = stdout
         .lines()
-        .find_map(|l| {
-            l.trim()
-                .split_once(" generated")
-                .map(|(n, _)| n.trim().to_owned())
-        })
-        .and_then(|n| n.parse::<u64>().ok())
+        .find_map(|l| l.trim().split_once(" generated,")?.0.parse::<u64>().ok())
         .unwrap_or(0);
     println!("schemathesis: {generated} cases\n{tail}");
     assert!(
