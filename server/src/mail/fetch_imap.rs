@@ -16,8 +16,8 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::sync::watch;
 
 use super::config::{MailConfig, TlsMode};
-use super::poller::Fetched;
-use super::tls::{bounded, tcp, MailStream, Tls};
+use super::context::Fetched;
+use super::tls::{bounded, connect, MailStream, Tls};
 
 /// A logged-in IMAP session on the selected mailbox.
 pub struct Imap {
@@ -35,17 +35,7 @@ impl Imap {
         tls: Option<&Tls>,
     ) -> Result<Imap, String> {
         let timeout = Duration::from_secs(cfg.timeout_s);
-        let tcp = tcp(&cfg.host, cfg.port, timeout)
-            .await
-            .map_err(|e| format!("connect {}:{}: {e}", cfg.host, cfg.port))?;
-        let stream: MailStream = match (cfg.tls, tls) {
-            (TlsMode::Implicit, Some(tls)) => bounded(timeout, tls.wrap(tcp)).await?,
-            (TlsMode::Starttls, Some(tls)) => {
-                let plain = bounded(timeout, starttls(tcp)).await?;
-                bounded(timeout, tls.wrap(plain)).await?
-            }
-            _ => Box::new(tcp),
-        };
+        let stream = connect(cfg, tls, starttls).await?;
         let mut client = async_imap::Client::new(stream);
         if cfg.tls != TlsMode::Starttls {
             // The greeting (after STARTTLS there is none).

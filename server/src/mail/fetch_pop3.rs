@@ -10,9 +10,9 @@ use async_pop::response::list::ListResponse;
 use async_pop::response::types::DataType;
 use async_pop::response::uidl::UidlResponse;
 
-use super::config::{MailConfig, TlsMode};
-use super::poller::Fetched;
-use super::tls::{bounded, tcp, MailStream, Tls};
+use super::config::MailConfig;
+use super::context::Fetched;
+use super::tls::{bounded, connect, MailStream, Tls};
 
 /// One message in the drop.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -39,13 +39,7 @@ impl Pop3 {
         tls: Option<&Tls>,
     ) -> Result<Pop3, String> {
         let timeout = Duration::from_secs(cfg.timeout_s);
-        let tcp = tcp(&cfg.host, cfg.port, timeout)
-            .await
-            .map_err(|e| format!("connect {}:{}: {e}", cfg.host, cfg.port))?;
-        let stream: MailStream = match (cfg.tls, tls) {
-            (TlsMode::Implicit, Some(tls)) => bounded(timeout, tls.wrap(tcp)).await?,
-            _ => Box::new(tcp),
-        };
+        let stream = connect(cfg, tls, no_stls).await?;
         let mut client = bounded(timeout, async_pop::new(stream)).await?;
         bounded(timeout, client.login(&cfg.username, password))
             .await
@@ -119,4 +113,10 @@ impl Pop3 {
     pub async fn quit(mut self) -> Result<(), String> {
         bounded(self.timeout, self.client.quit()).await.map(drop)
     }
+}
+
+/// POP3's STARTTLS step: there is none here (the config refuses `starttls` for POP3, see
+/// [`super::config`]), so a connection never goes on in plain text by mistake.
+async fn no_stls(_: tokio::net::TcpStream) -> Result<tokio::net::TcpStream, String> {
+    Err("POP3 has no STARTTLS here: use tls = \"implicit\"".into())
 }

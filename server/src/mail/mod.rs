@@ -2,7 +2,8 @@
 //! commands, drone.md §4.6) to the station's mailbox; the station makes the photo the target
 //! through the same GHD path as an upload, runs the commands and replies with the outcome.
 //!
-//! Files: [`config`] (`[mail]`), [`tls`], [`fetch_imap`] / [`fetch_pop3`] (the two ways in),
+//! Files: [`config`] (`[mail]`), [`tls`] (the connection), [`context`] (what the tasks share:
+//! a fetched message and the processing context), [`fetch_imap`] / [`fetch_pop3`] (the two ways in),
 //! [`parse`] and [`authorise`] (pure, fuzzed), [`store`] (handled Message-IDs), [`process`]
 //! (one message), [`target`] (photo → target), [`reply`] (SMTP), [`notify`], [`poller`] (the
 //! task), [`status`] (the telemetry's `mail` object). No HTTP here: photos and commands go
@@ -11,6 +12,7 @@
 
 pub mod authorise;
 pub mod config;
+pub mod context;
 pub mod fetch_imap;
 pub mod fetch_pop3;
 pub mod notify;
@@ -71,7 +73,7 @@ pub fn spawn(
 ) -> Result<MailHandle, MailError> {
     cfg.validate()?;
     let password = cfg.password()?;
-    let tls = poller::tls_for(&cfg).map_err(MailError::Setup)?;
+    let tls = tls::client_for(&cfg).map_err(MailError::Setup)?;
     let replier = reply::Replier::new(&cfg).map_err(MailError::Setup)?;
     let store = store::SeenStore::open(data_dir).map_err(|err| MailError::Store {
         dir: data_dir.display().to_string(),
@@ -79,7 +81,7 @@ pub fn spawn(
     })?;
     status.send_modify(|s| s.enabled = true);
     let notify = cfg.notify.acquired || cfg.notify.lost;
-    let ctx = Arc::new(poller::Context::new(
+    let ctx = Arc::new(context::Context::new(
         cfg, app, replier, password, tls, store, status,
     ));
     let (stop, stopped) = watch::channel(false);

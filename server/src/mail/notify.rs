@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::watch;
 
-use super::poller::Context;
+use super::context::Context;
 use super::reply::{Attached, Outgoing};
 
 /// Runs until `stop` is raised (only spawned when `notify.acquired` or `notify.lost`).

@@ -7,8 +7,8 @@
 //! all: `ACTD AUTO1` with a photo GHD refused must not arm the autopilot on an older target.
 
 use super::authorise::{authorise, Policy};
-use super::parse::{self, Inbound, Limits, ParseError};
-use super::poller::{Context, Fetched};
+use super::parse::{self, Inbound, ParseError};
+use super::context::{Context, Fetched};
 use super::reply::{Attached, Outgoing};
 use super::status::{now_s, LastTrigger};
 use super::store::message_key;
@@ -244,14 +244,5 @@ fn compose(msg: &Inbound, sender: &str, r: &Report, outcome: &str) -> Outgoing {
         body,
         in_reply_to: msg.message_id.clone(),
         attachments,
-    }
-}
-
-/// The limits of `parse` from the config.
-pub fn limits_of(cfg: &super::config::MailConfig) -> Limits {
-    Limits {
-        max_message_bytes: cfg.max_message_bytes,
-        max_attachment_bytes: cfg.max_attachment_bytes,
-        max_attachments: cfg.max_attachments,
     }
 }

@@ -3,7 +3,8 @@
 //! certificates of an optional `ca_file`, and the server name checked against `host`.
 //!
 //! The connection type is a boxed [`MailStream`], so IMAP and POP3 code is the same whether it
-//! runs over TLS or (on loopback only, see [`super::config`]) plain TCP.
+//! runs over TLS or (on loopback only, see [`super::config`]) plain TCP; [`connect`] is the one
+//! way both open it.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -15,6 +16,8 @@ use tokio::io::{AsyncRead, AsyncWrite};
 use tokio::net::TcpStream;
 use tokio_rustls::rustls::{self, ClientConfig, RootCertStore};
 use tokio_rustls::TlsConnector;
+
+use super::config::{MailConfig, TlsMode};
 
 /// A byte stream to a mail server: plain TCP or TLS over it.
 pub trait Stream: AsyncRead + AsyncWrite + Unpin + Send + std::fmt::Debug {}
@@ -88,6 +91,16 @@ impl Tls {
     }
 }
 
+/// The TLS client `cfg` asks for (`None` with `tls = "none"`).
+pub fn client_for(cfg: &MailConfig) -> Result<Option<Tls>, String> {
+    if cfg.tls == TlsMode::None {
+        return Ok(None);
+    }
+    Tls::new(&cfg.host, &cfg.ca_file)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
+
 fn add_ca_file(roots: &mut RootCertStore, path: &Path) -> Result<(), ConnectError> {
     let err = |e: String| ConnectError::CaFile {
         path: path.display().to_string(),
@@ -114,6 +127,33 @@ pub async fn tcp(host: &str, port: u16, timeout: Duration) -> Result<TcpStream, 
         .map_err(|_| ConnectError::Timeout(timeout))??;
     s.set_nodelay(true)?;
     Ok(s)
+}
+
+/// The connection to `cfg.host:cfg.port` as `cfg.tls` asks: implicit TLS wraps the TCP
+/// connection at once; STARTTLS first runs `starttls` on the plain connection (the protocol's
+/// own plain-text exchange, which only IMAP has here) and then wraps what it returns; `none`
+/// (loopback only) stays plain. Every step is bounded by `timeout_s`.
+pub async fn connect<U, F>(
+    cfg: &MailConfig,
+    tls: Option<&Tls>,
+    starttls: U,
+) -> Result<MailStream, String>
+where
+    U: FnOnce(TcpStream) -> F,
+    F: std::future::Future<Output = Result<TcpStream, String>>,
+{
+    let timeout = Duration::from_secs(cfg.timeout_s);
+    let tcp = tcp(&cfg.host, cfg.port, timeout)
+        .await
+        .map_err(|e| format!("connect {}:{}: {e}", cfg.host, cfg.port))?;
+    match (cfg.tls, tls) {
+        (TlsMode::Implicit, Some(tls)) => bounded(timeout, tls.wrap(tcp)).await,
+        (TlsMode::Starttls, Some(tls)) => {
+            let plain = bounded(timeout, starttls(tcp)).await?;
+            bounded(timeout, tls.wrap(plain)).await
+        }
+        _ => Ok(Box::new(tcp)),
+    }
 }
 
 /// Runs `fut` within `timeout` (every exchange with a server is bounded: a server that stops
