@@ -12,10 +12,10 @@ use pursuit_drone::autopilot::TickOutput;
 use pursuit_drone::command::{Command, Recording};
 use pursuit_drone::control::FlightInputs;
 use pursuit_drone::mapping::render_png;
-use pursuit_drone::video::DISPLAY_WIDTH;
 
 use super::{Acquirer, PursuitStatus, Worker};
 use crate::pursuit::core::Tracked;
+use crate::pursuit::request::MapSnapshot;
 use crate::pursuit::JournalEntry;
 use crate::recorder::events::{BoxRecord, OrderRecord};
 use crate::recorder::{Data, JournalRecord, RecorderHandle, TickRecord};
@@ -116,12 +116,11 @@ impl<A: Acquirer> Worker<A> {
         }
     }
 
-    /// The trajectory map as PNG (drone.md §4.3), as `GET /api/map.png` draws it.
+    /// The trajectory map as PNG (drone.md §4.3): the same snapshot `GET /api/map.png` asks
+    /// the core for ([`MapSnapshot::of`]), drawn the same way.
     fn map_png(&self) -> Option<Vec<u8>> {
-        let pilot = self.core.pilot();
-        let path = pilot.trajectory().decimated(MAP_POINTS);
-        let scene = pilot.map_scene(&path, f64::from(DISPLAY_WIDTH));
-        render_png(&pilot.config().map, &scene, MAP_SIDE_PX)
+        let map = MapSnapshot::of(&self.core, MAP_POINTS);
+        render_png(&map.cfg, &map.scene(), MAP_SIDE_PX)
             .map_err(|e| tracing::warn!("final map not drawn: {e}"))
             .ok()
     }
