@@ -21,6 +21,7 @@ mod tests;
 pub use machine::step;
 pub use pilot::{
     Effect, FlightConfig, Order, Perception, Pilot, PilotError, TargetEstimate, TickOutput,
+    TickTimes,
 };
 pub use route::{nearest_waypoint, validate_route, RouteError};
 

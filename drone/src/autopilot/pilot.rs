@@ -118,6 +118,17 @@ pub struct TickOutput {
     pub intended: Option<MapPoint>,
 }
 
+/// How long the parts of the last [`Pilot::tick`] took. Why it is measured here: `pursuit bench
+/// pipeline` (docs/evaluation.md) reports the station's own mapping and control time per frame,
+/// and only the tick knows where one ends and the other begins (two clock reads a tick).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TickTimes {
+    /// Dead reckoning, the trajectory point and the target's map position (drone.md §4.3).
+    pub mapping: std::time::Duration,
+    /// The autopilot step, the control law and the failsafes (drone.md §4.1, §4.7).
+    pub control: std::time::Duration,
+}
+
 /// The mission's flight state.
 #[derive(Debug, Clone)]
 pub struct Pilot {
@@ -134,6 +145,7 @@ pub struct Pilot {
     last: FlightInputs,
     seen: Perception,
     drawn: (Option<MapPoint>, Option<MapPoint>),
+    times: TickTimes,
 }
 
 impl Pilot {
@@ -152,6 +164,7 @@ impl Pilot {
             last: FlightInputs::default(),
             seen: Perception::default(),
             drawn: (None, None),
+            times: TickTimes::default(),
             cfg,
         }
     }
@@ -313,10 +326,13 @@ impl Pilot {
 
     /// One loop tick: integrate navdata, run the autopilot, apply the failsafes and the fence.
     pub fn tick(&mut self, inputs: &FlightInputs, seen: &Perception) -> TickOutput {
+        let start = std::time::Instant::now();
         self.last = *inputs;
         self.seen = *seen;
         let pose = self.dr.step(&self.cfg.map, inputs);
         self.trajectory.record(inputs.t_ms, &pose);
+        let target = self.estimate(&pose, seen);
+        let mapped = std::time::Instant::now();
         self.keys.expire(&self.cfg.manual, inputs.t_ms);
         let (state, actions) = step(
             &self.cfg.autopilot,
@@ -329,7 +345,7 @@ impl Pilot {
             order: Order::Hover,
             motion: Motion::ZERO,
             alerts: Vec::new(),
-            target: self.estimate(&pose, seen),
+            target,
             intended: None,
         };
         out.order = match self.pending.take() {
@@ -353,7 +369,16 @@ impl Pilot {
             }
         }
         self.drawn = (out.intended, out.target.map(|t| t.position));
+        self.times = TickTimes {
+            mapping: mapped - start,
+            control: mapped.elapsed(),
+        };
         out
+    }
+
+    /// How long the parts of the last tick took.
+    pub fn tick_times(&self) -> TickTimes {
+        self.times
     }
 
     /// Held keys plus the stick (each already bounded), clamped: the manual PCMD of this tick.

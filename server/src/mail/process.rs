@@ -7,8 +7,8 @@
 //! all: `ACTD AUTO1` with a photo GHD refused must not arm the autopilot on an older target.
 
 use super::authorise::{authorise, Policy};
-use super::parse::{self, Inbound, ParseError};
 use super::context::{Context, Fetched};
+use super::parse::{self, Inbound, ParseError};
 use super::reply::{Attached, Outgoing};
 use super::status::{now_s, LastTrigger};
 use super::store::message_key;

@@ -1,7 +1,7 @@
 //! Who finds the photo's person in frames: the [`Acquirer`] trait, GHD behind it, and the
 //! station's pair of GHD variants (one for the photo, one for live frames).
 
-use opencv::core::{Mat, Rect};
+use opencv::core::Mat;
 use pursuit_vision::acquire::{self, AcquireConfig, AcquireError, Acquisition, PhotoTarget};
 use pursuit_vision::ghd::{Ghd, GhdError};
 
@@ -19,17 +19,6 @@ pub trait Acquirer: Send + Sync + 'static {
         target: &PhotoTarget,
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError>;
-    /// Scores the persons found in `region` of `frame` (a tracked target's surroundings)
-    /// against `target`; by default it looks at the whole frame.
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        _region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        self.acquire(frame, target, cfg)
-    }
 }
 
 impl Acquirer for Ghd {
@@ -43,15 +32,6 @@ impl Acquirer for Ghd {
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError> {
         acquire::acquire(self, frame, target, cfg)
-    }
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        acquire::acquire_in(self, frame, region, target, cfg)
     }
 }
 
@@ -90,14 +70,5 @@ impl Acquirer for StationGhd {
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError> {
         self.frames.acquire(frame, target, cfg)
-    }
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        self.frames.acquire_near(frame, region, target, cfg)
     }
 }

@@ -1,8 +1,9 @@
 //! The pursuit overlays on the live video (gcs.md §2): the tracked box in its tier colour,
 //! the people seen with their ids and scores, and a HUD line with u_z / u_γ / u_x.
 //!
-//! The station's HUD strips (state, battery, link) are drawn on top by the loop task; this
-//! module only draws what the pursuit core knows.
+//! [`present`] is the loop task's whole drawing step: these overlays, then the station's HUD
+//! strips (state, battery, link, [`crate::hud`]) on top. `pursuit bench pipeline` times the
+//! same call, so its `annotate` figure is the station's.
 
 use opencv::core::{Mat, Point, Rect, Scalar};
 use opencv::imgproc;
@@ -10,6 +11,8 @@ use opencv::prelude::*;
 use pursuit_vision::acquire::ScoredCandidate;
 
 use super::core::{Step, Tracked};
+use crate::hud;
+use crate::telemetry::Telemetry;
 
 /// The one table of tracked-box colours (BGR) — the live overlay, the UI (through
 /// `/api/ui-config`), the bench and `pursuit track` all draw with it: tier 1 stable green,
@@ -49,6 +52,19 @@ pub fn hud_line(step: &Step) -> String {
         line.push_str(&format!("  D {:.1} m", t.distance_m));
     }
     line
+}
+
+/// The frame the station shows and records: the overlays of `step` on a copy of `frame`,
+/// then, when `strips` is given, the station HUD strips drawn from it. A HUD that cannot be
+/// drawn leaves the overlays (the video goes on without it).
+pub fn present(frame: &Mat, step: &Step, strips: Option<&Telemetry>) -> Result<Mat, opencv::Error> {
+    let mut out = draw(frame, step)?;
+    if let Some(t) = strips {
+        if let Err(e) = hud::draw(&mut out, t) {
+            tracing::debug!("HUD not drawn: {e}");
+        }
+    }
+    Ok(out)
 }
 
 /// A copy of `frame` with the overlays of `step`.

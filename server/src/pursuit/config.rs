@@ -1,6 +1,5 @@
 //! The pursuit loop's settings, one typed section per library (gcs.md §1.2 aggregation).
 
-use opencv::core::Rect;
 use pursuit_drone::autopilot::FlightConfig;
 use pursuit_vision::acquire::AcquireConfig;
 use pursuit_vision::ghd::GhdConfig;
@@ -33,14 +32,6 @@ pub struct PursuitConfig {
     /// distance error, `pursuit mission --scenario drone/scenarios/standby.toml`, is what it
     /// keeps down). `None`: never refresh.
     pub refresh_every_frames: Option<u32>,
-    /// The refresh runs GHD only on this window around the tracked square (in its sides;
-    /// the candidates are still scored on the whole frame). Why it exists: GHD's cost grows
-    /// with the pixels it sees. Off (`None`, the whole frame) by default: since the refresh
-    /// runs off the loop's thread (`refresh_async`) the window no longer shortens a PCMD, and
-    /// a small window leaves too little room for a person who moves between refreshes (the
-    /// sentry and search missions lose them); a crop's template square may also differ in
-    /// size from the whole frame's, which biases D (drone.md §4.0).
-    pub refresh_window: Option<RefreshWindow>,
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
     /// moved by the track's motion since its frame. Why: a GHD call (≈ 100–125 ms on a live
@@ -102,7 +93,6 @@ impl Default for PursuitConfig {
             reacquire_after_lost_frames: 30,
             chase_min_p: Some(0.8),
             refresh_every_frames: Some(30),
-            refresh_window: None,
             refresh_async: true,
             acquire_async: true,
             k_range: [1.0, 1.25],
@@ -112,68 +102,5 @@ impl Default for PursuitConfig {
             ttt: pursuit_vision::ttt::variants::closed_loop(),
             flight: FlightConfig::default(),
         }
-    }
-}
-
-/// A window around a tracked square of side `s`, in units of `s`: `half_width` on either side
-/// of its centre, `above` its top and `below` its bottom.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct RefreshWindow {
-    /// Half-width about the square's centre.
-    pub half_width: f64,
-    /// Reach above the square's top.
-    pub above: f64,
-    /// Reach below the square's bottom.
-    pub below: f64,
-}
-
-impl Default for RefreshWindow {
-    /// The tracked square is the upper-body template (vision.md §2.4), about 1.3–2.6 face
-    /// widths wide with its top near the chin. GHD needs the whole head and the shoulders
-    /// around it (its head–shoulder blobs and the face search around the head, §2.1–2.2)
-    /// plus the garment below for the cut: the head reaches ≈ 1.2 sides above the square,
-    /// the shoulders ≈ 1 side to each side. The margins add a step of the person's motion
-    /// between refreshes.
-    fn default() -> Self {
-        Self {
-            half_width: 2.5,
-            above: 2.0,
-            below: 3.0,
-        }
-    }
-}
-
-impl RefreshWindow {
-    /// The window around `square` (frame pixels; not clipped).
-    pub fn around(&self, square: Rect) -> Rect {
-        let s = f64::from(square.width.max(square.height));
-        let cx = f64::from(square.x) + f64::from(square.width) / 2.0;
-        let x0 = (cx - self.half_width * s).round() as i32;
-        let y0 = (f64::from(square.y) - self.above * s).round() as i32;
-        let x1 = (cx + self.half_width * s).round() as i32;
-        let y1 = (f64::from(square.y + square.height) + self.below * s).round() as i32;
-        Rect::new(x0, y0, x1 - x0, y1 - y0)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_refresh_window_is_measured_in_square_sides() {
-        let w = RefreshWindow {
-            half_width: 2.0,
-            above: 1.0,
-            below: 3.0,
-        };
-        // Side 40 centred at x = 120: 80 px either side, 40 above, 120 below.
-        assert_eq!(
-            w.around(Rect::new(100, 50, 40, 40)),
-            Rect::new(40, 10, 160, 200)
-        );
-        let d = RefreshWindow::default().around(Rect::new(0, 0, 10, 10));
-        assert_eq!((d.width, d.height), (50, 60));
     }
 }

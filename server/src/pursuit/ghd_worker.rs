@@ -19,13 +19,11 @@ use super::acquirer::Acquirer;
 /// What a GHD job is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Purpose {
-    /// Re-verify the target tracked at `tracked` in the job's frame; GHD looks only at
-    /// `window` when set ([`super::PursuitConfig::refresh_window`]).
+    /// Re-verify the target tracked at `tracked` in the job's frame (GHD looks at the whole
+    /// frame: a person who moved between refreshes is still in it).
     Refresh {
         /// The tracked box in the job's frame.
         tracked: Rect,
-        /// The region GHD looks at (None: the whole frame).
-        window: Option<Rect>,
     },
     /// Find the target anywhere in the frame (nothing locked, or the lock lost).
     Acquire,
@@ -59,12 +57,7 @@ pub struct GhdDone {
 
 /// Runs one job with `acquirer` (on the loop's thread or on the worker).
 pub fn run<A: Acquirer + ?Sized>(acquirer: &A, job: GhdJob) -> GhdDone {
-    let found = match job.purpose {
-        Purpose::Refresh {
-            window: Some(w), ..
-        } => acquirer.acquire_near(&job.frame, w, &job.target, &job.cfg),
-        _ => acquirer.acquire(&job.frame, &job.target, &job.cfg),
-    };
+    let found = acquirer.acquire(&job.frame, &job.target, &job.cfg);
     GhdDone {
         lock: job.lock,
         frame: job.frame,

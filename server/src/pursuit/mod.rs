@@ -19,5 +19,7 @@ pub mod request;
 pub mod status;
 pub mod task;
 
-pub use self::config::{PursuitConfig, RefreshWindow};
-pub use self::core::{Acquirer, CoreError, JournalEntry, PursuitCore, StationGhd, Step, Tracked};
+pub use self::config::PursuitConfig;
+pub use self::core::{
+    Acquirer, CoreError, JournalEntry, PursuitCore, StationGhd, Step, StepTimes, Tracked,
+};

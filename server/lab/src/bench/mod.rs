@@ -7,7 +7,6 @@
 //! 10 ms per 640×360 frame on one core") is about the slow frames that make the
 //! video stutter, which a mean hides.
 
-pub mod annotate;
 pub mod frames;
 pub mod latency;
 pub mod pipeline;

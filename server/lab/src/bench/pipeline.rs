@@ -1,33 +1,49 @@
-//! `pursuit bench pipeline` (evaluation.md): encode a tracking sequence to H.264
-//! Baseline as the drone would, then run the station's per-frame loop over it and
-//! time each stage — decode, tracker update, control law, mapping step,
-//! annotation, JPEG encode — plus the whole loop, OpenCV on one thread.
+//! `pursuit bench pipeline` (docs/evaluation.md): encode a tracking sequence to H.264
+//! Baseline as the drone would, then run the station's own per-frame loop code over it and
+//! time each stage — decode, tracker update, control law, mapping step, annotation, JPEG
+//! encode — plus the whole loop, OpenCV on one thread.
 //!
-//! The encode happens before timing starts (it is the drone's work, not the
-//! station's). The tracker is the default TTT variant initialised on the first
-//! visible ground-truth box (its `init` counts as frame 0's `track` time). The
-//! control law and mapping get synthetic navdata (constant altitude, velocity
-//! following the commanded surge) because a sequence has none.
+//! The loop is the station's: every decoded frame goes through [`PursuitCore::on_frame`] (the
+//! station's tracker, flight logic and configuration), then through the task's presentation
+//! step ([`annotate::present`]: overlays and HUD strips) and [`hud::encode_jpeg`]. `track`,
+//! `mapping` and `control` are the core's own [`StepTimes`] of that call; `total` is the whole
+//! frame, the status the loop publishes included.
+//!
+//! The encode happens before timing starts (it is the drone's work, not the station's). A
+//! sequence has no person finder's answer and no navdata, so two things stand in:
+//! - [`FirstBox`] for GHD: the photo is the first visible ground-truth box cut from the first
+//!   frame, and the first acquisition finds that box (run on the loop thread, so the lock lands
+//!   on frame 0 and the tracker's `init` counts as frame 0's `track` time); after it the
+//!   stand-in sees nobody, so refreshes never re-seed and a lost track stays the tracker's own.
+//!   GHD itself runs on its own thread in the station and is timed by `pursuit eval detect`.
+//! - synthetic navdata: constant altitude, velocity and heading following the last command.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use opencv::core::Mat;
-use pursuit_drone::control::{
-    pursue, ControlConfig, FlightInputs, Motion, Pcmd, TargetObservation,
-};
-use pursuit_drone::mapping::{target_position, DeadReckoning, MapConfig, MapPoint};
+use opencv::core::{Mat, Rect};
+use opencv::prelude::*;
+use pursuit_drone::command::{AutopilotMode, Command};
+use pursuit_drone::control::{FlightInputs, Motion};
+use pursuit_drone::link::LinkHealth;
 use pursuit_drone::video::{EncodedFrame, EncoderConfig, H264Decoder, H264Encoder};
-use pursuit_vision::tracker::{TrackOutput, Tracker};
-use pursuit_vision::ttt::{variants, Adaptive, AdaptiveConfig};
+use pursuit_server::hud;
+use pursuit_server::pursuit::annotate;
+use pursuit_server::pursuit::status::{PursuitStatus, TickView};
+use pursuit_server::pursuit::task::TaskConfig;
+use pursuit_server::pursuit::{Acquirer, PursuitConfig, PursuitCore, StepTimes};
+use pursuit_server::telemetry::Telemetry;
+use pursuit_vision::acquire::{
+    AcquireConfig, AcquireError, Acquisition, PhotoTarget, ScoredCandidate, SquareScore,
+};
+use pursuit_vision::ghd::{Parts, Region};
 use serde::{Deserialize, Serialize};
 
-use super::annotate::{annotate, Overlay};
 use super::frames::{self, BenchFrames};
 use super::{PipelineReport, StageRow};
 use crate::eval::report;
 use crate::eval::track::Sequence;
-use pursuit_server::hud;
 
 /// The timed stages in loop order, as named in the JSON (`total` is appended).
 pub const STAGES: [&str; 6] = ["decode", "track", "control", "mapping", "annotate", "jpeg"];
@@ -40,16 +56,12 @@ pub struct PipelineConfig {
     pub width: i32,
     /// At most this many frames, from the first visible box (`--frames`); all when `None`.
     pub max_frames: Option<usize>,
-    /// JPEG quality of the published frame (the MJPEG stream's; brief: 80).
-    pub jpeg_quality: i32,
     /// The drone-side encoder.
     pub encoder: EncoderConfig,
-    /// The tracker (default = the benchmark default, `ttt-adaptive-bgr`).
-    pub ttt: AdaptiveConfig,
-    /// The control law.
-    pub control: ControlConfig,
-    /// Dead reckoning and map.
-    pub map: MapConfig,
+    /// The pursuit core's settings (default: the station's).
+    pub pursuit: PursuitConfig,
+    /// The loop task's settings: JPEG quality, HUD strips (default: the station's).
+    pub task: TaskConfig,
     /// Synthetic navdata altitude, m (the drone's usual pursuit altitude for a 1.75 m person).
     pub alt_m: f64,
     /// Synthetic navdata period, ms (one sample per video frame at 30 fps).
@@ -61,11 +73,9 @@ impl Default for PipelineConfig {
         Self {
             width: 640,
             max_frames: None,
-            jpeg_quality: 80,
             encoder: EncoderConfig::default(),
-            ttt: variants::best(),
-            control: ControlConfig::default(),
-            map: MapConfig::default(),
+            pursuit: PursuitConfig::default(),
+            task: TaskConfig::default(),
             alt_m: 1.2,
             frame_interval_ms: 33,
         }
@@ -83,13 +93,17 @@ pub fn run(dir: &Path, cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
 /// Encode `input.frames` (640×360 BGR) and time the loop over them.
 pub fn run_frames(input: &BenchFrames, cfg: &PipelineConfig) -> anyhow::Result<PipelineReport> {
     let stream = encode(&input.frames, &cfg.encoder)?;
-    let mut state = LoopState::new(cfg)?;
+    let first = input
+        .frames
+        .first()
+        .ok_or_else(|| anyhow::anyhow!("no frames to time"))?;
+    let mut state = LoopState::new(cfg, first, input.init)?;
     let mut samples = vec![Vec::with_capacity(stream.len()); STAGES.len() + 1];
     let bar = report::progress(stream.len() as u64, "pipeline");
     let mut total_s = 0.0;
     for (i, unit) in stream.iter().enumerate() {
         let t0 = Instant::now();
-        let times = state.step(i, unit, input.init, cfg)?;
+        let times = state.step(i, unit, cfg)?;
         let loop_s = t0.elapsed().as_secs_f64();
         bar.inc(1);
         let Some(times) = times else { continue };
@@ -140,22 +154,103 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (out, t0.elapsed().as_secs_f64() * 1e3)
 }
 
+fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// GHD's stand-in: the photo is taken whole as the target, and the first acquisition finds
+/// the person at `init` (k = 1: the tracked box is the body height the law sees). Every later
+/// acquisition (a refresh, or a search after a loss) sees nobody.
+struct FirstBox {
+    init: Rect,
+    found: AtomicBool,
+}
+
+impl Acquirer for FirstBox {
+    fn photo_target(&self, photo: &Mat, _: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
+        let whole = Region::new(0.0, 0.0, f64::from(photo.cols()), f64::from(photo.rows()));
+        Ok(PhotoTarget {
+            template: photo.try_clone()?,
+            square: Rect::new(0, 0, photo.cols(), photo.rows()),
+            mask: None,
+            garment: None,
+            parts: Parts {
+                head: whole,
+                neck: whole,
+                shoulders: whole,
+                upper_body: whole,
+                lower_body: whole,
+                person: whole,
+                template: whole,
+                face: None,
+            },
+            probability: 1.0,
+        })
+    }
+
+    fn acquire(
+        &self,
+        _: &Mat,
+        _: &PhotoTarget,
+        _: &AcquireConfig,
+    ) -> Result<Acquisition, AcquireError> {
+        if self.found.swap(true, Ordering::Relaxed) {
+            return Ok(Acquisition::default());
+        }
+        let score = SquareScore {
+            square: self.init,
+            matched: self.init,
+            p: 1.0,
+            passes: true,
+        };
+        Ok(Acquisition {
+            candidates: vec![ScoredCandidate {
+                id: 0,
+                person: self.init,
+                upper_body: self.init,
+                probability: 1.0,
+                score,
+            }],
+            target: Some(0),
+        })
+    }
+}
+
 /// What the loop carries from frame to frame.
 struct LoopState {
     decoder: H264Decoder,
-    tracker: Adaptive,
-    started: bool,
-    reckoning: DeadReckoning,
+    core: PursuitCore<FirstBox>,
     inputs: FlightInputs,
+    /// The last tick's motion: the synthetic navdata follows it.
+    motion: Motion,
 }
 
 impl LoopState {
-    fn new(cfg: &PipelineConfig) -> anyhow::Result<Self> {
+    /// The station's core with the target cut from `first` at `init`, armed in standby (it
+    /// pursues as soon as it sees the target).
+    fn new(cfg: &PipelineConfig, first: &Mat, init: Rect) -> anyhow::Result<Self> {
+        let pursuit = PursuitConfig {
+            // The stand-in answers at once: on the loop thread the lock lands on frame 0.
+            acquire_async: false,
+            ..cfg.pursuit.clone()
+        };
+        let finder = FirstBox {
+            init,
+            found: AtomicBool::new(false),
+        };
+        let mut core = PursuitCore::with_acquirer(pursuit, finder)?;
+        let photo = Mat::roi(first, init)?.try_clone()?;
+        core.set_target(&photo)?;
+        let arm = Command::Autopilot {
+            armed: true,
+            mode: Some(AutopilotMode::Standby),
+        };
+        for r in core.on_commands(vec![arm], 0) {
+            r?;
+        }
         Ok(Self {
             decoder: H264Decoder::new()?,
-            tracker: Adaptive::new("ttt", cfg.ttt.clone())?,
-            started: false,
-            reckoning: DeadReckoning::new(),
+            core,
             inputs: FlightInputs {
                 alt_m: cfg.alt_m,
                 battery_pct: 100,
@@ -163,6 +258,7 @@ impl LoopState {
                 flying: true,
                 ..FlightInputs::default()
             },
+            motion: Motion::ZERO,
         })
     }
 
@@ -172,89 +268,65 @@ impl LoopState {
         &mut self,
         i: usize,
         unit: &EncodedFrame,
-        init: opencv::core::Rect,
         cfg: &PipelineConfig,
     ) -> anyhow::Result<Option<[f64; 6]>> {
         let (decoded, t_decode) = timed(|| self.decoder.decode(&unit.annexb));
-        let Some(mut frame) = decoded? else {
+        let Some(frame) = decoded? else {
             return Ok(None);
         };
-        let (track, t_track) = timed(|| self.track(&frame, init));
-        let track = track?;
-        let seen = frame_obs(&track);
-        let ((motion, distance_m, pcmd), t_control) =
-            timed(|| control(&cfg.control, cfg.alt_m, &seen));
-        let (target, t_mapping) = timed(|| self.map_step(i, motion, distance_m, seen.cx, cfg));
-        // The loop would send the PCMD and publish the map point; keep them alive.
-        std::hint::black_box((pcmd, target));
-        let overlay = Overlay {
-            track,
-            motion,
-            alt_m: self.inputs.alt_m,
-            psi_deg: self.inputs.psi_deg,
+        self.navdata(i, cfg);
+        let step = self.core.on_frame(&frame, &self.inputs);
+        if let Some(e) = &step.vision_error {
+            anyhow::bail!("frame {i}: {e}");
+        }
+        self.motion = step.tick.motion;
+        // The loop sends the order and publishes the status every frame.
+        std::hint::black_box(step.order);
+        let view = TickView {
+            tick: &step.tick,
+            tracked: step.tracked,
+            candidates: &step.candidates,
+            vision_error: None,
         };
-        let (drawn, t_annotate) = timed(|| annotate(&mut frame, &overlay));
-        drawn?;
-        let (jpeg, t_jpeg) = timed(|| hud::encode_jpeg(&frame, cfg.jpeg_quality));
+        let status = PursuitStatus::new(&self.core, 0, view);
+        let (shown, t_annotate) = timed(|| {
+            let strips = cfg.task.hud.then(|| self.hud_telemetry(i, cfg, &status));
+            annotate::present(&frame, &step, strips.as_ref())
+        });
+        let shown = shown?;
+        let (jpeg, t_jpeg) = timed(|| hud::encode_jpeg(&shown, cfg.task.jpeg_quality));
         std::hint::black_box(jpeg?);
+        let StepTimes {
+            track,
+            mapping,
+            control,
+        } = step.times;
         Ok(Some([
-            t_decode, t_track, t_control, t_mapping, t_annotate, t_jpeg,
+            t_decode,
+            ms(track),
+            ms(control),
+            ms(mapping),
+            t_annotate,
+            t_jpeg,
         ]))
     }
 
-    /// `init` on the first decoded frame, `update` afterwards.
-    fn track(&mut self, frame: &Mat, init: opencv::core::Rect) -> anyhow::Result<TrackOutput> {
-        if self.started {
-            return Ok(self.tracker.update(frame)?);
-        }
-        self.tracker.init(frame, init)?;
-        self.started = true;
-        Ok(TrackOutput {
-            bbox: init,
-            confidence: 1.0,
-            tier: Some(1),
-            found: true,
-        })
-    }
-
-    /// Dead reckoning with navdata that follows the command (surge at the cap, yaw at
-    /// the cap), then the target's map position (drone.md §4.3).
-    fn map_step(
-        &mut self,
-        i: usize,
-        motion: Motion,
-        distance_m: f64,
-        cx: f64,
-        cfg: &PipelineConfig,
-    ) -> MapPoint {
-        let c = &cfg.control;
+    /// The navdata of frame `i`: surge and yaw rate at the last command's share of their caps.
+    fn navdata(&mut self, i: usize, cfg: &PipelineConfig) {
+        let c = &cfg.pursuit.flight.control;
         let dt_s = cfg.frame_interval_ms as f64 / 1000.0;
         self.inputs.t_ms = i as u64 * cfg.frame_interval_ms;
-        self.inputs.vx_mps = motion.u_x * c.surge_cap_mps;
-        self.inputs.psi_deg = (self.inputs.psi_deg + motion.u_gamma * c.yaw_cap_dps * dt_s) % 360.0;
-        let pose = self.reckoning.step(&cfg.map, &self.inputs);
-        let frame_w = f64::from(pursuit_drone::video::DISPLAY_WIDTH);
-        target_position(&pose, distance_m, cx, frame_w, c.focal_px)
+        self.inputs.vx_mps = self.motion.u_x * c.surge_cap_mps;
+        self.inputs.psi_deg =
+            (self.inputs.psi_deg + self.motion.u_gamma * c.yaw_cap_dps * dt_s) % 360.0;
     }
-}
 
-/// The tracked box as the control law's observation (h_T = the box height: the
-/// bench has no GHD upper-body ratio k, so k = 1).
-fn frame_obs(track: &TrackOutput) -> TargetObservation {
-    let b = track.bbox;
-    TargetObservation {
-        cx: f64::from(b.x) + f64::from(b.width) / 2.0,
-        cy: f64::from(b.y) + f64::from(b.height) / 2.0,
-        h_px: f64::from(b.height),
-        frame_w: f64::from(pursuit_drone::video::DISPLAY_WIDTH),
-        frame_h: f64::from(pursuit_drone::video::DISPLAY_HEIGHT),
+    /// What the HUD strips show, as the task builds it (no link: a sequence has none).
+    fn hud_telemetry(&self, i: usize, cfg: &PipelineConfig, status: &PursuitStatus) -> Telemetry {
+        let t = (i as u64 * cfg.frame_interval_ms) as f64 / 1000.0;
+        let stale_ms = cfg.pursuit.flight.failsafe.navdata_stale_ms;
+        Telemetry::from_link_and_loop(t, None, &LinkHealth::default(), status, stale_ms)
     }
-}
-
-/// The pursuit law (drone.md §4.1) and its PCMD.
-fn control(cfg: &ControlConfig, alt_m: f64, seen: &TargetObservation) -> (Motion, f64, Pcmd) {
-    let terms = pursue(cfg, seen, alt_m, cfg.target_height_m);
-    (terms.motion, terms.distance_m, terms.motion.to_pcmd(cfg))
 }
 
 #[cfg(test)]
@@ -294,6 +366,20 @@ mod tests {
             assert!(s.p50_ms <= s.p95_ms && s.p95_ms <= s.p99_ms, "{s:?}");
         }
         assert!(report.loop_fps > 0.0);
+    }
+
+    #[test]
+    fn the_station_core_locks_on_the_first_box_and_pursues_it() {
+        let frames: Vec<Mat> = (0..8).map(frame).collect();
+        let cfg = PipelineConfig::default();
+        let stream = encode(&frames, &cfg.encoder).unwrap();
+        let mut state = LoopState::new(&cfg, &frames[0], Rect::new(200, 120, 60, 120)).unwrap();
+        for (i, unit) in stream.iter().enumerate() {
+            state.step(i, unit, &cfg).unwrap();
+        }
+        assert!(state.core.locked(), "the tracker is seeded on the box");
+        let phase = state.core.pilot().autopilot().phase;
+        assert_eq!(phase, pursuit_drone::autopilot::Phase::Pursuing);
     }
 
     #[test]

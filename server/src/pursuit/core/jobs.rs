@@ -115,8 +115,7 @@ impl<A: Acquirer> PursuitCore<A> {
         }
         let free = !self.cfg.refresh_async || !self.worker_busy();
         if seen.is_none() && free && self.refresh_due() {
-            let window = self.cfg.refresh_window.map(|w| w.around(tracked));
-            match self.job(frame, Purpose::Refresh { tracked, window })? {
+            match self.job(frame, Purpose::Refresh { tracked })? {
                 Some(job) if self.cfg.refresh_async => {
                     self.worker()?.submit(job);
                 }

@@ -15,6 +15,7 @@
 //! seen": the pilot still ticks, so the failsafes keep running whatever the pixels are.
 
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
@@ -92,6 +93,21 @@ pub struct Step {
     pub locked_on: Option<Rect>,
     /// A vision failure on this frame (the frame counted as "target not seen").
     pub vision_error: Option<String>,
+    /// How long this frame's stages took.
+    pub times: StepTimes,
+}
+
+/// How long the stages of one [`PursuitCore::on_frame`] took: what `pursuit bench pipeline`
+/// reports as the station's `track`, `mapping` and `control` time (docs/evaluation.md), read
+/// from the call the loop makes rather than from a copy of it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimes {
+    /// Tracking, acquisition and the GHD jobs' hand-over (vision.md §3, §4).
+    pub track: Duration,
+    /// The pilot's dead reckoning and target position (drone.md §4.3).
+    pub mapping: Duration,
+    /// The pilot's autopilot step, control law and failsafes (drone.md §4.1, §4.7).
+    pub control: Duration,
 }
 
 /// How many frames the last acquisition that saw people stays selectable after a newer one saw
@@ -412,6 +428,7 @@ impl<A: Acquirer> PursuitCore<A> {
     pub fn on_frame(&mut self, frame: &Mat, inputs: &FlightInputs) -> Step {
         self.frames += 1;
         self.landed = 0;
+        let start = Instant::now();
         let mut sight = Sight::default();
         let seen = match self.perceive(frame, &mut sight) {
             Ok(seen) => seen,
@@ -420,11 +437,13 @@ impl<A: Acquirer> PursuitCore<A> {
                 None
             }
         };
+        let track = start.elapsed();
         let perception = Perception {
             has_template: self.target.is_some(),
             target: seen,
         };
         let tick = self.pilot.tick(inputs, &perception);
+        let flight = self.pilot.tick_times();
         let step = Step {
             order: tick.order,
             tick,
@@ -433,6 +452,11 @@ impl<A: Acquirer> PursuitCore<A> {
             acquired_this_frame: sight.acquired,
             locked_on: sight.locked_on,
             vision_error: sight.error,
+            times: StepTimes {
+                track,
+                mapping: flight.mapping,
+                control: flight.control,
+            },
         };
         if let Some(n) = &mut self.replay_landings {
             *n = 0;

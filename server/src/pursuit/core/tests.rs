@@ -2,7 +2,6 @@
 //! acquirer stands in for GHD's person finding and runs the real TTT detection test
 //! (`acquire::score_squares`) against the photo template.
 
-use crate::pursuit::config::RefreshWindow;
 use crate::pursuit::ghd_worker::{self, Purpose};
 use opencv::core::{Scalar, Vec3b, CV_8UC3};
 use pursuit_drone::autopilot::Phase;
@@ -47,22 +46,6 @@ impl Acquirer for Squares {
         cfg: &AcquireConfig,
     ) -> Result<Acquisition, AcquireError> {
         scored(frame, &self.0, target, cfg)
-    }
-    /// Like GHD on a crop: only the squares whose centre lies in `region` are seen.
-    fn acquire_near(
-        &self,
-        frame: &Mat,
-        region: Rect,
-        target: &PhotoTarget,
-        cfg: &AcquireConfig,
-    ) -> Result<Acquisition, AcquireError> {
-        let seen: Vec<Rect> = self
-            .0
-            .iter()
-            .copied()
-            .filter(|&r| centre_inside(r, region))
-            .collect();
-        scored(frame, &seen, target, cfg)
     }
 }
 
@@ -205,19 +188,9 @@ fn the_acquired_square_is_tracked_as_it_moves_and_acquisition_stops() {
 /// Frames 1..=8 after an acquisition on frame 0 with a refresh every 4 tracked frames:
 /// which of them re-locked, and the tracked boxes.
 fn refreshed(squares: Vec<Rect>, patches: &[(&Mat, i32, i32)]) -> (Vec<u64>, Vec<Rect>) {
-    refreshed_in(Some(RefreshWindow::default()), squares, patches)
-}
-
-/// [`refreshed`] with the refresh looking at `window` around the track (None: the frame).
-fn refreshed_in(
-    window: Option<RefreshWindow>,
-    squares: Vec<Rect>,
-    patches: &[(&Mat, i32, i32)],
-) -> (Vec<u64>, Vec<Rect>) {
     let target = texture(SIDE, 7);
     let mut c = core(squares, 1);
     c.cfg.refresh_every_frames = Some(4);
-    c.cfg.refresh_window = window;
     c.cfg.refresh_async = false;
     c.set_target(&target).unwrap();
     let first = frame_with(&[(&target, 200, 150)]);
@@ -244,8 +217,8 @@ fn a_tracked_target_is_reverified_every_n_frames_and_relocked_on_its_match() {
 #[test]
 fn a_match_away_from_the_track_never_takes_it_over() {
     let target = texture(SIDE, 7);
-    // The other copy, beside the track and inside the refresh window, is the acquirer's
-    // pick (equal scores, the last wins): no re-lock.
+    // The other copy, beside the track, is the acquirer's pick (equal scores, the last
+    // wins): no re-lock.
     let (relocked, boxes) = refreshed(
         vec![
             Rect::new(200, 150, SIDE, SIDE),
@@ -257,24 +230,6 @@ fn a_match_away_from_the_track_never_takes_it_over() {
     assert!(boxes
         .iter()
         .all(|b| (b.x - 200).abs() <= 4 && (b.y - 150).abs() <= 4));
-}
-
-#[test]
-fn the_refresh_looks_only_around_the_track() {
-    let target = texture(SIDE, 7);
-    let squares = vec![
-        Rect::new(200, 150, SIDE, SIDE),
-        Rect::new(450, 20, SIDE, SIDE),
-    ];
-    let patches = [(&target, 200, 150), (&target, 450, 20)];
-    // The far copy lies outside the window, so the track's own match re-locks it …
-    let window = RefreshWindow::default().around(Rect::new(200, 150, SIDE, SIDE));
-    assert!(!centre_inside(squares[1], window) && centre_inside(squares[0], window));
-    let (relocked, _) = refreshed_in(Some(RefreshWindow::default()), squares.clone(), &patches);
-    assert_eq!(relocked, vec![4, 8]);
-    // … while over the whole frame the far copy is the pick and nothing re-locks.
-    let (relocked, _) = refreshed_in(None, squares, &patches);
-    assert!(relocked.is_empty(), "re-locked on {relocked:?}");
 }
 
 #[test]
@@ -306,13 +261,7 @@ fn an_asynchronous_refresh_lands_later_and_follows_the_track_since_its_frame() {
     let f = at(208);
     let then = Rect::new(208, 150, SIDE, SIDE);
     let job = c
-        .job(
-            &f,
-            Purpose::Refresh {
-                tracked: then,
-                window: None,
-            },
-        )
+        .job(&f, Purpose::Refresh { tracked: then })
         .unwrap()
         .expect("a target is set");
     let mut stale = ghd_worker::run(c.acquirer.as_ref(), job);

@@ -10,8 +10,9 @@
 //!
 //! Every tick sends exactly one order to the link (`Order` → `LinkCommand` 1:1) and publishes
 //! the [`PursuitStatus`] into its `watch`. The core returns data and draws nothing: the task
-//! draws its result (pursuit overlays of [`super::annotate`], then the station HUD strips of
-//! [`crate::hud`]) as JPEG into the video `watch`, only while someone watches or records it. The emergency toggle is never
+//! draws its result ([`annotate::present`]: the pursuit overlays, then the station HUD strips
+//! of [`crate::hud`]) as JPEG into the video `watch`, only while someone watches or records
+//! it. The emergency toggle is never
 //! sent while navdata already reports the emergency state: on the wire it is a toggle (REF bit 8,
 //! drone.md §1.1), so a second press must not restart the motors.
 //!
@@ -543,13 +544,11 @@ impl<A: Acquirer> Worker<A> {
         if !viewers && !recording {
             return;
         }
-        let mut m = match annotate::draw(frame, step) {
+        let strips = self.cfg.hud.then(|| self.hud_telemetry(status));
+        let m = match annotate::present(frame, step, strips.as_ref()) {
             Ok(m) => m,
             Err(e) => return tracing::debug!("overlays not drawn: {e}"),
         };
-        if self.cfg.hud {
-            self.hud(&mut m, status);
-        }
         if viewers {
             match hud::encode_jpeg(&m, self.cfg.jpeg_quality) {
                 Ok(jpeg) => drop(self.video.send_replace(Some(Bytes::from(jpeg)))),
@@ -561,16 +560,12 @@ impl<A: Acquirer> Worker<A> {
         }
     }
 
-    /// The station HUD strips over the annotated frame.
-    fn hud(&self, m: &mut Mat, status: &PursuitStatus) {
+    /// What the station HUD strips show over the annotated frame.
+    fn hud_telemetry(&self, status: &PursuitStatus) -> Telemetry {
         let stale_ms = self.core.config().flight.failsafe.navdata_stale_ms;
         let nav = self.navdata.borrow().clone();
         let t = self.started.elapsed().as_secs_f64();
-        let telemetry =
-            Telemetry::from_link_and_loop(t, nav.as_deref(), &self.link.health(), status, stale_ms);
-        if let Err(e) = hud::draw(m, &telemetry) {
-            tracing::debug!("HUD not drawn: {e}");
-        }
+        Telemetry::from_link_and_loop(t, nav.as_deref(), &self.link.health(), status, stale_ms)
     }
 }
 
