@@ -1,9 +1,10 @@
 //! Who finds the photo's person in frames: the [`Acquirer`] trait, GHD behind it, and the
 //! station's pair of GHD variants (one for the photo, one for live frames).
 
-use opencv::core::Mat;
+use opencv::core::{Mat, Rect};
+use opencv::prelude::*;
 use pursuit_vision::acquire::{self, AcquireConfig, AcquireError, Acquisition, PhotoTarget};
-use pursuit_vision::ghd::{Ghd, GhdError};
+use pursuit_vision::ghd::{Ghd, GhdError, Parts, Region};
 
 use super::config::PursuitConfig;
 
@@ -71,4 +72,28 @@ impl Acquirer for StationGhd {
     ) -> Result<Acquisition, AcquireError> {
         self.frames.acquire(frame, target, cfg)
     }
+}
+
+/// The whole of `photo` as the target: template, square and every part are the photo. What a
+/// stand-in for GHD's photo analysis answers where the person is known already (the core's
+/// tests, `pursuit bench pipeline`, which cuts the photo from a ground-truth box).
+pub fn whole_photo_target(photo: &Mat) -> Result<PhotoTarget, AcquireError> {
+    let whole = Region::new(0.0, 0.0, f64::from(photo.cols()), f64::from(photo.rows()));
+    Ok(PhotoTarget {
+        template: photo.try_clone()?,
+        square: Rect::new(0, 0, photo.cols(), photo.rows()),
+        mask: None,
+        garment: None,
+        parts: Parts {
+            head: whole,
+            neck: whole,
+            shoulders: whole,
+            upper_body: whole,
+            lower_body: whole,
+            person: whole,
+            template: whole,
+            face: None,
+        },
+        probability: 1.0,
+    })
 }

@@ -29,6 +29,7 @@ use pursuit_drone::control::{FlightInputs, Motion};
 use pursuit_drone::link::LinkHealth;
 use pursuit_drone::video::{EncodedFrame, EncoderConfig, H264Decoder, H264Encoder};
 use pursuit_server::hud;
+use pursuit_server::pursuit::acquirer::whole_photo_target;
 use pursuit_server::pursuit::annotate;
 use pursuit_server::pursuit::status::{PursuitStatus, TickView};
 use pursuit_server::pursuit::task::TaskConfig;
@@ -37,7 +38,6 @@ use pursuit_server::telemetry::Telemetry;
 use pursuit_vision::acquire::{
     AcquireConfig, AcquireError, Acquisition, PhotoTarget, ScoredCandidate, SquareScore,
 };
-use pursuit_vision::ghd::{Parts, Region};
 use serde::{Deserialize, Serialize};
 
 use super::frames::{self, BenchFrames};
@@ -168,24 +168,7 @@ struct FirstBox {
 
 impl Acquirer for FirstBox {
     fn photo_target(&self, photo: &Mat, _: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
-        let whole = Region::new(0.0, 0.0, f64::from(photo.cols()), f64::from(photo.rows()));
-        Ok(PhotoTarget {
-            template: photo.try_clone()?,
-            square: Rect::new(0, 0, photo.cols(), photo.rows()),
-            mask: None,
-            garment: None,
-            parts: Parts {
-                head: whole,
-                neck: whole,
-                shoulders: whole,
-                upper_body: whole,
-                lower_body: whole,
-                person: whole,
-                template: whole,
-                face: None,
-            },
-            probability: 1.0,
-        })
+        whole_photo_target(photo)
     }
 
     fn acquire(

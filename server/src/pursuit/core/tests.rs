@@ -2,6 +2,7 @@
 //! acquirer stands in for GHD's person finding and runs the real TTT detection test
 //! (`acquire::score_squares`) against the photo template.
 
+use crate::pursuit::acquirer::whole_photo_target;
 use crate::pursuit::ghd_worker::{self, Purpose};
 use opencv::core::{Scalar, Vec3b, CV_8UC3};
 use pursuit_drone::autopilot::Phase;
@@ -9,7 +10,6 @@ use pursuit_drone::command::{AutopilotMode, FlightAction};
 use pursuit_drone::manual::Key;
 use pursuit_vision::acquire::AcquireConfig;
 use pursuit_vision::acquire::{score_squares, SquareScore};
-use pursuit_vision::ghd::{Parts, Region};
 
 use super::*;
 
@@ -20,24 +20,7 @@ struct Squares(Vec<Rect>);
 
 impl Acquirer for Squares {
     fn photo_target(&self, photo: &Mat, _: &AcquireConfig) -> Result<PhotoTarget, AcquireError> {
-        let r = Region::new(0.0, 0.0, f64::from(photo.cols()), f64::from(photo.rows()));
-        Ok(PhotoTarget {
-            template: photo.try_clone()?,
-            square: Rect::new(0, 0, photo.cols(), photo.rows()),
-            mask: None,
-            garment: None,
-            parts: Parts {
-                head: r,
-                neck: r,
-                shoulders: r,
-                upper_body: r,
-                lower_body: r,
-                person: r,
-                template: r,
-                face: None,
-            },
-            probability: 1.0,
-        })
+        whole_photo_target(photo)
     }
     fn acquire(
         &self,
