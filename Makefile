@@ -94,7 +94,7 @@ results-run: build
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --json docs/results/colour-ccp.json
 	$(RESULTS) record track-otb-crossing -- $(PURSUIT_BIN) eval track \
 	  --data $(PURSUIT_SHARED)/data/tracking --seq OTB_Crossing \
-	  --trackers ttt-adaptive-bgr-stable,csrt,kcf --width 640 \
+	  --trackers ttt-adaptive-bgr,csrt,kcf --width 640 \
 	  --json docs/results/track-otb-crossing.json
 	$(RESULTS) render
 

@@ -116,7 +116,7 @@ fn side_ratio_after_a_slow_recession(name: &str) -> f64 {
 
 #[test]
 fn the_closed_loop_variant_follows_a_slowly_receding_target() {
-    let ratio = side_ratio_after_a_slow_recession("ttt-adaptive-bgr-stable");
+    let ratio = side_ratio_after_a_slow_recession("ttt-adaptive-bgr");
     assert!(
         (0.85..=1.15).contains(&ratio),
         "box / true side = {ratio:.2} after shrinking from 80 to 44 px"

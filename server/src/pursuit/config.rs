@@ -70,9 +70,8 @@ pub struct PursuitConfig {
     pub photo_ghd: GhdConfig,
     /// Acquisition test (vision.md §4).
     pub acquire: AcquireConfig,
-    /// The tracker, the adaptive TTT (vision.md §3.5): `ttt-adaptive-bgr-stable` by
-    /// default, the best benchmark variant with its scale chosen by the acquisition
-    /// template (see `pursuit_vision::ttt::variants::closed_loop` for why).
+    /// The tracker, the adaptive TTT (vision.md §3.5): `ttt-adaptive-bgr` by default, the
+    /// best benchmark variant (see `pursuit_vision::ttt::variants::closed_loop`).
     pub ttt: AdaptiveConfig,
     /// Flight logic (drone.md §4).
     pub flight: FlightConfig,

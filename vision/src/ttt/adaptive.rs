@@ -1,6 +1,6 @@
 //! [`Adaptive`]: the improved TTT tracker behind the [`Tracker`] trait
-//! (vision.md §3.5; `ttt-adaptive`; `ttt-adaptive-bgr`, NCC on colour, the benchmark default;
-//! `ttt-adaptive-bgr-stable`, the pursuit loop's tracker): the tiers
+//! (vision.md §3.5; `ttt-adaptive`, grey NCC; `ttt-adaptive-bgr`, NCC on colour, the best
+//! variant and the pursuit loop's tracker): the tiers
 //! of vision.md §3 kept to the two that carry the method, with the fixes
 //! found by diagnosing where the faithful tracker loses people on real
 //! footage (`pursuit eval track` compares them; docs/results.md):
@@ -24,7 +24,7 @@
 //! - While P is below `lost_below` the target is reported lost, the box and
 //!   the models are kept, and the search widens (full-frame fallback of §3.1
 //!   bounded to a neighbourhood, since a person reappears near where they were lost).
-//! - Drift guard (`learn_min_stable`, the loop's tracker): tier 2 and the colour model learn
+//! - Drift guard (`learn_min_stable`, vision.md §3.5): tier 2 and the colour model learn
 //!   only from a box the stable template still recognises (the S₁₂ check of §3.2), so a
 //!   box that slid onto background texture is not learned and cannot pull tier 2 after it.
 
@@ -227,8 +227,8 @@ impl State {
     }
 
     /// Search a window with `margin` around `centre` at `scale`, penalising
-    /// distance from the window's middle by `penalty`; `stable_only` scores with the
-    /// tier-1 template alone (else the better of both tiers per position).
+    /// distance from the window's middle by `penalty`; a position scores the better of
+    /// both tiers.
     fn search(
         &mut self,
         frame: &Mat,
@@ -236,7 +236,6 @@ impl State {
         scale: Scale,
         margin: i32,
         penalty: f64,
-        stable_only: bool,
     ) -> Result<Option<Found>, TrackError> {
         let f = self.factor(scale);
         let size = Size::new(
@@ -248,11 +247,8 @@ impl State {
         features(&b.bgr, self.cfg.colour_ncc, &mut b.grey_u8, &mut b.grey)?;
         let method = imgproc::TM_CCOEFF_NORMED;
         imgproc::match_template_def(&b.grey, &self.stable, &mut b.ncc_stable, method)?;
-        if !stable_only {
-            imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
-            core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
-        }
-        let ncc = if stable_only { &b.ncc_stable } else { &b.ncc };
+        imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
+        core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
         self.colour.integral(&b.bgr, &mut b.integral)?;
         let radius = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
             * self.cfg.search_margin;
@@ -267,22 +263,13 @@ impl State {
         let weight = self.cfg.colour_weight;
         let Some(peak) = b
             .response
-            .peak(ncc, &b.integral, stride, tsize, weight, &prior)?
+            .peak(&b.ncc, &b.integral, stride, tsize, weight, &prior)?
         else {
             return Ok(None);
         };
         let (x, y) = (peak.at.0 as i32, peak.at.1 as i32);
         let contrast = contrast(&b.integral, size, self.tsize, peak.at);
-        let adaptive_here = if stable_only {
-            // Scored by the stable template alone: the adaptive one only names the tier,
-            // so it is matched at the peak, not over the whole window.
-            let at = Rect::new(x, y, self.tsize.width, self.tsize.height);
-            let window = Mat::roi(&b.grey, at)?;
-            imgproc::match_template_def(&window, &self.adaptive, &mut b.ncc_adaptive, method)?;
-            *b.ncc_adaptive.at_2d::<f32>(0, 0)?
-        } else {
-            *b.ncc_adaptive.at_2d::<f32>(y, x)?
-        };
+        let adaptive_here = *b.ncc_adaptive.at_2d::<f32>(y, x)?;
         let stable_here = *b.ncc_stable.at_2d::<f32>(y, x)?;
         let tier = if stable_here >= adaptive_here { 1 } else { 2 };
         let moved = (
@@ -309,14 +296,8 @@ impl State {
             self.centre.1 + d * self.velocity.1,
         );
         let margin = self.margin();
-        let Some(mut best) = self.search(
-            frame,
-            predicted,
-            UNIT,
-            margin,
-            self.cfg.motion_penalty,
-            false,
-        )?
+        let Some(mut best) =
+            self.search(frame, predicted, UNIT, margin, self.cfg.motion_penalty)?
         else {
             return Ok(self.output(None));
         };
@@ -349,13 +330,12 @@ impl State {
         let (up, down) = (1.0 + self.cfg.scale_step, 1.0 / (1.0 + self.cfg.scale_step));
         let colour = self.cfg.scale_colour;
         let score = |f: &Found, prior: f64| f.peak.p * prior + colour * f.contrast;
-        let stable = self.cfg.scale_by_stable;
-        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0, stable)? else {
+        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0)? else {
             return Ok(None);
         };
         let mut top = (score(&here, 1.0), None);
         for scale in [(up, up), (down, down)] {
-            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0, stable)? else {
+            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0)? else {
                 continue;
             };
             let s = score(&found, self.cfg.scale_prior);
@@ -404,5 +384,84 @@ impl State {
             tier: found.map(|f| f.tier),
             found: found.is_some(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::{Scalar, CV_8UC3};
+
+    /// A 200×160 grey frame with `obj` pasted at (80, 60).
+    fn frame(obj: &Mat) -> Mat {
+        let mut m = Mat::new_rows_cols_with_default(160, 200, CV_8UC3, Scalar::all(110.0)).unwrap();
+        let mut roi = Mat::roi_mut(&mut m, Rect::new(80, 60, obj.cols(), obj.rows())).unwrap();
+        obj.copy_to(&mut roi).unwrap();
+        m
+    }
+
+    /// The first frame's object, and the second's: the same object with a fifth of another
+    /// texture blended in (same place, same colours, a somewhat changed look).
+    fn frames() -> (Mat, Mat) {
+        let texture = |seed| crate::ttt::synthetic::texture(40, 40, seed, 5, 1.5).unwrap();
+        let (obj, other) = (texture(77), texture(5));
+        let mut changed = Mat::default();
+        core::add_weighted(&obj, 0.8, &other, 0.2, 0.0, &mut changed, -1).unwrap();
+        (frame(&obj), frame(&changed))
+    }
+
+    /// BGR NCC, one scale (no scale search: the drift guard alone decides).
+    fn cfg(guard: Option<f64>) -> AdaptiveConfig {
+        AdaptiveConfig {
+            colour_ncc: true,
+            scale_step: 0.0,
+            learn_min_stable: guard,
+            ..AdaptiveConfig::default()
+        }
+    }
+
+    /// Whether one update on the changed frame blended the tier-2 template.
+    fn learns(guard: Option<f64>) -> bool {
+        let (first, second) = frames();
+        let mut s = State::init(&cfg(guard), &first, Rect::new(80, 60, 40, 40)).unwrap();
+        let before = s.adaptive.try_clone().unwrap();
+        let out = s.update(&second).unwrap();
+        assert!(out.found, "{out:?}");
+        core::norm2_def(&before, &s.adaptive).unwrap() > 0.0
+    }
+
+    #[test]
+    fn the_drift_guard_blocks_learning_below_the_stable_score_and_allows_it_above() {
+        // The stable template's I and P at the box the update will find.
+        let (first, second) = frames();
+        let mut s = State::init(&cfg(None), &first, Rect::new(80, 60, 40, 40)).unwrap();
+        s.buf.sampler.new_frame();
+        let margin = s.margin();
+        let found = s
+            .search(&second, s.centre, UNIT, margin, s.cfg.motion_penalty)
+            .unwrap()
+            .unwrap();
+        let i = found.i_stable;
+        assert!(
+            found.peak.p >= s.cfg.update_min,
+            "a confident match (P {:.3}): only the guard can refuse it",
+            found.peak.p
+        );
+        assert!(
+            (0.6..0.99).contains(&i),
+            "the look changed somewhat: I₁ = {i:.3}"
+        );
+        assert!(
+            learns(None),
+            "without the guard a confident match is learned"
+        );
+        assert!(
+            learns(Some(i - 0.02)),
+            "I₁ {i:.3} above the threshold: learned"
+        );
+        assert!(
+            !learns(Some(i + 0.02)),
+            "I₁ {i:.3} below the threshold: not learned"
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! The catalogue of named TTT trackers of `pursuit eval track` (evaluation.md): the
 //! thesis references `ttt` ({1, 2, 3}) and `ttt111` ({1, 1, 1}), both [`Tiered`], and
-//! the improved `ttt-adaptive...` trackers, all [`Adaptive`] (`-bgr`: NCC on colour;
-//! `-stable`: the scale chosen by the stable template, the pursuit loop's tracker).
+//! the improved `ttt-adaptive` (grey NCC) and `ttt-adaptive-bgr` (NCC on colour, the best
+//! variant and the pursuit loop's tracker), both [`Adaptive`].
 //!
 //! Why only these: the other combinations tried on the tiered method (a working scale,
 //! coasting on failed windows, a ±5 % output scale search, a motion prior) stayed far
@@ -41,31 +41,30 @@ impl Variant {
     }
 }
 
-/// The adaptive tracker, NCC on colour with `bgr`.
-fn adaptive(bgr: bool) -> AdaptiveConfig {
+/// The adaptive tracker on grey NCC (`ttt-adaptive`), the defaults of [`AdaptiveConfig`].
+fn grey() -> AdaptiveConfig {
+    AdaptiveConfig::default()
+}
+
+/// The best variant on `pursuit eval track`, `ttt-adaptive-bgr` (vision.md §3.5): NCC on the
+/// BGR channels, colour weight ½ and the drift guard at I₁ ≥ ½ (NCC ≥ 0 with the first
+/// template). Why the colour weight: a drone-view target is a few hundred pixels, and its
+/// template matches the texture next to it (a wakeboarder's spray, a road's markings) as well
+/// as itself, while the fg/bg colour likelihood, learned with that texture in the surround,
+/// scores it low. Why the guard: a box whose look no longer correlates with the first
+/// template at all is background, and learning it would pull tier 2 after it.
+pub fn best() -> AdaptiveConfig {
     AdaptiveConfig {
-        colour_ncc: bgr,
+        colour_ncc: true,
+        colour_weight: 0.5,
+        learn_min_stable: Some(0.5),
         ..AdaptiveConfig::default()
     }
 }
 
-/// The pursuit loop's tracker, `ttt-adaptive-bgr-stable`: the benchmark default with its
-/// scale chosen by the stable template ([`AdaptiveConfig::scale_by_stable`]), because in
-/// closed loop the person's size drifts slowly with the distance, and the drift guard
-/// ([`AdaptiveConfig::learn_min_stable`], I ≥ 0.65: NCC ≥ 0.3 with the first template),
-/// because over drone footage the box slides onto background texture and learning it there
-/// keeps it there (vision.md §3.5).
+/// The pursuit loop's tracker: the best variant ([`best`]).
 pub fn closed_loop() -> AdaptiveConfig {
-    AdaptiveConfig {
-        scale_by_stable: true,
-        learn_min_stable: Some(0.65),
-        ..adaptive(true)
-    }
-}
-
-/// The best variant on `pursuit eval track` (the benchmark default, `ttt-adaptive-bgr`).
-pub fn best() -> AdaptiveConfig {
-    adaptive(true)
+    best()
 }
 
 /// Every variant, by name, in report order.
@@ -73,9 +72,8 @@ pub fn all() -> Vec<(&'static str, Variant)> {
     vec![
         ("ttt", Variant::Tiered(TttConfig::faithful())),
         ("ttt111", Variant::Tiered(TttConfig::faithful_111())),
-        ("ttt-adaptive", Variant::Adaptive(adaptive(false))),
+        ("ttt-adaptive", Variant::Adaptive(grey())),
         ("ttt-adaptive-bgr", Variant::Adaptive(best())),
-        ("ttt-adaptive-bgr-stable", Variant::Adaptive(closed_loop())),
     ]
 }
 

@@ -21,15 +21,15 @@ pub struct AdaptiveConfig {
     pub search_margin: f64,
     /// Run NCC on the BGR channels instead of grey (vision.md §3.1): tells
     /// apart regions of equal brightness but different colour, at about
-    /// twice the cost (variant `ttt-adaptive-bgr`, the benchmark default;
-    /// `pursuit eval track --trackers ttt-adaptive,ttt-adaptive-bgr` compares
-    /// it with grey).
+    /// twice the cost (variant `ttt-adaptive-bgr`, the best variant and the
+    /// pursuit loop's tracker; `pursuit eval track --trackers
+    /// ttt-adaptive,ttt-adaptive-bgr` compares it with grey).
     pub colour_ncc: bool,
     /// Weight of the colour probability in P = I(1 − w) + wC (vision.md §3.1
     /// uses γ = f̄·T₁ with the object histogram; here C is the fg/bg likelihood
     /// mean, which is informative on its own, so a fixed weight). Small,
-    /// texture-poor targets seen from a drone need colour as much as NCC,
-    /// while a weight of a half lets same-coloured background win.
+    /// texture-poor targets seen from a drone need colour as much as NCC
+    /// (0.35 for grey NCC; the colour-NCC variant uses ½, vision.md §3.5).
     pub colour_weight: f64,
     /// Bins per RGB channel of the fg/bg colour model (8³ cells: a 32 px
     /// template has ~1000 pixels, too few to fill 16³ cells).
@@ -52,15 +52,6 @@ pub struct AdaptiveConfig {
     /// shrink onto the object's interior, the contrast drops when the box
     /// leaves object pixels outside.
     pub scale_colour: f64,
-    /// Choose the scale by the stable (tier-1, acquisition) template alone. Why: the
-    /// adaptive template is learned from the current box, so a person receding slowly
-    /// (≈ 1 %/s in the standby mission) is absorbed into it — a small person in a big box —
-    /// and it keeps preferring the current scale; the stable template still has the
-    /// person's proportions. In the standby mission (`pursuit mission --scenario
-    /// drone/scenarios/standby.toml --headless`) the tracked square then follows the person
-    /// as they walk away; without it the square stays large while the person shrinks and
-    /// the drone falls behind.
-    pub scale_by_stable: bool,
     /// Learning rate of the blended tier-2 template and of the colour model
     /// (slower rates lag behind pose changes, faster ones drift onto the
     /// background).
@@ -94,7 +85,6 @@ impl Default for AdaptiveConfig {
             scale_step: 0.05,
             scale_prior: 0.98,
             scale_colour: 0.3,
-            scale_by_stable: false,
             learning_rate: 0.1,
             update_min: 0.7,
             lost_below: 0.6,
