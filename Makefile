@@ -101,10 +101,17 @@ results:
 results-run: build
 	$(RESULTS) record colour-ccp -- $(PURSUIT_BIN) eval colour \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --json docs/results/colour-ccp.json
-	$(RESULTS) record track-otb-crossing -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --seq OTB_Crossing \
-	  --trackers ttt-adaptive-bgr,csrt,kcf --width 640 \
-	  --json docs/results/track-otb-crossing.json
+	$(RESULTS) record track-val -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split val --attributes --width 640 \
+	  --json docs/results/track-val.json
+	$(RESULTS) record track-dev -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split dev --attributes --width 640 \
+	  --json docs/results/track-dev.json
+	$(RESULTS) record detect-ccp -- $(PURSUIT_BIN) eval detect \
+	  --data $(PURSUIT_SHARED)/data/persons/ccp --json docs/results/detect-ccp.json
+	$(RESULTS) record bench-pipeline -- $(PURSUIT_BIN) bench pipeline \
+	  --data $(PURSUIT_SHARED)/data/tracking/OTB_Crossing --frames 120 \
+	  --json docs/results/bench-pipeline.json
 	$(RESULTS) render
 
 clean:

@@ -130,13 +130,19 @@ def track(data: dict) -> list[str]:
         out += table(["tracker", "sequence", "frames", "mean IoU", "AUC", "fps"],
                      [[r["tracker"], r["sequence"], r["frames"], r["mean_iou"], r["auc"],
                        f"{r['fps']:.1f}"] for r in data["results"]])
+    attrs = [a for a in data.get("attributes", []) if a["frames"]]
+    if attrs:
+        out += ["", "Per attribute (frames of that kind, from the ground truth):", ""]
+        out += table(["tracker", "attribute", "frames", "AUC", "success_50", "precision_20"],
+                     [[a["tracker"], a["attribute"], a["frames"], a["auc"], a["success_50"],
+                       a["precision_20"]] for a in attrs])
     s = {r["tracker"]: r for r in data["summary"]}
     ttt = [t for t in s if t.startswith("ttt")]
     if ttt and "csrt" in s:
         best = max(ttt, key=lambda t: s[t]["auc"])
         met = s[best]["auc"] >= s["csrt"]["auc"]
         out += ["", f"- target TTT AUC ≥ CSRT's: {'met' if met else 'missed'} on "
-                f"{'this sequence' if len(seqs) == 1 else 'these sequences'} (`{best}` "
+                f"{split_words(data, seqs)} (`{best}` "
                 f"{s[best]['auc']:.3f}, `csrt` {s['csrt']['auc']:.3f}; the target asks for "
                 "sequences the tracker was not tuned on)."]
         if "kcf" in s:
@@ -144,6 +150,15 @@ def track(data: dict) -> list[str]:
             out += [f"- target that variant's fps ≥ KCF's: {'met' if met else 'missed'} "
                     f"({s[best]['fps']:.1f} against {s['kcf']['fps']:.1f})."]
     return out
+
+
+def split_words(data: dict, seqs: list) -> str:
+    split = data.get("split")
+    if split == "val":
+        return "the validation split (never tuned on)"
+    if split == "dev":
+        return "the development split"
+    return "this sequence" if len(seqs) == 1 else "these sequences"
 
 
 def detect(data: dict) -> list[str]:

@@ -26,6 +26,11 @@ use pursuit_gcs::station::{start_with, TestStation};
 /// Wall-time guard of one wait on the simulator.
 const GUARD: Duration = Duration::from_secs(150);
 
+/// The two tests run one at a time: each flies a simulator at 30 frames/s and drives a
+/// Chromium in real time. Run side by side on a 2-core machine, the tap-to-track test at times
+/// saw no person box within its 90 s; alone, it passes.
+static ONE_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 fn shared() -> PathBuf {
     std::env::var_os("PURSUIT_SHARED")
         .map(PathBuf::from)
@@ -82,6 +87,7 @@ fn screenshot_dir() -> PathBuf {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn phone_layout_tap_to_track_reload_and_refusal() {
+    let _alone = ONE_AT_A_TIME.lock().await;
     let persons = persons_dir();
     let st = start_with(|c| c.sim.persons_dir = Some(persons)).await;
     let env = [
@@ -167,6 +173,7 @@ async fn phone_layout_tap_to_track_reload_and_refusal() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn phone_sticks_camera_and_route_against_the_simulator() {
+    let _alone = ONE_AT_A_TIME.lock().await;
     let st = start_with(|_| {}).await;
     let mut page = Page::spawn(&st, "phone_flight.mjs", &[]);
 
