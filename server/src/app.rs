@@ -262,6 +262,14 @@ pub struct Route {
     pub body: BodyKind,
 }
 
+impl Route {
+    /// Whether [`origin::same_origin`] checks this route's requests: every non-GET, and the
+    /// WebSocket upgrade (a GET that opens a channel which changes state).
+    pub fn changes_state(&self) -> bool {
+        self.method != Method::GET || self.path == WS_PATH
+    }
+}
+
 type Handler = MethodRouter<AppState>;
 
 /// The WebSocket route: a GET, but its upgrade opens a channel that changes state, so it

@@ -14,7 +14,9 @@ use pursuit_drone::autopilot::MAX_WAYPOINTS;
 use pursuit_drone::command::{AutopilotMode, Command, Waypoint};
 use pursuit_drone::manual::Key;
 use serde::{Deserialize, Serialize};
-use utoipa::openapi::{ArrayBuilder, Object, ObjectBuilder, Ref, RefOr, Schema, Type};
+use utoipa::openapi::{ArrayBuilder, Object, Ref, RefOr, Schema};
+
+use super::openapi::string_matching;
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;
@@ -45,29 +47,22 @@ fn accept(state: &AppState, client: &Client, cmds: Vec<Command>) -> Result<Accep
     Ok((StatusCode::ACCEPTED, Json(Queued { accepted: cmds })))
 }
 
-/// A string matching `pattern`.
-fn string_matching(pattern: &str, description: &str) -> Object {
-    ObjectBuilder::new()
-        .schema_type(Type::String)
-        .pattern(Some(pattern))
-        .description(Some(description))
-        .build()
-}
-
 /// The key names the parser takes (drone.md §4.5).
 fn key_name() -> Object {
-    string_matching(
-        pursuit_drone::key::PATTERN,
-        "A key of `GET /api/ui-config`, case-insensitive (`\" \"` is Space, `Escape` is Esc)",
-    )
+    string_matching(pursuit_drone::key::PATTERN)
+        .description(Some(
+            "A key of `GET /api/ui-config`, case-insensitive (`\" \"` is Space, `Escape` is Esc)",
+        ))
+        .build()
 }
 
 /// The text messages the parser takes (drone.md §4.6).
 fn text_message() -> Object {
-    string_matching(
-        pursuit_drone::text::PATTERN,
-        "`ACTD` then command tokens (drone.md §4.6), case-insensitive",
-    )
+    string_matching(pursuit_drone::text::PATTERN)
+        .description(Some(
+            "`ACTD` then command tokens (drone.md §4.6), case-insensitive",
+        ))
+        .build()
 }
 
 /// `{"text": "ACTD AUTO3"}`.

@@ -105,6 +105,14 @@ fn limit_map_side(doc: &mut utoipa::openapi::OpenApi, map_max_px: u32) {
     }
 }
 
+/// A string schema with `pattern`, for the handlers' hand-made field schemas (the parsers'
+/// own patterns: key names, text commands, recording ids).
+pub fn string_matching(pattern: &str) -> ObjectBuilder {
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .pattern(Some(pattern))
+}
+
 /// Adds what the layers answer (gcs.md §5) to every operation, from the route table.
 struct Layers;
 
@@ -174,7 +182,7 @@ fn add_layer_answers(op: &mut Operation, route: &super::Route) {
             SecurityRequirement::new("session", Vec::<String>::new()),
         ]);
     }
-    if route.method != Method::GET || route.path == super::WS_PATH {
+    if route.changes_state() {
         answers.push((
             "403",
             error_answer("A browser request from another origin (origin.rs)"),

@@ -15,7 +15,9 @@ use super::error::ApiError;
 use super::AppState;
 use crate::recorder::manifest::{valid_file_name, valid_id, Manifest, FILE_PATTERN, ID_PATTERN};
 use crate::recorder::{storage, RecorderHandle};
-use utoipa::openapi::{Object, ObjectBuilder, Type};
+use utoipa::openapi::Object;
+
+use super::openapi::string_matching;
 
 fn recorder(state: &AppState) -> Result<&RecorderHandle, ApiError> {
     state
@@ -71,16 +73,11 @@ pub struct FilePath {
 }
 
 fn id_schema() -> Object {
-    ObjectBuilder::new()
-        .schema_type(Type::String)
-        .pattern(Some(ID_PATTERN))
-        .build()
+    string_matching(ID_PATTERN).build()
 }
 
 fn file_schema() -> Object {
-    ObjectBuilder::new()
-        .schema_type(Type::String)
-        .pattern(Some(FILE_PATTERN))
+    string_matching(FILE_PATTERN)
         .min_length(Some(1))
         .max_length(Some(64))
         .build()

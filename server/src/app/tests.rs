@@ -92,7 +92,7 @@ fn every_route_is_in_the_openapi_document() {
             r.path
         );
         let documents = |code: &str| op["responses"][code].is_object();
-        let changes_state = r.method != Method::GET || r.path == WS_PATH;
+        let changes_state = r.changes_state();
         if changes_state {
             assert!(
                 documents("403"),
