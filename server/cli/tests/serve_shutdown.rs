@@ -78,6 +78,18 @@ fn sim_flying(sim_ip: &str) -> bool {
     }
 }
 
+/// A loopback address whose drone ports are free (another simulator on the same address
+/// would answer in this one's place).
+fn free_sim_ip() -> String {
+    (0..50)
+        .map(|i| format!("127.0.0.{}", 150 + (std::process::id() + i) % 50))
+        .find(|ip| {
+            UdpSocket::bind((ip.as_str(), 5556)).is_ok()
+                && std::net::TcpListener::bind((ip.as_str(), 5555)).is_ok()
+        })
+        .expect("a free loopback address for the simulator")
+}
+
 fn until(what: &str, mut pred: impl FnMut() -> bool) {
     let t0 = Instant::now();
     while !pred() {
@@ -88,8 +100,8 @@ fn until(what: &str, mut pred: impl FnMut() -> bool) {
 
 #[test]
 fn sigterm_with_viewers_lands_the_drone_and_exits() {
-    let sim_ip = format!("127.0.0.{}", 150 + std::process::id() % 50);
-    let _sim = Proc(
+    let sim_ip = free_sim_ip();
+    let mut sim = Proc(
         pursuit()
             .args(["sim", "--bind", &sim_ip])
             .stdout(Stdio::null())
@@ -100,6 +112,10 @@ fn sigterm_with_viewers_lands_the_drone_and_exits() {
     until("the simulator's video port", || {
         TcpStream::connect((sim_ip.as_str(), 5555)).is_ok()
     });
+    assert!(
+        sim.0.try_wait().expect("sim status").is_none(),
+        "the simulator exited"
+    );
     let data = tempfile::tempdir().unwrap();
     let mut station = Proc(
         pursuit()
@@ -134,10 +150,26 @@ fn sigterm_with_viewers_lands_the_drone_and_exits() {
     until("landed with navdata", || {
         http(addr, "GET", "/api/state", "").contains("\"state\":\"landed\"")
     });
-    assert!(http(addr, "POST", "/api/flight/takeoff", "{}").starts_with("HTTP/1.1 202"));
-    until("hovering", || {
-        http(addr, "GET", "/api/state", "").contains("\"state\":\"hovering\"")
-    });
+    // A take-off the failsafe refuses (navdata a moment stale on a loaded machine) raises an
+    // alert and is not retried by the station: like an operator, press again while landed.
+    let mut last = String::new();
+    let mut pressed = Instant::now() - Duration::from_secs(10);
+    let t0 = Instant::now();
+    while !last.contains("\"state\":\"hovering\"") {
+        assert!(
+            t0.elapsed() < Duration::from_secs(90),
+            "never hovering; last state: {last}"
+        );
+        if pressed.elapsed() > Duration::from_secs(3) && last.contains("\"state\":\"landed\"")
+            || last.is_empty()
+        {
+            let r = http(addr, "POST", "/api/flight/takeoff", "{}");
+            assert!(r.starts_with("HTTP/1.1 202"), "{r}");
+            pressed = Instant::now();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+        last = http(addr, "GET", "/api/state", "");
+    }
 
     let auth = format!("Host: {addr}\r\nAuthorization: Bearer {TOKEN}\r\n");
     let _viewer = open_stream(
