@@ -107,8 +107,10 @@ results-run: build
 	$(RESULTS) record track-dev -- $(PURSUIT_BIN) eval track \
 	  --data $(PURSUIT_SHARED)/data/tracking --split dev --attributes --width 640 \
 	  --json docs/results/track-dev.json
-	$(RESULTS) record detect-ccp -- $(PURSUIT_BIN) eval detect \
-	  --data $(PURSUIT_SHARED)/data/persons/ccp --json docs/results/detect-ccp.json
+	$(RESULTS) record detect-val -- $(PURSUIT_BIN) eval detect \
+	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json
+	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \
+	  --data $(PURSUIT_SHARED)/data/persons/ccp --split dev --json docs/results/detect-dev.json
 	$(RESULTS) record bench-pipeline -- $(PURSUIT_BIN) bench pipeline \
 	  --data $(PURSUIT_SHARED)/data/tracking/OTB_Crossing --frames 120 \
 	  --json docs/results/bench-pipeline.json

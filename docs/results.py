@@ -158,14 +158,27 @@ def split_words(data: dict, seqs: list) -> str:
         return "the validation split (never tuned on)"
     if split == "dev":
         return "the development split"
+    if split is None and not seqs:
+        return "these photos"
     return "this sequence" if len(seqs) == 1 else "these sequences"
 
 
 def detect(data: dict) -> list[str]:
     keys = ["images", "found_rate", "person_hit_50", "upper_hit_50", "template_purity_mean",
             "ms_median"]
-    return table(["detector"] + keys,
-                 [[r["detector"]] + [r.get(k) for k in keys] for r in data["summary"]])
+    out = table(["detector"] + keys,
+                [[r["detector"]] + [r.get(k) for k in keys] for r in data["summary"]])
+    ghd = [r for r in data["summary"] if r["detector"].startswith("ghd")
+           and r.get("upper_hit_50") is not None]
+    if ghd:
+        best = max(ghd, key=lambda r: (r["upper_hit_50"], r.get("template_purity_mean") or 0))
+        purity = best.get("template_purity_mean") or 0
+        met = best["upper_hit_50"] >= 0.9 and purity >= 0.9
+        out += ["", f"- target best GHD upper_hit_50 ≥ 0.9 and purity ≥ 0.9: "
+                f"{'met' if met else 'missed'} on {split_words(data, [])} "
+                f"(`{best['detector']}` {best['upper_hit_50']:.3f} / {purity:.3f}; the target "
+                "asks for photos the detector was not tuned on)."]
+    return out
 
 
 def bench(data: dict) -> list[str]:

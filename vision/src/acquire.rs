@@ -134,7 +134,7 @@ fn mask_at(m: &crate::ghd::Mask, size: Size) -> Result<Mat, AcquireError> {
 }
 
 /// How one candidate square compares with the photo template.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SquareScore {
     /// The candidate's square as given, frame pixels.
     pub square: Rect,
@@ -143,6 +143,13 @@ pub struct SquareScore {
     pub matched: Rect,
     /// Combined probability P of that window (vision.md §3.1).
     pub p: f64,
+    /// Its intensity part I = (NCC + 1)/2 and colour part C, and P₂ (the best P of
+    /// another place): with P they say which condition of a failed test failed.
+    pub i: f64,
+    /// The colour part C of P.
+    pub c: f64,
+    /// P₂, the best P outside P₁'s neighbourhood (0 when none).
+    pub p2: f64,
     /// Whether it passes the TTT detection test (P ≥ T₂ and saliency).
     pub passes: bool,
 }
@@ -216,8 +223,7 @@ fn score_square(
     let rejected = SquareScore {
         square,
         matched: square,
-        p: 0.0,
-        passes: false,
+        ..SquareScore::default()
     };
     let clipped = square & bounds;
     let side = clipped.width.min(clipped.height);
@@ -254,6 +260,9 @@ fn score_square(
         square,
         matched,
         p: hit.score.p,
+        i: hit.score.i,
+        c: hit.score.c,
+        p2: hit.p2,
         passes: hit.found,
     })
 }
@@ -460,6 +469,7 @@ mod tests {
                 matched: Rect::new(0, 0, 10, 10),
                 p,
                 passes,
+                ..SquareScore::default()
             },
         };
         let c = [mk(0, 0.95, false), mk(1, 0.85, true), mk(2, 0.9, true)];

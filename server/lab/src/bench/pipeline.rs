@@ -185,6 +185,7 @@ impl Acquirer for FirstBox {
             matched: self.init,
             p: 1.0,
             passes: true,
+            ..SquareScore::default()
         };
         Ok(Acquisition {
             candidates: vec![ScoredCandidate {

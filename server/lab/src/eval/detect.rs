@@ -22,6 +22,7 @@ use pursuit_vision::ghd::{Ghd, GhdConfig, Region, StageTimes};
 use serde::{Deserialize, Serialize};
 
 use super::report::{bar_chart, progress, BarGroup};
+use super::split::Split;
 use indicatif::ProgressBar;
 
 /// Names of the two OpenCV baselines.
@@ -32,6 +33,13 @@ pub fn known_detectors() -> Vec<String> {
     let mut v: Vec<String> = GhdConfig::variants().into_iter().map(|c| c.name).collect();
     v.extend(BASELINES.iter().map(|s| s.to_string()));
     v
+}
+
+/// Whether the photo with id `image` is a validation photo (`--split val`): every third
+/// photo by number (CCP 0003, 0006, …, 0099: 33 of 100), spread over the collection so dev
+/// and val hold the same mix of garments, poses and streets. A non-numeric id is `dev`.
+pub fn in_validation(image: &str) -> bool {
+    image.parse::<u32>().is_ok_and(|n| n % 3 == 0)
 }
 
 /// Ground truth of one image.
@@ -364,6 +372,9 @@ pub struct Report {
     pub results: Vec<ImageResult>,
     /// Per detector.
     pub summary: Vec<Summary>,
+    /// The split the photos were chosen by (`--split`; absent: every photo).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
 }
 
 /// IoU of a reported box with the truth, None when either side is not scored.
@@ -516,14 +527,24 @@ fn time_frames(
 
 /// Run `detectors` (all known when empty) over the data set in `dir`; each of
 /// `extra` (GHD configs read from files, say) runs as one more detector under its name.
-/// Each detector is also timed on `frames` (none: no frame timing).
+/// Each detector is also timed on `frames` (none: no frame timing). With `split`, only
+/// that split's photos are scored ([`in_validation`]).
 pub fn evaluate(
     dir: &Path,
     detectors: &[String],
     extra: &[GhdConfig],
     frames: &[Mat],
+    split: Option<Split>,
 ) -> anyhow::Result<Report> {
-    let data = Dataset::load(dir)?;
+    let mut data = Dataset::load(dir)?;
+    if let Some(split) = split {
+        data.images.retain(|t| split.keeps(in_validation(&t.image)));
+        anyhow::ensure!(
+            !data.images.is_empty(),
+            "no photo of split {split:?} in {}",
+            dir.display()
+        );
+    }
     let mut names = if detectors.is_empty() && extra.is_empty() {
         known_detectors()
     } else {
@@ -555,7 +576,11 @@ pub fn evaluate(
         summary.push(s);
         results.extend(mine);
     }
-    Ok(Report { results, summary })
+    Ok(Report {
+        results,
+        summary,
+        split,
+    })
 }
 
 /// Per-detector bars of found rate, hit rates and template purity.
@@ -632,6 +657,16 @@ mod tests {
         // [x, y, w, h] with w = x_max − x_min + 1 covers exactly w columns.
         let b = inclusive_box(Some([3.0, 4.0, 10.0, 5.0])).unwrap_or_default();
         assert_eq!(b.pixel_bounds(100, 100), (3, 4, 13, 9));
+    }
+
+    #[test]
+    fn every_third_photo_by_number_is_a_validation_photo() {
+        let val: Vec<u32> = (1..=100)
+            .filter(|n| in_validation(&format!("{n:04}")))
+            .collect();
+        assert_eq!(val.len(), 33);
+        assert_eq!((val[0], val[32]), (3, 99));
+        assert!(!in_validation("0100") && !in_validation("photo"));
     }
 
     #[test]

@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use super::split::Split;
 use opencv::core::{Mat, Rect, Size};
 use opencv::prelude::*;
 use opencv::{imgcodecs, imgproc};
@@ -384,18 +385,6 @@ pub fn run_ope(
     Ok((pred, spent))
 }
 
-/// A named subset of the sequence folders (`--split`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Split {
-    /// Every sequence except the validation ones: what changes are tuned on.
-    Dev,
-    /// The validation sequences ([`VALIDATION`]): never tuned on, only checked.
-    Val,
-    /// Every sequence.
-    All,
-}
-
 /// The validation split: sequence folder names, chosen before any tracker was scored on
 /// them, by what the unseen footage holds (issue: drone views with small, fast targets and
 /// several-fold scale change): two of the newer UAV123 sequences (a cyclist; a wakeboarder)
@@ -409,16 +398,9 @@ pub const VALIDATION: [&str; 3] = [
     "UAV123_10fps_wakeboard4",
 ];
 
-impl Split {
-    /// Whether the sequence folder called `name` belongs to this split.
-    pub fn contains(self, name: &str) -> bool {
-        let val = VALIDATION.contains(&name);
-        match self {
-            Self::Dev => !val,
-            Self::Val => val,
-            Self::All => true,
-        }
-    }
+/// Whether the sequence folder called `name` is a validation sequence.
+pub fn in_validation(name: &str) -> bool {
+    VALIDATION.contains(&name)
 }
 
 /// Per-frame attributes from the ground truth (`--attributes`), so a failure mode shows as
@@ -885,11 +867,11 @@ mod tests {
 
     #[test]
     fn the_splits_partition_the_sequences() {
-        for name in ["OTB_Crossing", VALIDATION[0], "any_other_folder"] {
-            let val = VALIDATION.contains(&name);
-            assert_eq!(Split::Val.contains(name), val, "{name}");
-            assert_eq!(Split::Dev.contains(name), !val, "{name}");
-            assert!(Split::All.contains(name));
+        for name in VALIDATION {
+            assert!(in_validation(name), "{name}");
+        }
+        for name in ["OTB_Crossing", "UAV123_10fps_person11", "any_other_folder"] {
+            assert!(!in_validation(name), "{name}");
         }
     }
 

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use pursuit_lab::eval::split::Split;
 use pursuit_lab::eval::{detect, frames, report::emit_json};
 
 /// Arguments of `pursuit eval detect`.
@@ -11,6 +12,10 @@ pub struct Args {
     /// Folder laid out like `persons/ccp` (photos/, labels/, labels.json, index.json).
     #[arg(long, required_unless_present = "print_config")]
     data: Option<PathBuf>,
+    /// Score only the photos of this split: `val` = every third photo by number (never
+    /// tuned on), `dev` = the others.
+    #[arg(long, value_enum)]
+    split: Option<Split>,
     /// Detectors to run, comma separated (default: all — ghd, ghd-..., hog, haar).
     #[arg(long, value_delimiter = ',')]
     detectors: Vec<String>,
@@ -64,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(dir) => frames::load(dir, args.frame_step as usize)?,
         None => Vec::new(),
     };
-    let report = detect::evaluate(data, &args.detectors, &extra, &frames)?;
+    let report = detect::evaluate(data, &args.detectors, &extra, &frames, args.split)?;
     if let Some(plot) = &args.plot {
         detect::plot(&report, plot)?;
         eprintln!("wrote {}", plot.display());

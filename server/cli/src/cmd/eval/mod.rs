@@ -1,5 +1,6 @@
-//! `pursuit eval colour|detect|track` (evaluation.md).
+//! `pursuit eval colour|detect|track` (evaluation.md) and `pursuit eval acquire`.
 
+pub mod acquire;
 pub mod colour;
 pub mod detect;
 pub mod track;
@@ -15,6 +16,9 @@ pub struct Args {
 
 #[derive(Subcommand)]
 enum What {
+    /// The station's acquisition of each photo's person, placed into a simulated world
+    /// and seen from the distances where a pursuit acquires (no closed loop).
+    Acquire(acquire::Args),
     /// Colour identification F1 of every colour method on photos with red garments.
     Colour(colour::Args),
     /// Person and upper-body detection of GHD against OpenCV baselines on labelled photos.
@@ -26,6 +30,7 @@ enum What {
 /// Run the chosen evaluation.
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
+        What::Acquire(a) => acquire::run(a),
         What::Colour(a) => colour::run(a),
         What::Detect(a) => detect::run(a),
         What::Track(a) => track::run(a),

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use pursuit_lab::eval::split::Split;
 use pursuit_lab::eval::{report, track};
 
 /// Arguments of `pursuit eval track`.
@@ -17,7 +18,7 @@ pub struct Args {
     /// Keep only the sequences of this split: `val` = the validation sequences that are
     /// never tuned on (`eval::track::VALIDATION`), `dev` = all others.
     #[arg(long, value_enum)]
-    split: Option<track::Split>,
+    split: Option<Split>,
     /// Add the per-attribute breakdown (small, fast, scale, occlusion; from the ground
     /// truth) to the JSON and the plot.
     #[arg(long)]
@@ -43,7 +44,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(split) = args.split {
         dirs.retain(|d| {
             d.file_name()
-                .is_some_and(|n| split.contains(&n.to_string_lossy()))
+                .is_some_and(|n| split.keeps(track::in_validation(&n.to_string_lossy())))
         });
         anyhow::ensure!(
             !dirs.is_empty(),

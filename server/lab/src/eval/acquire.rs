@@ -1,0 +1,423 @@
+//! `pursuit eval acquire` harness: the station's acquisition (vision.md §4) on every photo of
+//! a persons folder, without the closed loop. Each photo goes through the station's own path —
+//! GHD's photo target, the simulator's cut-out placing that person (and look-alikes with the
+//! upper garment's hue rotated) into a scenario's world — and the world is rendered from a
+//! still camera at the distances where a pursuit acquires, from several sides. Every frame
+//! is acquired as the loop acquires it (live GHD, the template test), and judged against the
+//! renderer's truth: did GHD propose the person, did the template test pass them, did it pass
+//! someone else. Why offline: a scored mission flies one photo for minutes of simulated time
+//! and says only whether it acquired; this asks the same question of a hundred photos in
+//! minutes and says which half of the test failed, so a change can be chosen on the
+//! development photos and checked on the validation ones (the detection split,
+//! [`super::detect::in_validation`]).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use opencv::core::{Mat, Rect};
+use opencv::imgcodecs;
+use opencv::prelude::*;
+use pursuit_drone::sim::world::{
+    place_photo, CameraPose, PersonTruth, PlaceOptions, Scenario, World,
+};
+use pursuit_server::pursuit::acquirer::{Acquirer, StationGhd};
+use pursuit_server::pursuit::PursuitConfig;
+use pursuit_server::sim_place::segmentation;
+use pursuit_vision::acquire::{Acquisition, PhotoTarget};
+use serde::{Deserialize, Serialize};
+
+use super::report::progress;
+use super::split::Split;
+
+/// Look-alikes placed beside each photo's person (as the station places them).
+const LOOKALIKES: usize = 2;
+/// Seed of the placed people's paths.
+const SEED: u64 = 7;
+/// A person counts as in view when this share of their silhouette is rendered.
+const VISIBLE: f64 = 0.9;
+
+/// What to run: the views per photo and the detectors.
+#[derive(Debug, Clone)]
+pub struct AcquireOptions {
+    /// The world the people are placed into.
+    pub scenario: Scenario,
+    /// Camera distances from the target (m).
+    pub distances_m: Vec<f64>,
+    /// Views per distance: instants 2 s apart, each from another side of the target.
+    pub views: usize,
+    /// The station's settings (photo and live GHD, the template test).
+    pub station: PursuitConfig,
+    /// Write every rendered view here as `PHOTO-dD-yY.png` (None: write nothing).
+    pub views_dir: Option<PathBuf>,
+}
+
+/// One rendered view of one photo's person.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewResult {
+    /// Camera distance from the target (m).
+    pub distance_m: f64,
+    /// Camera heading (degrees clockwise from north).
+    pub yaw_deg: f64,
+    /// Whether the target was in view (≥ 90 % of the silhouette rendered).
+    pub visible: bool,
+    /// The share of the target's silhouette rendered.
+    pub visible_fraction: f64,
+    /// Whether GHD proposed a person whose box centre lies on the target.
+    pub proposed: bool,
+    /// Whether the template test acquired the target.
+    pub acquired: bool,
+    /// Whether the template test acquired someone else (a look-alike or another person).
+    pub false_acquisition: bool,
+    /// The template test of the best candidate on the target (None: none proposed).
+    pub target_test: Option<TestResult>,
+}
+
+/// The template test of one candidate: P, its parts and P₂ (vision.md §3.1: passes when
+/// P ≥ T₂ and min((P − P₂)/(1 − P), I, C) ≥ T₃).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TestResult {
+    /// P = I(1 − γ) + γC.
+    pub p: f64,
+    /// I = (NCC + 1)/2.
+    pub i: f64,
+    /// C, the colour probability.
+    pub c: f64,
+    /// P₂, the best P elsewhere in the searched region.
+    pub p2: f64,
+    /// Whether the test passed.
+    pub passes: bool,
+}
+
+/// One photo's views.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhotoResult {
+    /// Photo id (file stem).
+    pub photo: String,
+    /// Why the photo gave no target (the station refuses it), if it did not.
+    pub refused: Option<String>,
+    /// The views rendered.
+    pub views: Vec<ViewResult>,
+}
+
+impl PhotoResult {
+    fn visible(&self) -> impl Iterator<Item = &ViewResult> {
+        self.views.iter().filter(|v| v.visible)
+    }
+
+    /// Whether the target was acquired in at least one view.
+    pub fn ever_acquired(&self) -> bool {
+        self.visible().any(|v| v.acquired)
+    }
+}
+
+/// The summary over all photos.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Photos tried.
+    pub photos: usize,
+    /// Photos the station refused (no person, too small).
+    pub refused: usize,
+    /// Views with the target in view.
+    pub visible_views: usize,
+    /// Share of those views where GHD proposed the target.
+    pub proposed_rate: f64,
+    /// Share of those views where the target was acquired.
+    pub acquired_rate: f64,
+    /// Share of the views where GHD proposed the target that the template test passed.
+    pub passed_when_proposed: f64,
+    /// Share of the photos (refused ones included) acquired in at least one view.
+    pub photos_acquired: f64,
+    /// Views in which someone other than the target was acquired (target: 0).
+    pub false_acquisitions: usize,
+}
+
+/// The whole `pursuit eval acquire` output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Report {
+    /// The scenario the people were placed into.
+    pub scenario: String,
+    /// The split the photos were chosen by (`--split`; absent: every photo).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
+    /// Per photo.
+    pub results: Vec<PhotoResult>,
+    /// Over all photos.
+    pub summary: Summary,
+}
+
+/// The photos of a persons folder (`photos/*.jpg`, by id), those of `split` only.
+pub fn photo_paths(dir: &Path, split: Option<Split>) -> anyhow::Result<Vec<PathBuf>> {
+    let photos = dir.join("photos");
+    let mut out: Vec<PathBuf> = std::fs::read_dir(&photos)
+        .with_context(|| format!("cannot read {}", photos.display()))?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
+        .filter(|p| split.is_none_or(|s| s.keeps(super::detect::in_validation(&stem(p)))))
+        .collect();
+    out.sort();
+    anyhow::ensure!(!out.is_empty(), "no photo under {}", photos.display());
+    Ok(out)
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Whether the centre of `r` lies in the truth box `b` (`[x, y, w, h]`).
+fn centre_in(r: Rect, b: Option<[f64; 4]>) -> bool {
+    let (cx, cy) = (
+        f64::from(r.x) + f64::from(r.width) / 2.0,
+        f64::from(r.y) + f64::from(r.height) / 2.0,
+    );
+    b.is_some_and(|[x, y, w, h]| cx >= x && cx <= x + w && cy >= y && cy <= y + h)
+}
+
+/// Judge one acquisition against the target's truth.
+fn judge(acq: &Acquisition, target: &PersonTruth) -> (bool, bool, bool, Option<TestResult>) {
+    let on_target = |person: Rect| centre_in(person, target.full_box);
+    let proposed: Vec<_> = acq
+        .candidates
+        .iter()
+        .filter(|c| on_target(c.person))
+        .collect();
+    let target_test = proposed
+        .iter()
+        .map(|c| c.score)
+        .max_by(|a, b| a.p.total_cmp(&b.p))
+        .map(|s| TestResult {
+            p: s.p,
+            i: s.i,
+            c: s.c,
+            p2: s.p2,
+            passes: s.passes,
+        });
+    let (acquired, false_acquisition) = match acq.acquired() {
+        Some(c) if on_target(c.person) => (true, false),
+        Some(_) => (false, true),
+        None => (false, false),
+    };
+    (!proposed.is_empty(), acquired, false_acquisition, target_test)
+}
+
+/// The camera `d` m from `at` (feet, map frame), looking at it along `yaw_deg`.
+fn camera(at: [f64; 3], d: f64, yaw_deg: f64, altitude_m: f64) -> CameraPose {
+    let (s, c) = yaw_deg.to_radians().sin_cos();
+    CameraPose::level(at[0] - d * c, at[1] - d * s, altitude_m, yaw_deg)
+}
+
+/// Every view of one photo's person placed into a fresh world.
+fn views_of(
+    acquirer: &StationGhd,
+    target: &PhotoTarget,
+    (photo_id, photo): (&str, &Mat),
+    opts: &AcquireOptions,
+) -> anyhow::Result<Vec<ViewResult>> {
+    // The scenario's own people stand where a placed person starts (in view of the drone
+    // start) and would hide them; the look-alikes are the distractors here.
+    let mut scenario = opts.scenario.clone();
+    scenario.people.clear();
+    let mut world = World::new(&scenario, None)?;
+    let place = PlaceOptions {
+        lookalikes: LOOKALIKES,
+        seed: SEED,
+        serial: 1,
+    };
+    world.place(place_photo(
+        &scenario,
+        photo,
+        &segmentation(target),
+        &place,
+    )?)?;
+    let altitude = scenario.hover_pose().z;
+    let mut frame = Mat::default();
+    let mut out = Vec::new();
+    for &d in &opts.distances_m {
+        for k in 0..opts.views {
+            let t = 2.0 * k as f64;
+            let yaw = 360.0 * k as f64 / opts.views as f64;
+            let feet = world
+                .truth(t, &scenario.hover_pose())
+                .target()
+                .map(|p| p.position_m)
+                .context("the placed person is not in the truth")?;
+            let pose = camera(feet, d, yaw, altitude);
+            world.render_front(t, &pose, &mut frame)?;
+            let truth = world.truth(t, &pose);
+            let who = truth.target().context("no target in the truth")?;
+            if let Some(dir) = &opts.views_dir {
+                let name = format!("{photo_id}-d{d}-y{yaw:.0}.png");
+                write_view(&dir.join(name), &frame)?;
+            }
+            let acq = acquirer.acquire(&frame, target, &opts.station.acquire)?;
+            let (proposed, acquired, false_acquisition, target_test) = judge(&acq, who);
+            out.push(ViewResult {
+                distance_m: d,
+                yaw_deg: yaw,
+                visible: who.present && who.visible_fraction >= VISIBLE,
+                visible_fraction: who.visible_fraction,
+                proposed,
+                acquired,
+                false_acquisition,
+                target_test,
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn write_view(path: &Path, frame: &Mat) -> anyhow::Result<()> {
+    let name = path.to_str().context("non-UTF-8 path")?;
+    anyhow::ensure!(
+        imgcodecs::imwrite(name, frame, &opencv::core::Vector::new())?,
+        "cannot write {}",
+        path.display()
+    );
+    Ok(())
+}
+
+fn read_photo(path: &Path) -> anyhow::Result<Mat> {
+    let name = path.to_str().context("non-UTF-8 path")?;
+    let m = imgcodecs::imread(name, imgcodecs::IMREAD_COLOR)?;
+    anyhow::ensure!(!m.empty(), "cannot read image {}", path.display());
+    Ok(m)
+}
+
+/// One photo: its target (or why the station refuses it) and its views.
+fn evaluate_photo(
+    acquirer: &StationGhd,
+    path: &Path,
+    opts: &AcquireOptions,
+) -> anyhow::Result<PhotoResult> {
+    let photo = read_photo(path)?;
+    let (refused, views) = match acquirer.photo_target(&photo, &opts.station.acquire) {
+        Ok(target) => (
+            None,
+            views_of(acquirer, &target, (&stem(path), &photo), opts)?,
+        ),
+        Err(e) => (Some(e.to_string()), Vec::new()),
+    };
+    Ok(PhotoResult {
+        photo: stem(path),
+        refused,
+        views,
+    })
+}
+
+fn share(n: usize, of: usize) -> f64 {
+    if of == 0 {
+        0.0
+    } else {
+        n as f64 / of as f64
+    }
+}
+
+/// The summary of `results`.
+pub fn summarise(results: &[PhotoResult]) -> Summary {
+    let visible: Vec<&ViewResult> = results.iter().flat_map(|r| r.visible()).collect();
+    let count = |f: fn(&ViewResult) -> bool| visible.iter().filter(|v| f(v)).count();
+    let proposed = count(|v| v.proposed);
+    Summary {
+        photos: results.len(),
+        refused: results.iter().filter(|r| r.refused.is_some()).count(),
+        visible_views: visible.len(),
+        proposed_rate: share(proposed, visible.len()),
+        acquired_rate: share(count(|v| v.acquired), visible.len()),
+        passed_when_proposed: share(count(|v| v.proposed && v.acquired), proposed),
+        photos_acquired: share(
+            results.iter().filter(|r| r.ever_acquired()).count(),
+            results.len(),
+        ),
+        false_acquisitions: results
+            .iter()
+            .flat_map(|r| &r.views)
+            .filter(|v| v.false_acquisition)
+            .count(),
+    }
+}
+
+/// Run the acquisition over `photos`.
+pub fn evaluate(
+    photos: &[PathBuf],
+    opts: &AcquireOptions,
+    split: Option<Split>,
+) -> anyhow::Result<Report> {
+    let acquirer = StationGhd::new(&opts.station)?;
+    let bar = progress(photos.len() as u64, "acquire");
+    let mut results = Vec::with_capacity(photos.len());
+    for path in photos {
+        results.push(
+            evaluate_photo(&acquirer, path, opts)
+                .with_context(|| format!("photo {}", path.display()))?,
+        );
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(Report {
+        scenario: opts.scenario.name.clone(),
+        split,
+        summary: summarise(&results),
+        results,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view(visible: bool, proposed: bool, acquired: bool, other: bool) -> ViewResult {
+        ViewResult {
+            distance_m: 3.0,
+            yaw_deg: 0.0,
+            visible,
+            visible_fraction: if visible { 1.0 } else { 0.0 },
+            proposed,
+            acquired,
+            false_acquisition: other,
+            target_test: None,
+        }
+    }
+
+    #[test]
+    fn the_summary_counts_visible_views_and_every_false_acquisition() {
+        let results = vec![
+            PhotoResult {
+                photo: "0001".into(),
+                refused: None,
+                views: vec![
+                    view(true, true, true, false),
+                    view(true, true, false, false),
+                    view(true, false, false, true),
+                    view(false, false, false, true),
+                ],
+            },
+            PhotoResult {
+                photo: "0002".into(),
+                refused: Some("no person found in the photo".into()),
+                views: Vec::new(),
+            },
+        ];
+        let s = summarise(&results);
+        assert_eq!((s.photos, s.refused, s.visible_views), (2, 1, 3));
+        assert!((s.proposed_rate - 2.0 / 3.0).abs() < 1e-12);
+        assert!((s.acquired_rate - 1.0 / 3.0).abs() < 1e-12);
+        assert!((s.passed_when_proposed - 0.5).abs() < 1e-12);
+        assert!((s.photos_acquired - 0.5).abs() < 1e-12);
+        assert_eq!(
+            s.false_acquisitions, 2,
+            "out of view too: someone else was locked"
+        );
+    }
+
+    #[test]
+    fn the_camera_stands_d_metres_before_the_target_looking_at_it() {
+        let p = camera([10.0, 5.0, 0.0], 3.0, 90.0, 1.2);
+        assert!(
+            (p.x - 10.0).abs() < 1e-9 && (p.y - 2.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert_eq!((p.z, p.yaw_deg), (1.2, 90.0));
+    }
+}
