@@ -17,8 +17,9 @@ use anyhow::Context;
 use opencv::core::{Mat, Rect};
 use opencv::imgcodecs;
 use opencv::prelude::*;
+use pursuit_drone::sim::world::scenario::Role;
 use pursuit_drone::sim::world::{
-    place_photo, CameraPose, PersonTruth, PlaceOptions, Scenario, World,
+    place_photo, CameraPose, FrameTruth, PlaceOptions, Scenario, World,
 };
 use pursuit_server::pursuit::acquirer::{Acquirer, StationGhd};
 use pursuit_server::pursuit::PursuitConfig;
@@ -175,31 +176,50 @@ fn centre_in(r: Rect, b: Option<[f64; 4]>) -> bool {
     b.is_some_and(|[x, y, w, h]| cx >= x && cx <= x + w && cy >= y && cy <= y + h)
 }
 
-/// Judge one acquisition against the target's truth.
-fn judge(acq: &Acquisition, target: &PersonTruth) -> (bool, bool, bool, Option<TestResult>) {
-    let on_target = |person: Rect| centre_in(person, target.full_box);
-    let proposed: Vec<_> = acq
+/// What the template test chose in one view, judged against the renderer's truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Verdict {
+    proposed: bool,
+    acquired: bool,
+    /// Acquired someone else: a look-alike or another person.
+    false_acquisition: bool,
+    target_test: Option<TestResult>,
+}
+
+/// Judge one acquisition against the frame's truth. GHD proposed the target when a
+/// candidate's person box centre lies in the target's silhouette box; an acquisition is
+/// judged by the window the template test matched (what the tracker starts on): on the
+/// target when its centre lies in the target's box, false when it lies in another person's
+/// box only.
+fn judge(acq: &Acquisition, truth: &FrameTruth) -> Verdict {
+    let target = truth.target();
+    let on_target = |r: Rect| target.is_some_and(|t| centre_in(r, t.full_box));
+    let on_other = |r: Rect| {
+        truth
+            .people
+            .iter()
+            .filter(|p| p.role != Role::Target && p.present)
+            .any(|p| centre_in(r, p.full_box))
+    };
+    let best = acq
         .candidates
         .iter()
         .filter(|c| on_target(c.person))
-        .collect();
-    let target_test = proposed
-        .iter()
         .map(|c| c.score)
-        .max_by(|a, b| a.p.total_cmp(&b.p))
-        .map(|s| TestResult {
+        .max_by(|a, b| a.p.total_cmp(&b.p));
+    let chosen = acq.acquired().map(|c| c.score.matched);
+    Verdict {
+        proposed: best.is_some(),
+        acquired: chosen.is_some_and(on_target),
+        false_acquisition: chosen.is_some_and(|r| !on_target(r) && on_other(r)),
+        target_test: best.map(|s| TestResult {
             p: s.p,
             i: s.i,
             c: s.c,
             p2: s.p2,
             passes: s.passes,
-        });
-    let (acquired, false_acquisition) = match acq.acquired() {
-        Some(c) if on_target(c.person) => (true, false),
-        Some(_) => (false, true),
-        None => (false, false),
-    };
-    (!proposed.is_empty(), acquired, false_acquisition, target_test)
+        }),
+    }
 }
 
 /// The camera `d` m from `at` (feet, map frame), looking at it along `yaw_deg`.
@@ -251,17 +271,19 @@ fn views_of(
                 let name = format!("{photo_id}-d{d}-y{yaw:.0}.png");
                 write_view(&dir.join(name), &frame)?;
             }
+            let (visible, visible_fraction) =
+                (who.present && who.visible_fraction >= VISIBLE, who.visible_fraction);
             let acq = acquirer.acquire(&frame, target, &opts.station.acquire)?;
-            let (proposed, acquired, false_acquisition, target_test) = judge(&acq, who);
+            let v = judge(&acq, &truth);
             out.push(ViewResult {
                 distance_m: d,
                 yaw_deg: yaw,
-                visible: who.present && who.visible_fraction >= VISIBLE,
-                visible_fraction: who.visible_fraction,
-                proposed,
-                acquired,
-                false_acquisition,
-                target_test,
+                visible,
+                visible_fraction,
+                proposed: v.proposed,
+                acquired: v.acquired,
+                false_acquisition: v.false_acquisition,
+                target_test: v.target_test,
             });
         }
     }
