@@ -111,6 +111,10 @@ results-run: build
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json
 	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split dev --json docs/results/detect-dev.json
+	$(RESULTS) record acquire-val -- $(PURSUIT_BIN) eval acquire \
+	  --persons $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/acquire-val.json
+	$(RESULTS) record acquire-dev -- $(PURSUIT_BIN) eval acquire \
+	  --persons $(PURSUIT_SHARED)/data/persons/ccp --split dev --json docs/results/acquire-dev.json
 	$(RESULTS) record bench-pipeline -- $(PURSUIT_BIN) bench pipeline \
 	  --data $(PURSUIT_SHARED)/data/tracking/OTB_Crossing --frames 120 \
 	  --json docs/results/bench-pipeline.json

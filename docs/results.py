@@ -88,7 +88,8 @@ def table(header: list[str], rows: list[list]) -> list[str]:
 
 def kind_of(data: dict, command: str) -> str:
     """Which command produced `data` (by its command line, then by its shape)."""
-    for k in ("eval colour", "eval detect", "eval track", "bench pipeline", "mission"):
+    for k in ("eval colour", "eval detect", "eval track", "eval acquire", "bench pipeline",
+              "mission"):
         if f"pursuit {k}" in command or f" {k} " in f" {command} ":
             return k
     if "stages" in data:
@@ -181,6 +182,22 @@ def detect(data: dict) -> list[str]:
     return out
 
 
+def acquire(data: dict) -> list[str]:
+    s = data["summary"]
+    keys = ["photos", "refused", "visible_views", "proposed_rate", "acquired_rate",
+            "passed_when_proposed", "photos_acquired", "false_acquisitions"]
+    out = [f"Scenario `{data.get('scenario')}`, {split_words(data, []).replace('these photos', 'every photo')}.", ""]
+    out += table(keys, [[s.get(k) for k in keys]])
+    missed = [r["photo"] for r in data["results"]
+              if r.get("refused") is None and not any(v["acquired"] for v in r["views"] if v["visible"])]
+    refused = [r["photo"] for r in data["results"] if r.get("refused") is not None]
+    if missed:
+        out += ["", f"- never acquired in a view: {', '.join(missed)}"]
+    if refused:
+        out += [f"- refused (no usable person in the photo): {', '.join(refused)}"]
+    return out
+
+
 def bench(data: dict) -> list[str]:
     out = [f"{data.get('frames')} frames at {data.get('width')} px; sustainable loop rate "
            f"{data.get('loop_fps', 0):.1f} fps.", ""]
@@ -194,6 +211,7 @@ def mission(data: dict) -> list[str]:
 
 
 RENDER = {"eval colour": colour, "eval track": track, "eval detect": detect,
+          "eval acquire": acquire,
           "bench pipeline": bench, "mission": mission}
 
 

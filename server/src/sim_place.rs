@@ -60,6 +60,7 @@ pub fn segmentation(target: &PhotoTarget) -> Segmentation {
         person: target.mask.as_ref().and_then(|m| m.try_clone().ok()),
         garment: target.garment.as_ref().and_then(|m| m.try_clone().ok()),
         upper_body: Some(to_rect(&target.parts.upper_body)),
+        face: target.parts.face.as_ref().map(to_rect),
     }
 }
 

@@ -53,6 +53,9 @@ pub struct AcquireConfig {
     pub search_margin: f64,
     /// Smallest usable template side in pixels (the TTT minimum, vision.md §3.4).
     pub min_side: i32,
+    /// Gaussian σ (pixels at the candidate's scale) both the resized photo template and
+    /// the searched region are blurred with before the test; 0 = none.
+    pub blur_sigma: f64,
     /// The TTT thresholds used by the detection test (T₁, T₂, T₃, bins).
     pub ttt: TttConfig,
 }
@@ -63,6 +66,7 @@ impl Default for AcquireConfig {
             scales: vec![0.8, 1.0, 1.25],
             search_margin: 0.5,
             min_side: 16,
+            blur_sigma: 0.0,
             ttt: TttConfig::faithful(),
         }
     }
@@ -246,7 +250,11 @@ fn score_square(
         0.0,
         imgproc::INTER_AREA,
     )?;
-    let roi = Mat::roi(frame, region)?.try_clone()?;
+    let mut roi = Mat::roi(frame, region)?.try_clone()?;
+    if cfg.blur_sigma > 0.0 {
+        roi = blurred(&roi, cfg.blur_sigma)?;
+        resized = blurred(&resized, cfg.blur_sigma)?;
+    }
     let Some(hit) = match_template(&roi, &resized, &cfg.scales, &cfg.ttt)? else {
         return Ok(rejected);
     };
@@ -265,6 +273,12 @@ fn score_square(
         p2: hit.p2,
         passes: hit.found,
     })
+}
+
+fn blurred(m: &Mat, sigma: f64) -> Result<Mat, AcquireError> {
+    let mut out = Mat::default();
+    imgproc::gaussian_blur_def(m, &mut out, Size::new(0, 0), sigma)?;
+    Ok(out)
 }
 
 /// Pick the acquired target among scored candidates: the highest P that passes.

@@ -58,13 +58,24 @@ const SEED_GROW: f64 = 0.25;
 
 /// Person mask (255 = person) of `photo`, by GrabCut started from `seed` (non-zero = person,
 /// photo-sized, e.g. GHD's segmentation): the seed is "probably person", a band around it
-/// "probably background", the rest background. Without a usable seed: [`grabcut_mask`].
-pub fn refined_mask(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
+/// "probably background", the rest background, and the middle of `face` (photo pixels, e.g.
+/// the face GHD found) surely person: GrabCut's person colours are learned mostly from the
+/// clothes, and without it skin and hair can go to the background, leaving a headless
+/// figure no detector takes for a person. Without a usable seed: [`grabcut_mask`].
+pub fn refined_mask(
+    photo: &Mat,
+    seed: Option<&Mat>,
+    face: Option<Rect>,
+) -> Result<Mat, WorldError> {
     // A seed GrabCut cannot start from (e.g. one covering the whole photo) is no seed.
-    seeded(photo, seed).or_else(|_| grabcut_mask(photo))
+    seeded(photo, seed, face).or_else(|_| grabcut_mask(photo))
 }
 
-fn seeded(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
+/// The share of the face box (centred) marked surely person: its inner half, which holds
+/// skin and features whatever background the box's corners catch.
+const SURE_FACE_SHARE: f64 = 0.5;
+
+fn seeded(photo: &Mat, seed: Option<&Mat>, face: Option<Rect>) -> Result<Mat, WorldError> {
     let Some(seed) = seed.filter(|m| m.size().ok() == photo.size().ok()) else {
         return grabcut_mask(photo);
     };
@@ -112,6 +123,21 @@ fn seeded(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
         Mat::new_rows_cols_with_default(small.rows(), small.cols(), CV_8UC1, Scalar::all(0.0))?;
     gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_BGD)), &grown)?;
     gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_FGD)), &small_seed)?;
+    if let Some(f) = face {
+        let (w, h) = (f64::from(f.width) * s, f64::from(f.height) * s);
+        let (cx, cy) = (f64::from(f.x) * s + w / 2.0, f64::from(f.y) * s + h / 2.0);
+        let (iw, ih) = (w * SURE_FACE_SHARE, h * SURE_FACE_SHARE);
+        let inner = Rect::new(
+            (cx - iw / 2.0).round() as i32,
+            (cy - ih / 2.0).round() as i32,
+            iw.round().max(1.0) as i32,
+            ih.round().max(1.0) as i32,
+        ) & Rect::new(0, 0, gc.cols(), gc.rows());
+        if inner.area() > 0 {
+            Mat::roi_mut(&mut gc, inner)?
+                .set_to(&Scalar::all(f64::from(imgproc::GC_FGD)), &core::no_array())?;
+        }
+    }
     let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
     imgproc::grab_cut(
         &small,
@@ -122,18 +148,75 @@ fn seeded(photo: &Mat, seed: Option<&Mat>) -> Result<Mat, WorldError> {
         ITERATIONS,
         imgproc::GC_INIT_WITH_MASK,
     )?;
-    full_size_blob(&gc, photo)
+    at_photo_size(&seeded_blobs(&foreground(&gc)?, &small_seed)?, photo)
 }
 
 /// The largest foreground blob of a GrabCut label image, at the photo's size.
 fn full_size_blob(gc: &Mat, photo: &Mat) -> Result<Mat, WorldError> {
+    at_photo_size(&largest_blob(&foreground(gc)?)?, photo)
+}
+
+/// GrabCut's sure and probable foreground as 255 (GC_FGD = 1 and GC_PR_FGD = 3 have bit 0
+/// set).
+fn foreground(gc: &Mat) -> Result<Mat, WorldError> {
     let (mut fg, mut fg255) = (Mat::default(), Mat::default());
     core::bitwise_and(gc, &Scalar::all(1.0), &mut fg, &core::no_array())?;
     fg.convert_to(&mut fg255, CV_8UC1, 255.0, 0.0)?;
-    let blob = largest_blob(&fg255)?;
+    Ok(fg255)
+}
+
+/// A blob smaller than this share of the largest seeded one is a speck, not a body part.
+const MIN_PART_SHARE: f64 = 0.01;
+
+/// The foreground components that overlap the seed: GHD's head and body regions are one
+/// person even where GrabCut gives the neck or a dark collar between them to the
+/// background. The largest blob alone then loses the head, and no detector finds a person in
+/// the rendered frame (`pursuit eval acquire` counts such a photo as never proposed).
+fn seeded_blobs(fg: &Mat, seed: &Mat) -> Result<Mat, WorldError> {
+    let (mut labels, mut stats, mut cents) = (Mat::default(), Mat::default(), Mat::default());
+    let n = imgproc::connected_components_with_stats(
+        fg,
+        &mut labels,
+        &mut stats,
+        &mut cents,
+        8,
+        core::CV_32S,
+    )?;
+    let n = usize::try_from(n).unwrap_or(0);
+    let mut touches = vec![false; n];
+    for y in 0..labels.rows() {
+        let (l, s) = (labels.at_row::<i32>(y)?, seed.at_row::<u8>(y)?);
+        for (&id, &v) in l.iter().zip(s) {
+            if v != 0 {
+                if let Some(t) = usize::try_from(id).ok().and_then(|i| touches.get_mut(i)) {
+                    *t = true;
+                }
+            }
+        }
+    }
+    let area = |i: usize| {
+        stats
+            .at_2d::<i32>(i as i32, imgproc::CC_STAT_AREA)
+            .copied()
+            .unwrap_or(0)
+    };
+    let largest = (1..n).filter(|&i| touches[i]).map(area).max().unwrap_or(0);
+    let mut out = Mat::new_rows_cols_with_default(fg.rows(), fg.cols(), CV_8UC1, Scalar::all(0.0))?;
+    for i in (1..n).filter(|&i| touches[i]) {
+        if f64::from(area(i)) >= MIN_PART_SHARE * f64::from(largest) {
+            let mut this = Mat::default();
+            core::compare(&labels, &Scalar::all(i as f64), &mut this, core::CMP_EQ)?;
+            out.set_to(&Scalar::all(255.0), &this)?;
+        }
+    }
+    Ok(out)
+}
+
+/// A working-size mask at the photo's size (255 = person).
+fn at_photo_size(blob: &Mat, photo: &Mat) -> Result<Mat, WorldError> {
     let (mut full, mut bin) = (Mat::default(), Mat::default());
     imgproc::resize(
-        &blob,
+        blob,
         &mut full,
         photo.size()?,
         0.0,
@@ -261,7 +344,7 @@ mod tests {
             0,
         )
         .unwrap();
-        let m = refined_mask(&img, Some(&seed)).unwrap();
+        let m = refined_mask(&img, Some(&seed), None).unwrap();
         let r = imgproc::bounding_rect(&m).unwrap();
         // Trimmed to the figure's width, grown beyond the seed's height, never past the figure.
         assert!(
@@ -275,7 +358,7 @@ mod tests {
         );
         // A seed of the wrong size falls back to the rectangle start.
         let small = Mat::new_rows_cols_with_default(10, 10, CV_8UC1, Scalar::all(255.0)).unwrap();
-        let m = refined_mask(&img, Some(&small)).unwrap();
+        let m = refined_mask(&img, Some(&small), None).unwrap();
         assert!(core::count_non_zero(&m).unwrap() > 0);
     }
 

@@ -32,6 +32,8 @@ pub struct Segmentation {
     pub garment: Option<Mat>,
     /// The upper-body box.
     pub upper_body: Option<Rect>,
+    /// The face box, e.g. the face GHD found.
+    pub face: Option<Rect>,
 }
 
 /// How to place a photo's person.
@@ -66,7 +68,7 @@ pub fn place_photo(
     seg: &Segmentation,
     opts: &PlaceOptions,
 ) -> Result<Vec<PlacedPerson>, WorldError> {
-    let mask = refined_mask(photo, seg.person.as_ref())?;
+    let mask = refined_mask(photo, seg.person.as_ref(), seg.face)?;
     if opencv::core::count_non_zero(&mask)? == 0 {
         return Err(WorldError::Photo {
             path: "<uploaded photo>".into(),

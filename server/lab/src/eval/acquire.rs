@@ -271,8 +271,10 @@ fn views_of(
                 let name = format!("{photo_id}-d{d}-y{yaw:.0}.png");
                 write_view(&dir.join(name), &frame)?;
             }
-            let (visible, visible_fraction) =
-                (who.present && who.visible_fraction >= VISIBLE, who.visible_fraction);
+            let (visible, visible_fraction) = (
+                who.present && who.visible_fraction >= VISIBLE,
+                who.visible_fraction,
+            );
             let acq = acquirer.acquire(&frame, target, &opts.station.acquire)?;
             let v = judge(&acq, &truth);
             out.push(ViewResult {

@@ -8,7 +8,7 @@ use pursuit_drone::sim::world::Scenario;
 use pursuit_lab::eval::acquire::{self, AcquireOptions};
 use pursuit_lab::eval::report::emit_json;
 use pursuit_lab::eval::split::Split;
-use pursuit_server::pursuit::PursuitConfig;
+use pursuit_server::config::{Config, Overrides};
 
 /// Arguments of `pursuit eval acquire`.
 #[derive(clap::Args)]
@@ -31,6 +31,10 @@ pub struct Args {
     /// Views per distance, each 2 s later and from another side of the person.
     #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..=360))]
     views: u32,
+    /// The station's config file (TOML, as `pursuit serve --config`); `PURSUIT_PURSUIT__*`
+    /// variables apply on top, as in the station.
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// GHD variant for the photo (default: the station's).
     #[arg(long)]
     photo_ghd_variant: Option<String>,
@@ -51,7 +55,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.distances.iter().all(|d| (0.5..=50.0).contains(d)),
         "--distances must lie in 0.5..=50 m"
     );
-    let mut station = PursuitConfig::default();
+    let mut station = Config::load(args.config.as_deref(), &Overrides::default())?.pursuit;
     if let Some(name) = &args.photo_ghd_variant {
         station.photo_ghd = crate::cmd::ghd_variant(name)?;
     }
