@@ -362,6 +362,68 @@ mod tests {
         assert!(core::count_non_zero(&m).unwrap() > 0);
     }
 
+    /// A light backdrop with a dark body at (60, 110, 80 × 170) and a head at (80, 30,
+    /// 40 × 60) of `head` colour, a backdrop-coloured neck gap of 20 rows between them, and
+    /// a blocky seed over head, gap and body, as GHD gives one.
+    fn figure_with_a_head(head: Scalar) -> (Mat, Mat) {
+        let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
+        let mut img = Mat::new_rows_cols_with_default(300, 200, core::CV_8UC3, backdrop).unwrap();
+        let fill = |m: &mut Mat, r: Rect, c: Scalar| {
+            imgproc::rectangle(m, r, c, -1, imgproc::LINE_8, 0).unwrap();
+        };
+        fill(
+            &mut img,
+            Rect::new(60, 110, 80, 170),
+            Scalar::new(40.0, 30.0, 140.0, 0.0),
+        );
+        fill(&mut img, Rect::new(80, 30, 40, 60), head);
+        let mut seed =
+            Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
+        fill(&mut seed, Rect::new(75, 25, 50, 90), Scalar::all(255.0));
+        fill(&mut seed, Rect::new(55, 105, 90, 180), Scalar::all(255.0));
+        (img, seed)
+    }
+
+    fn person_pixels_in(m: &Mat, r: Rect) -> i32 {
+        core::count_non_zero(&Mat::roi(m, r).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_head_cut_off_by_the_neck_stays_with_the_body() {
+        let (img, seed) = figure_with_a_head(Scalar::new(90.0, 140.0, 200.0, 0.0));
+        let m = refined_mask(&img, Some(&seed), None).unwrap();
+        let head = Rect::new(85, 35, 30, 50);
+        assert!(
+            person_pixels_in(&m, head) > head.area() as i32 / 2,
+            "the head is kept though the gap separates it from the body"
+        );
+        assert_eq!(
+            person_pixels_in(&m, Rect::new(80, 95, 40, 10)),
+            0,
+            "the gap is not"
+        );
+        assert!(
+            person_pixels_in(&m, Rect::new(70, 150, 60, 100)) > 5000,
+            "the body is"
+        );
+    }
+
+    #[test]
+    fn the_face_is_surely_person_even_in_the_backdrop_colour() {
+        let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
+        let (img, seed) = figure_with_a_head(backdrop);
+        let inner = Rect::new(92, 47, 16, 26);
+        let without = refined_mask(&img, Some(&seed), None).unwrap();
+        assert_eq!(
+            person_pixels_in(&without, inner),
+            0,
+            "GrabCut alone drops it"
+        );
+        let face = Some(Rect::new(80, 30, 40, 60));
+        let with = refined_mask(&img, Some(&seed), face).unwrap();
+        assert_eq!(person_pixels_in(&with, inner), inner.area() as i32);
+    }
+
     #[test]
     fn missing_photo_is_a_typed_error() {
         let e = sprite_from_photo_file(Path::new("/nonexistent.jpg"), None)

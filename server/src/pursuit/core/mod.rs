@@ -191,6 +191,7 @@ impl<A: Acquirer> PursuitCore<A> {
                 "k_range must be [lo, hi] with 0 < lo <= hi, got [{lo}, {hi}]"
             )));
         }
+        cfg.acquire.validate()?;
         Ok(Self {
             tracker: Adaptive::new("ttt", cfg.ttt.clone())?,
             pilot: Pilot::new(cfg.flight),
