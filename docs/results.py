@@ -178,7 +178,8 @@ def detect(data: dict) -> list[str]:
         out += ["", f"- target best GHD upper_hit_50 ≥ 0.9 and purity ≥ 0.9: "
                 f"{'met' if met else 'missed'} on {split_words(data, [])} "
                 f"(`{best['detector']}` {best['upper_hit_50']:.3f} / {purity:.3f}; the target "
-                "asks for photos the detector was not tuned on)."]
+                "asks for photos the detector was not tuned on, and the GHD variants were "
+                "developed before the split existed, with every photo in view)."]
     return out
 
 

@@ -310,7 +310,9 @@ const INSET_PER_SIGMA: f64 = 2.0;
 fn blurred_interior(t: &Mat, sigma: f64, min_side: i32) -> Result<(Mat, i32), AcquireError> {
     let b = blurred(t, sigma)?;
     let side = t.cols().min(t.rows());
-    let inset = ((sigma * INSET_PER_SIGMA).round() as i32).min((side - min_side) / 2).max(0);
+    let inset = ((sigma * INSET_PER_SIGMA).round() as i32)
+        .min((side - min_side) / 2)
+        .max(0);
     let inner = Rect::new(inset, inset, t.cols() - 2 * inset, t.rows() - 2 * inset);
     Ok((Mat::roi(&b, inner)?.try_clone()?, inset))
 }

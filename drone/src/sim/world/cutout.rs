@@ -394,7 +394,7 @@ mod tests {
         let m = refined_mask(&img, Some(&seed), None).unwrap();
         let head = Rect::new(85, 35, 30, 50);
         assert!(
-            person_pixels_in(&m, head) > head.area() as i32 / 2,
+            person_pixels_in(&m, head) > head.area() / 2,
             "the head is kept though the gap separates it from the body"
         );
         assert_eq!(
@@ -421,7 +421,7 @@ mod tests {
         );
         let face = Some(Rect::new(80, 30, 40, 60));
         let with = refined_mask(&img, Some(&seed), face).unwrap();
-        assert_eq!(person_pixels_in(&with, inner), inner.area() as i32);
+        assert_eq!(person_pixels_in(&with, inner), inner.area());
     }
 
     #[test]
