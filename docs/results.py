@@ -164,6 +164,12 @@ def split_words(data: dict, seqs: list) -> str:
     return "this sequence" if len(seqs) == 1 else "these sequences"
 
 
+def photo_words(data: dict) -> str:
+    """The photo split, without claiming it was never tuned on (see the target line)."""
+    return {"val": "the validation photos", "dev": "the development photos"}.get(
+        data.get("split"), "these photos")
+
+
 def detect(data: dict) -> list[str]:
     keys = ["images", "found_rate", "person_hit_50", "upper_hit_50", "template_purity_mean",
             "ms_median"]
@@ -176,7 +182,7 @@ def detect(data: dict) -> list[str]:
         purity = best.get("template_purity_mean") or 0
         met = best["upper_hit_50"] >= 0.9 and purity >= 0.9
         out += ["", f"- target best GHD upper_hit_50 ≥ 0.9 and purity ≥ 0.9: "
-                f"{'met' if met else 'missed'} on {split_words(data, [])} "
+                f"{'met' if met else 'missed'} on {photo_words(data)} "
                 f"(`{best['detector']}` {best['upper_hit_50']:.3f} / {purity:.3f}; the target "
                 "asks for photos the detector was not tuned on, and the GHD variants were "
                 "developed before the split existed, with every photo in view)."]
