@@ -53,10 +53,6 @@ pub struct AcquireConfig {
     pub search_margin: f64,
     /// Smallest usable template side in pixels (the TTT minimum, vision.md §3.4).
     pub min_side: i32,
-    /// Gaussian σ (live-frame pixels) both the resized photo template and the searched
-    /// region are blurred with before the test; 0 = none (vision.md §4.1: the photo and
-    /// the drone's frame come from different cameras, and their finest detail never agrees).
-    pub blur_sigma: f64,
     /// The TTT thresholds used by the detection test (T₁, T₂, T₃, bins).
     pub ttt: TttConfig,
 }
@@ -67,15 +63,14 @@ impl Default for AcquireConfig {
             scales: vec![0.8, 1.0, 1.25],
             search_margin: 0.5,
             min_side: 16,
-            blur_sigma: 3.0,
             ttt: TttConfig::faithful(),
         }
     }
 }
 
 impl AcquireConfig {
-    /// Check the settings: scales positive and finite, the margin and the blur finite and
-    /// in range, the TTT thresholds valid.
+    /// Check the settings: scales positive and finite, the margin in range, the TTT
+    /// thresholds valid.
     pub fn validate(&self) -> Result<(), TrackError> {
         let bad = |what: &str| Err(TrackError::Config(what.into()));
         if self.scales.is_empty() || !self.scales.iter().all(|s| s.is_finite() && *s > 0.0) {
@@ -83,9 +78,6 @@ impl AcquireConfig {
         }
         if !(0.0..=2.0).contains(&self.search_margin) {
             return bad("acquire.search_margin must be in 0..=2");
-        }
-        if !(0.0..=20.0).contains(&self.blur_sigma) {
-            return bad("acquire.blur_sigma must be in 0..=20 pixels");
         }
         if self.min_side < 4 {
             return bad("acquire.min_side must be at least 4 pixels");
@@ -272,22 +264,15 @@ fn score_square(
         0.0,
         imgproc::INTER_AREA,
     )?;
-    let mut roi = Mat::roi(frame, region)?.try_clone()?;
-    let mut inset = 0;
-    if cfg.blur_sigma > 0.0 {
-        roi = blurred(&roi, cfg.blur_sigma)?;
-        (resized, inset) = blurred_interior(&resized, cfg.blur_sigma, cfg.min_side)?;
-    }
+    let roi = Mat::roi(frame, region)?.try_clone()?;
     let Some(hit) = match_template(&roi, &resized, &cfg.scales, &cfg.ttt)? else {
         return Ok(rejected);
     };
-    // Back from the interior to the whole square, at the scale that matched.
-    let grow = (f64::from(inset) * hit.scale).round() as i32;
     let matched = Rect::new(
-        hit.rect.x + region.x - grow,
-        hit.rect.y + region.y - grow,
-        hit.rect.width + 2 * grow,
-        hit.rect.height + 2 * grow,
+        hit.rect.x + region.x,
+        hit.rect.y + region.y,
+        hit.rect.width,
+        hit.rect.height,
     );
     Ok(SquareScore {
         square,
@@ -298,29 +283,6 @@ fn score_square(
         p2: hit.p2,
         passes: hit.found,
     })
-}
-
-/// Rows and columns of the blurred template's border left out, per σ: within 2σ of the
-/// edge the blur mixes in what lies beyond the template, which differs between the photo
-/// and the frame (vision.md §4.1).
-const INSET_PER_SIGMA: f64 = 2.0;
-
-/// The template blurred with `sigma` and cut to its interior (at least `min_side` square),
-/// and the inset cut from each side.
-fn blurred_interior(t: &Mat, sigma: f64, min_side: i32) -> Result<(Mat, i32), AcquireError> {
-    let b = blurred(t, sigma)?;
-    let side = t.cols().min(t.rows());
-    let inset = ((sigma * INSET_PER_SIGMA).round() as i32)
-        .min((side - min_side) / 2)
-        .max(0);
-    let inner = Rect::new(inset, inset, t.cols() - 2 * inset, t.rows() - 2 * inset);
-    Ok((Mat::roi(&b, inner)?.try_clone()?, inset))
-}
-
-fn blurred(m: &Mat, sigma: f64) -> Result<Mat, AcquireError> {
-    let mut out = Mat::default();
-    imgproc::gaussian_blur_def(m, &mut out, Size::new(0, 0), sigma)?;
-    Ok(out)
 }
 
 /// Pick the acquired target among scored candidates: the highest P that passes.
@@ -505,25 +467,6 @@ mod tests {
     }
 
     #[test]
-    fn with_the_blur_an_exact_copy_still_matches_fully_and_in_place() {
-        let target = texture(48, 21);
-        let mut frame = grey_frame();
-        paste(&mut frame, &target, (250, 90));
-        let square = Rect::new(250, 90, 48, 48);
-        for sigma in [0.0, 3.0, 6.0] {
-            let cfg = AcquireConfig {
-                blur_sigma: sigma,
-                ..AcquireConfig::default()
-            };
-            let s = score_squares(&frame, &[square], &target, &cfg).unwrap()[0];
-            // Only the interior is compared: the border the blur mixes with the grey
-            // around the copy (and with nothing around the template) is left out.
-            assert!(s.passes && s.i > 0.98, "σ {sigma}: {s:?}");
-            assert_eq!(s.matched, square, "σ {sigma}");
-        }
-    }
-
-    #[test]
     fn tiny_or_outside_squares_are_rejected_not_errors() {
         let target = texture(32, 5);
         let frame = grey_frame();
@@ -540,8 +483,7 @@ mod tests {
             f(&mut c);
             c.validate()
         };
-        assert!(with(|c| c.blur_sigma = -1.0).is_err());
-        assert!(with(|c| c.blur_sigma = f64::NAN).is_err());
+        assert!(with(|c| c.search_margin = f64::NAN).is_err());
         assert!(with(|c| c.scales.clear()).is_err());
         assert!(with(|c| c.scales = vec![1.0, 0.0]).is_err());
         assert!(with(|c| c.search_margin = 3.0).is_err());
