@@ -16,7 +16,6 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use opencv::core::{Mat, Rect};
 use opencv::imgcodecs;
-use opencv::prelude::*;
 use pursuit_drone::sim::world::scenario::Role;
 use pursuit_drone::sim::world::{
     place_photo, CameraPose, FrameTruth, PlaceOptions, Scenario, World,
@@ -24,10 +23,10 @@ use pursuit_drone::sim::world::{
 use pursuit_server::pursuit::acquirer::{Acquirer, StationGhd};
 use pursuit_server::pursuit::PursuitConfig;
 use pursuit_server::sim_place::segmentation;
-use pursuit_vision::acquire::{Acquisition, PhotoTarget};
+use pursuit_vision::acquire::{Acquisition, PhotoTarget, SquareScore};
 use serde::{Deserialize, Serialize};
 
-use super::report::progress;
+use super::report::{progress, read_image};
 use super::split::Split;
 
 /// Look-alikes placed beside each photo's person (as the station places them).
@@ -176,6 +175,18 @@ fn centre_in(r: Rect, b: Option<[f64; 4]>) -> bool {
     b.is_some_and(|[x, y, w, h]| cx >= x && cx <= x + w && cy >= y && cy <= y + h)
 }
 
+impl From<SquareScore> for TestResult {
+    fn from(s: SquareScore) -> Self {
+        Self {
+            p: s.p,
+            i: s.i,
+            c: s.c,
+            p2: s.p2,
+            passes: s.passes,
+        }
+    }
+}
+
 /// What the template test chose in one view, judged against the renderer's truth.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Verdict {
@@ -212,13 +223,7 @@ fn judge(acq: &Acquisition, truth: &FrameTruth) -> Verdict {
         proposed: best.is_some(),
         acquired: chosen.is_some_and(on_target),
         false_acquisition: chosen.is_some_and(|r| !on_target(r) && on_other(r)),
-        target_test: best.map(|s| TestResult {
-            p: s.p,
-            i: s.i,
-            c: s.c,
-            p2: s.p2,
-            passes: s.passes,
-        }),
+        target_test: best.map(TestResult::from),
     }
 }
 
@@ -302,20 +307,13 @@ fn write_view(path: &Path, frame: &Mat) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn read_photo(path: &Path) -> anyhow::Result<Mat> {
-    let name = path.to_str().context("non-UTF-8 path")?;
-    let m = imgcodecs::imread(name, imgcodecs::IMREAD_COLOR)?;
-    anyhow::ensure!(!m.empty(), "cannot read image {}", path.display());
-    Ok(m)
-}
-
 /// One photo: its target (or why the station refuses it) and its views.
 fn evaluate_photo(
     acquirer: &StationGhd,
     path: &Path,
     opts: &AcquireOptions,
 ) -> anyhow::Result<PhotoResult> {
-    let photo = read_photo(path)?;
+    let photo = read_image(path, imgcodecs::IMREAD_COLOR)?;
     let (refused, views) = match acquirer.photo_target(&photo, &opts.station.acquire) {
         Ok(target) => (
             None,

@@ -7,6 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use super::report::read_image;
 use anyhow::Context;
 use opencv::core::{Mat, CV_8UC1};
 use opencv::imgcodecs;
@@ -91,13 +92,6 @@ pub fn load_cases(data: &Path) -> anyhow::Result<Vec<Case>> {
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("cannot read {}", path.display()))?;
     parse_cases(&text)
-}
-
-fn read_image(path: &Path, flags: i32) -> anyhow::Result<Mat> {
-    let name = path.to_str().context("non-UTF-8 path")?;
-    let img = imgcodecs::imread(name, flags)?;
-    anyhow::ensure!(!img.empty(), "cannot read image {}", path.display());
-    Ok(img)
 }
 
 /// The photo of `image` under `data/photos/` (any of the usual extensions).

@@ -21,6 +21,7 @@ use opencv::prelude::*;
 use pursuit_vision::ghd::{Ghd, GhdConfig, Region, StageTimes};
 use serde::{Deserialize, Serialize};
 
+use super::report::read_image;
 use super::report::{bar_chart, progress, BarGroup};
 use super::split::Split;
 use indicatif::ProgressBar;
@@ -383,17 +384,6 @@ fn score(reported: bool, found: Option<Region>, truth: Option<Region>) -> Option
         (true, Some(t)) => Some(found.map(|f| f.iou(&t)).unwrap_or(0.0)),
         _ => None,
     }
-}
-
-fn read_image(path: &Path, flags: i32) -> anyhow::Result<Mat> {
-    let name = path
-        .to_str()
-        .ok_or_else(|| anyhow!("non-UTF-8 path {}", path.display()))?;
-    let m = imgcodecs::imread(name, flags)?;
-    if m.empty() {
-        return Err(anyhow!("cannot read image {}", path.display()));
-    }
-    Ok(m)
 }
 
 fn evaluate_image(

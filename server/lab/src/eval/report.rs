@@ -3,6 +3,10 @@
 
 use std::path::Path;
 
+use anyhow::Context;
+use opencv::imgcodecs;
+use opencv::prelude::*;
+
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use serde::Serialize;
@@ -92,4 +96,13 @@ pub fn bar_chart(path: &Path, title: &str, groups: &[BarGroup]) -> anyhow::Resul
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+/// Read an image file with OpenCV's `flags` (e.g. `IMREAD_COLOR`); an unreadable or empty
+/// image is an error naming the file.
+pub fn read_image(path: &Path, flags: i32) -> anyhow::Result<opencv::core::Mat> {
+    let name = path.to_str().context("non-UTF-8 path")?;
+    let img = imgcodecs::imread(name, flags)?;
+    anyhow::ensure!(!img.empty(), "cannot read image {}", path.display());
+    Ok(img)
 }
