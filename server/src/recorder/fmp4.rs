@@ -32,7 +32,51 @@ pub struct Fmp4Writer {
     muxer: Option<FragmentedMuxer>,
     first_pts: Option<u64>,
     last_dts: Option<u64>,
+    fragment: FragmentClock,
     frames: u64,
+}
+
+/// Where the muxer will place the next fragment. muxide does not take a fragment's start from
+/// its first sample: it starts fragment k+1 at fragment k's last timestamp plus k's mean frame
+/// interval. A frame that comes sooner than that (a loaded loop delivers frames in bursts)
+/// would be placed before the previous fragment's last frame, and players drop frames whose
+/// decode time goes back. So no frame after a flush is stamped before that start
+/// (docs/recordings.md, on SIGTERM).
+#[derive(Debug, Default)]
+struct FragmentClock {
+    /// First and last timestamp queued in the open fragment, and how many.
+    first: Option<u64>,
+    last: u64,
+    queued: u64,
+    /// The earliest timestamp the next frame may have.
+    next_start: u64,
+}
+
+impl FragmentClock {
+    /// muxide's interval for a fragment of one frame: 1/30 s.
+    const ONE_FRAME: u64 = TIMESCALE as u64 / 30;
+
+    /// The timestamp to give a frame due at `t` (never before the fragment's start).
+    fn stamp(&mut self, t: u64) -> u64 {
+        let t = t.max(self.next_start);
+        self.first.get_or_insert(t);
+        self.last = t;
+        self.queued += 1;
+        t
+    }
+
+    /// The open fragment was written: the next one starts where the muxer puts it.
+    fn flushed(&mut self) {
+        let Some(first) = self.first.take() else {
+            return;
+        };
+        let interval = match self.queued {
+            0 | 1 => Self::ONE_FRAME,
+            n => (self.last - first) / (n - 1),
+        };
+        self.next_start = self.last + interval;
+        self.queued = 0;
+    }
 }
 
 impl Fmp4Writer {
@@ -45,6 +89,7 @@ impl Fmp4Writer {
             muxer: None,
             first_pts: None,
             last_dts: None,
+            fragment: FragmentClock::default(),
             frames: 0,
         })
     }
@@ -68,6 +113,7 @@ impl Fmp4Writer {
         if let Some(last) = self.last_dts {
             t = t.max(last + 1);
         }
+        let t = self.fragment.stamp(t);
         self.last_dts = Some(t);
         let avcc = annexb_to_avcc(annexb);
         let Some(muxer) = self.muxer.as_mut() else {
@@ -100,6 +146,7 @@ impl Fmp4Writer {
     /// Writes the queued frames as one fragment and pushes it to the file.
     pub fn flush_fragment(&mut self) -> Result<(), Fmp4Error> {
         if let Some(segment) = self.muxer.as_mut().and_then(FragmentedMuxer::flush_segment) {
+            self.fragment.flushed();
             self.file.write_all(&segment)?;
             self.file.flush()?;
         }
@@ -112,5 +159,59 @@ impl Fmp4Writer {
         self.file.flush()?;
         self.file.get_ref().sync_all()?;
         Ok(self.frames)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use opencv::core::{Mat, Scalar, CV_8UC3};
+    use pursuit_drone::video::{EncoderConfig, H264Encoder, DISPLAY_HEIGHT, DISPLAY_WIDTH};
+    use std::process::Command;
+
+    /// Frames decoded by ffprobe (the player's view of the file).
+    fn ffprobe_frames(path: &Path) -> u64 {
+        let out = Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+            .args(["-show_entries", "stream=nb_read_frames", "-of", "csv=p=0"])
+            .arg(path)
+            .output()
+            .unwrap_or_else(|e| panic!("ffprobe missing ({e}): run `make deps`"));
+        let text = String::from_utf8_lossy(&out.stdout);
+        text.trim()
+            .parse()
+            .unwrap_or_else(|e| panic!("ffprobe said {text:?}: {e}"))
+    }
+
+    /// A loaded loop delivers frames in bursts: a frame right after a fragment boundary
+    /// arrives sooner than the fragment's average interval. Every frame must still play.
+    #[test]
+    fn frames_bunched_at_fragment_boundaries_all_play() {
+        let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+        let path = dir.path().join("v.mp4");
+        let (w, h) = (DISPLAY_WIDTH, DISPLAY_HEIGHT);
+        let mut mp4 =
+            Fmp4Writer::create(&path, w as u32, h as u32, 100).unwrap_or_else(|e| panic!("{e}"));
+        let cfg = EncoderConfig {
+            bitrate_bps: 500_000,
+            idr_interval: 30,
+            fps: 30.0,
+        };
+        let mut enc = H264Encoder::drone(&cfg).unwrap_or_else(|e| panic!("{e}"));
+        let mut pts = 0;
+        for i in 0..60u32 {
+            // Four frames 33 ms apart close a 100 ms fragment; a burst 5 ms apart follows.
+            let burst = i % 25 >= 4;
+            let grey = Scalar::all(f64::from(i * 4));
+            let bgr = Mat::new_rows_cols_with_default(h, w, CV_8UC3, grey)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let frame = enc.encode_bgr(&bgr).unwrap_or_else(|e| panic!("{e}"));
+            pts += if burst { 450 } else { 3000 };
+            mp4.write(&frame.annexb, frame.is_idr, pts)
+                .unwrap_or_else(|e| panic!("{e}"));
+        }
+        let written = mp4.finish().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(written, 60);
+        assert_eq!(ffprobe_frames(&path), written, "every frame written plays");
     }
 }
