@@ -41,7 +41,9 @@ async fn schemathesis_finds_no_disagreement_with_the_generated_document() {
         .args(["--checks", "all"])
         .args(["--exclude-path", "/video.mjpeg", "--exclude-path", "/ws"])
         .args(["--max-time", &BUDGET_S.to_string()])
-        .args(["--request-timeout", "10", "--workers", "2", "--seed", "7"])
+        // One worker: Hypothesis is not thread-safe, and with two workers its strategy cache
+        // can raise a KeyError inside the tool (an error of the tool, not of the station).
+        .args(["--request-timeout", "10", "--workers", "1", "--seed", "7"])
         .arg("--no-color")
         .current_dir(report.path())
         .kill_on_drop(true)

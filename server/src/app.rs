@@ -29,6 +29,7 @@ pub mod openapi;
 mod origin;
 pub(crate) mod photo;
 mod recordings;
+mod schema;
 mod session;
 mod status;
 mod target;

@@ -16,7 +16,7 @@ use pursuit_drone::manual::Key;
 use serde::{Deserialize, Serialize};
 use utoipa::openapi::{ArrayBuilder, Object, Ref, RefOr, Schema};
 
-use super::openapi::string_matching;
+use super::schema::string_matching;
 
 use super::error::{ApiError, JsonBody};
 use super::AppState;

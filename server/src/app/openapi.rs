@@ -105,14 +105,6 @@ fn limit_map_side(doc: &mut utoipa::openapi::OpenApi, map_max_px: u32) {
     }
 }
 
-/// A string schema with `pattern`, for the handlers' hand-made field schemas (the parsers'
-/// own patterns: key names, text commands, recording ids).
-pub fn string_matching(pattern: &str) -> ObjectBuilder {
-    ObjectBuilder::new()
-        .schema_type(Type::String)
-        .pattern(Some(pattern))
-}
-
 /// Adds what the layers answer (gcs.md §5) to every operation, from the route table.
 struct Layers;
 

@@ -17,7 +17,7 @@ use crate::recorder::manifest::{valid_file_name, valid_id, Manifest, FILE_PATTER
 use crate::recorder::{storage, RecorderHandle};
 use utoipa::openapi::Object;
 
-use super::openapi::string_matching;
+use super::schema::string_matching;
 
 fn recorder(state: &AppState) -> Result<&RecorderHandle, ApiError> {
     state
