@@ -29,6 +29,7 @@ pub fn run(name: &str, duration_s: f64, time_scale: f64) -> MissionReport {
         trace: std::env::var_os("PURSUIT_MISSION_TRACE").map(PathBuf::from),
         record: None,
         viewer: false,
+        target_photo: None,
     };
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let report = rt

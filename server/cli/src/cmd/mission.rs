@@ -1,4 +1,5 @@
-//! `pursuit mission --scenario FILE --headless [--duration S] [--time-scale X] [--json OUT]`
+//! `pursuit mission --scenario FILE --headless [--duration S] [--time-scale X]
+//! [--target-photo ID] [--json OUT]`
 //! (evaluation.md): the closed loop in the simulator, scored with its ground truth.
 
 use std::path::PathBuf;
@@ -31,6 +32,11 @@ pub struct Args {
     /// $PURSUIT_SHARED/data/persons/ccp when it exists; else generated looks).
     #[arg(long)]
     persons_dir: Option<PathBuf>,
+    /// Fly the scenario with this photo of the persons folder as the target (its id, e.g.
+    /// 0003), in place of the one the scenario names: acquisition on photos a scenario was not
+    /// written for.
+    #[arg(long)]
+    target_photo: Option<String>,
     /// Also write the JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -92,6 +98,7 @@ pub fn options(
         trace: None,
         record: None,
         viewer: false,
+        target_photo: None,
     }
 }
 
@@ -103,6 +110,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut opts = MissionOptions {
         mode: args.mode.map(MissionMode::from),
         trace: args.trace,
+        target_photo: args.target_photo,
         ..options(
             args.scenario,
             args.duration,

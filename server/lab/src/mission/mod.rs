@@ -1,4 +1,4 @@
-//! `pursuit mission` (evaluation.md, issue 9 item 4): the closed loop in the simulator
+//! `pursuit mission` (evaluation.md §2.5): the closed loop in the simulator
 //! through the real protocol — photo → acquisition → pursuit — scored with the simulator's
 //! ground truth on the simulated clock.
 //!
@@ -6,7 +6,8 @@
 //! (through the stamping AT relay of [`crate::bench::latency`]), builds the pursuit core with
 //! the target's photo, arms the autopilot in the mission's mode and runs the loop task for the
 //! duration of simulated time; [`score`] scores every processed frame against the truth of
-//! that frame; [`calibration`] is the depth-calibration mission; [`report`] is the JSON.
+//! that frame; [`calibration`] is the depth-calibration mission; [`report`] is the JSON;
+//! [`target_photo`] swaps the target's photo for another of the persons folder.
 //!
 //! The target photo is the photo the simulator textures the target with
 //! (`SimHandle::target_photo`): the persons-folder photo when the scenario names one, else the
@@ -16,6 +17,7 @@ pub mod calibration;
 pub mod report;
 pub mod runner;
 pub mod score;
+pub mod target_photo;
 
 use pursuit_drone::command::AutopilotMode;
 use pursuit_drone::sim::world::Scenario;

@@ -54,6 +54,9 @@ pub struct MissionOptions {
     /// Keep a viewer on the loop's video, as the station's MJPEG stream does: the loop then
     /// draws and encodes every frame (headless missions skip that).
     pub viewer: bool,
+    /// Put this photo of `persons_dir` on the scenario's target
+    /// ([`super::target_photo::set_target_photo`]).
+    pub target_photo: Option<String>,
 }
 
 impl MissionOptions {
@@ -103,7 +106,10 @@ pub async fn run(
     opts: &MissionOptions,
     mut progress: impl FnMut(f64, f64),
 ) -> Result<MissionReport, MissionError> {
-    let scenario = Scenario::load(&opts.scenario)?;
+    let mut scenario = Scenario::load(&opts.scenario)?;
+    if let Some(id) = &opts.target_photo {
+        super::target_photo::set_target_photo(&mut scenario, opts.persons_dir.as_deref(), id)?;
+    }
     let scale = opts.time_scale.unwrap_or(scenario.time_scale);
     if !(scale.is_finite() && scale > 0.0 && scale <= 1000.0) {
         return Err(MissionError::Option(format!(
