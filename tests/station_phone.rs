@@ -60,7 +60,8 @@ fn forward_mps(s: &SimSnapshot) -> f64 {
 }
 
 /// A CCP photo of someone not in the default scene (its people are 0003 and 0010), so the
-/// station does not lock on by itself before the tap.
+/// station does not lock on by itself before the tap. The tap-to-track test keeps the photo's
+/// person out of the world (`sim.place_target = false`): placed, it is acquired on its own.
 fn target_photo() -> PathBuf {
     let p = shared().join("data/persons/ccp/photos/0001.jpg");
     assert!(
@@ -89,7 +90,11 @@ fn screenshot_dir() -> PathBuf {
 async fn phone_layout_tap_to_track_reload_and_refusal() {
     let _alone = ONE_AT_A_TIME.lock().await;
     let persons = persons_dir();
-    let st = start_with(|c| c.sim.persons_dir = Some(persons)).await;
+    let st = start_with(|c| {
+        c.sim.persons_dir = Some(persons);
+        c.sim.place_target = false;
+    })
+    .await;
     let env = [
         ("STATION_PHOTO", target_photo().display().to_string()),
         ("SCREENSHOT_DIR", screenshot_dir().display().to_string()),
