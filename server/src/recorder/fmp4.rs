@@ -31,8 +31,7 @@ pub struct Fmp4Writer {
     fragment_ms: u32,
     muxer: Option<FragmentedMuxer>,
     first_pts: Option<u64>,
-    last_dts: Option<u64>,
-    fragment: FragmentClock,
+    clock: FragmentClock,
     frames: u64,
 }
 
@@ -41,12 +40,14 @@ pub struct Fmp4Writer {
 /// interval. A frame that comes sooner than that (a loaded loop delivers frames in bursts)
 /// would be placed before the previous fragment's last frame, and players drop frames whose
 /// decode time goes back. So no frame after a flush is stamped before that start
-/// (docs/recordings.md, on SIGTERM).
+/// (docs/recordings.md, on SIGTERM). Timestamps are also strictly increasing.
 #[derive(Debug, Default)]
 struct FragmentClock {
-    /// First and last timestamp queued in the open fragment, and how many.
-    first: Option<u64>,
-    last: u64,
+    /// The last timestamp given, if any.
+    last: Option<u64>,
+    /// The first timestamp of the open fragment (meaningful while `queued > 0`).
+    first: u64,
+    /// Frames in the open fragment.
     queued: u64,
     /// The earliest timestamp the next frame may have.
     next_start: u64,
@@ -56,25 +57,29 @@ impl FragmentClock {
     /// muxide's interval for a fragment of one frame: 1/30 s.
     const ONE_FRAME: u64 = TIMESCALE as u64 / 30;
 
-    /// The timestamp to give a frame due at `t` (never before the fragment's start).
+    /// The timestamp to give a frame due at `t`: after the last one, and never before the
+    /// open fragment's start.
     fn stamp(&mut self, t: u64) -> u64 {
-        let t = t.max(self.next_start);
-        self.first.get_or_insert(t);
-        self.last = t;
+        let after_last = self.last.map_or(0, |l| l + 1);
+        let t = t.max(self.next_start).max(after_last);
+        if self.queued == 0 {
+            self.first = t;
+        }
+        self.last = Some(t);
         self.queued += 1;
         t
     }
 
     /// The open fragment was written: the next one starts where the muxer puts it.
     fn flushed(&mut self) {
-        let Some(first) = self.first.take() else {
+        let Some(last) = self.last.filter(|_| self.queued > 0) else {
             return;
         };
         let interval = match self.queued {
-            0 | 1 => Self::ONE_FRAME,
-            n => (self.last - first) / (n - 1),
+            1 => Self::ONE_FRAME,
+            n => (last - self.first) / (n - 1),
         };
-        self.next_start = self.last + interval;
+        self.next_start = last + interval;
         self.queued = 0;
     }
 }
@@ -88,8 +93,7 @@ impl Fmp4Writer {
             fragment_ms: fragment_ms.max(100),
             muxer: None,
             first_pts: None,
-            last_dts: None,
-            fragment: FragmentClock::default(),
+            clock: FragmentClock::default(),
             frames: 0,
         })
     }
@@ -109,12 +113,7 @@ impl Fmp4Writer {
             self.start(annexb)?;
         }
         let first = *self.first_pts.get_or_insert(pts);
-        let mut t = pts.saturating_sub(first);
-        if let Some(last) = self.last_dts {
-            t = t.max(last + 1);
-        }
-        let t = self.fragment.stamp(t);
-        self.last_dts = Some(t);
+        let t = self.clock.stamp(pts.saturating_sub(first));
         let avcc = annexb_to_avcc(annexb);
         let Some(muxer) = self.muxer.as_mut() else {
             return Ok(());
@@ -146,7 +145,7 @@ impl Fmp4Writer {
     /// Writes the queued frames as one fragment and pushes it to the file.
     pub fn flush_fragment(&mut self) -> Result<(), Fmp4Error> {
         if let Some(segment) = self.muxer.as_mut().and_then(FragmentedMuxer::flush_segment) {
-            self.fragment.flushed();
+            self.clock.flushed();
             self.file.write_all(&segment)?;
             self.file.flush()?;
         }

@@ -4,7 +4,6 @@
 
 use std::path::Path;
 
-use pursuit_drone::sim::world::scenario::Role;
 use pursuit_drone::sim::world::Scenario;
 
 use super::runner::MissionError;
@@ -35,11 +34,8 @@ pub fn set_target_photo(
             file.display()
         )));
     }
-    let target = scenario
-        .people
-        .iter_mut()
-        .find(|p| p.role == Role::Target)
-        .ok_or(MissionError::NoTarget)?;
+    let i = scenario.target_index().ok_or(MissionError::NoTarget)?;
+    let target = &mut scenario.people[i];
     target.photo = Some(id.to_owned());
     target.photo_file = None;
     target.mask_file = None;
@@ -49,6 +45,7 @@ pub fn set_target_photo(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pursuit_drone::sim::world::scenario::{PersonSpec, Role};
 
     fn sentry() -> Scenario {
         let file = concat!(
@@ -59,10 +56,15 @@ mod tests {
     }
 
     fn target(s: &Scenario) -> Option<String> {
+        s.target_index().and_then(|i| s.people[i].photo.clone())
+    }
+
+    fn distractors(s: &Scenario) -> Vec<PersonSpec> {
         s.people
             .iter()
-            .find(|p| p.role == Role::Target)
-            .and_then(|p| p.photo.clone())
+            .filter(|p| p.role != Role::Target)
+            .cloned()
+            .collect()
     }
 
     /// A persons folder holding `photos/0003.jpg` (only its existence is checked here).
@@ -78,21 +80,10 @@ mod tests {
     fn the_target_takes_the_photo_and_the_distractors_keep_theirs() {
         let dir = persons();
         let mut s = sentry();
-        let others: Vec<_> = s
-            .people
-            .iter()
-            .filter(|p| p.role != Role::Target)
-            .cloned()
-            .collect();
+        let others = distractors(&s);
         set_target_photo(&mut s, Some(dir.path()), "0003").unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(target(&s).as_deref(), Some("0003"));
-        let after: Vec<_> = s
-            .people
-            .iter()
-            .filter(|p| p.role != Role::Target)
-            .cloned()
-            .collect();
-        assert_eq!(after, others);
+        assert_eq!(distractors(&s), others);
     }
 
     #[test]
