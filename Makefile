@@ -95,6 +95,8 @@ bench:
 # docs/results.md from the JSON stored under docs/results/ (reads files only: same output
 # every time). `make results-run` re-runs the evaluations that feed it (release build; the
 # shared data from $PURSUIT_SHARED) and stores each JSON with its command, date and commit.
+# Tracking runs every start on val (9, evaluation.md §2.1) and 3 on dev: dev has 3.6× val's
+# frames, and CSRT and MIL at ≈ 35 fps would take half an hour for 9.
 RESULTS := python3 docs/results.py
 PURSUIT_BIN := ./target/release/pursuit
 results:
@@ -104,10 +106,10 @@ results-run: build
 	$(RESULTS) record colour-ccp -- $(PURSUIT_BIN) eval colour \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --json docs/results/colour-ccp.json
 	$(RESULTS) record track-val -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split val --attributes --width 640 \
+	  --data $(PURSUIT_SHARED)/data/tracking --split val --attributes --starts 9 --width 640 \
 	  --json docs/results/track-val.json
 	$(RESULTS) record track-dev -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split dev --attributes --width 640 \
+	  --data $(PURSUIT_SHARED)/data/tracking --split dev --attributes --starts 3 --width 640 \
 	  --json docs/results/track-dev.json
 	$(RESULTS) record detect-val -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json

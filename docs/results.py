@@ -120,17 +120,44 @@ def colour(data: dict) -> list[str]:
     return out
 
 
+def per_sequence(results: list) -> list[list]:
+    """One row per tracker and sequence: the means over its starts (fps over all frames)."""
+    groups: dict = {}
+    for r in results:
+        groups.setdefault((r["tracker"], r["sequence"]), []).append(r)
+    rows = []
+    for (tracker, seq), rs in groups.items():
+        mean = lambda k: sum(r[k] for r in rs) / len(rs)
+        aucs = [r["auc"] for r in rs]
+        shown = f"{mean('auc'):.3f}"
+        if len(rs) > 1:
+            shown += f" ({min(aucs):.3f}–{max(aucs):.3f})"
+        frames = sum(r["frames"] for r in rs)
+        seconds = sum(r["frames"] / r["fps"] for r in rs if r["fps"] > 0)
+        rows.append([tracker, seq, rs[0]["frames"], mean("mean_iou"), shown,
+                     f"{frames / seconds:.1f}" if seconds else "—"])
+    return rows
+
+
 def track(data: dict) -> list[str]:
-    out = [f"Frames at {data.get('width')} px wide.", ""]
+    starts = data.get("starts", 1)
+    out = [f"Frames at {data.get('width')} px wide."]
+    if starts > 1:
+        out += [f"{starts} starts per tracker and sequence (the ground truth's box and "
+                "copies shifted by a twentieth of its side, evaluation.md §2.1): AUC is the "
+                "mean over starts ± the standard deviation over starts of one start's mean; "
+                "per sequence the range over starts is in brackets."]
+    out += [""]
+    auc = lambda r: (f"{r['auc']:.3f} ± {r['auc_spread']:.3f}" if "auc_spread" in r
+                     else r["auc"])
     out += table(["tracker", "sequences", "AUC", "success_50", "precision_20", "fps"],
-                 [[r["tracker"], r["sequences"], r["auc"], r["success_50"],
+                 [[r["tracker"], r["sequences"], auc(r), r["success_50"],
                    r["precision_20"], f"{r['fps']:.1f}"] for r in data["summary"]])
     seqs = sorted({r["sequence"] for r in data["results"]})
     if len(seqs) > 1:
         out += ["", "Per sequence:", ""]
         out += table(["tracker", "sequence", "frames", "mean IoU", "AUC", "fps"],
-                     [[r["tracker"], r["sequence"], r["frames"], r["mean_iou"], r["auc"],
-                       f"{r['fps']:.1f}"] for r in data["results"]])
+                     per_sequence(data["results"]))
     attrs = [a for a in data.get("attributes", []) if a["frames"]]
     if attrs:
         out += ["", "Per attribute (frames of that kind, from the ground truth):", ""]
@@ -142,10 +169,16 @@ def track(data: dict) -> list[str]:
     if ttt and "csrt" in s:
         best = max(ttt, key=lambda t: s[t]["auc"])
         met = s[best]["auc"] >= s["csrt"]["auc"]
+        gap = s[best]["auc"] - s["csrt"]["auc"]
+        noise = ""
+        if "auc_spread" in s[best] and "auc_spread" in s["csrt"]:
+            within = abs(gap) <= s[best]["auc_spread"] + s["csrt"]["auc_spread"]
+            noise = (f"; the gap {gap:+.3f} is {'within' if within else 'beyond'} the two "
+                     "spreads")
         out += ["", f"- target TTT AUC ≥ CSRT's: {'met' if met else 'missed'} on "
                 f"{split_words(data, seqs)} (`{best}` "
-                f"{s[best]['auc']:.3f}, `csrt` {s['csrt']['auc']:.3f}; the target asks for "
-                "sequences the tracker was not tuned on)."]
+                f"{s[best]['auc']:.3f}, `csrt` {s['csrt']['auc']:.3f}{noise}; the target asks "
+                "for sequences the tracker was not tuned on)."]
         if "kcf" in s:
             met = s[best]["fps"] >= s["kcf"]["fps"]
             out += [f"- target that variant's fps ≥ KCF's: {'met' if met else 'missed'} "

@@ -68,7 +68,33 @@ impl Default for AcquireConfig {
     }
 }
 
+/// Template scales of the station's test ([`AcquireConfig::station`]).
+const STATION_SCALES: usize = 9;
+
 impl AcquireConfig {
+    /// The station's test: the spec's scale range 0.8–1.25 sampled at nine scales ≈ 5.7 %
+    /// apart (geometric) instead of three 25 % apart. Why: most refused views of the right
+    /// person fail P ≥ T₂ by a little (I ≈ 0.74, vision.md §4.1), and NCC between two
+    /// detailed images falls fast with a scale mismatch: with three scales a person whose
+    /// square is 12 % off GHD's is matched 12 % off. Finer steps raise I only where the
+    /// template really fits, which is why this does not let other people through the way a
+    /// blur did (vision.md §4.1). `pursuit eval acquire`: views acquired 0.70 → 0.76 on dev
+    /// and val alike, false acquisitions unchanged (3 dev, 0 val).
+    pub fn station() -> Self {
+        let (lo, hi) = (0.8f64, 1.25f64);
+        let step = (hi / lo).ln() / (STATION_SCALES - 1) as f64;
+        let scales = (0..STATION_SCALES)
+            .map(|k| {
+                let s = lo * (step * k as f64).exp();
+                (s * 1000.0).round() / 1000.0
+            })
+            .collect();
+        Self {
+            scales,
+            ..Self::default()
+        }
+    }
+
     /// Check the settings: scales positive and finite, the margin in range, the TTT
     /// thresholds valid.
     pub fn validate(&self) -> Result<(), TrackError> {
@@ -408,6 +434,23 @@ mod tests {
 
     fn grey_frame() -> Mat {
         Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(90.0)).unwrap()
+    }
+
+    #[test]
+    fn the_station_samples_the_spec_range_geometrically_and_includes_one() {
+        let s = AcquireConfig::station();
+        s.validate().unwrap();
+        assert_eq!(s.scales.len(), 9);
+        assert_eq!((s.scales[0], s.scales[4], s.scales[8]), (0.8, 1.0, 1.25));
+        for w in s.scales.windows(2) {
+            let ratio = w[1] / w[0];
+            assert!((ratio - 1.057).abs() < 0.002, "{w:?}");
+        }
+        assert_eq!(
+            s.ttt,
+            AcquireConfig::default().ttt,
+            "only the scales differ"
+        );
     }
 
     #[test]

@@ -17,6 +17,9 @@ pub enum TrackError {
     /// An OpenCV call failed.
     #[error("opencv: {0}")]
     Cv(#[from] ::opencv::Error),
+    /// A Fourier transform refused its buffers (their lengths did not match its plan).
+    #[error("fft: {0}")]
+    Fft(#[from] realfft::FftError),
     /// `update` was called before a successful `init`.
     #[error("tracker not initialised")]
     NotInitialised,

@@ -64,9 +64,29 @@ fn record_writes_a_sequence_that_eval_track_reads() {
         pursuit()
             .args(["eval", "track", "--data"])
             .arg(tmp.path())
-            .args(["--trackers", "kcf"]),
+            .args(["--trackers", "kcf,ttt-adaptive-bgr", "--starts", "2"]),
     );
     assert!(report.to_string().contains("sim_default"), "{report}");
+    let results = report["results"].as_array().unwrap();
+    let starts: Vec<(&str, u64)> = results
+        .iter()
+        .map(|r| (r["tracker"].as_str().unwrap(), r["start"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(
+        starts,
+        [
+            ("kcf", 0),
+            ("kcf", 1),
+            ("ttt-adaptive-bgr", 0),
+            ("ttt-adaptive-bgr", 1)
+        ],
+        "two starts of each tracker on the one sequence"
+    );
+    assert_eq!(report["starts"], 2);
+    for row in report["summary"].as_array().unwrap() {
+        assert_eq!(row["sequences"], 1, "{row}");
+        assert!(row["auc_spread"].as_f64().unwrap() >= 0.0, "{row}");
+    }
 }
 
 /// Kills the simulator when the test ends, pass or fail.

@@ -59,7 +59,8 @@ pub struct PursuitConfig {
     /// Human detector on the target's photo: `ghd-cut-cnn`, MTCNN faces over the whole
     /// photo (see `StationGhd` for why the two are separate settings).
     pub photo_ghd: GhdConfig,
-    /// Acquisition test (vision.md §4).
+    /// Acquisition test (vision.md §4): [`AcquireConfig::station`], the spec's test at nine
+    /// scales.
     pub acquire: AcquireConfig,
     /// The tracker, the adaptive TTT (vision.md §3.5): `ttt-adaptive-bgr` by default, the
     /// best benchmark variant (see `pursuit_vision::ttt::variants::closed_loop`).
@@ -97,7 +98,7 @@ impl Default for PursuitConfig {
             k_range: [1.0, 1.25],
             ghd: frames_ghd(),
             photo_ghd: GhdConfig::cut_cnn(),
-            acquire: AcquireConfig::default(),
+            acquire: AcquireConfig::station(),
             ttt: pursuit_vision::ttt::variants::closed_loop(),
             flight: FlightConfig::default(),
         }

@@ -30,15 +30,17 @@
 
 pub mod colour;
 pub mod config;
+pub mod fft2;
+pub mod ncc;
 pub mod response;
 pub mod window;
 
 use opencv::core::{self, Mat, Rect, Size};
-use opencv::imgproc;
 use opencv::prelude::*;
 
 use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
+use self::ncc::{Correlator, Template};
 use self::response::{intensity, Peak, Prior, Response};
 use self::window::{features, Centre, Sampler};
 use crate::tracker::{check_frame, clip_box, TrackError, TrackOutput, Tracker};
@@ -77,12 +79,30 @@ struct Buffers {
     bgr: Mat,
     grey_u8: Mat,
     grey: Mat,
+    correlator: Correlator,
     ncc_stable: Mat,
     ncc_adaptive: Mat,
     ncc: Mat,
     integral: Vec<f64>,
     response: Response,
     blend: Mat,
+}
+
+impl Buffers {
+    /// Sample the `size` window at `centre` and `factor` into `bgr` and its NCC features
+    /// into `grey`.
+    fn sample_features(
+        &mut self,
+        frame: &Mat,
+        centre: Centre,
+        factor: (f64, f64),
+        size: Size,
+        colour: bool,
+    ) -> Result<(), TrackError> {
+        self.sampler
+            .sample(frame, centre, factor, size, &mut self.bgr)?;
+        features(&self.bgr, colour, &mut self.grey_u8, &mut self.grey)
+    }
 }
 
 /// One search result: the peak, the factor it was searched at and which tier won.
@@ -150,8 +170,10 @@ struct State {
     centre: Centre,
     velocity: (f64, f64),
     lost: bool,
-    stable: Mat,
-    adaptive: Mat,
+    /// Tier 1: the first template, never changed.
+    stable: Template,
+    /// Tier 2: the blended template.
+    adaptive: Template,
     colour: ColourModel,
     buf: Buffers,
 }
@@ -171,6 +193,10 @@ impl State {
             f64::from(bbox.x) + bw / 2.0 - 0.5,
             f64::from(bbox.y) + bh / 2.0 - 0.5,
         );
+        let mut buf = Buffers::default();
+        buf.sampler.new_frame();
+        let f = (f64::from(tsize.width) / bw, f64::from(tsize.height) / bh);
+        buf.sample_features(frame, centre, f, tsize, cfg.colour_ncc)?;
         let mut me = Self {
             cfg: cfg.clone(),
             tsize,
@@ -178,15 +204,11 @@ impl State {
             centre,
             velocity: (0.0, 0.0),
             lost: false,
-            stable: Mat::default(),
-            adaptive: Mat::default(),
+            stable: Template::new(buf.grey.try_clone()?)?,
+            adaptive: Template::new(buf.grey.try_clone()?)?,
             colour: ColourModel::new(cfg.colour_bins),
-            buf: Buffers::default(),
+            buf,
         };
-        me.buf.sampler.new_frame();
-        me.patch(frame, centre, UNIT)?;
-        me.stable = me.buf.grey.try_clone()?;
-        me.adaptive = me.buf.grey.try_clone()?;
         me.learn_colour(frame, 1.0)?;
         Ok(me)
     }
@@ -210,9 +232,8 @@ impl State {
     /// Sample the template-sized patch at `centre` into `buf.grey`.
     fn patch(&mut self, frame: &Mat, centre: Centre, scale: Scale) -> Result<(), TrackError> {
         let f = self.factor(scale);
-        let b = &mut self.buf;
-        b.sampler.sample(frame, centre, f, self.tsize, &mut b.bgr)?;
-        features(&b.bgr, self.cfg.colour_ncc, &mut b.grey_u8, &mut b.grey)
+        self.buf
+            .sample_features(frame, centre, f, self.tsize, self.cfg.colour_ncc)
     }
 
     /// Learn the colour model from a window around the current box.
@@ -243,11 +264,10 @@ impl State {
             self.tsize.height + 2 * margin,
         );
         let b = &mut self.buf;
-        b.sampler.sample(frame, centre, f, size, &mut b.bgr)?;
-        features(&b.bgr, self.cfg.colour_ncc, &mut b.grey_u8, &mut b.grey)?;
-        let method = imgproc::TM_CCOEFF_NORMED;
-        imgproc::match_template_def(&b.grey, &self.stable, &mut b.ncc_stable, method)?;
-        imgproc::match_template_def(&b.grey, &self.adaptive, &mut b.ncc_adaptive, method)?;
+        b.sample_features(frame, centre, f, size, self.cfg.colour_ncc)?;
+        b.correlator.load(&b.grey, self.tsize)?;
+        b.correlator.ncc(&mut self.stable, &mut b.ncc_stable)?;
+        b.correlator.ncc(&mut self.adaptive, &mut b.ncc_adaptive)?;
         core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
         self.colour.integral(&b.bgr, &mut b.integral)?;
         let radius = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
@@ -352,7 +372,7 @@ impl State {
         self.patch(frame, self.centre, UNIT)?;
         let b = &mut self.buf;
         core::add_weighted(
-            &self.adaptive,
+            self.adaptive.image(),
             1.0 - rate,
             &b.grey,
             rate,
@@ -360,7 +380,7 @@ impl State {
             &mut b.blend,
             -1,
         )?;
-        std::mem::swap(&mut self.adaptive, &mut b.blend);
+        b.blend = self.adaptive.replace(std::mem::take(&mut b.blend))?;
         self.learn_colour(frame, rate)
     }
 
@@ -424,10 +444,10 @@ mod tests {
     fn learns(guard: Option<f64>) -> bool {
         let (first, second) = frames();
         let mut s = State::init(&cfg(guard), &first, Rect::new(80, 60, 40, 40)).unwrap();
-        let before = s.adaptive.try_clone().unwrap();
+        let before = s.adaptive.image().try_clone().unwrap();
         let out = s.update(&second).unwrap();
         assert!(out.found, "{out:?}");
-        core::norm2_def(&before, &s.adaptive).unwrap() > 0.0
+        core::norm2_def(&before, s.adaptive.image()).unwrap() > 0.0
     }
 
     #[test]

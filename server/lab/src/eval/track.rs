@@ -22,6 +22,32 @@ pub const THRESHOLDS: usize = 21;
 /// Centre-error threshold of the precision score, in pixels at the evaluated width.
 pub const PRECISION_PX: f64 = 20.0;
 
+/// Most starts per sequence (`--starts`): the exact box and its 8 shifted copies.
+pub const MAX_STARTS: usize = 9;
+
+/// Shift of a perturbed start, in sides √(w·h) of the first box (evaluation.md §2.1). OTB's
+/// spatial robustness evaluation shifts by 10 % to test a tracker against a sloppy start;
+/// here the shift only has to be large enough to take a different path through the
+/// tracker's threshold decisions (a scale step taken or not, a template learned or not), so
+/// that the spread over starts shows how much of one run's AUC is the run's luck, while
+/// the task stays the one the sequence poses.
+pub const START_SHIFT: f64 = 0.05;
+
+/// The initial box of start `k` (0 = the ground truth's; 1–8 = shifted by [`START_SHIFT`]
+/// sides in the eight compass directions, 45° apart, east first).
+pub fn start_box(init: BoxF, k: usize) -> BoxF {
+    if k == 0 {
+        return init;
+    }
+    let side = (init.w * init.h).sqrt();
+    let angle = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
+    BoxF {
+        x: init.x + START_SHIFT * side * angle.cos(),
+        y: init.y + START_SHIFT * side * angle.sin(),
+        ..init
+    }
+}
+
 /// Why a sequence could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum SequenceError {
@@ -501,7 +527,7 @@ pub struct AttributeRow {
 /// Pool the per-frame scores of `tracker`'s rows that carry `attribute`.
 fn attribute_row(tracker: &str, attribute: Attribute, results: &[ResultRow]) -> AttributeRow {
     let mut frames = Vec::new();
-    let mut sequences = 0;
+    let mut sequences = std::collections::BTreeSet::new();
     for row in results.iter().filter(|r| r.tracker == tracker) {
         let before = frames.len();
         frames.extend(
@@ -510,8 +536,11 @@ fn attribute_row(tracker: &str, attribute: Attribute, results: &[ResultRow]) -> 
                 .filter(|f| f.attributes.contains(&attribute))
                 .map(|f| (f.iou, f.error)),
         );
-        sequences += usize::from(frames.len() > before);
+        if frames.len() > before {
+            sequences.insert(row.sequence.as_str());
+        }
     }
+    let sequences = sequences.len();
     let n = frames.len().max(1) as f64;
     let mut curve = [0.0; THRESHOLDS];
     for (j, c) in curve.iter_mut().enumerate() {
@@ -570,6 +599,8 @@ pub struct ResultRow {
     pub tracker: String,
     /// Sequence name.
     pub sequence: String,
+    /// Which start ([`start_box`]; 0 = the ground truth's box).
+    pub start: usize,
     /// The scores.
     #[serde(flatten)]
     pub score: SeqScore,
@@ -584,7 +615,7 @@ pub struct ResultRow {
     per_frame: Vec<FrameScore>,
 }
 
-/// One row of `summary`: means over sequences, fps over all frames.
+/// One row of `summary`: means over sequences and starts, fps over all frames.
 #[derive(Debug, Clone, Serialize)]
 pub struct SummaryRow {
     /// Tracker name.
@@ -593,6 +624,10 @@ pub struct SummaryRow {
     pub sequences: usize,
     /// Mean AUC.
     pub auc: f64,
+    /// With several starts: the standard deviation over starts of the mean AUC of one start
+    /// (how far one run's AUC may land from another's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub auc_spread: Option<f64>,
     /// Mean success at 0.5.
     pub success_50: f64,
     /// Mean precision at 20 px.
@@ -609,6 +644,8 @@ pub struct SummaryRow {
 pub struct Report {
     /// `--width` (0 = frames unscaled).
     pub width: i32,
+    /// `--starts`: runs per tracker and sequence, from [`start_box`] 0, 1, ….
+    pub starts: usize,
     /// `--split`, when given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub split: Option<Split>,
@@ -630,6 +667,8 @@ pub struct EvalOptions {
     pub split: Option<Split>,
     /// Add the per-attribute breakdown (`--attributes`).
     pub attributes: bool,
+    /// Runs per tracker and sequence (`--starts`, 1..=[`MAX_STARTS`]; 0 counts as 1).
+    pub starts: usize,
 }
 
 /// Evaluate `trackers` on `dirs` (OpenCV single-threaded).
@@ -639,6 +678,11 @@ pub fn evaluate(
     opts: EvalOptions,
 ) -> anyhow::Result<Report> {
     let width = opts.width;
+    let starts = opts.starts.max(1);
+    anyhow::ensure!(
+        starts <= MAX_STARTS,
+        "--starts must be 1..={MAX_STARTS}, got {starts}"
+    );
     opencv::core::set_num_threads(1)?;
     for name in trackers {
         make_tracker(name)?;
@@ -651,7 +695,7 @@ pub fn evaluate(
         .iter()
         .map(|s| s.frames.len() - s.start().unwrap_or(s.frames.len()))
         .sum();
-    let bar = super::report::progress((total * trackers.len()) as u64, "track");
+    let bar = super::report::progress((total * trackers.len() * starts) as u64, "track");
     let mut results = Vec::new();
     for seq in &seqs {
         let Some(start) = seq.start() else {
@@ -666,21 +710,26 @@ pub fn evaluate(
             .collect();
         let frame_width = loaded.frames.first().map_or(0, |f| f.cols());
         let tags = frame_attributes(&truth, start, f64::from(frame_width));
+        let init = truth[start].ok_or_else(|| anyhow::anyhow!("no start box"))?;
         for name in trackers {
             bar.set_message(format!("{name} {}", seq.name));
-            let mut tracker = make_tracker(name)?;
-            let init = truth[start].ok_or_else(|| anyhow::anyhow!("no start box"))?;
-            let (pred, spent) = run_ope(tracker.as_mut(), &loaded.frames, init, || bar.inc(1))?;
-            let seconds = spent.as_secs_f64();
-            results.push(ResultRow {
-                tracker: name.clone(),
-                sequence: seq.name.clone(),
-                score: score(&truth, start, &pred),
-                fps: pred.len() as f64 / seconds.max(1e-9),
-                tracked: pred.len(),
-                seconds,
-                per_frame: frame_scores(&truth, start, &pred, &tags),
-            });
+            for k in 0..starts {
+                let mut tracker = make_tracker(name)?;
+                let first = start_box(init, k);
+                let (pred, spent) =
+                    run_ope(tracker.as_mut(), &loaded.frames, first, || bar.inc(1))?;
+                let seconds = spent.as_secs_f64();
+                results.push(ResultRow {
+                    tracker: name.clone(),
+                    sequence: seq.name.clone(),
+                    start: k,
+                    score: score(&truth, start, &pred),
+                    fps: pred.len() as f64 / seconds.max(1e-9),
+                    tracked: pred.len(),
+                    seconds,
+                    per_frame: frame_scores(&truth, start, &pred, &tags),
+                });
+            }
         }
     }
     bar.finish_and_clear();
@@ -695,11 +744,32 @@ pub fn evaluate(
     };
     Ok(Report {
         width: width.unwrap_or(0),
+        starts,
         split: opts.split,
         results,
         summary,
         attributes,
     })
+}
+
+/// The standard deviation over starts of each start's mean AUC over its sequences; `None`
+/// with one start.
+fn start_spread(rows: &[&ResultRow]) -> Option<f64> {
+    let mut by_start: std::collections::BTreeMap<usize, Vec<f64>> = Default::default();
+    for r in rows {
+        by_start.entry(r.start).or_default().push(r.score.auc);
+    }
+    if by_start.len() < 2 {
+        return None;
+    }
+    let means: Vec<f64> = by_start
+        .values()
+        .map(|a| a.iter().sum::<f64>() / a.len() as f64)
+        .collect();
+    let n = means.len() as f64;
+    let mean = means.iter().sum::<f64>() / n;
+    let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    Some(var.sqrt())
 }
 
 fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
@@ -712,10 +782,13 @@ fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
     }
     let frames: usize = rows.iter().map(|r| r.tracked).sum();
     let seconds: f64 = rows.iter().map(|r| r.seconds).sum();
+    let sequences: std::collections::BTreeSet<&str> =
+        rows.iter().map(|r| r.sequence.as_str()).collect();
     SummaryRow {
         tracker: tracker.to_string(),
-        sequences: rows.len(),
+        sequences: sequences.len(),
         auc: mean(&|r| r.score.auc),
+        auc_spread: start_spread(&rows),
         success_50: mean(&|r| r.score.success_50),
         precision_20: mean(&|r| r.score.precision_20),
         fps: frames as f64 / seconds.max(1e-9),
@@ -902,10 +975,57 @@ mod tests {
     }
 
     #[test]
+    fn starts_are_the_box_and_eight_distinct_shifts_of_a_twentieth_side() {
+        let init = b(100.0, 50.0, 16.0, 64.0);
+        assert_eq!(start_box(init, 0), init);
+        let shifted: Vec<BoxF> = (1..MAX_STARTS).map(|k| start_box(init, k)).collect();
+        for (k, s) in shifted.iter().enumerate() {
+            let moved = ((s.x - init.x).powi(2) + (s.y - init.y).powi(2)).sqrt();
+            assert!(
+                (moved - 0.05 * 32.0).abs() < 1e-9,
+                "start {}: {moved}",
+                k + 1
+            );
+            assert_eq!((s.w, s.h), (init.w, init.h), "same size");
+            for t in &shifted[k + 1..] {
+                assert!((s.x - t.x).abs() + (s.y - t.y).abs() > 0.5, "{s:?} {t:?}");
+            }
+        }
+        assert!((start_box(init, 1).x - 101.6).abs() < 1e-9, "east first");
+    }
+
+    #[test]
+    fn the_spread_is_over_each_starts_mean_and_absent_for_one_start() {
+        let row = |start, auc| ResultRow {
+            tracker: "a".into(),
+            sequence: format!("s{auc}"),
+            start,
+            score: SeqScore {
+                auc,
+                ..score(&[Some(b(0.0, 0.0, 1.0, 1.0))], 0, &[b(0.0, 0.0, 1.0, 1.0)])
+            },
+            fps: 1.0,
+            tracked: 1,
+            seconds: 1.0,
+            per_frame: Vec::new(),
+        };
+        // Start 0 averages 0.5 over two sequences, start 1 averages 0.7: sd √0.02.
+        let rows = [row(0, 0.4), row(0, 0.6), row(1, 0.6), row(1, 0.8)];
+        let refs: Vec<&ResultRow> = rows.iter().collect();
+        let spread = start_spread(&refs).unwrap();
+        assert!((spread - 0.02f64.sqrt()).abs() < 1e-12, "{spread}");
+        assert_eq!(start_spread(&refs[..2]), None);
+        let s = summarise("a", &rows);
+        assert!((s.auc - 0.6).abs() < 1e-12);
+        assert_eq!(s.sequences, 3, "s0.4, s0.6, s0.8");
+    }
+
+    #[test]
     fn an_attribute_row_pools_only_its_frames() {
-        let row = |tracker: &str, per_frame: Vec<FrameScore>| ResultRow {
+        let row = |tracker: &str, sequence: &str, per_frame: Vec<FrameScore>| ResultRow {
             tracker: tracker.into(),
-            sequence: "s".into(),
+            sequence: sequence.into(),
+            start: 0,
             score: score(&[Some(b(0.0, 0.0, 1.0, 1.0))], 0, &[b(0.0, 0.0, 1.0, 1.0)]),
             fps: 1.0,
             tracked: 1,
@@ -920,14 +1040,20 @@ mod tests {
         let results = vec![
             row(
                 "a",
+                "s",
                 vec![f(0.9, 1.0, &[Attribute::Small]), f(0.0, 50.0, &[])],
             ),
-            row("a", vec![f(0.0, 30.0, &[Attribute::Small])]),
-            row("b", vec![f(1.0, 0.0, &[Attribute::Small])]),
+            row("a", "t", vec![f(0.0, 30.0, &[Attribute::Small])]),
+            row("a", "t", vec![f(0.0, 30.0, &[Attribute::Small])]),
+            row("b", "s", vec![f(1.0, 0.0, &[Attribute::Small])]),
         ];
         let r = attribute_row("a", Attribute::Small, &results);
-        assert_eq!((r.sequences, r.frames), (2, 2));
-        assert_eq!((r.success_50, r.precision_20), (0.5, 0.5));
+        assert_eq!(
+            (r.sequences, r.frames),
+            (2, 3),
+            "two sequences, one run twice"
+        );
+        assert_eq!((r.success_50, r.precision_20), (1.0 / 3.0, 1.0 / 3.0));
         let none = attribute_row("a", Attribute::Fast, &results);
         assert_eq!((none.sequences, none.frames, none.auc), (0, 0, 0.0));
     }

@@ -23,6 +23,13 @@ pub struct Args {
     /// truth) to the JSON and the plot.
     #[arg(long)]
     attributes: bool,
+    /// Runs per tracker and sequence: 1 = from the ground truth's first box; up to 9 adds
+    /// copies of that box shifted by a twentieth of its side in the eight compass directions
+    /// (evaluation.md §2.1). The summary then gives the mean AUC over the starts and
+    /// `auc_spread`, the standard deviation over starts: how far one run's AUC may land from
+    /// another's.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=9))]
+    starts: u8,
     /// Comma-separated trackers (default: every tracker: ttt variants, kcf, csrt, mil).
     #[arg(long, value_delimiter = ',')]
     trackers: Vec<String>,
@@ -61,6 +68,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         width: Some(args.width),
         split: args.split,
         attributes: args.attributes,
+        starts: usize::from(args.starts),
     };
     let report = track::evaluate(&dirs, &trackers, opts)?;
     if let Some(plot) = &args.plot {
