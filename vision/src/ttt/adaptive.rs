@@ -229,13 +229,6 @@ impl State {
         (side * self.cfg.search_margin * widen).round() as i32
     }
 
-    /// Sample the template-sized patch at `centre` into `buf.grey`.
-    fn patch(&mut self, frame: &Mat, centre: Centre, scale: Scale) -> Result<(), TrackError> {
-        let f = self.factor(scale);
-        self.buf
-            .sample_features(frame, centre, f, self.tsize, self.cfg.colour_ncc)
-    }
-
     /// Learn the colour model from a window around the current box.
     fn learn_colour(&mut self, frame: &Mat, rate: f64) -> Result<(), TrackError> {
         let m = self.margin();
@@ -369,8 +362,9 @@ impl State {
     /// Blend the current patch into the tier-2 template and the colour model.
     fn learn(&mut self, frame: &Mat) -> Result<(), TrackError> {
         let rate = self.cfg.learning_rate;
-        self.patch(frame, self.centre, UNIT)?;
+        let f = self.factor(UNIT);
         let b = &mut self.buf;
+        b.sample_features(frame, self.centre, f, self.tsize, self.cfg.colour_ncc)?;
         core::add_weighted(
             self.adaptive.image(),
             1.0 - rate,
