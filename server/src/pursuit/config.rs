@@ -45,6 +45,15 @@ pub struct PursuitConfig {
     /// refresh, GHD on the loop's thread would hold back the PCMDs (and the video) while
     /// searching. false: acquisition runs on its frame, before its PCMD.
     pub acquire_async: bool,
+    /// While a target is tracked, the people of the last GHD run (the acquisition that locked
+    /// on, then each refresh) stay in the frame's candidates for this many frames after the
+    /// result lands, so the user can tap another person to track without clearing the
+    /// target first (gcs.md §2, tap to track). Why a short time: the boxes are where the
+    /// people stood in GHD's frame (a few frames older: a call takes ≈ 100–125 ms), and a
+    /// walking person leaves their box within about half a second (8 frames at 15 fps); the
+    /// page keeps a box greyed and tappable for 2.5 s after its last report, and the core
+    /// keeps it selectable for 40 frames. 0: none while tracking.
+    pub candidates_while_tracking_frames: u32,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
     /// by the body model the upper body is 0.276 H_T tall (drone.md §4.0) and about as wide
@@ -95,6 +104,7 @@ impl Default for PursuitConfig {
             refresh_every_frames: Some(30),
             refresh_async: true,
             acquire_async: true,
+            candidates_while_tracking_frames: 8,
             k_range: [1.0, 1.25],
             ghd: frames_ghd(),
             photo_ghd: GhdConfig::cut_cnn(),

@@ -174,7 +174,8 @@ impl<A: Acquirer> PursuitCore<A> {
         ((done.purpose == Purpose::Acquire) == acquisition).then_some(done)
     }
 
-    /// Re-verifies the tracked target with a finished refresh: the acquired match that
+    /// Re-verifies the tracked target with a finished refresh, whose people become the
+    /// frame's candidates (tap another person to track them): the acquired match that
     /// overlaps the box tracked in the refresh's frame (either centre inside the other box)
     /// re-seeds the tracker, keeping k; any other match, or none, leaves the track alone (a
     /// distractor never takes over a good track). The match is moved by the track's motion
@@ -194,7 +195,9 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(None);
         }
         let found = done.found?;
-        let Some(c) = found.acquired().copied() else {
+        let acquired = found.acquired().copied();
+        self.keep_recent(found, done.frame);
+        let Some(c) = acquired else {
             return Ok(None);
         };
         let m = c.score.matched;

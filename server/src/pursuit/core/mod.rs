@@ -142,6 +142,8 @@ pub struct PursuitCore<A: Acquirer = StationGhd> {
     lock: Option<Lock>,
     acquisition: Acquisition,
     acquisition_frame: Mat,
+    /// The frame count when `acquisition` was taken (its candidates' age while tracking).
+    acquisition_at: u64,
     recent: Option<Recent>,
     countdown: u32,
     /// Frames until the next refresh of a tracked target.
@@ -201,6 +203,7 @@ impl<A: Acquirer> PursuitCore<A> {
             lock: None,
             acquisition: Acquisition::default(),
             acquisition_frame: Mat::default(),
+            acquisition_at: 0,
             recent: None,
             countdown: 0,
             refresh_countdown: 0,
@@ -329,6 +332,7 @@ impl<A: Acquirer> PursuitCore<A> {
     fn keep_recent(&mut self, found: Acquisition, frame: Mat) {
         let old = std::mem::replace(&mut self.acquisition, found);
         let old_frame = std::mem::replace(&mut self.acquisition_frame, frame);
+        self.acquisition_at = self.frames;
         if !old.candidates.is_empty() {
             self.recent = Some(Recent {
                 acquisition: old,
@@ -497,7 +501,7 @@ impl<A: Acquirer> PursuitCore<A> {
             if out.found && trusted {
                 lock.lost_frames = 0;
                 seen = Some(observation(out.bbox, lock.k, frame));
-                self.acquisition = Acquisition::default();
+                self.expire_candidates();
                 if let Some(obs) = self.refreshed(frame, out.bbox, sight)? {
                     seen = Some(obs);
                 }
@@ -512,6 +516,16 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(seen);
         }
         self.searched(frame, sight).map(|found| found.or(seen))
+    }
+
+    /// Drops the last acquisition's people once they are older than
+    /// [`PursuitConfig::candidates_while_tracking_frames`] (called on tracked frames: while
+    /// searching, each acquisition replaces them).
+    fn expire_candidates(&mut self) {
+        let age = self.frames.saturating_sub(self.acquisition_at);
+        if age > u64::from(self.cfg.candidates_while_tracking_frames) {
+            self.acquisition = Acquisition::default();
+        }
     }
 
     /// What a fresh lock on `m` (match probability `p`) shows: tier 1, the lock's k.

@@ -198,6 +198,38 @@ fn a_tracked_target_is_reverified_every_n_frames_and_relocked_on_its_match() {
 }
 
 #[test]
+fn while_tracking_each_refresh_shows_its_people_briefly_and_a_tap_switches_the_track() {
+    let (target, other) = (texture(SIDE, 7), texture(SIDE, 42));
+    let squares = vec![
+        Rect::new(200, 150, SIDE, SIDE),
+        Rect::new(400, 200, SIDE, SIDE),
+    ];
+    let mut c = core(squares, 1);
+    c.cfg.refresh_every_frames = Some(4);
+    c.cfg.refresh_async = false;
+    c.cfg.candidates_while_tracking_frames = 2;
+    c.set_target(&target).unwrap();
+    let f = frame_with(&[(&target, 200, 150), (&other, 400, 200)]);
+    let first = c.on_frame(&f, &flying(0));
+    assert!(first.locked_on.is_some() && first.candidates.len() == 2);
+    let shown: Vec<usize> = (1..=8)
+        .map(|i| c.on_frame(&f, &flying(i * 33)).candidates.len())
+        .collect();
+    // The acquisition's people for 2 frames, gone on the 3rd; each refresh (frames 4 and 8)
+    // brings them back for the frame it lands on and 2 more.
+    assert_eq!(shown, vec![2, 2, 0, 2, 2, 2, 0, 2]);
+    assert!(c.locked());
+    // Frame 8's refresh is the last acquisition: the other person is tapped while the
+    // target is tracked, and the track moves to them.
+    let tapped = c.on_command(&Command::SelectCandidate { candidate: 1 }, 300);
+    assert!(matches!(tapped, Ok(None)), "{tapped:?}");
+    let s = c.on_frame(&f, &flying(330));
+    let t = s.tracked.expect("tracked");
+    assert!(t.found);
+    assert_eq!(t.bbox, Rect::new(400, 200, SIDE, SIDE));
+}
+
+#[test]
 fn a_match_away_from_the_track_never_takes_it_over() {
     let target = texture(SIDE, 7);
     // The other copy, beside the track, is the acquirer's pick (equal scores, the last
