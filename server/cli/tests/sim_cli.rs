@@ -85,7 +85,16 @@ fn record_writes_a_sequence_that_eval_track_reads() {
     assert_eq!(report["starts"], 2);
     for row in report["summary"].as_array().unwrap() {
         assert_eq!(row["sequences"], 1, "{row}");
-        assert!(row["auc_spread"].as_f64().unwrap() >= 0.0, "{row}");
+        // One sequence, two starts: each start's mean is that start's AUC, and the sample
+        // standard deviation of two values is their distance over √2.
+        let aucs: Vec<f64> = results
+            .iter()
+            .filter(|r| r["tracker"] == row["tracker"])
+            .map(|r| r["auc"].as_f64().unwrap())
+            .collect();
+        let want = (aucs[0] - aucs[1]).abs() / 2f64.sqrt();
+        let spread = row["auc_spread"].as_f64().unwrap();
+        assert!((spread - want).abs() < 1e-9, "{row}: {spread} vs {want}");
     }
 }
 

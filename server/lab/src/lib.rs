@@ -14,3 +14,4 @@
 pub mod bench;
 pub mod eval;
 pub mod mission;
+pub mod stats;

@@ -13,19 +13,7 @@ pub mod pipeline;
 
 use serde::Serialize;
 
-/// The `q`-th percentile (`q` in [0, 100]) of `sorted` (ascending), by linear
-/// interpolation between the two closest ranks (rank = q/100 · (n − 1), the
-/// NumPy default), so p50 of an even count is the mean of the middle pair.
-/// `None` for an empty slice or a `q` outside [0, 100].
-pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() || !(0.0..=100.0).contains(&q) {
-        return None;
-    }
-    let rank = q / 100.0 * (sorted.len() - 1) as f64;
-    let (lo, hi) = (rank.floor() as usize, rank.ceil() as usize);
-    let frac = rank - lo as f64;
-    Some(sorted[lo] + (sorted[hi] - sorted[lo]) * frac)
-}
+use crate::stats::percentile;
 
 /// One row of the `stages` array of the bench JSON (evaluation.md field names).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -73,25 +61,6 @@ pub struct PipelineReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn percentile_interpolates_between_ranks() {
-        let v = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(percentile(&v, 0.0), Some(1.0));
-        assert_eq!(percentile(&v, 100.0), Some(4.0));
-        assert_eq!(percentile(&v, 50.0), Some(2.5));
-        // rank 0.95 · 3 = 2.85 → 3 + 0.85 · (4 − 3)
-        let p95 = percentile(&v, 95.0).unwrap();
-        assert!((p95 - 3.85).abs() < 1e-12, "{p95}");
-    }
-
-    #[test]
-    fn percentile_of_one_sample_and_bad_input() {
-        assert_eq!(percentile(&[7.0], 99.0), Some(7.0));
-        assert_eq!(percentile(&[], 50.0), None);
-        assert_eq!(percentile(&[1.0], 101.0), None);
-        assert_eq!(percentile(&[1.0], -1.0), None);
-    }
 
     #[test]
     fn stage_row_sorts_its_samples() {

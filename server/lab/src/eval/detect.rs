@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use super::report::read_image;
 use super::report::{bar_chart, progress, BarGroup};
 use super::split::Split;
+use crate::stats::{mean, percentile};
 use indicatif::ProgressBar;
 
 /// Names of the two OpenCV baselines.
@@ -417,10 +418,6 @@ fn evaluate_image(
     })
 }
 
-fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
 fn hit_rate(v: &[Option<f64>]) -> Option<f64> {
     let scored: Vec<f64> = v
         .iter()
@@ -444,7 +441,7 @@ fn nearest_rank(v: &[f64], p: f64) -> f64 {
 /// The median of `v` (the mean of the middle pair for an even count; 0 for none).
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
-    crate::bench::percentile(&v, 50.0).unwrap_or(0.0)
+    percentile(&v, 50.0).unwrap_or(0.0)
 }
 
 /// Summarise one detector's per-image results.

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::split::Split;
+use crate::stats::{mean, sample_std};
 use opencv::core::{Mat, Rect, Size};
 use opencv::prelude::*;
 use opencv::{imgcodecs, imgproc};
@@ -759,17 +760,8 @@ fn start_spread(rows: &[&ResultRow]) -> Option<f64> {
     for r in rows {
         by_start.entry(r.start).or_default().push(r.score.auc);
     }
-    if by_start.len() < 2 {
-        return None;
-    }
-    let means: Vec<f64> = by_start
-        .values()
-        .map(|a| a.iter().sum::<f64>() / a.len() as f64)
-        .collect();
-    let n = means.len() as f64;
-    let mean = means.iter().sum::<f64>() / n;
-    let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    Some(var.sqrt())
+    let means: Vec<f64> = by_start.values().filter_map(|a| mean(a)).collect();
+    sample_std(&means)
 }
 
 fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {

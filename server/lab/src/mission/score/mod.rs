@@ -36,6 +36,8 @@ use pursuit_drone::mapping::MapPoint;
 use pursuit_drone::sim::world::PersonTruth;
 use serde::{Deserialize, Serialize};
 
+use crate::stats::mean;
+
 /// Tunables of the scoring (defaults = evaluation.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -131,10 +133,6 @@ fn centre(r: &Rect) -> (f64, f64) {
 
 fn inside(p: (f64, f64), b: Option<[f64; 4]>) -> bool {
     b.is_some_and(|[x, y, w, h]| p.0 >= x && p.0 <= x + w && p.1 >= y && p.1 <= y + h)
-}
-
-fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
 impl Sample {
