@@ -50,9 +50,10 @@ pub struct PursuitConfig {
     /// result lands, so the user can tap another person to track without clearing the
     /// target first (gcs.md §2, tap to track). Why a short time: the boxes are where the
     /// people stood in GHD's frame (a few frames older: a call takes ≈ 100–125 ms), and a
-    /// walking person leaves their box within about half a second (8 frames at 15 fps); the
-    /// page keeps a box greyed and tappable for 2.5 s after its last report, and the core
-    /// keeps it selectable for 40 frames. 0: none while tracking.
+    /// walking person leaves their box within about half a second (15 frames of the drone's
+    /// ≈ 30 fps video, drone.md §1.3); the page keeps a box greyed and tappable for 2.5 s
+    /// after its last report, and the core keeps it selectable for as long. 0: none while
+    /// tracking.
     pub candidates_while_tracking_frames: u32,
     /// The range k = h_T / side of the tracked square (drone.md §4.0–4.1) is clamped to at
     /// acquisition. Why: the template is the largest square centred in the upper body, and
@@ -104,7 +105,7 @@ impl Default for PursuitConfig {
             refresh_every_frames: Some(30),
             refresh_async: true,
             acquire_async: true,
-            candidates_while_tracking_frames: 8,
+            candidates_while_tracking_frames: 15,
             k_range: [1.0, 1.25],
             ghd: frames_ghd(),
             photo_ghd: GhdConfig::cut_cnn(),

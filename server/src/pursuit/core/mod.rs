@@ -110,11 +110,12 @@ pub struct StepTimes {
     pub control: Duration,
 }
 
-/// How many frames the last acquisition that saw people stays selectable after a newer one saw
-/// none (≈ 2.7 s at 15 fps). Why: GHD misses a person in some frames, so the candidate list
-/// flickers between acquisitions; the UI keeps a tapped person for 2.5 s (gcs.md §2,
-/// tap-to-select must work on the first try), and the station must still know them then.
-const RECENT_FRAMES: u64 = 40;
+/// How many frames the last acquisition that saw people stays selectable after a newer one
+/// replaced it: 2.5 s of the drone's ≈ 30 fps video (drone.md §1.3). Why: GHD misses a person
+/// in some frames, so the candidate list flickers between acquisitions; the UI keeps a tapped
+/// person's box for 2.5 s (gcs.md §2, tap-to-select must work on the first try), and the
+/// station must still know them for as long.
+const RECENT_FRAMES: u64 = 75;
 
 /// An earlier acquisition with people, still selectable for [`RECENT_FRAMES`].
 struct Recent {
@@ -518,13 +519,15 @@ impl<A: Acquirer> PursuitCore<A> {
         self.searched(frame, sight).map(|found| found.or(seen))
     }
 
-    /// Drops the last acquisition's people once they are older than
+    /// Stops showing the last acquisition's people once they are older than
     /// [`PursuitConfig::candidates_while_tracking_frames`] (called on tracked frames: while
-    /// searching, each acquisition replaces them).
+    /// searching, each acquisition replaces them). They stay selectable as the [`Recent`]
+    /// acquisition: the page keeps their boxes tappable a while longer.
     fn expire_candidates(&mut self) {
         let age = self.frames.saturating_sub(self.acquisition_at);
-        if age > u64::from(self.cfg.candidates_while_tracking_frames) {
-            self.acquisition = Acquisition::default();
+        let shown = u64::from(self.cfg.candidates_while_tracking_frames);
+        if age > shown && !self.acquisition.candidates.is_empty() {
+            self.keep_recent(Acquisition::default(), Mat::default());
         }
     }
 

@@ -198,7 +198,7 @@ fn a_tracked_target_is_reverified_every_n_frames_and_relocked_on_its_match() {
 }
 
 #[test]
-fn while_tracking_each_refresh_shows_its_people_briefly_and_a_tap_switches_the_track() {
+fn while_tracking_each_refresh_shows_its_people_briefly_and_a_tap_on_one_switches_the_track() {
     let (target, other) = (texture(SIDE, 7), texture(SIDE, 42));
     let squares = vec![
         Rect::new(200, 150, SIDE, SIDE),
@@ -219,11 +219,16 @@ fn while_tracking_each_refresh_shows_its_people_briefly_and_a_tap_switches_the_t
     // brings them back for the frame it lands on and 2 more.
     assert_eq!(shown, vec![2, 2, 0, 2, 2, 2, 0, 2]);
     assert!(c.locked());
-    // Frame 8's refresh is the last acquisition: the other person is tapped while the
-    // target is tracked, and the track moves to them.
-    let tapped = c.on_command(&Command::SelectCandidate { candidate: 1 }, 300);
+    // Frame 8's refresh is no longer shown by frame 11, but its people stay selectable (the
+    // page keeps their boxes a while): the other person is tapped while the target is
+    // tracked, and the track moves to them.
+    let later: Vec<usize> = (9..=11)
+        .map(|i| c.on_frame(&f, &flying(i * 33)).candidates.len())
+        .collect();
+    assert_eq!(later, vec![2, 2, 0]);
+    let tapped = c.on_command(&Command::SelectCandidate { candidate: 1 }, 400);
     assert!(matches!(tapped, Ok(None)), "{tapped:?}");
-    let s = c.on_frame(&f, &flying(330));
+    let s = c.on_frame(&f, &flying(430));
     let t = s.tracked.expect("tracked");
     assert!(t.found);
     assert_eq!(t.bbox, Rect::new(400, 200, SIDE, SIDE));
