@@ -150,9 +150,15 @@ def track(data: dict) -> list[str]:
     out += [""]
     auc = lambda r: (f"{r['auc']:.3f} ± {r['auc_spread']:.3f}" if "auc_spread" in r
                      else r["auc"])
-    out += table(["tracker", "sequences", "AUC", "success_50", "precision_20", "fps"],
-                 [[r["tracker"], r["sequences"], auc(r), r["success_50"],
-                   r["precision_20"], f"{r['fps']:.1f}"] for r in data["summary"]])
+    sized = all("size_log_ratio" in r for r in data["summary"])
+    size = ["size ln(box/truth)"] if sized else []
+    out += table(["tracker", "sequences", "AUC", "success_50", "precision_20"] + size + ["fps"],
+                 [[r["tracker"], r["sequences"], auc(r), r["success_50"], r["precision_20"]]
+                  + ([f"{r['size_log_ratio']:+.3f}"] if sized else []) + [f"{r['fps']:.1f}"]
+                  for r in data["summary"]])
+    if sized:
+        out += ["", "size ln(box/truth): the mean log ratio of the box's side √(w·h) to the "
+                "truth's (evaluation.md §2.1); below 0 the box is smaller than the person."]
     seqs = sorted({r["sequence"] for r in data["results"]})
     if len(seqs) > 1:
         out += ["", "Per sequence:", ""]

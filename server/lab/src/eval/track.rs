@@ -295,6 +295,22 @@ pub struct SeqScore {
     pub success_50: f64,
     /// Share of frames with centre error ≤ 20 px.
     pub precision_20: f64,
+    /// Mean over the scored frames after the start of ln(√(w·h) / √(w_gt·h_gt)): how much
+    /// larger (> 0) or smaller (< 0) than the truth the box is, whatever its position. The
+    /// failure mode IoU alone hides: a tracker that keeps the centre but lets its box shrink
+    /// onto the target's core scores a high precision_20 and a low success_50 (vision.md
+    /// §3.5). 0 without such frames.
+    pub size_log_ratio: f64,
+}
+
+/// ln of the ratio of `p`'s geometric-mean side to `gt`'s (0 for an empty box).
+fn size_log_ratio(gt: BoxF, p: BoxF) -> f64 {
+    let (a, b) = (p.w * p.h, gt.w * gt.h);
+    if a > 0.0 && b > 0.0 {
+        0.5 * (a / b).ln()
+    } else {
+        0.0
+    }
 }
 
 /// Score predictions `pred[k]` for frame `start + k` against `truth` with the OTB
@@ -303,6 +319,7 @@ pub struct SeqScore {
 pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
     let mut ious = Vec::with_capacity(pred.len());
     let mut close = 0usize;
+    let mut sizes = Vec::with_capacity(pred.len());
     for (k, p) in pred.iter().enumerate() {
         let Some(Some(gt)) = truth.get(start + k) else {
             continue;
@@ -310,6 +327,7 @@ pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
         let (v, e) = if k == 0 {
             (1.0, 0.0)
         } else {
+            sizes.push(size_log_ratio(*gt, *p));
             (iou(*gt, *p), centre_error(*gt, *p))
         };
         ious.push(v);
@@ -328,6 +346,7 @@ pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
         auc: curve.iter().sum::<f64>() / THRESHOLDS as f64,
         success_50: curve[(THRESHOLDS - 1) / 2],
         precision_20: close as f64 / n,
+        size_log_ratio: mean(&sizes).unwrap_or(0.0),
     }
 }
 
@@ -633,6 +652,8 @@ pub struct SummaryRow {
     pub success_50: f64,
     /// Mean precision at 20 px.
     pub precision_20: f64,
+    /// Mean of the rows' [`SeqScore::size_log_ratio`].
+    pub size_log_ratio: f64,
     /// All frames / all tracker time.
     pub fps: f64,
     /// Mean success curve (for the plot).
@@ -783,6 +804,7 @@ fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
         auc_spread: start_spread(&rows),
         success_50: mean(&|r| r.score.success_50),
         precision_20: mean(&|r| r.score.precision_20),
+        size_log_ratio: mean(&|r| r.score.size_log_ratio),
         fps: frames as f64 / seconds.max(1e-9),
         curve,
     }
@@ -928,6 +950,24 @@ mod tests {
         assert_eq!(s.success_50, 0.5);
         assert_eq!(s.precision_20, 1.0);
         assert_eq!(s.curve[THRESHOLDS - 1], 0.0, "IoU > 1 never holds");
+        // The one scored frame after the start has the truth's size (the 1×1 box falls on an
+        // invisible frame).
+        assert_eq!(s.size_log_ratio, 0.0);
+    }
+
+    #[test]
+    fn the_size_ratio_is_signed_and_ignores_the_position() {
+        let truth = vec![Some(b(0.0, 0.0, 10.0, 20.0)); 3];
+        let at = |x: f64, s: f64| b(x, 0.0, 10.0 * s, 20.0 * s);
+        let grown = score(&truth, 0, &[at(0.0, 1.0), at(300.0, 2.0), at(-50.0, 2.0)]);
+        assert!((grown.size_log_ratio - 2f64.ln()).abs() < 1e-12);
+        let shrunk = score(&truth, 0, &[at(0.0, 1.0), at(0.0, 0.5), at(7.0, 0.5)]);
+        assert!((shrunk.size_log_ratio + 2f64.ln()).abs() < 1e-12);
+        assert_eq!(
+            grown.precision_20,
+            1.0 / 3.0,
+            "the far boxes miss the centre"
+        );
     }
 
     #[test]
