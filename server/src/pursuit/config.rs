@@ -50,8 +50,9 @@ pub struct PursuitConfig {
     /// result lands, so the user can tap another person to track without clearing the
     /// target first (gcs.md §2, tap to track). Why a short time: the boxes are where the
     /// people stood in GHD's frame (a few frames older: a call takes ≈ 100–125 ms), and a
-    /// walking person leaves their box within about half a second (15 frames of the drone's
-    /// ≈ 30 fps video, drone.md §1.3); the page keeps a box greyed and tappable for 2.5 s
+    /// person walking at a typical 1.4 m/s moves 0.7 m, more than a body width, in half a
+    /// second (15 frames of the drone's ≈ 30 fps video, drone.md §1.3); the page keeps a box
+    /// greyed and tappable for 2.5 s
     /// after its last report, and the core keeps it selectable for as long. 0: none while
     /// tracking.
     pub candidates_while_tracking_frames: u32,

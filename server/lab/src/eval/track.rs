@@ -788,10 +788,10 @@ fn start_spread(rows: &[&ResultRow]) -> Option<f64> {
 fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
     let rows: Vec<&ResultRow> = results.iter().filter(|r| r.tracker == tracker).collect();
     let n = rows.len().max(1) as f64;
-    let mean = |f: &dyn Fn(&ResultRow) -> f64| rows.iter().map(|r| f(r)).sum::<f64>() / n;
+    let over_rows = |f: &dyn Fn(&ResultRow) -> f64| rows.iter().map(|r| f(r)).sum::<f64>() / n;
     let mut curve = [0.0; THRESHOLDS];
     for (j, c) in curve.iter_mut().enumerate() {
-        *c = mean(&|r| r.score.curve[j]);
+        *c = over_rows(&|r| r.score.curve[j]);
     }
     let frames: usize = rows.iter().map(|r| r.tracked).sum();
     let seconds: f64 = rows.iter().map(|r| r.seconds).sum();
@@ -800,11 +800,11 @@ fn summarise(tracker: &str, results: &[ResultRow]) -> SummaryRow {
     SummaryRow {
         tracker: tracker.to_string(),
         sequences: sequences.len(),
-        auc: mean(&|r| r.score.auc),
+        auc: over_rows(&|r| r.score.auc),
         auc_spread: start_spread(&rows),
-        success_50: mean(&|r| r.score.success_50),
-        precision_20: mean(&|r| r.score.precision_20),
-        size_log_ratio: mean(&|r| r.score.size_log_ratio),
+        success_50: over_rows(&|r| r.score.success_50),
+        precision_20: over_rows(&|r| r.score.precision_20),
+        size_log_ratio: over_rows(&|r| r.score.size_log_ratio),
         fps: frames as f64 / seconds.max(1e-9),
         curve,
     }
