@@ -490,6 +490,9 @@ impl<A: Acquirer> PursuitCore<A> {
             return Ok(None);
         }
         let mut seen = None;
+        if self.lock.is_some() {
+            self.expire_candidates();
+        }
         if let Some(lock) = &mut self.lock {
             let out = self.tracker.update(frame)?;
             sight.tracked = Some(Tracked {
@@ -502,7 +505,6 @@ impl<A: Acquirer> PursuitCore<A> {
             if out.found && trusted {
                 lock.lost_frames = 0;
                 seen = Some(observation(out.bbox, lock.k, frame));
-                self.expire_candidates();
                 if let Some(obs) = self.refreshed(frame, out.bbox, sight)? {
                     seen = Some(obs);
                 }
@@ -520,9 +522,11 @@ impl<A: Acquirer> PursuitCore<A> {
     }
 
     /// Stops showing the last acquisition's people once they are older than
-    /// [`PursuitConfig::candidates_while_tracking_frames`] (called on tracked frames: while
-    /// searching, each acquisition replaces them). They stay selectable as the [`Recent`]
-    /// acquisition: the page keeps their boxes tappable a while longer.
+    /// [`PursuitConfig::candidates_while_tracking_frames`] (called on every frame with a
+    /// lock, whether or not the tracker's box is trusted: a box the pilot does not chase
+    /// says nothing about where the people went; once searching, each acquisition replaces
+    /// them). They stay selectable as the [`Recent`] acquisition: the page keeps their boxes
+    /// tappable a while longer.
     fn expire_candidates(&mut self) {
         let age = self.frames.saturating_sub(self.acquisition_at);
         let shown = u64::from(self.cfg.candidates_while_tracking_frames);

@@ -399,6 +399,36 @@ fn a_found_box_below_chase_min_p_is_not_chased_and_acquisition_searches_again() 
 }
 
 #[test]
+fn the_people_shown_expire_on_frames_whose_box_the_pilot_does_not_trust_too() {
+    let (target, other) = (texture(SIDE, 7), texture(SIDE, 42));
+    let squares = vec![
+        Rect::new(200, 150, SIDE, SIDE),
+        Rect::new(400, 200, SIDE, SIDE),
+    ];
+    let mut c = core(squares, 1);
+    c.cfg.chase_min_p = Some(1.01); // above any P: every tracked box is untrusted
+    c.cfg.reacquire_after_lost_frames = 10; // no search again within these frames
+    c.cfg.refresh_every_frames = None;
+    c.cfg.candidates_while_tracking_frames = 2;
+    c.set_target(&target).unwrap();
+    let f = frame_with(&[(&target, 200, 150), (&other, 400, 200)]);
+    assert_eq!(c.on_frame(&f, &flying(0)).candidates.len(), 2);
+    let steps: Vec<Step> = (1..=4).map(|i| c.on_frame(&f, &flying(i * 33))).collect();
+    assert!(steps
+        .iter()
+        .all(|s| s.tracked.is_some_and(|t| t.found) && s.tick.target.is_none()));
+    let shown: Vec<usize> = steps.iter().map(|s| s.candidates.len()).collect();
+    assert_eq!(
+        shown,
+        vec![2, 2, 0, 0],
+        "shown as long as on trusted frames"
+    );
+    // Still selectable as the recent acquisition.
+    let tapped = c.on_command(&Command::SelectCandidate { candidate: 1 }, 200);
+    assert!(matches!(tapped, Ok(None)), "{tapped:?}");
+}
+
+#[test]
 fn a_candidate_is_selected_by_id_and_unknown_ids_change_nothing() {
     let target = texture(SIDE, 7);
     let squares = vec![
