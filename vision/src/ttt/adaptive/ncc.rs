@@ -27,7 +27,9 @@ use crate::tracker::TrackError;
 const FLAT: f64 = f64::EPSILON;
 
 /// The channel planes of an f32 image, each row-major and deinterleaved (`split` is
-/// OpenCV's SIMD split, reused between calls).
+/// OpenCV's SIMD split, reused between calls). Split, then copy: a one-pass deinterleave
+/// in Rust (`at_row` of `Vec3f`, pushed per pixel) made `Correlator::load` of a 100×100
+/// BGR window ≈ 8 % slower (median of 7 whole-process runs of 20 000 loads each).
 fn planes(
     image: &Mat,
     split: &mut core::Vector<Mat>,
