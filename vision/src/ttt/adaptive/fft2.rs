@@ -1,8 +1,10 @@
 //! Two-dimensional transforms of real images, the engine of [`super::ncc`].
 //!
 //! Why not OpenCV's `dft`: at the adaptive tracker's window sizes (≈ 40–160 px) it takes
-//! ≈ 4× as long as `rustfft` (108 × 108: ≈ 105 µs against ≈ 29 µs on this machine), and the
-//! transforms are most of the tracker's time (vision.md §3.5).
+//! ≈ 3.4× as long as `rustfft` (a 108 × 108 forward transform: ≈ 81 µs with `dft` and
+//! `DFT_COMPLEX_OUTPUT` on one thread against ≈ 24 µs here, from the median of five
+//! whole-process runs of 20 000 transforms each), and the transforms are most of the
+//! tracker's time (vision.md §3.5).
 //!
 //! Layout: a spectrum of an `nw × nh` image is stored column-major, `nw/2 + 1` columns
 //! (the non-redundant half of each row's real transform) of `nh` values, so the column
