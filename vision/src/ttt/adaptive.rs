@@ -20,7 +20,9 @@
 //!   around the found position (tier-2 size re-adjustment of §3.2, every
 //!   frame), scored by P plus the box's colour contrast (NCC alone lets the
 //!   box shrink onto the target's interior); a changed scale must beat the
-//!   current one by the scale prior.
+//!   current one by the scale prior, and its I must be higher too: the colour
+//!   part favours a smaller box at any size, so a change needs the template's
+//!   agreement (vision.md §3.5).
 //! - While P is below `lost_below` the target is reported lost, the box and
 //!   the models are kept, and the search widens (full-frame fallback of §3.1
 //!   bounded to a neighbourhood, since a person reappears near where they were lost).
@@ -338,7 +340,13 @@ impl State {
 
     /// The scale change around the localised `centre`, if one wins: the box
     /// at ±`scale_step` scored by P (times the scale prior when changed)
-    /// plus the weighted colour contrast.
+    /// plus the weighted colour contrast, among the changes whose I beats the
+    /// current scale's. Why the veto: P's colour part C, the mean object
+    /// likelihood inside the box, rises as the box shrinks at any size (the
+    /// likelihood tapers over the target's rim, and on a drone-view target the
+    /// rim is much of it); the template's I peaks at the size it was taken at.
+    /// Without the veto the box shrank to ½–⅔ of a small person's side; scored
+    /// without C it grew instead (vision.md §3.5).
     fn search_scale(&mut self, frame: &Mat, centre: Centre) -> Result<Option<Found>, TrackError> {
         let (up, down) = (1.0 + self.cfg.scale_step, 1.0 / (1.0 + self.cfg.scale_step));
         let colour = self.cfg.scale_colour;
@@ -352,7 +360,7 @@ impl State {
                 continue;
             };
             let s = score(&found, self.cfg.scale_prior);
-            if s > top.0 {
+            if s > top.0 && found.peak.i > here.peak.i {
                 top = (s, Some(found));
             }
         }
