@@ -486,4 +486,43 @@ mod tests {
             "I₁ {i:.3} below the threshold: not learned"
         );
     }
+
+    /// Frame `k` of a small, soft-edged target as a drone sees a person: a 12×24 reddish
+    /// texture on the grey ground, a tenth of another texture blended in each frame (the look
+    /// changes a little, so no scale matches exactly), the frame blurred so that the target's
+    /// rim fades into the ground.
+    fn small_target(k: u64) -> Mat {
+        let texture = |seed| crate::ttt::synthetic::texture(12, 24, seed, 3, 1.0).unwrap();
+        let mut obj = Mat::default();
+        core::add_weighted(&texture(77), 0.9, &texture(100 + k), 0.1, 0.0, &mut obj, -1).unwrap();
+        let mut tinted = Mat::default();
+        core::add(
+            &obj,
+            &Scalar::new(-40.0, -10.0, 70.0, 0.0),
+            &mut tinted,
+            &core::no_array(),
+            -1,
+        )
+        .unwrap();
+        let mut blurred = Mat::default();
+        opencv::imgproc::gaussian_blur_def(&frame(&tinted), &mut blurred, Size::new(5, 5), 1.2)
+            .unwrap();
+        blurred
+    }
+
+    #[test]
+    fn a_small_soft_edged_target_keeps_its_size_while_its_size_does_not_change() {
+        let cfg = crate::ttt::variants::best();
+        let mut s = State::init(&cfg, &small_target(0), Rect::new(80, 60, 12, 24)).unwrap();
+        for k in 1..=40 {
+            let out = s.update(&small_target(k)).unwrap();
+            assert!(out.found, "frame {k}: {out:?}");
+        }
+        let side = (s.box_size.0 * s.box_size.1 / (12.0 * 24.0)).sqrt();
+        // Without the template's veto the colour part moved it two steps (1.05²).
+        assert!(
+            (side - 1.0).abs() < cfg.scale_step / 2.0,
+            "the box's side is {side:.3} of the target's"
+        );
+    }
 }
