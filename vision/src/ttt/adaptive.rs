@@ -519,7 +519,7 @@ mod tests {
             assert!(out.found, "frame {k}: {out:?}");
         }
         let side = (s.box_size.0 * s.box_size.1 / (12.0 * 24.0)).sqrt();
-        // Without the template's veto the colour part moved it two steps (1.05²).
+        // Without the template's veto the combined score moved it two steps (1.05²).
         assert!(
             (side - 1.0).abs() < cfg.scale_step / 2.0,
             "the box's side is {side:.3} of the target's"
