@@ -197,19 +197,29 @@ fn a_tracked_target_is_reverified_every_n_frames_and_relocked_on_its_match() {
     assert!(boxes.iter().all(|b| *b == Rect::new(200, 150, SIDE, SIDE)));
 }
 
-#[test]
-fn while_tracking_each_refresh_shows_its_people_briefly_and_a_tap_on_one_switches_the_track() {
+/// The target at (200, 150) and another person at (400, 200), both proposed on every frame,
+/// the people shown for 2 frames while tracking, `setup` applied to the config: the core (the
+/// target set) and the frame.
+fn two_people(setup: impl FnOnce(&mut PursuitConfig)) -> (PursuitCore<Squares>, Mat) {
     let (target, other) = (texture(SIDE, 7), texture(SIDE, 42));
     let squares = vec![
         Rect::new(200, 150, SIDE, SIDE),
         Rect::new(400, 200, SIDE, SIDE),
     ];
     let mut c = core(squares, 1);
-    c.cfg.refresh_every_frames = Some(4);
-    c.cfg.refresh_async = false;
     c.cfg.candidates_while_tracking_frames = 2;
+    setup(&mut c.cfg);
     c.set_target(&target).unwrap();
     let f = frame_with(&[(&target, 200, 150), (&other, 400, 200)]);
+    (c, f)
+}
+
+#[test]
+fn while_tracking_each_refresh_shows_its_people_briefly_and_a_tap_on_one_switches_the_track() {
+    let (mut c, f) = two_people(|cfg| {
+        cfg.refresh_every_frames = Some(4);
+        cfg.refresh_async = false;
+    });
     let first = c.on_frame(&f, &flying(0));
     assert!(first.locked_on.is_some() && first.candidates.len() == 2);
     let shown: Vec<usize> = (1..=8)
@@ -400,18 +410,11 @@ fn a_found_box_below_chase_min_p_is_not_chased_and_acquisition_searches_again() 
 
 #[test]
 fn the_people_shown_expire_on_frames_whose_box_the_pilot_does_not_trust_too() {
-    let (target, other) = (texture(SIDE, 7), texture(SIDE, 42));
-    let squares = vec![
-        Rect::new(200, 150, SIDE, SIDE),
-        Rect::new(400, 200, SIDE, SIDE),
-    ];
-    let mut c = core(squares, 1);
-    c.cfg.chase_min_p = Some(1.01); // above any P: every tracked box is untrusted
-    c.cfg.reacquire_after_lost_frames = 10; // no search again within these frames
-    c.cfg.refresh_every_frames = None;
-    c.cfg.candidates_while_tracking_frames = 2;
-    c.set_target(&target).unwrap();
-    let f = frame_with(&[(&target, 200, 150), (&other, 400, 200)]);
+    let (mut c, f) = two_people(|cfg| {
+        cfg.chase_min_p = Some(1.01); // above any P: every tracked box is untrusted
+        cfg.reacquire_after_lost_frames = 10; // no search again within these frames
+        cfg.refresh_every_frames = None;
+    });
     assert_eq!(c.on_frame(&f, &flying(0)).candidates.len(), 2);
     let steps: Vec<Step> = (1..=4).map(|i| c.on_frame(&f, &flying(i * 33))).collect();
     assert!(steps
