@@ -6,8 +6,9 @@
 //! over the 66 simulator views of the validation photos' people at 3 and 4 m that
 //! `pursuit eval acquire --split val --views 1 --views-dir` writes, three calls each. On the
 //! loop's vision thread it would hold back the PCMD of its frame by as much. Here the loop
-//! hands a copy of the frame to this thread and goes on; a later frame picks the result up. One job at a time: a job that falls due while one
-//! runs waits (acquisition) or is skipped (refresh).
+//! hands a copy of the frame to this thread and goes on; a later frame picks the result up.
+//! One job at a time: a job that falls due while one runs waits (acquisition) or is skipped
+//! (refresh).
 
 use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
 use std::sync::Arc;
