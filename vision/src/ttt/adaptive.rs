@@ -18,8 +18,8 @@
 //!   ([`colour`]), not the object histogram alone.
 //! - Scale: after localisation, the template is matched at ±`scale_step`
 //!   around the found position (tier-2 size re-adjustment of §3.2, every
-//!   frame), scored by P plus the box's colour contrast (NCC alone lets the
-//!   box shrink onto the target's interior); a changed scale must beat the
+//!   frame), scored by P plus the box's colour contrast (P's colour part alone
+//!   pulls the box onto the target's interior, vision.md §3.5); a changed scale must beat the
 //!   current one by the scale prior, and its I must be higher too: the colour
 //!   part favours a smaller box at any size, so a change needs the template's
 //!   agreement (vision.md §3.5).

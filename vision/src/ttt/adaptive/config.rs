@@ -48,9 +48,9 @@ pub struct AdaptiveConfig {
     /// clearly (scale-consistency prior).
     pub scale_prior: f64,
     /// Weight of the colour contrast (mean fg/bg likelihood inside the box
-    /// minus around it) in the choice of scale: NCC alone favours boxes that
-    /// shrink onto the object's interior, the contrast drops when the box
-    /// leaves object pixels outside.
+    /// minus around it) in the choice of scale: P's colour part C favours boxes
+    /// that shrink onto the object's interior (vision.md §3.5), the contrast
+    /// drops when the box leaves object pixels outside.
     pub scale_colour: f64,
     /// Learning rate of the blended tier-2 template and of the colour model
     /// (slower rates lag behind pose changes, faster ones drift onto the
