@@ -98,6 +98,9 @@ bench:
 # Tracking runs every start on val (9, evaluation.md §2.1) and 3 on dev: dev has 3.6× val's
 # frames, and CSRT and MIL at ≈ 35 fps would take half an hour for 9.
 RESULTS := python3 docs/results.py
+# The simulator's views of the validation photos' people that acquire-val renders: the
+# station's live-frame GHD is timed on them (ghd-frames).
+GHD_VIEWS := target/ghd-views-val
 PURSUIT_BIN := ./target/release/pursuit
 results:
 	$(RESULTS) render
@@ -116,7 +119,12 @@ results-run: build
 	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split dev --json docs/results/detect-dev.json
 	$(RESULTS) record acquire-val -- $(PURSUIT_BIN) eval acquire \
-	  --persons $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/acquire-val.json
+	  --persons $(PURSUIT_SHARED)/data/persons/ccp --split val --views-dir $(GHD_VIEWS) \
+	  --json docs/results/acquire-val.json
+	$(RESULTS) record ghd-frames -- $(PURSUIT_BIN) eval detect \
+	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val \
+	  --detectors ghd-cut-cnn-frames,ghd-cut-cnn --frames $(GHD_VIEWS) \
+	  --json docs/results/ghd-frames.json
 	$(RESULTS) record acquire-dev -- $(PURSUIT_BIN) eval acquire \
 	  --persons $(PURSUIT_SHARED)/data/persons/ccp --split dev --json docs/results/acquire-dev.json
 	$(RESULTS) record bench-pipeline -- $(PURSUIT_BIN) bench pipeline \

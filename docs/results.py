@@ -212,6 +212,8 @@ def photo_words(data: dict) -> str:
 def detect(data: dict) -> list[str]:
     keys = ["images", "found_rate", "person_hit_50", "upper_hit_50", "template_purity_mean",
             "ms_median"]
+    if any(r.get("frame_ms_median") is not None for r in data["summary"]):
+        keys += ["frame_ms_median", "frame_ms_p90"]
     out = table(["detector"] + keys,
                 [[r["detector"]] + [r.get(k) for k in keys] for r in data["summary"]])
     ghd = [r for r in data["summary"] if r["detector"].startswith("ghd")

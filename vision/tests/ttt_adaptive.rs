@@ -123,6 +123,59 @@ fn the_closed_loop_variant_follows_a_slowly_receding_target() {
     );
 }
 
+/// The box side / true side after the target's side goes from `from` to past `to`, `rate`
+/// a frame, about a fixed point of a 480×360 frame (a person the drone pulls away from, or
+/// closes in on); every frame must be found.
+fn side_ratio_after_a_change(from: f64, to: f64, rate: f64) -> f64 {
+    let mut t = variant("ttt-adaptive-bgr");
+    let obj = object();
+    let place = |side: f64| {
+        let s = side.round() as i32;
+        let at = |c: f64| (c - side / 2.0).round() as i32;
+        let mut m = Mat::new_rows_cols_with_default(360, 480, CV_8UC3, Scalar::all(110.0)).unwrap();
+        let mut scaled = Mat::default();
+        imgproc::resize(
+            &obj,
+            &mut scaled,
+            Size::new(s, s),
+            0.0,
+            0.0,
+            imgproc::INTER_AREA,
+        )
+        .unwrap();
+        let r = Rect::new(at(240.0), at(180.0), s, s);
+        scaled
+            .copy_to(&mut Mat::roi_mut(&mut m, r).unwrap())
+            .unwrap();
+        (m, r)
+    };
+    let (first, init) = place(from);
+    t.init(&first, init).unwrap();
+    let mut side = from;
+    let mut last = init;
+    while (rate < 1.0 && side > to) || (rate > 1.0 && side < to) {
+        side *= rate;
+        let out = t.update(&place(side).0).unwrap();
+        assert!(out.found, "lost at side {side:.1}: {out:?}");
+        last = out.bbox;
+    }
+    f64::from(last.width) / side
+}
+
+/// The scale search follows a five-fold change either way at 3 % a frame (within its ±5 %
+/// step): the template's veto on a scale change (vision.md §3.5) must not hold back a real
+/// one, such as a wakeboarder shrinking several-fold as the drone pulls away.
+#[test]
+fn a_target_shrinking_or_growing_five_fold_is_followed_to_its_size() {
+    for (from, to, rate) in [(120.0, 24.0, 0.97), (24.0, 120.0, 1.03)] {
+        let ratio = side_ratio_after_a_change(from, to, rate);
+        assert!(
+            (0.9..=1.1).contains(&ratio),
+            "box / true side = {ratio:.2} after {from} → {to} px at {rate} a frame"
+        );
+    }
+}
+
 #[test]
 fn the_motion_prior_prefers_the_nearer_of_two_identical_targets() {
     let obj = object();

@@ -35,7 +35,7 @@ pub struct PursuitConfig {
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
     /// moved by the track's motion since its frame. Why: a GHD call (≈ 100 ms on a live
-    /// frame with the whole-frame face search of [`frames_ghd`]) on the loop's thread would
+    /// frame with the whole-frame face search of [`GhdConfig::cut_cnn_frames`]) on the loop's thread would
     /// hold back that frame's PCMD; `pursuit bench latency` gives the frame→PCMD figures.
     /// false: the refresh runs on the frame it falls due on, before its PCMD.
     pub refresh_async: bool,
@@ -65,7 +65,7 @@ pub struct PursuitConfig {
     /// height (truth), so D read 30 % short and the drone fell behind.
     pub k_range: [f64; 2],
     /// Human detector on live frames (vision.md §2): `ghd-cut-cnn` with MTCNN faces over the
-    /// whole frame ([`frames_ghd`]).
+    /// whole frame ([`GhdConfig::cut_cnn_frames`]).
     pub ghd: GhdConfig,
     /// Human detector on the target's photo: `ghd-cut-cnn`, MTCNN faces over the whole
     /// photo (see `StationGhd` for why the two are separate settings).
@@ -80,23 +80,6 @@ pub struct PursuitConfig {
     pub flight: FlightConfig,
 }
 
-/// The live-frame detector: `ghd-cut-cnn` with MTCNN run over the whole frame instead of
-/// only around the three best gradient head candidates (`frames_around_heads` off).
-///
-/// Why: the head candidates of the blob pairs can all lie on background texture (in the
-/// default simulated world: the backdrop's windows and the lawn), and then MTCNN never looks
-/// at the person's face; without a face the head–shoulder explanation alone stays far under
-/// `min_probability`, so a person in plain view is never proposed (vision.md §2.2). Over the
-/// whole frame the face is found whenever it is at least MTCNN's 24 px (`face.cnn.min_face`):
-/// in the default world a person up to ≈ 4.5 m away. Cost: the face stage takes ≈ 100–124 ms
-/// of a GHD call instead of 6–28 ms, on the GHD thread, never on the loop's.
-pub fn frames_ghd() -> GhdConfig {
-    let mut g = GhdConfig::cut_cnn();
-    g.name = "ghd-cut-cnn-frames".into();
-    g.face.frames_around_heads = false;
-    g
-}
-
 impl Default for PursuitConfig {
     fn default() -> Self {
         Self {
@@ -108,7 +91,7 @@ impl Default for PursuitConfig {
             acquire_async: true,
             candidates_while_tracking_frames: 15,
             k_range: [1.0, 1.25],
-            ghd: frames_ghd(),
+            ghd: GhdConfig::cut_cnn_frames(),
             photo_ghd: GhdConfig::cut_cnn(),
             acquire: AcquireConfig::station(),
             ttt: pursuit_vision::ttt::variants::closed_loop(),

@@ -670,6 +670,25 @@ mod tests {
     }
 
     #[test]
+    fn the_live_frame_variant_is_named_but_not_compared_on_photos() {
+        let frames = GhdConfig::by_name("ghd-cut-cnn-frames")
+            .unwrap_or_else(|| panic!("the station's live detector has a name"));
+        let cnn = GhdConfig::cut_cnn();
+        assert!(cnn.face.frames_around_heads && !frames.face.frames_around_heads);
+        let same_otherwise = GhdConfig {
+            name: cnn.name.clone(),
+            face: FaceConfig {
+                frames_around_heads: true,
+                ..frames.face.clone()
+            },
+            ..frames.clone()
+        };
+        assert_eq!(same_otherwise, cnn, "only the live face search differs");
+        let compared: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
+        assert!(!compared.contains(&frames.name), "{compared:?}");
+    }
+
+    #[test]
     fn the_skin_variants_add_plausible_faces_and_the_pure_one_a_pure_template() {
         let (skin, pure, faces) = (
             GhdConfig::cut_skin(),
@@ -745,7 +764,7 @@ mod tests {
         assert_eq!(f.name, "ghd");
         assert!(f.cut.is_none() && !f.prefer_faces);
         assert_eq!(f.face, FaceConfig::default());
-        let names: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
+        let names: Vec<String> = GhdConfig::named().into_iter().map(|v| v.name).collect();
         let unique: std::collections::HashSet<&String> = names.iter().collect();
         assert_eq!(unique.len(), names.len(), "{names:?}");
         assert_eq!(names[0], "ghd");

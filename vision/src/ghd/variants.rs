@@ -214,8 +214,42 @@ impl GhdConfig {
         ]
     }
 
-    /// The variant called `name`, if any.
+    /// `ghd-cut-cnn-frames`, the station's detector on live frames: [`GhdConfig::cut_cnn`]
+    /// with MTCNN over the whole frame instead of only around the three best gradient head
+    /// candidates ([`FaceConfig::frames_around_heads`] off).
+    ///
+    /// Why: the head candidates of the blob pairs can all lie on background texture (in the
+    /// default simulated world: the backdrop's windows and the lawn), and then MTCNN never
+    /// looks at the person's face; without a face the head–shoulder explanation alone stays
+    /// far under `min_probability`, so a person in plain view is never proposed (vision.md
+    /// §2.2). Over the whole frame the face is found whenever it is at least MTCNN's 24 px
+    /// (`face.cnn.min_face`): in the default simulated world a person up to ≈ 4.5 m away.
+    ///
+    /// Cost: ≈ 100 ms a call on a 640×360 frame (the face stage most of it), against 6–28 ms
+    /// for the face stage around the heads. `pursuit eval detect --detectors
+    /// ghd-cut-cnn-frames --frames DIR` times it on the frames of `DIR` (`frame_ms_median`,
+    /// `frame_ms_p90`); docs/results.md records it on the simulator's views of the validation
+    /// photos' people (`ghd-frames`).
+    ///
+    /// Not in [`GhdConfig::variants`]: on a photo it is [`GhdConfig::cut_cnn`] (the face
+    /// search over the whole image is already the photo's), so it would repeat that row.
+    pub fn cut_cnn_frames() -> Self {
+        let mut g = Self::cut_cnn();
+        g.name = "ghd-cut-cnn-frames".into();
+        g.face.frames_around_heads = false;
+        g
+    }
+
+    /// Every variant that has a name: [`GhdConfig::variants`] and the station's live-frame
+    /// detector [`GhdConfig::cut_cnn_frames`].
+    pub fn named() -> Vec<GhdConfig> {
+        let mut v = Self::variants();
+        v.push(Self::cut_cnn_frames());
+        v
+    }
+
+    /// The variant called `name` among [`GhdConfig::named`], if any.
     pub fn by_name(name: &str) -> Option<GhdConfig> {
-        Self::variants().into_iter().find(|v| v.name == name)
+        Self::named().into_iter().find(|v| v.name == name)
     }
 }

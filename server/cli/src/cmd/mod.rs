@@ -17,7 +17,7 @@ pub mod track;
 /// The GHD variant called `name`, or an error that lists the known ones.
 pub fn ghd_variant(name: &str) -> anyhow::Result<GhdConfig> {
     GhdConfig::by_name(name).ok_or_else(|| {
-        let known: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
+        let known: Vec<String> = GhdConfig::named().into_iter().map(|v| v.name).collect();
         anyhow::anyhow!("unknown GHD variant {name:?}; known: {}", known.join(","))
     })
 }

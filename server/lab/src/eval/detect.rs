@@ -30,9 +30,19 @@ use indicatif::ProgressBar;
 /// Names of the two OpenCV baselines.
 pub const BASELINES: [&str; 2] = ["hog", "haar"];
 
-/// Every detector name the harness knows: the GHD variants, then the baselines.
+/// The detectors a run without `--detectors` compares: the GHD variants, then the baselines.
 pub fn known_detectors() -> Vec<String> {
-    let mut v: Vec<String> = GhdConfig::variants().into_iter().map(|c| c.name).collect();
+    with_baselines(GhdConfig::variants())
+}
+
+/// Every detector name `--detectors` takes: also the station's live-frame GHD
+/// ([`GhdConfig::cut_cnn_frames`], for `--frames`).
+pub fn nameable_detectors() -> Vec<String> {
+    with_baselines(GhdConfig::named())
+}
+
+fn with_baselines(ghd: Vec<GhdConfig>) -> Vec<String> {
+    let mut v: Vec<String> = ghd.into_iter().map(|c| c.name).collect();
     v.extend(BASELINES.iter().map(|s| s.to_string()));
     v
 }
@@ -225,7 +235,7 @@ impl Detector {
             }
             other => Err(anyhow!(
                 "unknown detector {other:?}; known: {}",
-                known_detectors().join(",")
+                nameable_detectors().join(",")
             )),
         }
     }

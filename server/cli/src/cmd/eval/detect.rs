@@ -17,6 +17,8 @@ pub struct Args {
     #[arg(long, value_enum)]
     split: Option<Split>,
     /// Detectors to run, comma separated (default: all — ghd, ghd-..., hog, haar).
+    /// `ghd-cut-cnn-frames`, the station's detector on live frames, runs only when named:
+    /// with `--frames`, it times what the station's GHD thread does per frame.
     #[arg(long, value_delimiter = ',')]
     detectors: Vec<String>,
     /// Extra GHD variants to run, each a JSON `GhdConfig` file (missing fields take
