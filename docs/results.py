@@ -218,7 +218,12 @@ def detect(data: dict) -> list[str]:
                 [[r["detector"]] + [r.get(k) for k in keys] for r in data["summary"]])
     ghd = [r for r in data["summary"] if r["detector"].startswith("ghd")
            and r.get("upper_hit_50") is not None]
-    if ghd:
+    if "frame_ms_median" in keys:
+        out += ["", "- `frame_ms_median` and `frame_ms_p90`: one GHD call per 640×360 frame of "
+                "`--frames`, as the station's GHD thread runs it (candidates only), one thread. "
+                "A timing run of a few detectors: the detection target is judged on the runs "
+                "that compare every variant."]
+    elif ghd:
         best = max(ghd, key=lambda r: (r["upper_hit_50"], r.get("template_purity_mean") or 0))
         purity = best.get("template_purity_mean") or 0
         met = best["upper_hit_50"] >= 0.9 and purity >= 0.9

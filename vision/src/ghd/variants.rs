@@ -225,11 +225,11 @@ impl GhdConfig {
     /// §2.2). Over the whole frame the face is found whenever it is at least MTCNN's 24 px
     /// (`face.cnn.min_face`): in the default simulated world a person up to ≈ 4.5 m away.
     ///
-    /// Cost: ≈ 100 ms a call on a 640×360 frame (the face stage most of it), against 6–28 ms
-    /// for the face stage around the heads. `pursuit eval detect --detectors
-    /// ghd-cut-cnn-frames --frames DIR` times it on the frames of `DIR` (`frame_ms_median`,
-    /// `frame_ms_p90`); docs/results.md records it on the simulator's views of the validation
-    /// photos' people (`ghd-frames`).
+    /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
+    /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
+    /// the validation photos' people (`ghd-frames` in docs/results.md, one thread) a call
+    /// takes 164 ms (median; 90th percentile 227 ms), the face stage 59 ms of it, against
+    /// 95 ms and a 16 ms face stage for [`GhdConfig::cut_cnn`] around the heads.
     ///
     /// Not in [`GhdConfig::variants`]: on a photo it is [`GhdConfig::cut_cnn`] (the face
     /// search over the whole image is already the photo's), so it would repeat that row.
