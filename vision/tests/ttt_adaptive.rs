@@ -2,7 +2,7 @@
 //! target is followed with the right scale, the motion prior prefers the
 //! nearer of two identical targets, a vanished target is reported lost.
 
-use opencv::core::{Mat, Rect, Scalar, Size, Vec3b, CV_8UC3};
+use opencv::core::{Mat, Rect, Scalar, Size, CV_8UC3};
 use opencv::imgproc;
 use opencv::prelude::*;
 use pursuit_vision::tracker::Tracker;
@@ -39,20 +39,12 @@ fn variant(name: &str) -> Box<dyn Tracker> {
 }
 
 fn adaptive() -> Box<dyn Tracker> {
-    variant("ttt-adaptive")
+    variant("ttt-adaptive-bgr")
 }
 
 #[test]
 fn a_shifted_and_growing_target_is_followed_with_its_scale() {
-    follows_shift_and_scale(adaptive());
-}
-
-#[test]
-fn the_colour_ncc_variant_follows_shift_and_scale_too() {
-    follows_shift_and_scale(variant("ttt-adaptive-bgr"));
-}
-
-fn follows_shift_and_scale(mut t: Box<dyn Tracker>) {
+    let mut t = adaptive();
     let obj = object();
     t.init(&frame(&obj, 40, &[(100, 80)]), Rect::new(100, 80, 40, 40))
         .unwrap();
@@ -127,7 +119,7 @@ fn the_closed_loop_variant_follows_a_slowly_receding_target() {
 /// a frame, about a fixed point of a 480×360 frame (a person the drone pulls away from, or
 /// closes in on); every frame must be found.
 fn side_ratio_after_a_change(from: f64, to: f64, rate: f64) -> f64 {
-    let mut t = variant("ttt-adaptive-bgr");
+    let mut t = adaptive();
     let obj = object();
     let place = |side: f64| {
         let s = side.round() as i32;
@@ -197,14 +189,9 @@ fn a_vanished_target_is_reported_lost_and_its_box_kept() {
     let mut t = adaptive();
     let init = Rect::new(120, 90, 40, 40);
     t.init(&frame(&obj, 40, &[(120, 90)]), init).unwrap();
-    // A grey ramp: neither the object's texture nor its colours.
-    let mut other = Mat::new_rows_cols_with_default(240, 320, CV_8UC3, Scalar::all(0.0)).unwrap();
-    for y in 0..240 {
-        for (x, px) in other.at_row_mut::<Vec3b>(y).unwrap().iter_mut().enumerate() {
-            *px = Vec3b::all((x / 2 + y as usize / 3) as u8);
-        }
-    }
-    let out = t.update(&other).unwrap();
+    // The scene without the object: only the surround the colour model learned. (A frame of
+    // colours the model never saw is not this case: they score a neutral ½, vision.md §3.5.)
+    let out = t.update(&frame(&obj, 40, &[])).unwrap();
     assert!(!out.found, "{out:?}");
     assert_eq!(out.bbox, init);
     assert_eq!(out.tier, None);

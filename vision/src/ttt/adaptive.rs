@@ -1,6 +1,6 @@
 //! [`Adaptive`]: the improved TTT tracker behind the [`Tracker`] trait
-//! (vision.md §3.5; `ttt-adaptive`, grey NCC; `ttt-adaptive-bgr`, NCC on colour, the best
-//! variant and the pursuit loop's tracker): the tiers
+//! (vision.md §3.5; `ttt-adaptive-bgr`, the best variant and the pursuit loop's tracker):
+//! the tiers
 //! of vision.md §3 kept to the two that carry the method, with the fixes
 //! found by diagnosing where the faithful tracker loses people on real
 //! footage (`pursuit eval track` compares them; docs/results.md):
@@ -9,6 +9,7 @@
 //!   drift); tier 2, the unstable one, is blended with every confident match
 //!   (learning rate, `update_min`) instead of replaced by it, so one bad
 //!   match cannot take it over. A window's I is the better of the two NCCs.
+//! - NCC runs on the three BGR channels ([`window::features`]), not on grey.
 //! - The frame is resampled so the template is always ~`template_side` px
 //!   (cost independent of the target's size; continuous scales).
 //! - The search window is centred on a damped constant-velocity prediction
@@ -79,7 +80,6 @@ fn contrast(integral: &[f64], window: Size, tsize: Size, at: (usize, usize)) -> 
 struct Buffers {
     sampler: Sampler,
     bgr: Mat,
-    grey_u8: Mat,
     grey: Mat,
     correlator: Correlator,
     ncc_stable: Mat,
@@ -99,11 +99,10 @@ impl Buffers {
         centre: Centre,
         factor: (f64, f64),
         size: Size,
-        colour: bool,
     ) -> Result<(), TrackError> {
         self.sampler
             .sample(frame, centre, factor, size, &mut self.bgr)?;
-        features(&self.bgr, colour, &mut self.grey_u8, &mut self.grey)
+        features(&self.bgr, &mut self.grey)
     }
 }
 
@@ -198,7 +197,7 @@ impl State {
         let mut buf = Buffers::default();
         buf.sampler.new_frame();
         let f = (f64::from(tsize.width) / bw, f64::from(tsize.height) / bh);
-        buf.sample_features(frame, centre, f, tsize, cfg.colour_ncc)?;
+        buf.sample_features(frame, centre, f, tsize)?;
         let mut me = Self {
             cfg: cfg.clone(),
             tsize,
@@ -259,7 +258,7 @@ impl State {
             self.tsize.height + 2 * margin,
         );
         let b = &mut self.buf;
-        b.sample_features(frame, centre, f, size, self.cfg.colour_ncc)?;
+        b.sample_features(frame, centre, f, size)?;
         b.correlator.load(&b.grey, self.tsize)?;
         b.correlator.ncc(&mut self.stable, &mut b.ncc_stable)?;
         b.correlator.ncc(&mut self.adaptive, &mut b.ncc_adaptive)?;
@@ -373,7 +372,7 @@ impl State {
         let rate = self.cfg.learning_rate;
         let f = self.factor(UNIT);
         let b = &mut self.buf;
-        b.sample_features(frame, self.centre, f, self.tsize, self.cfg.colour_ncc)?;
+        b.sample_features(frame, self.centre, f, self.tsize)?;
         core::add_weighted(
             self.adaptive.image(),
             1.0 - rate,
@@ -433,10 +432,9 @@ mod tests {
         (frame(&obj), frame(&changed))
     }
 
-    /// BGR NCC, one scale (no scale search: the drift guard alone decides).
+    /// One scale (no scale search: the drift guard alone decides).
     fn cfg(guard: Option<f64>) -> AdaptiveConfig {
         AdaptiveConfig {
-            colour_ncc: true,
             scale_step: 0.0,
             learn_min_stable: guard,
             ..AdaptiveConfig::default()

@@ -1,12 +1,15 @@
 //! The catalogue of named TTT trackers of `pursuit eval track` (evaluation.md): the
 //! thesis references `ttt` ({1, 2, 3}) and `ttt111` ({1, 1, 1}), both [`Tiered`], and
-//! the improved `ttt-adaptive` (grey NCC) and `ttt-adaptive-bgr` (NCC on colour, the best
-//! variant and the pursuit loop's tracker), both [`Adaptive`].
+//! the improved `ttt-adaptive-bgr` ([`Adaptive`], the best variant and the pursuit loop's
+//! tracker).
 //!
 //! Why only these: the other combinations tried on the tiered method (a working scale,
 //! coasting on failed windows, a ±5 % output scale search, a motion prior) stayed far
 //! below the adaptive tracker in AUC at lower fps, and are not the thesis reference
-//! (docs/results.md), so they were removed rather than kept as options.
+//! (docs/results.md), so they were removed rather than kept as options. So was the
+//! adaptive tracker on grey NCC (`ttt-adaptive`): faster, but behind on both splits
+//! (val AUC 0.250 ± 0.005 against 0.459 ± 0.040, dev 0.568 ± 0.003 against 0.582 ±
+//! 0.018, vision.md §3.5), and the colour variant is already above KCF's fps.
 
 use super::adaptive::config::AdaptiveConfig;
 use super::adaptive::Adaptive;
@@ -41,25 +44,10 @@ impl Variant {
     }
 }
 
-/// The adaptive tracker on grey NCC (`ttt-adaptive`), the defaults of [`AdaptiveConfig`].
-fn grey() -> AdaptiveConfig {
-    AdaptiveConfig::default()
-}
-
-/// The best variant on `pursuit eval track`, `ttt-adaptive-bgr` (vision.md §3.5): NCC on the
-/// BGR channels, colour weight ½ and the drift guard at I₁ ≥ ½ (NCC ≥ 0 with the first
-/// template). Why the colour weight: a drone-view target is a few hundred pixels, and its
-/// template matches the texture next to it (a wakeboarder's spray, a road's markings) as well
-/// as itself, while the fg/bg colour likelihood, learned with that texture in the surround,
-/// scores it low. Why the guard: a box whose look no longer correlates with the first
-/// template at all is background, and learning it would pull tier 2 after it.
+/// The best variant on `pursuit eval track`, `ttt-adaptive-bgr` (vision.md §3.5): the
+/// defaults of [`AdaptiveConfig`], which say why each has its value.
 pub fn best() -> AdaptiveConfig {
-    AdaptiveConfig {
-        colour_ncc: true,
-        colour_weight: 0.5,
-        learn_min_stable: Some(0.5),
-        ..AdaptiveConfig::default()
-    }
+    AdaptiveConfig::default()
 }
 
 /// The pursuit loop's tracker: the best variant ([`best`]).
@@ -72,7 +60,6 @@ pub fn all() -> Vec<(&'static str, Variant)> {
     vec![
         ("ttt", Variant::Tiered(TttConfig::faithful())),
         ("ttt111", Variant::Tiered(TttConfig::faithful_111())),
-        ("ttt-adaptive", Variant::Adaptive(grey())),
         ("ttt-adaptive-bgr", Variant::Adaptive(best())),
     ]
 }

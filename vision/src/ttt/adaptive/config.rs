@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::tracker::TrackError;
 
-/// Settings of the adaptive variant: a resampled working window, a stable
+/// Settings of the adaptive variant (the defaults are `ttt-adaptive-bgr`'s, the pursuit
+/// loop's tracker): a resampled working window, NCC on the BGR channels, a stable
 /// tier-1 template plus a blended tier-2 template, a foreground/background
 /// colour model, a motion prior and a ±`scale_step` scale search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,17 +20,13 @@ pub struct AdaptiveConfig {
     /// window is the template plus this margin all round). One side covers a
     /// person walking a body width per frame at 10 fps (UAV123 10 fps).
     pub search_margin: f64,
-    /// Run NCC on the BGR channels instead of grey (vision.md §3.1): tells
-    /// apart regions of equal brightness but different colour, at about
-    /// twice the cost (variant `ttt-adaptive-bgr`, the best variant and the
-    /// pursuit loop's tracker; `pursuit eval track --trackers
-    /// ttt-adaptive,ttt-adaptive-bgr` compares it with grey).
-    pub colour_ncc: bool,
     /// Weight of the colour probability in P = I(1 − w) + wC (vision.md §3.1
     /// uses γ = f̄·T₁ with the object histogram; here C is the fg/bg likelihood
-    /// mean, which is informative on its own, so a fixed weight). Small,
-    /// texture-poor targets seen from a drone need colour as much as NCC
-    /// (0.35 for grey NCC; the colour-NCC variant uses ½, vision.md §3.5).
+    /// mean, which is informative on its own, so a fixed weight). Why ½: a
+    /// drone-view target is a few hundred pixels, and its template matches the
+    /// texture next to it (a wakeboarder's spray, a road's markings) as well as
+    /// itself, while the fg/bg likelihood, learned with that texture in the
+    /// surround, scores it low (vision.md §3.5).
     pub colour_weight: f64,
     /// Bins per RGB channel of the fg/bg colour model (8³ cells: a 32 px
     /// template has ~1000 pixels, too few to fill 16³ cells).
@@ -62,7 +59,8 @@ pub struct AdaptiveConfig {
     /// Blend the tier-2 template and the colour model only when the stable template's I at
     /// the found box is at least this (the similarity check S₁₂ of vision.md §3.2, §3.5): a
     /// box that no longer resembles the first template — the tracker sliding onto
-    /// background texture — is not learned, so tier 2 cannot follow it there. `None`: no
+    /// background texture — is not learned, so tier 2 cannot follow it there. ½ is NCC ≥ 0
+    /// with the first template: a box that does not correlate with it at all. `None`: no
     /// check.
     pub learn_min_stable: Option<f64>,
     /// Below this P the target is reported lost: the box stays, the models
@@ -77,8 +75,7 @@ impl Default for AdaptiveConfig {
         Self {
             template_side: 32.0,
             search_margin: 1.0,
-            colour_ncc: false,
-            colour_weight: 0.35,
+            colour_weight: 0.5,
             colour_bins: 8,
             motion_penalty: 0.1,
             velocity_damping: 0.6,
@@ -89,7 +86,7 @@ impl Default for AdaptiveConfig {
             update_min: 0.7,
             lost_below: 0.6,
             lost_widen: 2.0,
-            learn_min_stable: None,
+            learn_min_stable: Some(0.5),
         }
     }
 }

@@ -94,22 +94,12 @@ impl Sampler {
     }
 }
 
-/// The f32 feature image NCC runs on: grey (vision.md §3.1) or, with
-/// `colour`, the three BGR channels (NCC summed over channels, so two
-/// regions of equal brightness but different colour no longer match).
-pub fn features(
-    bgr: &Mat,
-    colour: bool,
-    grey_u8: &mut Mat,
-    out: &mut Mat,
-) -> Result<(), TrackError> {
-    if colour {
-        bgr.convert_to(out, core::CV_32F, 1.0, 0.0)?;
-    } else {
-        imgproc::cvt_color_def(bgr, grey_u8, imgproc::COLOR_BGR2GRAY)?;
-        grey_u8.convert_to(out, core::CV_32F, 1.0, 0.0)?;
-    }
-    Ok(())
+/// The f32 feature image NCC runs on: the three BGR channels, not grey as in
+/// vision.md §3.1 (NCC summed over the channels, so two regions of equal
+/// brightness but different colour no longer match). Grey NCC, the same
+/// tracker otherwise, scored val AUC 0.250 against 0.459 (vision.md §3.5).
+pub fn features(bgr: &Mat, out: &mut Mat) -> Result<(), TrackError> {
+    Ok(bgr.convert_to(out, core::CV_32F, 1.0, 0.0)?)
 }
 
 #[cfg(test)]
