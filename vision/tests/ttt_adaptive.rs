@@ -84,62 +84,19 @@ fn a_shifted_and_growing_target_is_followed_with_its_scale() {
     );
 }
 
-/// The final box side / true side after the 80 px target shrinks 1 % a frame for 60
-/// frames about a fixed centre (a person walking away from the camera).
-fn side_ratio_after_a_slow_recession(name: &str) -> f64 {
-    let mut t = variant(name);
-    let obj = object();
-    let centre = 160.0;
-    let at = |side: f64| (centre - side / 2.0).round() as i32;
-    t.init(&frame(&obj, 80, &[(120, 80)]), Rect::new(120, 80, 80, 80))
-        .unwrap();
-    let mut side = 80.0f64;
-    let mut last = Rect::default();
-    for _ in 0..60 {
-        side *= 0.99;
-        let s = side.round() as i32;
-        let (x, y) = (at(side), at(side) - 40);
-        let out = t.update(&frame(&obj, s, &[(x, y)])).unwrap();
-        assert!(out.found, "{name}: lost at side {side:.1}: {out:?}");
-        last = out.bbox;
-    }
-    f64::from(last.width) / side
-}
-
-#[test]
-fn the_closed_loop_variant_follows_a_slowly_receding_target() {
-    let ratio = side_ratio_after_a_slow_recession("ttt-adaptive-bgr");
-    assert!(
-        (0.85..=1.15).contains(&ratio),
-        "box / true side = {ratio:.2} after shrinking from 80 to 44 px"
-    );
-}
-
 /// The box side / true side after the target's side goes from `from` to past `to`, `rate`
-/// a frame, about a fixed point of a 480×360 frame (a person the drone pulls away from, or
-/// closes in on); every frame must be found.
+/// a frame, about the frame's centre (a person walking away from the camera, or one the
+/// drone closes in on); every frame must be found.
 fn side_ratio_after_a_change(from: f64, to: f64, rate: f64) -> f64 {
     let mut t = adaptive();
     let obj = object();
     let place = |side: f64| {
         let s = side.round() as i32;
-        let at = |c: f64| (c - side / 2.0).round() as i32;
-        let mut m = Mat::new_rows_cols_with_default(360, 480, CV_8UC3, Scalar::all(110.0)).unwrap();
-        let mut scaled = Mat::default();
-        imgproc::resize(
-            &obj,
-            &mut scaled,
-            Size::new(s, s),
-            0.0,
-            0.0,
-            imgproc::INTER_AREA,
-        )
-        .unwrap();
-        let r = Rect::new(at(240.0), at(180.0), s, s);
-        scaled
-            .copy_to(&mut Mat::roi_mut(&mut m, r).unwrap())
-            .unwrap();
-        (m, r)
+        let (x, y) = (
+            (160.0 - side / 2.0).round() as i32,
+            (120.0 - side / 2.0).round() as i32,
+        );
+        (frame(&obj, s, &[(x, y)]), Rect::new(x, y, s, s))
     };
     let (first, init) = place(from);
     t.init(&first, init).unwrap();
@@ -152,6 +109,15 @@ fn side_ratio_after_a_change(from: f64, to: f64, rate: f64) -> f64 {
         last = out.bbox;
     }
     f64::from(last.width) / side
+}
+
+#[test]
+fn the_closed_loop_variant_follows_a_slowly_receding_target() {
+    let ratio = side_ratio_after_a_change(80.0, 44.0, 0.99);
+    assert!(
+        (0.85..=1.15).contains(&ratio),
+        "box / true side = {ratio:.2} after shrinking from 80 to 44 px"
+    );
 }
 
 /// The scale search follows a five-fold change either way at 3 % a frame (within its ±5 %
