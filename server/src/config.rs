@@ -20,6 +20,7 @@ mod limits;
 pub use limits::{ConnectionLimits, SessionConfig, ShutdownConfig, WhenFlying};
 
 use figment::providers::{Env, Format, Serialized, Toml};
+use figment::value::{Dict, Value};
 use figment::Figment;
 use serde::{Deserialize, Serialize};
 
@@ -267,14 +268,30 @@ pub enum ConfigError {
     /// `--sim` and `--drone` together.
     #[error("--sim and --drone exclude each other")]
     SimAndDrone,
+    /// A layer sets keys the configuration does not have: a typo would otherwise leave the
+    /// default in force without a word.
+    #[error(
+        "unknown configuration key(s): {}; `pursuit config --print` shows every key",
+        .0.join(", ")
+    )]
+    UnknownKeys(Vec<String>),
 }
 
 impl Config {
-    /// Assembles the layers (defaults < `file` < `PURSUIT_*` environment < `flags`).
+    /// Assembles the layers (defaults < `file` < `PURSUIT_*` environment < `flags`); a key
+    /// that no setting has is an error ([`ConfigError::UnknownKeys`]).
     pub fn load(file: Option<&Path>, flags: &Overrides) -> Result<Config, ConfigError> {
-        Self::figment(file, flags)?
+        let fig = Self::figment(file, flags)?;
+        let invalid = |e| ConfigError::Invalid(Box::new(e));
+        let known: Dict = Figment::from(Serialized::defaults(Config::default()))
             .extract()
-            .map_err(|e| ConfigError::Invalid(Box::new(e)))
+            .map_err(invalid)?;
+        let mut unknown = Vec::new();
+        unknown_keys(&fig.extract().map_err(invalid)?, &known, "", &mut unknown);
+        if !unknown.is_empty() {
+            return Err(ConfigError::UnknownKeys(unknown));
+        }
+        fig.extract().map_err(invalid)
     }
 
     /// The figment behind [`Config::load`], for tools that want provenance.
@@ -293,6 +310,22 @@ impl Config {
                 .filter(|k| k.as_str().contains('.')),
         );
         apply_flags(fig, flags)
+    }
+}
+
+/// Appends to `out` the dotted path of every key of `given` that `known` (the defaults'
+/// tree) does not have. A key whose default is not a table (a value, a list, or an
+/// optional table that is off by default) is not looked into.
+fn unknown_keys(given: &Dict, known: &Dict, prefix: &str, out: &mut Vec<String>) {
+    for (key, value) in given {
+        let path = format!("{prefix}{key}");
+        match (known.get(key), value) {
+            (None, _) => out.push(path),
+            (Some(Value::Dict(_, k)), Value::Dict(_, g)) => {
+                unknown_keys(g, k, &format!("{path}."), out)
+            }
+            _ => {}
+        }
     }
 }
 
@@ -390,6 +423,28 @@ mod tests {
         assert!(tls.enabled);
         assert_eq!(tls.cert, Some(PathBuf::from("c.pem")));
         assert_eq!(tls.key, Some(PathBuf::from("k.pem")));
+    }
+
+    #[test]
+    fn unknown_keys_are_named_and_every_default_key_is_known() {
+        Jail::expect_with(|jail| {
+            jail.create_file(
+                "typo.toml",
+                "[task]\njpeg_quality = 60\n[pursuit.ttt]\ncolour_wieght = 0.4\n[nope]\nx = 1\n",
+            )?;
+            let err = Config::load(Some(Path::new("typo.toml")), &Overrides::default());
+            let Err(ConfigError::UnknownKeys(keys)) = err else {
+                panic!("{err:?}");
+            };
+            assert_eq!(keys, ["nope", "pursuit.ttt.colour_wieght"]);
+            jail.set_env("PURSUIT_TASK__JPEG_QUALTY", "70");
+            let env = Config::load(None, &Overrides::default());
+            assert!(
+                matches!(&env, Err(ConfigError::UnknownKeys(k)) if k == &["task.jpeg_qualty"]),
+                "{env:?}"
+            );
+            Ok(())
+        });
     }
 
     #[test]

@@ -228,8 +228,8 @@ impl GhdConfig {
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
     /// the validation photos' people (`ghd-frames` in docs/results.md, one thread) a call
-    /// takes 164 ms (median; 90th percentile 227 ms), the face stage 59 ms of it, against
-    /// 95 ms and a 16 ms face stage for [`GhdConfig::cut_cnn`] around the heads.
+    /// takes 204 ms (median; 90th percentile 306 ms), the face stage 78 ms of it, against
+    /// 110 ms and a 19 ms face stage for [`GhdConfig::cut_cnn`] around the heads.
     ///
     /// Not in [`GhdConfig::variants`]: on a photo it is [`GhdConfig::cut_cnn`] (the face
     /// search over the whole image is already the photo's), so it would repeat that row.

@@ -68,4 +68,13 @@ mod tests {
         let again: Config = toml::from_str(&render(&back).expect("renders")).expect("parses");
         assert_eq!(again, back, "printing is a fixed point after one load");
     }
+
+    #[test]
+    fn the_printed_defaults_load_as_a_config_file_with_no_unknown_key() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let file = dir.path().join("all.toml");
+        std::fs::write(&file, render(&Config::default()).expect("renders")).expect("writes");
+        let cfg = Config::load(Some(&file), &Overrides::default()).expect("every key is known");
+        assert_eq!(cfg, Config::default());
+    }
 }
