@@ -118,6 +118,7 @@ results-run: build
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json
 	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split dev --json docs/results/detect-dev.json
+	rm -rf $(GHD_VIEWS)
 	$(RESULTS) record acquire-val -- $(PURSUIT_BIN) eval acquire \
 	  --persons $(PURSUIT_SHARED)/data/persons/ccp --split val --views-dir $(GHD_VIEWS) \
 	  --json docs/results/acquire-val.json

@@ -209,6 +209,10 @@ def photo_words(data: dict) -> str:
         data.get("split"), "these photos")
 
 
+GHD_FRAME_MS = 25.0
+"""evaluation.md §3: GHD takes at most 25 ms per 640×360 frame."""
+
+
 def detect(data: dict) -> list[str]:
     keys = ["images", "found_rate", "person_hit_50", "upper_hit_50", "template_purity_mean",
             "ms_median"]
@@ -219,10 +223,14 @@ def detect(data: dict) -> list[str]:
     ghd = [r for r in data["summary"] if r["detector"].startswith("ghd")
            and r.get("upper_hit_50") is not None]
     if "frame_ms_median" in keys:
+        timed = [r for r in data["summary"] if r.get("frame_ms_median") is not None]
         out += ["", "- `frame_ms_median` and `frame_ms_p90`: one GHD call per 640×360 frame of "
                 "`--frames`, as the station's GHD thread runs it (candidates only), one thread. "
-                "A timing run of a few detectors: the detection target is judged on the runs "
+                "A timing run of a few detectors: the hit-rate target is judged on the runs "
                 "that compare every variant."]
+        out += [f"- target GHD ≤ {GHD_FRAME_MS:.0f} ms per 640×360 frame: "
+                f"{'met' if r['frame_ms_median'] <= GHD_FRAME_MS else 'missed'} by "
+                f"`{r['detector']}` (median {r['frame_ms_median']:.0f} ms)" for r in timed]
     elif ghd:
         best = max(ghd, key=lambda r: (r["upper_hit_50"], r.get("template_purity_mean") or 0))
         purity = best.get("template_purity_mean") or 0

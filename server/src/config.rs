@@ -8,6 +8,12 @@
 //! `drone::link::LinkConfig`, `pursuit` the loop's vision and flight settings,
 //! e.g. `PURSUIT_PURSUIT__FLIGHT__CONTROL__SURGE_CAP=1.0`, `task` the loop task's).
 //!
+//! A key that no setting has, in the file or the environment, is an error that names it
+//! ([`ConfigError::UnknownKeys`]): a typo would otherwise leave the default in force. The
+//! check compares with the defaults' key tree, so it holds while every section is a struct
+//! of named fields; a map, a `#[serde(alias)]` or an enum variant with fields in a section
+//! would need its own rule there.
+//!
 //! The access token is deliberately *not* part of the configuration: it is a
 //! secret (gcs.md §5) and must never be printed with the config. It comes from
 //! `--token` / `PURSUIT_TOKEN` or the token file (see [`crate::auth`]).
@@ -271,7 +277,7 @@ pub enum ConfigError {
     /// A layer sets keys the configuration does not have: a typo would otherwise leave the
     /// default in force without a word.
     #[error(
-        "unknown configuration key(s): {}; `pursuit config --print` shows every key",
+        "unknown configuration key(s): {}; `pursuit config --print` shows the settings and their values",
         .0.join(", ")
     )]
     UnknownKeys(Vec<String>),
@@ -426,7 +432,7 @@ mod tests {
     }
 
     #[test]
-    fn unknown_keys_are_named_and_every_default_key_is_known() {
+    fn unknown_keys_in_a_file_or_the_environment_are_named() {
         Jail::expect_with(|jail| {
             jail.create_file(
                 "typo.toml",

@@ -1,6 +1,7 @@
 //! The adaptive TTT variant on constructed frames: a shifted and scaled
-//! target is followed with the right scale, the motion prior prefers the
-//! nearer of two identical targets, a vanished target is reported lost.
+//! target is followed with the right scale, so is a five-fold change of size
+//! either way, the motion prior prefers the nearer of two identical targets,
+//! a vanished target is reported lost.
 
 use opencv::core::{Mat, Rect, Scalar, Size, CV_8UC3};
 use opencv::imgproc;
@@ -34,12 +35,9 @@ fn frame(obj: &Mat, side: i32, at: &[(i32, i32)]) -> Mat {
     m
 }
 
-fn variant(name: &str) -> Box<dyn Tracker> {
-    variants::tracker(name).unwrap().unwrap()
-}
-
+/// The loop's tracker, `ttt-adaptive-bgr`.
 fn adaptive() -> Box<dyn Tracker> {
-    variant("ttt-adaptive-bgr")
+    variants::tracker("ttt-adaptive-bgr").unwrap().unwrap()
 }
 
 #[test]

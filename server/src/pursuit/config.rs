@@ -35,8 +35,8 @@ pub struct PursuitConfig {
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
     /// moved by the track's motion since its frame. Why: a GHD call (≈ 200 ms on a live
-    /// frame with the whole-frame face search of [`GhdConfig::cut_cnn_frames`]) on the loop's thread would
-    /// hold back that frame's PCMD; `pursuit bench latency` gives the frame→PCMD figures.
+    /// frame with the whole-frame face search of [`GhdConfig::cut_cnn_frames`]) on the
+    /// loop's thread would hold back that frame's PCMD; `pursuit bench latency` gives the frame→PCMD figures.
     /// false: the refresh runs on the frame it falls due on, before its PCMD.
     pub refresh_async: bool,
     /// Acquisition while searching runs on the same GHD thread (`pursuit::ghd_worker`): the

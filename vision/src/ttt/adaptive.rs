@@ -80,7 +80,8 @@ fn contrast(integral: &[f64], window: Size, tsize: Size, at: (usize, usize)) -> 
 struct Buffers {
     sampler: Sampler,
     bgr: Mat,
-    grey: Mat,
+    /// The NCC features of `bgr`: its three channels as f32 ([`features`]).
+    features: Mat,
     correlator: Correlator,
     ncc_stable: Mat,
     ncc_adaptive: Mat,
@@ -92,7 +93,7 @@ struct Buffers {
 
 impl Buffers {
     /// Sample the `size` window at `centre` and `factor` into `bgr` and its NCC features
-    /// into `grey`.
+    /// into `features`.
     fn sample_features(
         &mut self,
         frame: &Mat,
@@ -102,7 +103,7 @@ impl Buffers {
     ) -> Result<(), TrackError> {
         self.sampler
             .sample(frame, centre, factor, size, &mut self.bgr)?;
-        features(&self.bgr, &mut self.grey)
+        features(&self.bgr, &mut self.features)
     }
 }
 
@@ -205,8 +206,8 @@ impl State {
             centre,
             velocity: (0.0, 0.0),
             lost: false,
-            stable: Template::new(buf.grey.try_clone()?)?,
-            adaptive: Template::new(buf.grey.try_clone()?)?,
+            stable: Template::new(buf.features.try_clone()?)?,
+            adaptive: Template::new(buf.features.try_clone()?)?,
             colour: ColourModel::new(cfg.colour_bins),
             buf,
         };
@@ -259,7 +260,7 @@ impl State {
         );
         let b = &mut self.buf;
         b.sample_features(frame, centre, f, size)?;
-        b.correlator.load(&b.grey, self.tsize)?;
+        b.correlator.load(&b.features, self.tsize)?;
         b.correlator.ncc(&mut self.stable, &mut b.ncc_stable)?;
         b.correlator.ncc(&mut self.adaptive, &mut b.ncc_adaptive)?;
         core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
@@ -376,7 +377,7 @@ impl State {
         core::add_weighted(
             self.adaptive.image(),
             1.0 - rate,
-            &b.grey,
+            &b.features,
             rate,
             0.0,
             &mut b.blend,

@@ -7,9 +7,11 @@
 //! coasting on failed windows, a ±5 % output scale search, a motion prior) stayed far
 //! below the adaptive tracker in AUC at lower fps, and are not the thesis reference
 //! (docs/results.md), so they were removed rather than kept as options. So was the
-//! adaptive tracker on grey NCC (`ttt-adaptive`): faster, but behind on both splits
-//! (val AUC 0.250 ± 0.005 against 0.459 ± 0.040, dev 0.568 ± 0.003 against 0.582 ±
-//! 0.018, vision.md §3.5), and the colour variant is already above KCF's fps.
+//! adaptive tracker on grey NCC (`ttt-adaptive`, with colour weight 0.35 and no drift
+//! guard): faster (≈ 1770 against ≈ 1270 fps), but behind on both splits (val AUC 0.250 ±
+//! 0.005 against 0.459 ± 0.040, dev 0.568 ± 0.003 against 0.582 ± 0.018, vision.md §3.5).
+//! Against KCF's fps on val the colour variant is a tie that flips between runs
+//! (docs/results.md).
 
 use super::adaptive::config::AdaptiveConfig;
 use super::adaptive::Adaptive;

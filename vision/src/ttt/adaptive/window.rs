@@ -96,8 +96,9 @@ impl Sampler {
 
 /// The f32 feature image NCC runs on: the three BGR channels, not grey as in
 /// vision.md §3.1 (NCC summed over the channels, so two regions of equal
-/// brightness but different colour no longer match). Grey NCC, the same
-/// tracker otherwise, scored val AUC 0.250 against 0.459 (vision.md §3.5).
+/// brightness but different colour no longer match). The grey-NCC variant
+/// (also colour weight 0.35 and no drift guard) scored val AUC 0.250 against
+/// 0.459 (vision.md §3.5).
 pub fn features(bgr: &Mat, out: &mut Mat) -> Result<(), TrackError> {
     Ok(bgr.convert_to(out, core::CV_32F, 1.0, 0.0)?)
 }
