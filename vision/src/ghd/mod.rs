@@ -216,6 +216,8 @@ pub struct Ghd {
     faces: FaceFinder,
     /// The face search on live frames ([`FaceConfig::for_frames`] of `cfg.face`).
     frames_face: FaceConfig,
+    /// The cut on live frames ([`CutConfig::for_frames`] of `cfg.cut`).
+    frames_cut: Option<CutConfig>,
 }
 
 /// The face detector a config asks for; only that one is loaded (a CNN
@@ -397,6 +399,7 @@ impl Ghd {
         Ok(Self {
             faces: FaceFinder::new(&cfg.face)?,
             frames_face: cfg.face.for_frames(),
+            frames_cut: cfg.cut.as_ref().map(CutConfig::for_frames),
             cfg,
         })
     }
@@ -450,10 +453,10 @@ impl Ghd {
         let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
 
         let t = Instant::now();
-        let search = if any_best {
-            &cfg.face
+        let (search, cut_cfg) = if any_best {
+            (&cfg.face, cfg.cut.as_ref())
         } else {
-            &self.frames_face
+            (&self.frames_face, self.frames_cut.as_ref())
         };
         let (face_regions, faces) = self.find_faces(search, &bgr, &grey_mat, &pairs)?;
         times.faces_ms = ms_since(t);
@@ -486,7 +489,7 @@ impl Ghd {
             let mut p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);
             let tr = Instant::now();
             let mut garment = None;
-            if let Some(cc) = cfg.cut.as_ref().filter(|c| people.len() < c.max_people) {
+            if let Some(cc) = cut_cfg.filter(|c| people.len() < c.max_people) {
                 let face = h.face.map(|f| f.region);
                 let anchor = HeadAnchor::new(&h.head.region, face.as_ref());
                 if let Some(c) = cut::cut_upper_body(&bgr, &anchor, cc)? {
@@ -675,15 +678,25 @@ mod tests {
             .unwrap_or_else(|| panic!("the station's live detector has a name"));
         let cnn = GhdConfig::cut_cnn();
         assert!(cnn.face.frames_around_heads && !frames.face.frames_around_heads);
+        let frames_cut = frames.cut.clone().unwrap_or_default();
+        assert_eq!(frames_cut.frames_iterations, Some(1));
+        assert_eq!(cnn.cut.as_ref().and_then(|c| c.frames_iterations), None);
         let same_otherwise = GhdConfig {
             name: cnn.name.clone(),
             face: FaceConfig {
                 frames_around_heads: true,
                 ..frames.face.clone()
             },
+            cut: Some(CutConfig {
+                frames_iterations: None,
+                ..frames_cut
+            }),
             ..frames.clone()
         };
-        assert_eq!(same_otherwise, cnn, "only the live face search differs");
+        assert_eq!(
+            same_otherwise, cnn,
+            "only the live face search and the live cut differ"
+        );
         let compared: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
         assert!(!compared.contains(&frames.name), "{compared:?}");
     }

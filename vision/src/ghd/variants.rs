@@ -216,27 +216,45 @@ impl GhdConfig {
 
     /// `ghd-cut-cnn-frames`, the station's detector on live frames: [`GhdConfig::cut_cnn`]
     /// with MTCNN over the whole frame instead of only around the three best gradient head
-    /// candidates ([`FaceConfig::frames_around_heads`] off).
+    /// candidates ([`FaceConfig::frames_around_heads`] off), and one GrabCut iteration on a
+    /// frame instead of three ([`CutConfig::frames_iterations`]).
     ///
-    /// Why: the head candidates of the blob pairs can all lie on background texture (in the
-    /// default simulated world: the backdrop's windows and the lawn), and then MTCNN never
-    /// looks at the person's face; without a face the head–shoulder explanation alone stays
-    /// far under `min_probability`, so a person in plain view is never proposed (vision.md
-    /// §2.2). Over the whole frame the face is found whenever it is at least MTCNN's 24 px
-    /// (`face.cnn.min_face`): in the default simulated world a person up to ≈ 4.5 m away.
+    /// Why the face search: the head candidates of the blob pairs can all lie on background
+    /// texture (in the default simulated world: the backdrop's windows and the lawn), and
+    /// then MTCNN never looks at the person's face; without a face the head–shoulder
+    /// explanation alone stays far under `min_probability`, so a person in plain view is
+    /// never proposed (vision.md §2.2). Over the whole frame the face is found whenever it
+    /// is at least MTCNN's 24 px (`face.cnn.min_face`): in the default simulated world a
+    /// person up to ≈ 4.5 m away.
+    ///
+    /// Why one iteration: the cut of the two most probable people was over half of a
+    /// frame's cost, and each iteration a quarter of the cut. The first iteration learns the
+    /// garment and background models from the body-proportion seeds; the later ones
+    /// re-learn them from the cut's own output, which on a frame's small, soft person lets
+    /// the garment spread onto look-alike surroundings rather than sharpen it. With one,
+    /// `pursuit eval acquire` acquires more and falsely less on both splits (views
+    /// acquired, photos acquired at least once, look-alikes acquired): dev 0.760 → 0.777,
+    /// 62 → 62 of 67, 3 → 1; val 0.765 → 0.775, 31 → 31 of 33, 0 → 0 (two iterations: dev
+    /// 0.764, val 0.765). Photos keep three: a photo is cut once, so speed does not matter
+    /// there (vision.md §2.5).
     ///
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
-    /// the validation photos' people (`ghd-frames` in docs/results.md, one thread) a call
-    /// takes 204 ms (median; 90th percentile 306 ms), the face stage 78 ms of it, against
-    /// 110 ms and a 19 ms face stage for [`GhdConfig::cut_cnn`] around the heads.
+    /// the validation photos' people (`ghd-frames` in docs/results.md, one thread, idle
+    /// machine) a call takes 51 ms (median; 90th percentile 63 ms), the face stage
+    /// 22 ms and the cut 20 ms of it (64 ms with three iterations, the cut 34 ms),
+    /// against 41 ms for [`GhdConfig::cut_cnn`] around the heads.
     ///
     /// Not in [`GhdConfig::variants`]: on a photo it is [`GhdConfig::cut_cnn`] (the face
-    /// search over the whole image is already the photo's), so it would repeat that row.
+    /// search over the whole image and the three iterations are already the photo's), so it
+    /// would repeat that row.
     pub fn cut_cnn_frames() -> Self {
         let mut g = Self::cut_cnn();
         g.name = "ghd-cut-cnn-frames".into();
         g.face.frames_around_heads = false;
+        if let Some(cut) = g.cut.as_mut() {
+            cut.frames_iterations = Some(1);
+        }
         g
     }
 
