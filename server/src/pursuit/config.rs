@@ -34,7 +34,7 @@ pub struct PursuitConfig {
     pub refresh_every_frames: Option<u32>,
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
-    /// moved by the track's motion since its frame. Why: a GHD call (≈ 200 ms on a live
+    /// moved by the track's motion since its frame. Why: a GHD call (≈ 50 ms on a live
     /// frame with the whole-frame face search of [`GhdConfig::cut_cnn_frames`]) on the
     /// loop's thread would hold back that frame's PCMD; `pursuit bench latency` gives the frame→PCMD figures.
     /// false: the refresh runs on the frame it falls due on, before its PCMD.
@@ -49,7 +49,7 @@ pub struct PursuitConfig {
     /// on, then each refresh) stay in the frame's candidates for this many frames after the
     /// result lands, so the user can tap another person to track without clearing the
     /// target first (gcs.md §2, tap to track). Why a short time: the boxes are where the
-    /// people stood in GHD's frame (a few frames older: a call takes ≈ 200 ms), and a
+    /// people stood in GHD's frame (a frame or two older: a call takes ≈ 50 ms), and a
     /// person walking at a typical 1.4 m/s moves 0.7 m, more than a body width, in half a
     /// second (15 frames of the drone's ≈ 30 fps video, drone.md §1.3); the page keeps a box
     /// greyed and tappable for 2.5 s

@@ -1,13 +1,13 @@
 //! GHD off the loop's thread: the refresh of a tracked target and the acquisition of a lost
 //! one ([`super::PursuitConfig::refresh_async`], [`super::PursuitConfig::acquire_async`]).
 //!
-//! A GHD call costs ≈ 200 ms on a 640x360 frame with the whole-frame face search
-//! ([`pursuit_vision::ghd::GhdConfig::cut_cnn_frames`]): median 204 ms, 90th percentile
-//! 306 ms, one thread, over the 396 simulator views that `make results-run` renders (33
-//! validation photos × 2 distances, 3 and 4 m, × 6 headings; each view holds the person and
-//! two look-alikes; `ghd-frames` in docs/results.md; the machine is shared, and other runs
-//! gave medians of 158 and 164 ms). MTCNN over the frame takes ≈ 80 ms of it, and the graph
-//! cut of the two most probable people ≈ 100 ms. On the loop's vision thread it would hold
+//! A GHD call costs ≈ 50 ms on a 640x360 frame with the whole-frame face search
+//! ([`pursuit_vision::ghd::GhdConfig::cut_cnn_frames`]): median 48 ms, 90th percentile
+//! 59 ms, one thread, idle machine, over the 396 simulator views that `make results-run`
+//! renders (33 validation photos × 2 distances, 3 and 4 m, × 6 headings; each view holds the
+//! person and two look-alikes; `ghd-frames` in docs/results.md; on a loaded machine the same
+//! views have taken three times as long). MTCNN over the frame takes ≈ 20 ms of it, and the
+//! graph cut of the two most probable people ≈ 20 ms. On the loop's vision thread it would hold
 //! back the PCMD of its frame by as much. Here the loop
 //! hands a copy of the frame to this thread and goes on; a later frame picks the result up.
 //! One job at a time: a job that falls due while one runs waits (acquisition) or is skipped

@@ -236,14 +236,14 @@ impl GhdConfig {
     /// acquired, photos acquired at least once, look-alikes acquired): dev 0.760 → 0.777,
     /// 62 → 62 of 67, 3 → 1; val 0.765 → 0.775, 31 → 31 of 33, 0 → 0 (two iterations: dev
     /// 0.764, val 0.765). Photos keep three: a photo is cut once, so speed does not matter
-    /// there (vision.md §2.5).
+    /// there (vision.md §4.1).
     ///
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
     /// the validation photos' people (`ghd-frames` in docs/results.md, one thread, idle
-    /// machine) a call takes 51 ms (median; 90th percentile 63 ms), the face stage
-    /// 22 ms and the cut 20 ms of it (64 ms with three iterations, the cut 34 ms),
-    /// against 41 ms for [`GhdConfig::cut_cnn`] around the heads.
+    /// machine) a call takes 48 ms (median; 90th percentile 59 ms), the face stage
+    /// 19 ms and the cut 19 ms of it (64 ms with three iterations, the cut 34 ms),
+    /// against 42 ms for [`GhdConfig::cut_cnn`] around the heads.
     ///
     /// Not in [`GhdConfig::variants`]: on a photo it is [`GhdConfig::cut_cnn`] (the face
     /// search over the whole image and the three iterations are already the photo's), so it
