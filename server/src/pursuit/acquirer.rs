@@ -40,9 +40,9 @@ impl Acquirer for Ghd {
 /// one for live frames ([`PursuitConfig::photo_ghd`], [`PursuitConfig::ghd`]).
 /// Why two: a photo is one large person whose wrong detection loses the
 /// mission before it starts, while a frame must be cheap; each can be set on
-/// its own. Both default to `ghd-cut-cnn`, whose photo search (`detect`,
-/// MTCNN over the whole photo) and frame search (`detect_candidates`, MTCNN
-/// around the head candidates) already differ. The Haar station before it
+/// its own. The photo's is `ghd-cut-cnn` (MTCNN over the whole photo, three
+/// GrabCut iterations), the frames' `ghd-cut-cnn-frames` (MTCNN over the
+/// whole frame, one iteration; vision.md §4.1). The Haar station before it
 /// used `ghd-cut-skin` (face checks) on the photo and `ghd-cut-faces` on frames.
 #[derive(Debug)]
 pub struct StationGhd {

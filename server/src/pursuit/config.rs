@@ -11,7 +11,8 @@ use serde::{Deserialize, Serialize};
 #[serde(default)]
 pub struct PursuitConfig {
     /// While no target is locked, GHD acquisition runs on one frame in this many (vision is
-    /// expensive: GHD costs several frames' budget, tracking runs on every frame).
+    /// expensive: a GHD call costs ≈ 50 ms, one and a half frames of the ≈ 30 fps video,
+    /// while tracking runs on every frame).
     pub acquire_every_frames: u32,
     /// A locked target missing for this many consecutive frames is searched for again by
     /// acquisition (every `acquire_every_frames`) while the tracker keeps searching too, so a
@@ -65,7 +66,7 @@ pub struct PursuitConfig {
     /// height (truth), so D read 30 % short and the drone fell behind.
     pub k_range: [f64; 2],
     /// Human detector on live frames (vision.md §2): `ghd-cut-cnn` with MTCNN faces over the
-    /// whole frame ([`GhdConfig::cut_cnn_frames`]).
+    /// whole frame and one GrabCut iteration ([`GhdConfig::cut_cnn_frames`], vision.md §4.1).
     pub ghd: GhdConfig,
     /// Human detector on the target's photo: `ghd-cut-cnn`, MTCNN faces over the whole
     /// photo (see `StationGhd` for why the two are separate settings).

@@ -5,7 +5,7 @@
 //! constructed frames and reused by missions and benchmarks; the async task that feeds it from
 //! the link runs it on its own blocking thread (vision never runs on the executor), and the
 //! core hands its GHD jobs (refresh, acquisition) to a thread of their own ([`ghd_worker`]),
-//! so a detection (≈ 200 ms on a live frame, `ghd-frames` in docs/results.md) never holds
+//! so a detection (≈ 50 ms on a live frame, `ghd-frames` in docs/results.md) never holds
 //! back a PCMD.
 
 pub mod acquirer;

@@ -52,15 +52,9 @@ pub struct CutConfig {
     pub crop_below_chin: f64,
     /// The crop is resized to this height for the cut (speed; ~128 is plenty).
     pub cut_height: i32,
-    /// GrabCut iterations.
+    /// GrabCut iterations (3; the station's live-frame detector takes 1, see
+    /// [`super::GhdConfig::cut_cnn_frames`]).
     pub iterations: i32,
-    /// GrabCut iterations on live frames ([`super::Ghd::detect_candidates`]); None =
-    /// `iterations`. Why fewer there: a frame must cost ≤ 25 ms (evaluation.md), each
-    /// iteration is about a quarter of a frame's cut, and on a frame's few thousand pixels
-    /// of a person 3–4.5 m away the later iterations re-learn the garment model from the
-    /// cut's own output, which lets it spread into look-alike background rather than
-    /// sharpen it (see [`super::GhdConfig::cut_cnn_frames`] for the measurements).
-    pub frames_iterations: Option<i32>,
     /// Chest seed: half-width, head units.
     pub chest_half_width: f64,
     /// Chest seed: top and bottom below the chin, head units.
@@ -150,7 +144,6 @@ impl Default for CutConfig {
             crop_below_chin: 6.2,
             cut_height: 128,
             iterations: 3,
-            frames_iterations: None,
             chest_half_width: 0.35,
             chest_rows: (0.7, 1.8),
             torso_half_width: PHI * PHI / 2.0 + 0.4,
@@ -163,16 +156,6 @@ impl Default for CutConfig {
             template_avoids_skin: false,
             min_extent: None,
             max_side_ratio: None,
-        }
-    }
-}
-
-impl CutConfig {
-    /// The cut on a live frame: this one with [`CutConfig::frames_iterations`].
-    pub fn for_frames(&self) -> CutConfig {
-        CutConfig {
-            iterations: self.frames_iterations.unwrap_or(self.iterations),
-            ..self.clone()
         }
     }
 }
@@ -631,42 +614,23 @@ mod tests {
             chin: 92.0,
             unit: 38.0,
         };
-        let photo = CutConfig::default();
-        // The photo's three iterations and the single one of a live frame.
-        let frames = CutConfig {
-            frames_iterations: Some(1),
-            ..photo.clone()
-        }
-        .for_frames();
-        for cfg in [&photo, &frames] {
-            let r = cut_upper_body(&img, &a, cfg)
+        // A photo's three iterations and the one of the live-frame detector.
+        for iterations in [3, 1] {
+            let cfg = CutConfig {
+                iterations,
+                ..CutConfig::default()
+            };
+            let r = cut_upper_body(&img, &a, &cfg)
                 .unwrap_or_else(|e| panic!("{e}"))
                 .unwrap_or_else(|| panic!("no cut"));
             let truth = Region::new(70.0, 95.0, 100.0, 165.0);
-            let it = cfg.iterations;
-            assert!(r.upper_body.iou(&truth) > 0.8, "{it}: {:?}", r.upper_body);
+            assert!(
+                r.upper_body.iou(&truth) > 0.8,
+                "{iterations}: {:?}",
+                r.upper_body
+            );
             assert!(r.template.intersect(&truth).area() / r.template.area() > 0.95);
         }
-    }
-
-    #[test]
-    fn a_live_frame_takes_its_own_iterations_and_nothing_else_changes() {
-        let photo = CutConfig {
-            iterations: 3,
-            frames_iterations: Some(1),
-            ..CutConfig::default()
-        };
-        let frames = photo.for_frames();
-        assert_eq!(frames.iterations, 1);
-        assert_eq!(
-            CutConfig {
-                iterations: 3,
-                ..frames
-            },
-            photo
-        );
-        let unset = CutConfig::default();
-        assert_eq!(unset.for_frames(), unset, "None keeps the photo's");
     }
 
     #[test]

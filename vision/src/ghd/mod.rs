@@ -216,8 +216,6 @@ pub struct Ghd {
     faces: FaceFinder,
     /// The face search on live frames ([`FaceConfig::for_frames`] of `cfg.face`).
     frames_face: FaceConfig,
-    /// The cut on live frames ([`CutConfig::for_frames`] of `cfg.cut`).
-    frames_cut: Option<CutConfig>,
 }
 
 /// The face detector a config asks for; only that one is loaded (a CNN
@@ -399,7 +397,6 @@ impl Ghd {
         Ok(Self {
             faces: FaceFinder::new(&cfg.face)?,
             frames_face: cfg.face.for_frames(),
-            frames_cut: cfg.cut.as_ref().map(CutConfig::for_frames),
             cfg,
         })
     }
@@ -453,10 +450,10 @@ impl Ghd {
         let pairs = head_shoulder(&scene0, &cfg.pairs, cfg.hypothesis_floor);
 
         let t = Instant::now();
-        let (search, cut_cfg) = if any_best {
-            (&cfg.face, cfg.cut.as_ref())
+        let search = if any_best {
+            &cfg.face
         } else {
-            (&self.frames_face, self.frames_cut.as_ref())
+            &self.frames_face
         };
         let (face_regions, faces) = self.find_faces(search, &bgr, &grey_mat, &pairs)?;
         times.faces_ms = ms_since(t);
@@ -489,7 +486,7 @@ impl Ghd {
             let mut p = person::build(h, &maps, &g.magnitude, blobs.omega, &cfg.body, &cfg.figure);
             let tr = Instant::now();
             let mut garment = None;
-            if let Some(cc) = cut_cfg.filter(|c| people.len() < c.max_people) {
+            if let Some(cc) = cfg.cut.as_ref().filter(|c| people.len() < c.max_people) {
                 let face = h.face.map(|f| f.region);
                 let anchor = HeadAnchor::new(&h.head.region, face.as_ref());
                 if let Some(c) = cut::cut_upper_body(&bgr, &anchor, cc)? {
@@ -679,8 +676,8 @@ mod tests {
         let cnn = GhdConfig::cut_cnn();
         assert!(cnn.face.frames_around_heads && !frames.face.frames_around_heads);
         let frames_cut = frames.cut.clone().unwrap_or_default();
-        assert_eq!(frames_cut.frames_iterations, Some(1));
-        assert_eq!(cnn.cut.as_ref().and_then(|c| c.frames_iterations), None);
+        assert_eq!(frames_cut.iterations, 1);
+        assert_eq!(cnn.cut.as_ref().map(|c| c.iterations), Some(3));
         let same_otherwise = GhdConfig {
             name: cnn.name.clone(),
             face: FaceConfig {
@@ -688,14 +685,14 @@ mod tests {
                 ..frames.face.clone()
             },
             cut: Some(CutConfig {
-                frames_iterations: None,
+                iterations: 3,
                 ..frames_cut
             }),
             ..frames.clone()
         };
         assert_eq!(
             same_otherwise, cnn,
-            "only the live face search and the live cut differ"
+            "only the live face search and the cut's iterations differ"
         );
         let compared: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
         assert!(!compared.contains(&frames.name), "{compared:?}");

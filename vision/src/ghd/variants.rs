@@ -216,8 +216,8 @@ impl GhdConfig {
 
     /// `ghd-cut-cnn-frames`, the station's detector on live frames: [`GhdConfig::cut_cnn`]
     /// with MTCNN over the whole frame instead of only around the three best gradient head
-    /// candidates ([`FaceConfig::frames_around_heads`] off), and one GrabCut iteration on a
-    /// frame instead of three ([`CutConfig::frames_iterations`]).
+    /// candidates ([`FaceConfig::frames_around_heads`] off), and one GrabCut iteration instead
+    /// of three ([`CutConfig::iterations`]).
     ///
     /// Why the face search: the head candidates of the blob pairs can all lie on background
     /// texture (in the default simulated world: the backdrop's windows and the lawn), and
@@ -235,25 +235,27 @@ impl GhdConfig {
     /// `pursuit eval acquire` acquires more and falsely less on both splits (views
     /// acquired, photos acquired at least once, look-alikes acquired): dev 0.760 → 0.777,
     /// 62 → 62 of 67, 3 → 1; val 0.765 → 0.775, 31 → 31 of 33, 0 → 0 (two iterations: dev
-    /// 0.764, val 0.765). Photos keep three: a photo is cut once, so speed does not matter
-    /// there (vision.md §4.1).
+    /// 0.764, val 0.765; vision.md §4.1). The station cuts the photo with its own detector
+    /// (`pursuit.photo_ghd`, [`GhdConfig::cut_cnn`], three iterations): a photo is cut once.
     ///
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
     /// the validation photos' people (`ghd-frames` in docs/results.md, one thread, idle
-    /// machine) a call takes 48 ms (median; 90th percentile 59 ms), the face stage
-    /// 19 ms and the cut 19 ms of it (64 ms with three iterations, the cut 34 ms),
-    /// against 42 ms for [`GhdConfig::cut_cnn`] around the heads.
+    /// machine) a call takes 48 ms (median; 90th percentile 59 ms), the face stage 19 ms and
+    /// the cut 18 ms of it; with three iterations the cut took 34 ms (a call 64 ms, in a
+    /// separate run). [`GhdConfig::cut_cnn`], which searches faces around the heads only and
+    /// cuts with three iterations, takes 42 ms (the face stage 6 ms, the cut 26 ms).
     ///
-    /// Not in [`GhdConfig::variants`]: on a photo it is [`GhdConfig::cut_cnn`] (the face
-    /// search over the whole image and the three iterations are already the photo's), so it
-    /// would repeat that row.
+    /// Not in [`GhdConfig::variants`], the detectors compared on photos: it is meant for
+    /// frames, and on a photo it differs from [`GhdConfig::cut_cnn`] only by the single
+    /// iteration (`pursuit eval detect --detectors ghd-cut-cnn-frames` scores it there: on
+    /// val the same upper_hit_50, purity 0.744 against 0.758).
     pub fn cut_cnn_frames() -> Self {
         let mut g = Self::cut_cnn();
         g.name = "ghd-cut-cnn-frames".into();
         g.face.frames_around_heads = false;
         if let Some(cut) = g.cut.as_mut() {
-            cut.frames_iterations = Some(1);
+            cut.iterations = 1;
         }
         g
     }
