@@ -2,8 +2,8 @@
 //! one ([`super::PursuitConfig::refresh_async`], [`super::PursuitConfig::acquire_async`]).
 //!
 //! A GHD call costs ≈ 50 ms on a 640x360 frame with the whole-frame face search
-//! ([`pursuit_vision::ghd::GhdConfig::cut_cnn_frames`]): median 48 ms, 90th percentile
-//! 59 ms, one thread, idle machine, over the 396 simulator views that `make results-run`
+//! ([`pursuit_vision::ghd::GhdConfig::cut_cnn_frames`]): median 54 ms, 90th percentile
+//! 68 ms, one thread, idle machine, over the 396 simulator views that `make results-run`
 //! renders (33 validation photos × 2 distances, 3 and 4 m, × 6 headings; each view holds the
 //! person and two look-alikes; `ghd-frames` in docs/results.md). On a loaded machine the same
 //! views have taken 3.2 times as long (204 against 64 ms, both with a cut of three GrabCut

@@ -241,10 +241,11 @@ impl GhdConfig {
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
     /// the validation photos' people (`ghd-frames` in docs/results.md, one thread, idle
-    /// machine) a call takes 48 ms (median; 90th percentile 59 ms), the face stage 19 ms and
-    /// the cut 18 ms of it; with three iterations the cut took 34 ms (a call 64 ms, in a
-    /// separate run). [`GhdConfig::cut_cnn`], which searches faces around the heads only and
-    /// cuts with three iterations, takes 42 ms (the face stage 6 ms, the cut 26 ms).
+    /// machine) a call takes 54 ms (median; 90th percentile 68 ms), the face stage 23 ms and
+    /// the cut 21 ms of it (another run of this code: 48 ms, the cut 18 ms); with three
+    /// iterations the cut took 34 ms (a call 64 ms, in a third run).
+    /// [`GhdConfig::cut_cnn`], which searches faces around the heads only and cuts with
+    /// three iterations, takes 44 ms in the same run (the face stage 6 ms, the cut 28 ms).
     ///
     /// Not in [`GhdConfig::variants`], the detectors compared on photos: it is meant for
     /// frames, and on a photo it differs from [`GhdConfig::cut_cnn`] only by the single
