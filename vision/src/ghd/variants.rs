@@ -230,8 +230,9 @@ impl GhdConfig {
     /// Why one iteration: the cut of the two most probable people was over half of a
     /// frame's cost, and each iteration a quarter of the cut. The first iteration learns the
     /// garment and background models from the body-proportion seeds; the later ones
-    /// re-learn them from the cut's own output, which on a frame's small, soft person lets
-    /// the garment spread onto look-alike surroundings rather than sharpen it. With one,
+    /// re-learn them from the cut's own output, which on a frame's small, soft person may let
+    /// the garment spread onto look-alike surroundings rather than sharpen it (the cut boxes
+    /// were not compared; the acquisition figures fit it). With one,
     /// `pursuit eval acquire` acquires more and falsely less on both splits (views
     /// acquired, photos acquired at least once, look-alikes acquired): dev 0.760 → 0.777,
     /// 62 → 62 of 67, 3 → 1; val 0.765 → 0.775, 31 → 31 of 33, 0 → 0 (two iterations: dev
