@@ -498,6 +498,7 @@ pub fn cut_upper_body(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ghd::GhdConfig;
     use opencv::core::CV_8UC3;
 
     #[test]
@@ -614,8 +615,9 @@ mod tests {
             chin: 92.0,
             unit: 38.0,
         };
-        // A photo's three iterations and the one of the live-frame detector.
-        for iterations in [3, 1] {
+        // A photo's iterations and the live-frame detector's.
+        let frames = GhdConfig::cut_cnn_frames().cut.unwrap_or_default();
+        for iterations in [CutConfig::default().iterations, frames.iterations] {
             let cfg = CutConfig {
                 iterations,
                 ..CutConfig::default()

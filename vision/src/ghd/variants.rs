@@ -228,25 +228,18 @@ impl GhdConfig {
     /// person up to ≈ 4.5 m away.
     ///
     /// Why one iteration: the cut of the two most probable people was over half of a
-    /// frame's cost, and each iteration a quarter of the cut. The first iteration learns the
-    /// garment and background models from the body-proportion seeds; the later ones
-    /// re-learn them from the cut's own output, which on a frame's small, soft person may let
-    /// the garment spread onto look-alike surroundings rather than sharpen it (the cut boxes
-    /// were not compared; the acquisition figures fit it). With one,
-    /// `pursuit eval acquire` acquires more and falsely less on both splits (views
-    /// acquired, photos acquired at least once, look-alikes acquired): dev 0.760 → 0.777,
-    /// 62 → 62 of 67, 3 → 1; val 0.765 → 0.775, 31 → 31 of 33, 0 → 0 (two iterations: dev
-    /// 0.764, val 0.765; vision.md §4.1). The station cuts the photo with its own detector
-    /// (`pursuit.photo_ghd`, [`GhdConfig::cut_cnn`], three iterations): a photo is cut once.
+    /// frame's cost, and each iteration about a quarter of the cut. The first iteration
+    /// learns the garment and background models from the body-proportion seeds; the later
+    /// ones re-learn them from the cut's own output. On the frames, one iteration acquired
+    /// more people and fewer look-alikes on both splits of `pursuit eval acquire` (vision.md
+    /// §4.1 has the table and why the reason is a likely one, not a checked one). The
+    /// station cuts the photo with its own detector (`pursuit.photo_ghd`,
+    /// [`GhdConfig::cut_cnn`], three iterations): a photo is cut once.
     ///
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
     /// the validation photos' people (`ghd-frames` in docs/results.md, one thread, idle
-    /// machine) a call takes 54 ms (median; 90th percentile 68 ms), the face stage 23 ms and
-    /// the cut 21 ms of it (another run of this code: 48 ms, the cut 18 ms); with three
-    /// iterations the cut took 34 ms (a call 64 ms, in a third run).
-    /// [`GhdConfig::cut_cnn`], which searches faces around the heads only and cuts with
-    /// three iterations, takes 44 ms in the same run (the face stage 6 ms, the cut 28 ms).
+    /// machine) a call takes 54 ms (median), the face stage 23 ms and the cut 21 ms of it.
     ///
     /// Not in [`GhdConfig::variants`], the detectors compared on photos: it is meant for
     /// frames, and on a photo it differs from [`GhdConfig::cut_cnn`] only by the single
