@@ -66,7 +66,8 @@ pub struct PursuitConfig {
     /// height (truth), so D read 30 % short and the drone fell behind.
     pub k_range: [f64; 2],
     /// Human detector on live frames (vision.md §2): `ghd-cut-cnn` with MTCNN faces over the
-    /// whole frame and one GrabCut iteration ([`GhdConfig::cut_cnn_frames`], vision.md §4.1).
+    /// whole frame and the cut's colour models from its seeds alone
+    /// ([`GhdConfig::cut_cnn_frames`], vision.md §4.1).
     pub ghd: GhdConfig,
     /// Human detector on the target's photo: `ghd-cut-cnn`, MTCNN faces over the whole
     /// photo (see `StationGhd` for why the two are separate settings).

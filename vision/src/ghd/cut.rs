@@ -52,9 +52,8 @@ pub struct CutConfig {
     pub crop_below_chin: f64,
     /// The crop is resized to this height for the cut (speed; ~128 is plenty).
     pub cut_height: i32,
-    /// GrabCut iterations (3; the station's live-frame detector takes 1, see
-    /// [`super::GhdConfig::cut_cnn_frames`]).
-    pub iterations: i32,
+    /// How the garment and background colour models are learnt ([`CutModels`]).
+    pub models: CutModels,
     /// Chest seed: half-width, head units.
     pub chest_half_width: f64,
     /// Chest seed: top and bottom below the chin, head units.
@@ -97,6 +96,26 @@ pub struct CutConfig {
     /// of it is not — a handbag or a coat over the arm, a bent arm, a hand
     /// on the hip. See [`within_side_ratio`] for the measurements.
     pub max_side_ratio: Option<f64>,
+}
+
+/// How the cut learns its two colour models, and over which pixels it cuts.
+///
+/// Both start from k-means over the whole crop's seed labels, so the head above the chin
+/// and the legs below `legs_from` teach the background model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CutModels {
+    /// OpenCV's GrabCut over the whole crop for this many iterations (at least 1): before
+    /// every graph cut the models are re-learnt from the current labels, the first time
+    /// from the seeds, then from the previous cut's own output. The photo's detector: 3.
+    Relearnt(i32),
+    /// The models from the seeds' k-means alone, frozen, and one graph cut over the rows
+    /// that may be garment (from just above the chin to `legs_from`, one certain
+    /// background row kept on each side so their edges to the garment stay). The live
+    /// frames' detector ([`super::GhdConfig::cut_cnn_frames`]): on a frame's small, soft
+    /// person, re-learning from the cut's own output let the garment model take in more of
+    /// the surroundings (docs/vision.md §4.1).
+    Seeded,
 }
 
 /// The least upper body a person's head implies, in head units `u` about the
@@ -143,7 +162,7 @@ impl Default for CutConfig {
             crop_half_width: 3.0,
             crop_below_chin: 6.2,
             cut_height: 128,
-            iterations: 3,
+            models: CutModels::Relearnt(3),
             chest_half_width: 0.35,
             chest_rows: (0.7, 1.8),
             torso_half_width: PHI * PHI / 2.0 + 0.4,
@@ -242,6 +261,17 @@ fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) 
     let c = chest_seed(&a, cfg);
     put(c.x, c.right(), c.y, c.bottom(), imgproc::GC_FGD);
     m
+}
+
+/// The rows `[top, bottom)` of a `h`-row crop that [`CutModels::Seeded`] cuts: those of
+/// [`seed_mask`] that are not certain background, plus one certain row on each side.
+fn garment_rows(h: usize, chin: f64, u: f64, cfg: &CutConfig) -> (usize, usize) {
+    // The same rounding as `seed_mask`'s bands: the head's ends at the ceiling, the legs'
+    // starts at the floor.
+    let row = |v: f64| (v.max(0.0) as usize).min(h);
+    let top = row((chin - 0.05 * u).ceil()).saturating_sub(1);
+    let bottom = (row(chin + cfg.legs_from * u) + 1).min(h);
+    (top, bottom.max(top + 1).min(h))
 }
 
 /// The component of `fg` (4-neighbour) holding pixel `seed`, as a 0/255 mask.
@@ -423,15 +453,46 @@ pub fn cut_upper_body(
     mask.data_bytes_mut()?.copy_from_slice(&seeds);
     let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
     core::set_rng_seed(GRABCUT_SEED)?;
-    imgproc::grab_cut(
-        &small,
-        &mut mask,
-        Rect::default(),
-        &mut bgd,
-        &mut fgd,
-        cfg.iterations.max(1),
-        imgproc::GC_INIT_WITH_MASK,
-    )?;
+    match cfg.models {
+        CutModels::Relearnt(n) => {
+            let init = imgproc::GC_INIT_WITH_MASK;
+            imgproc::grab_cut(
+                &small,
+                &mut mask,
+                Rect::default(),
+                &mut bgd,
+                &mut fgd,
+                n.max(1),
+                init,
+            )?;
+        }
+        CutModels::Seeded => {
+            let init = imgproc::GC_INIT_WITH_MASK;
+            imgproc::grab_cut(
+                &small,
+                &mut mask,
+                Rect::default(),
+                &mut bgd,
+                &mut fgd,
+                0,
+                init,
+            )?;
+            let (top, bottom) = garment_rows(ch, chin, u * q, cfg);
+            let rows = Rect::new(0, top as i32, cw as i32, (bottom - top) as i32);
+            let band = Mat::roi(&small, rows)?;
+            let mut band_mask = Mat::roi_mut(&mut mask, rows)?;
+            let frozen = imgproc::GC_EVAL_FREEZE_MODEL;
+            imgproc::grab_cut(
+                &band,
+                &mut band_mask,
+                Rect::default(),
+                &mut bgd,
+                &mut fgd,
+                1,
+                frozen,
+            )?;
+        }
+    }
     let labels = mask.data_bytes()?;
     let fg: Vec<bool> = labels
         .iter()
@@ -615,11 +676,11 @@ mod tests {
             chin: 92.0,
             unit: 38.0,
         };
-        // A photo's iterations and the live-frame detector's.
+        // A photo's models and the live-frame detector's.
         let frames = GhdConfig::cut_cnn_frames().cut.unwrap_or_default();
-        for iterations in [CutConfig::default().iterations, frames.iterations] {
+        for models in [CutConfig::default().models, frames.models] {
             let cfg = CutConfig {
-                iterations,
+                models,
                 ..CutConfig::default()
             };
             let r = cut_upper_body(&img, &a, &cfg)
@@ -628,11 +689,32 @@ mod tests {
             let truth = Region::new(70.0, 95.0, 100.0, 165.0);
             assert!(
                 r.upper_body.iou(&truth) > 0.8,
-                "{iterations}: {:?}",
+                "{models:?}: {:?}",
                 r.upper_body
             );
             assert!(r.template.intersect(&truth).area() / r.template.area() > 0.95);
         }
+    }
+
+    #[test]
+    fn the_seeded_cut_spans_the_garment_rows_and_one_certain_row_each_side() {
+        let cfg = CutConfig::default();
+        let (w, h, axis, chin, u) = (60, 128, 30.0, 31.2, 15.6);
+        let seeds = seed_mask(w, h, axis, chin, u, &cfg);
+        let certain = |y: usize| {
+            seeds[y * w..(y + 1) * w]
+                .iter()
+                .all(|&s| s as i32 == imgproc::GC_BGD)
+        };
+        let (top, bottom) = garment_rows(h, chin, u, &cfg);
+        assert!(certain(top) && certain(bottom - 1), "{top}..{bottom}");
+        assert!(
+            (top + 1..bottom - 1).all(|y| !certain(y)),
+            "{top}..{bottom}"
+        );
+        assert!(top > 0 && bottom < h, "the head and the legs are left out");
+        assert_eq!(garment_rows(h, -40.0, u, &cfg).0, 0);
+        assert_eq!(garment_rows(h, 200.0, u, &cfg), (h - 1, h));
     }
 
     #[test]

@@ -601,7 +601,8 @@ fn with_fallback(
 
 #[cfg(test)]
 mod tests {
-    use super::cut::MinExtent;
+    use super::cut::{CutModels, MinExtent};
+    use super::mtcnn::MtcnnConfig;
     use super::template::Placement;
     use super::*;
 
@@ -676,23 +677,29 @@ mod tests {
         let cnn = GhdConfig::cut_cnn();
         assert!(cnn.face.frames_around_heads && !frames.face.frames_around_heads);
         let frames_cut = frames.cut.clone().unwrap_or_default();
-        assert_eq!(frames_cut.iterations, 1);
-        assert_eq!(cnn.cut.as_ref().map(|c| c.iterations), Some(3));
+        assert_eq!(frames_cut.models, CutModels::Seeded);
+        assert_eq!(frames.face.cnn, Some(MtcnnConfig::frames()));
+        assert!(MtcnnConfig::frames().refined_overlap < MtcnnConfig::default().refined_overlap);
+        assert_eq!(
+            cnn.cut.as_ref().map(|c| c.models),
+            Some(CutModels::Relearnt(3))
+        );
         let same_otherwise = GhdConfig {
             name: cnn.name.clone(),
             face: FaceConfig {
                 frames_around_heads: true,
+                cnn: Some(MtcnnConfig::default()),
                 ..frames.face.clone()
             },
             cut: Some(CutConfig {
-                iterations: 3,
+                models: CutModels::Relearnt(3),
                 ..frames_cut
             }),
             ..frames.clone()
         };
         assert_eq!(
             same_otherwise, cnn,
-            "only the live face search and the cut's iterations differ"
+            "only the live face search, its O-Net overlap and the cut's colour models differ"
         );
         let compared: Vec<String> = GhdConfig::variants().into_iter().map(|v| v.name).collect();
         assert!(!compared.contains(&frames.name), "{compared:?}");

@@ -43,7 +43,8 @@ const MEAN: f32 = 127.5;
 const SCALE: f32 = 0.0078125;
 
 /// Tunables of MTCNN. The defaults are the published ones (pyramid factor
-/// 0.709, thresholds 0.6 / 0.7 / 0.7; the NMS overlaps are fixed above).
+/// 0.709, thresholds 0.6 / 0.7 / 0.7, NMS overlap 0.7 after R-Net; the other
+/// NMS overlaps are fixed above).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct MtcnnConfig {
@@ -55,6 +56,9 @@ pub struct MtcnnConfig {
     pub scale_factor: f64,
     /// Score thresholds of P-Net, R-Net and O-Net.
     pub thresholds: [f32; 3],
+    /// NMS overlap (IoU) of R-Net's windows before O-Net. O-Net costs ≈ 0.9 ms a window,
+    /// ten times R-Net; see [`MtcnnConfig::frames`] for why the live frames take less.
+    pub refined_overlap: f64,
 }
 
 impl Default for MtcnnConfig {
@@ -64,6 +68,22 @@ impl Default for MtcnnConfig {
             min_face: 24.0,
             scale_factor: 0.709,
             thresholds: [0.6, 0.7, 0.7],
+            refined_overlap: NMS_STAGE,
+        }
+    }
+}
+
+impl MtcnnConfig {
+    /// The live frames' MTCNN: R-Net's windows overlapping by more than the per-level 0.5
+    /// count as one face before O-Net ([`MtcnnConfig::refined_overlap`]; published: 0.7).
+    /// Why: on a frame the 0.7 overlap left 6–29 windows for 2–3 faces, the windows on one
+    /// face overlapping by 0.5–0.7, and O-Net re-scored each only for its own NMS to keep
+    /// one. A photo keeps the published pipeline: it is searched once, and there one CCP
+    /// photo of 67 (dev) lost its upper body with 0.5 (docs/vision.md §4.1).
+    pub fn frames() -> Self {
+        Self {
+            refined_overlap: NMS_LEVEL,
+            ..Self::default()
         }
     }
 }
@@ -170,7 +190,7 @@ impl Mtcnn {
             let found = pnet_windows(&reg, &prob, scale, self.cfg.thresholds[0])?;
             all.extend(nms(found, NMS_LEVEL, false));
         }
-        Ok(kept_squares(all, 0.0))
+        Ok(kept_squares(all, NMS_STAGE, 0.0))
     }
 
     /// Stage 2: R-Net on 24-px crops, threshold, NMS, regression, squared.
@@ -191,7 +211,7 @@ impl Mtcnn {
                 reg: row4(reg, i),
             })
             .collect();
-        Ok(kept_squares(passed, 1.0))
+        Ok(kept_squares(passed, self.cfg.refined_overlap, 1.0))
     }
 
     /// Stage 3: O-Net on 48-px crops, threshold, landmarks, regression, NMS (min).
@@ -246,11 +266,11 @@ impl Mtcnn {
     }
 }
 
-/// The windows `ws` kept by a stage's NMS, each regressed (`extra`: the
-/// published +0 / +1 box size, see [`regressed`]) and squared for the next
-/// stage's crops.
-fn kept_squares(ws: Vec<Window>, extra: f64) -> Vec<Window> {
-    nms(ws, NMS_STAGE, false)
+/// The windows `ws` kept by a stage's NMS at `overlap` (IoU), each regressed
+/// (`extra`: the published +0 / +1 box size, see [`regressed`]) and squared
+/// for the next stage's crops.
+fn kept_squares(ws: Vec<Window>, overlap: f64, extra: f64) -> Vec<Window> {
+    nms(ws, overlap, false)
         .into_iter()
         .map(|wd| Window {
             b: squared(regressed(&wd, extra)).map(f64::trunc),

@@ -7,7 +7,7 @@
 use super::blobs::BlobConfig;
 use super::body::BodyConfig;
 use super::cases::PairTable;
-use super::cut::{CutConfig, MinExtent};
+use super::cut::{CutConfig, CutModels, MinExtent};
 use super::face::FaceConfig;
 use super::figure::FigureConfig;
 use super::mtcnn::MtcnnConfig;
@@ -216,8 +216,9 @@ impl GhdConfig {
 
     /// `ghd-cut-cnn-frames`, the station's detector on live frames: [`GhdConfig::cut_cnn`]
     /// with MTCNN over the whole frame instead of only around the three best gradient head
-    /// candidates ([`FaceConfig::frames_around_heads`] off), and one GrabCut iteration instead
-    /// of three ([`CutConfig::iterations`]).
+    /// candidates ([`FaceConfig::frames_around_heads`] off) and fewer windows for O-Net
+    /// ([`MtcnnConfig::frames`]), and the cut's colour models learnt from the seeds alone
+    /// ([`CutModels::Seeded`]; the photo's: [`CutModels::Relearnt`], three iterations).
     ///
     /// Why the face search: the head candidates of the blob pairs can all lie on background
     /// texture (in the default simulated world: the backdrop's windows and the lawn), and
@@ -227,14 +228,12 @@ impl GhdConfig {
     /// is at least MTCNN's 24 px (`face.cnn.min_face`): in the default simulated world a
     /// person up to ≈ 4.5 m away.
     ///
-    /// Why one iteration: the cut of the two most probable people was over half of a
-    /// frame's cost, and each iteration about a quarter of the cut. The first iteration
-    /// learns the garment and background models from the body-proportion seeds; the later
-    /// ones re-learn them from the cut's own output. On the frames, one iteration acquired
-    /// more people and fewer look-alikes on both splits of `pursuit eval acquire` (vision.md
-    /// §4.1 has the table and why the reason is a likely one, not a checked one). The
-    /// station cuts the photo with its own detector (`pursuit.photo_ghd`,
-    /// [`GhdConfig::cut_cnn`], three iterations): a photo is cut once.
+    /// Why the seeded models: the cut of the two most probable people was over half of a
+    /// frame's cost. Re-learning the models from the cut's own output did not acquire more
+    /// people on the frames (vision.md §4.1 has the measurements), so the frames' cut learns
+    /// them once, from the body-proportion seeds, and cuts once, over the rows that may be
+    /// garment. The station cuts the photo with its own detector (`pursuit.photo_ghd`,
+    /// [`GhdConfig::cut_cnn`]): a photo is cut once.
     ///
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
@@ -242,15 +241,14 @@ impl GhdConfig {
     /// machine) a call takes 54 ms (median), the face stage 23 ms and the cut 21 ms of it.
     ///
     /// Not in [`GhdConfig::variants`], the detectors compared on photos: it is meant for
-    /// frames, and on a photo it differs from [`GhdConfig::cut_cnn`] only by the single
-    /// iteration (`pursuit eval detect --detectors ghd-cut-cnn-frames` scores it there: on
-    /// val the same upper_hit_50, purity 0.744 against 0.758).
+    /// frames (`pursuit eval detect --detectors ghd-cut-cnn-frames` scores it on photos too).
     pub fn cut_cnn_frames() -> Self {
         let mut g = Self::cut_cnn();
         g.name = "ghd-cut-cnn-frames".into();
         g.face.frames_around_heads = false;
+        g.face.cnn = Some(MtcnnConfig::frames());
         if let Some(cut) = g.cut.as_mut() {
-            cut.iterations = 1;
+            cut.models = CutModels::Seeded;
         }
         g
     }
