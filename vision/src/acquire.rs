@@ -71,6 +71,10 @@ impl Default for AcquireConfig {
 /// Template scales of the station's test ([`AcquireConfig::station`]).
 const STATION_SCALES: usize = 9;
 
+/// Bins per RGB channel of the station test's colour histogram ([`AcquireConfig::station`];
+/// the tracker's: 16).
+const STATION_RGB_BINS: u32 = 8;
+
 impl AcquireConfig {
     /// The station's test: the spec's scale range 0.8–1.25 sampled at nine scales ≈ 5.7 %
     /// apart (geometric) instead of three 25 % apart. Why: most refused views of the right
@@ -80,6 +84,13 @@ impl AcquireConfig {
     /// template really fits, which is why this does not let other people through the way a
     /// blur did (vision.md §4.1). `pursuit eval acquire`: views acquired 0.70 → 0.76 on dev
     /// and val alike, false acquisitions unchanged (3 dev, 0 val).
+    ///
+    /// And a coarser colour histogram, 8 bins a channel instead of the tracker's 16
+    /// ([`STATION_RGB_BINS`]). Why: the tracker compares a frame with frames of the same
+    /// camera, the acquisition a frame with a photo from another camera, under other light
+    /// and before the drone's compression; a garment 16 levels of a channel darker is
+    /// another 16-level bin, and C, the colour term, falls to near 0. With 32-level bins
+    /// more of the right person's views pass and no other person's (vision.md §4.1).
     pub fn station() -> Self {
         let (lo, hi) = (0.8f64, 1.25f64);
         let step = (hi / lo).ln() / (STATION_SCALES - 1) as f64;
@@ -91,6 +102,10 @@ impl AcquireConfig {
             .collect();
         Self {
             scales,
+            ttt: TttConfig {
+                rgb_bins: STATION_RGB_BINS,
+                ..TttConfig::faithful()
+            },
             ..Self::default()
         }
     }
@@ -446,11 +461,40 @@ mod tests {
             let ratio = w[1] / w[0];
             assert!((ratio - 1.057).abs() < 0.002, "{w:?}");
         }
+        let spec = AcquireConfig::default().ttt;
         assert_eq!(
             s.ttt,
-            AcquireConfig::default().ttt,
-            "only the scales differ"
+            TttConfig {
+                rgb_bins: 8,
+                ..spec
+            },
+            "the scales and the colour bins differ, nothing else"
         );
+    }
+
+    /// `patch` with every channel moved by `by` levels (a camera that sees it darker).
+    fn shifted(patch: &Mat, by: f64) -> Mat {
+        let mut out = Mat::default();
+        patch.convert_to(&mut out, -1, 1.0, by).unwrap();
+        out
+    }
+
+    #[test]
+    fn the_station_test_passes_a_garment_another_camera_sees_a_little_darker() {
+        // Channels 80–89 in the photo, 66–75 in the frame: another 16-level bin, the same
+        // 32-level one; the pattern is the same (NCC 1).
+        let mut photo = Mat::default();
+        texture(48, 11)
+            .convert_to(&mut photo, -1, 9.0 / 255.0, 80.0)
+            .unwrap();
+        let seen = shifted(&photo, -14.0);
+        let mut frame = grey_frame();
+        paste(&mut frame, &seen, (300, 120));
+        let square = [Rect::new(300, 120, 48, 48)];
+        let spec = score_squares(&frame, &square, &photo, &AcquireConfig::default()).unwrap();
+        let station = score_squares(&frame, &square, &photo, &AcquireConfig::station()).unwrap();
+        assert!(spec[0].c < 0.05 && !spec[0].passes, "{:?}", spec[0]);
+        assert!(station[0].c > 0.95 && station[0].passes, "{:?}", station[0]);
     }
 
     #[test]
@@ -461,11 +505,13 @@ mod tests {
         paste(&mut frame, &other, (100, 100));
         paste(&mut frame, &target, (400, 150));
         let squares = [Rect::new(100, 100, 48, 48), Rect::new(400, 150, 48, 48)];
-        let scores = score_squares(&frame, &squares, &target, &AcquireConfig::default()).unwrap();
-        assert!(!scores[0].passes, "distractor passed: {:?}", scores[0]);
-        assert!(scores[1].passes, "target failed: {:?}", scores[1]);
-        assert_eq!(scores[1].matched, Rect::new(400, 150, 48, 48));
-        assert!(scores[1].p > scores[0].p);
+        for cfg in [AcquireConfig::default(), AcquireConfig::station()] {
+            let scores = score_squares(&frame, &squares, &target, &cfg).unwrap();
+            assert!(!scores[0].passes, "distractor passed: {:?}", scores[0]);
+            assert!(scores[1].passes, "target failed: {:?}", scores[1]);
+            assert_eq!(scores[1].matched, Rect::new(400, 150, 48, 48));
+            assert!(scores[1].p > scores[0].p);
+        }
     }
 
     #[test]
