@@ -1,13 +1,13 @@
 //! GHD off the loop's thread: the refresh of a tracked target and the acquisition of a lost
 //! one ([`super::PursuitConfig::refresh_async`], [`super::PursuitConfig::acquire_async`]).
 //!
-//! A GHD call costs ≈ 50 ms on a 640x360 frame with the whole-frame face search
-//! ([`pursuit_vision::ghd::GhdConfig::cut_cnn_frames`]): median 54 ms, 90th percentile
-//! 68 ms, one thread, idle machine, over the 396 simulator views that `make results-run`
+//! A GHD call costs ≈ 45 ms on a 640x360 frame with the whole-frame face search
+//! ([`pursuit_vision::ghd::GhdConfig::cut_cnn_frames`]): median 44 ms, 90th percentile
+//! 56 ms, one thread, idle machine, over the 396 simulator views that `make results-run`
 //! renders (33 validation photos × 2 distances, 3 and 4 m, × 6 headings; each view holds the
 //! person and two look-alikes; `ghd-frames` in docs/results.md; a loaded machine has taken
-//! three times as long). MTCNN over the frame takes ≈ 20 ms of it, and the one-iteration graph
-//! cut of the two most probable people ≈ 20 ms. On the loop's vision thread it would hold
+//! three times as long). MTCNN over the frame takes ≈ 18 ms of it, and the graph cut of the
+//! two most probable people ≈ 17 ms. On the loop's vision thread it would hold
 //! back the PCMD of its frame by as much. Here the loop
 //! hands a copy of the frame to this thread and goes on; a later frame picks the result up.
 //! One job at a time: a job that falls due while one runs waits (acquisition) or is skipped

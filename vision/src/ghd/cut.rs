@@ -453,45 +453,37 @@ pub fn cut_upper_body(
     mask.data_bytes_mut()?.copy_from_slice(&seeds);
     let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
     core::set_rng_seed(GRABCUT_SEED)?;
-    match cfg.models {
-        CutModels::Relearnt(n) => {
-            let init = imgproc::GC_INIT_WITH_MASK;
-            imgproc::grab_cut(
-                &small,
-                &mut mask,
-                Rect::default(),
-                &mut bgd,
-                &mut fgd,
-                n.max(1),
-                init,
-            )?;
-        }
-        CutModels::Seeded => {
-            let init = imgproc::GC_INIT_WITH_MASK;
-            imgproc::grab_cut(
-                &small,
-                &mut mask,
-                Rect::default(),
-                &mut bgd,
-                &mut fgd,
-                0,
-                init,
-            )?;
-            let (top, bottom) = garment_rows(ch, chin, u * q, cfg);
-            let rows = Rect::new(0, top as i32, cw as i32, (bottom - top) as i32);
-            let band = Mat::roi(&small, rows)?;
-            let mut band_mask = Mat::roi_mut(&mut mask, rows)?;
-            let frozen = imgproc::GC_EVAL_FREEZE_MODEL;
-            imgproc::grab_cut(
-                &band,
-                &mut band_mask,
-                Rect::default(),
-                &mut bgd,
-                &mut fgd,
-                1,
-                frozen,
-            )?;
-        }
+    // Both start from k-means over the whole crop; `Relearnt` goes on over it, `Seeded`
+    // stops there and cuts the garment rows with the models frozen.
+    let iterations = match cfg.models {
+        CutModels::Relearnt(n) => n.max(1),
+        CutModels::Seeded => 0,
+    };
+    let init = imgproc::GC_INIT_WITH_MASK;
+    imgproc::grab_cut(
+        &small,
+        &mut mask,
+        Rect::default(),
+        &mut bgd,
+        &mut fgd,
+        iterations,
+        init,
+    )?;
+    if cfg.models == CutModels::Seeded {
+        let (top, bottom) = garment_rows(ch, chin, u * q, cfg);
+        let rows = Rect::new(0, top as i32, cw as i32, (bottom - top) as i32);
+        let band = Mat::roi(&small, rows)?;
+        let mut band_mask = Mat::roi_mut(&mut mask, rows)?;
+        let frozen = imgproc::GC_EVAL_FREEZE_MODEL;
+        imgproc::grab_cut(
+            &band,
+            &mut band_mask,
+            Rect::default(),
+            &mut bgd,
+            &mut fgd,
+            1,
+            frozen,
+        )?;
     }
     let labels = mask.data_bytes()?;
     let fg: Vec<bool> = labels

@@ -238,7 +238,7 @@ impl GhdConfig {
     /// Cost: `pursuit eval detect --detectors ghd-cut-cnn-frames --frames DIR` times it on
     /// the frames of `DIR` (`frame_ms_median`, `frame_ms_p90`). On the simulator's views of
     /// the validation photos' people (`ghd-frames` in docs/results.md, one thread, idle
-    /// machine) a call takes 54 ms (median), the face stage 23 ms and the cut 21 ms of it.
+    /// machine) a call takes 44 ms (median), the face stage 18 ms and the cut 17 ms of it.
     ///
     /// Not in [`GhdConfig::variants`], the detectors compared on photos: it is meant for
     /// frames (`pursuit eval detect --detectors ghd-cut-cnn-frames` scores it on photos too).
