@@ -90,7 +90,8 @@ impl AcquireConfig {
     /// camera, the acquisition a frame with a photo from another camera, under other light
     /// and before the drone's compression; a garment 16 levels of a channel darker is
     /// another 16-level bin, and C, the colour term, falls to near 0. With 32-level bins
-    /// more of the right person's views pass and no other person's (vision.md §4.1).
+    /// `pursuit eval acquire` acquired the person in more views on both splits and the
+    /// look-alikes in no more (vision.md §4.1).
     pub fn station() -> Self {
         let (lo, hi) = (0.8f64, 1.25f64);
         let step = (hi / lo).ln() / (STATION_SCALES - 1) as f64;

@@ -112,9 +112,9 @@ pub enum CutModels {
     /// The models from the seeds' k-means alone, frozen, and one graph cut over the rows
     /// that may be garment (from just above the chin to `legs_from`, one certain
     /// background row kept on each side so their edges to the garment stay). The live
-    /// frames' detector ([`super::GhdConfig::cut_cnn_frames`]): on a frame's small, soft
-    /// person, re-learning from the cut's own output let the garment model take in more of
-    /// the surroundings (docs/vision.md §4.1).
+    /// frames' detector ([`super::GhdConfig::cut_cnn_frames`]): on the frames, re-learning
+    /// from the cut's own output acquired no more people, and the cut is half of a frame's
+    /// GHD cost (docs/vision.md §4.1).
     Seeded,
 }
 
