@@ -195,7 +195,8 @@ def track(data: dict) -> list[str]:
 def split_words(data: dict, seqs: list) -> str:
     split = data.get("split")
     if split == "val":
-        return "the validation split (never tuned on)"
+        seen = ", though one diagnosis printed its frames: docs/vision.md §3.5" if seqs else ""
+        return f"the validation split (kept out of tuning{seen})"
     if split == "dev":
         return "the development split"
     if split is None and not seqs:
