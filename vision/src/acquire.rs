@@ -473,13 +473,6 @@ mod tests {
         );
     }
 
-    /// `patch` with every channel moved by `by` levels (a camera that sees it darker).
-    fn shifted(patch: &Mat, by: f64) -> Mat {
-        let mut out = Mat::default();
-        patch.convert_to(&mut out, -1, 1.0, by).unwrap();
-        out
-    }
-
     #[test]
     fn the_station_test_passes_a_garment_another_camera_sees_a_little_darker() {
         // Channels 80–89 in the photo, 66–75 in the frame: another 16-level bin, the same
@@ -488,7 +481,8 @@ mod tests {
         texture(48, 11)
             .convert_to(&mut photo, -1, 9.0 / 255.0, 80.0)
             .unwrap();
-        let seen = shifted(&photo, -14.0);
+        let mut seen = Mat::default();
+        photo.convert_to(&mut seen, -1, 1.0, -14.0).unwrap();
         let mut frame = grey_frame();
         paste(&mut frame, &seen, (300, 120));
         let square = [Rect::new(300, 120, 48, 48)];

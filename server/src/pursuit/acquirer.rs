@@ -42,8 +42,9 @@ impl Acquirer for Ghd {
 /// mission before it starts, while a frame must be cheap; each can be set on
 /// its own. The photo's is `ghd-cut-cnn` (MTCNN over the whole photo, three
 /// GrabCut iterations), the frames' `ghd-cut-cnn-frames` (MTCNN over the
-/// whole frame, the cut's colour models from its seeds; vision.md §4.1). The Haar station before it
-/// used `ghd-cut-skin` (face checks) on the photo and `ghd-cut-faces` on frames.
+/// whole frame, the cut's colour models from its seeds; vision.md §4.1). The
+/// Haar station before it used `ghd-cut-skin` (face checks) on the photo and
+/// `ghd-cut-faces` on frames.
 #[derive(Debug)]
 pub struct StationGhd {
     photo: Ghd,

@@ -113,8 +113,8 @@ pub enum CutModels {
     /// that may be garment (from just above the chin to `legs_from`, one certain
     /// background row kept on each side so their edges to the garment stay). The live
     /// frames' detector ([`super::GhdConfig::cut_cnn_frames`]): on the frames, re-learning
-    /// from the cut's own output acquired no more people, and the cut is half of a frame's
-    /// GHD cost (docs/vision.md §4.1).
+    /// from the cut's own output acquired no more people, and with three iterations the cut
+    /// was over half of a frame's GHD cost (docs/vision.md §4.1).
     Seeded,
 }
 
@@ -243,16 +243,11 @@ fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) 
         imgproc::GC_PR_FGD,
     );
     // Head above the chin, the far sides and the feet band are not garment.
-    put(0.0, w as f64, 0.0, chin - 0.05 * u, imgproc::GC_BGD);
     put(0.0, 2.0, 0.0, h as f64, imgproc::GC_BGD);
     put(w as f64 - 2.0, w as f64, 0.0, h as f64, imgproc::GC_BGD);
-    put(
-        0.0,
-        w as f64,
-        chin + cfg.legs_from * u,
-        h as f64,
-        imgproc::GC_BGD,
-    );
+    let (head_end, legs_start) = between_bands(h, chin, u, cfg);
+    put(0.0, w as f64, 0.0, head_end as f64, imgproc::GC_BGD);
+    put(0.0, w as f64, legs_start as f64, h as f64, imgproc::GC_BGD);
     let a = HeadAnchor {
         axis,
         chin,
@@ -263,14 +258,20 @@ fn seed_mask(w: usize, h: usize, axis: f64, chin: f64, u: f64, cfg: &CutConfig) 
     m
 }
 
-/// The rows `[top, bottom)` of a `h`-row crop that [`CutModels::Seeded`] cuts: those of
-/// [`seed_mask`] that are not certain background, plus one certain row on each side.
-fn garment_rows(h: usize, chin: f64, u: f64, cfg: &CutConfig) -> (usize, usize) {
-    // The same rounding as `seed_mask`'s bands: the head's ends at the ceiling, the legs'
-    // starts at the floor.
+/// The rows `[head_end, legs_start)` between [`seed_mask`]'s two certain-background bands
+/// of a crop `h` rows high: the head's, above just over the chin, and the legs', from
+/// `legs_from` down.
+fn between_bands(h: usize, chin: f64, u: f64, cfg: &CutConfig) -> (usize, usize) {
     let row = |v: f64| (v.max(0.0) as usize).min(h);
-    let top = row((chin - 0.05 * u).ceil()).saturating_sub(1);
-    let bottom = (row(chin + cfg.legs_from * u) + 1).min(h);
+    (row((chin - 0.05 * u).ceil()), row(chin + cfg.legs_from * u))
+}
+
+/// The rows `[top, bottom)` of a `h`-row crop that [`CutModels::Seeded`] cuts: those
+/// between [`seed_mask`]'s certain bands, plus one certain row on each side.
+fn garment_rows(h: usize, chin: f64, u: f64, cfg: &CutConfig) -> (usize, usize) {
+    let (head_end, legs_start) = between_bands(h, chin, u, cfg);
+    let top = head_end.saturating_sub(1);
+    let bottom = (legs_start + 1).min(h);
     (top, bottom.max(top + 1).min(h))
 }
 
@@ -459,7 +460,6 @@ pub fn cut_upper_body(
         CutModels::Relearnt(n) => n.max(1),
         CutModels::Seeded => 0,
     };
-    let init = imgproc::GC_INIT_WITH_MASK;
     imgproc::grab_cut(
         &small,
         &mut mask,
@@ -467,14 +467,13 @@ pub fn cut_upper_body(
         &mut bgd,
         &mut fgd,
         iterations,
-        init,
+        imgproc::GC_INIT_WITH_MASK,
     )?;
     if cfg.models == CutModels::Seeded {
         let (top, bottom) = garment_rows(ch, chin, u * q, cfg);
         let rows = Rect::new(0, top as i32, cw as i32, (bottom - top) as i32);
         let band = Mat::roi(&small, rows)?;
         let mut band_mask = Mat::roi_mut(&mut mask, rows)?;
-        let frozen = imgproc::GC_EVAL_FREEZE_MODEL;
         imgproc::grab_cut(
             &band,
             &mut band_mask,
@@ -482,7 +481,7 @@ pub fn cut_upper_body(
             &mut bgd,
             &mut fgd,
             1,
-            frozen,
+            imgproc::GC_EVAL_FREEZE_MODEL,
         )?;
     }
     let labels = mask.data_bytes()?;
