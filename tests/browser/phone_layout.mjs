@@ -62,17 +62,27 @@ try {
   await login(page, st);
   await setTarget(page, photo);
   await takeOff(page);
-  // Closer to the people (≈ 6.5 m ahead in the default scene): W held for a moment.
-  await page.keyboard.down('w');
-  await page.waitForTimeout(1200);
-  await page.keyboard.up('w');
+  // Into GHD's range on live frames (about 2.5–4 m at 640×360; the default scene's target walks
+  // 6–6.5 m ahead): 3 m north by a text command, then wait until the map position shows it.
+  await page.fill('#command-text', 'ACTD MOVXP3YP0');
+  await page.tap('#command-send');
+  await page.waitForFunction(() => parseFloat(document.getElementById('t-pos').textContent) > 2.5, null, WAIT).catch(async (e) => {
+    console.error('not moved:', await page.evaluate(() => [document.getElementById('t-pos').textContent, document.getElementById('command-error').textContent]));
+    throw e;
+  });
   console.error(JSON.stringify({ layout: seen }));
+  // What the station sees while the test waits (a failure's log shows whether people came and went).
+  const watch = setInterval(async () => {
+    const s = await page.evaluate(() => fetch('/api/state').then((r) => r.json())).catch(() => null);
+    if (s) console.error('while waiting:', JSON.stringify({ candidates: (s.candidates || []).length, pos: s.pos, loop: s.loop, state: s.state }));
+  }, 3000);
   const box = await page.waitForSelector('#boxes .person:not(.stale)', { timeout: 90000 }).catch(async (e) => {
     const s = await page.evaluate(() => fetch('/api/state').then((r) => r.json()));
     console.error('no person box; station state:', JSON.stringify({ candidates: s.candidates, target: s.target, loop: s.loop, state: s.state }));
     throw e;
-  });
+  }).finally(() => clearInterval(watch));
   const id = await box.getAttribute('data-candidate');
+  await box.scrollIntoViewIfNeeded(); // the command box left the page scrolled below the video
   const b = await box.boundingBox();
   const selected = page.waitForResponse((r) => r.url().endsWith('/api/target/select'), WAIT);
   await page.touchscreen.tap(b.x + b.width / 2, b.y + b.height / 2);
