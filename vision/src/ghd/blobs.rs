@@ -9,8 +9,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::check::{check, count, ordered, POSITIVE};
 use super::geom::{fold_diff, Region, PHI};
 use super::gradients::ScaledMap;
+use super::GhdError;
 
 /// A 3×3 orientation template: the used cells as (row, column, θ in degrees);
 /// the unused cells (∅) are simply absent.
@@ -27,16 +29,44 @@ pub const C2: Template = &[(0, 0, 90.0), (0, 1, 63.43), (1, 2, 26.57), (2, 2, 0.
 #[serde(default)]
 pub struct BlobConfig {
     /// Base curve threshold in degrees: a curve is detected where ψ ≤ `curve_threshold_deg` · ω
-    /// (spec: T_c = 30° · ω).
+    /// (spec: T_c = 30° · ω). Above 0: ψ ≥ 0, so a threshold of 0 keeps exact matches only.
     pub curve_threshold_deg: f32,
-    /// Starting tolerance ω (spec: 1).
+    /// Starting tolerance ω (spec: 1), above 0.
     pub omega_start: f32,
-    /// Increment of ω when fewer than `min_blobs` blobs formed (spec: 0.5).
+    /// Increment of ω when fewer than `min_blobs` blobs formed (spec: 0.5): above 0, and
+    /// large enough that `omega_max` is reached in at most [`MAX_OMEGA_STEPS`] steps
+    /// (each step reruns the blob search over all eight maps; at 0 the retry never ends).
     pub omega_step: f32,
-    /// Largest ω tried (spec: 2).
+    /// Largest ω tried (spec: 2), at least `omega_start`.
     pub omega_max: f32,
-    /// Fewer blobs than this triggers the retry (spec: 2).
+    /// Fewer blobs than this triggers the retry (spec: 2), at least 1.
     pub min_blobs: usize,
+}
+
+/// The most ω steps [`BlobConfig::validate`] allows from `omega_start` to `omega_max`
+/// (the spec takes two: ω = 1, 1.5, 2).
+pub const MAX_OMEGA_STEPS: f32 = 32.0;
+
+impl BlobConfig {
+    /// Every field in the range its doc comment gives, or [`GhdError::Config`] naming it.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        check("curve_threshold_deg", self.curve_threshold_deg, POSITIVE)?;
+        check("omega_start", self.omega_start, POSITIVE)?;
+        check("omega_max", self.omega_max, POSITIVE)?;
+        let (start, max, step) = (self.omega_start, self.omega_max, self.omega_step);
+        let got = format!("{max} < omega_start {start}");
+        ordered("omega_max", max >= start, "≥ omega_start", got)?;
+        check("omega_step", step, POSITIVE)?;
+        let steps = (max - start) / step;
+        let got = format!("{step} ({steps} steps from {start} to {max})");
+        let order = format!("≥ (omega_max − omega_start) / {MAX_OMEGA_STEPS}");
+        ordered("omega_step", steps <= MAX_OMEGA_STEPS, &order, got)?;
+        // Below half an f32 unit of `omega_max`, ω + step == ω and ω stops growing.
+        let got = format!("{step} at omega_max {max}");
+        let order = "large enough to change ω at omega_max (f32)";
+        ordered("omega_step", max + step > max, order, got)?;
+        count("min_blobs", self.min_blobs)
+    }
 }
 
 impl Default for BlobConfig {
@@ -246,11 +276,12 @@ fn blobs_at(maps: &[ScaledMap], threshold: f32) -> (Vec<Blob>, Vec<CurveHit>) {
 
 /// Blob filtering with the ω retry loop (§2.2): ω starts at `omega_start`
 /// and grows by `omega_step` while fewer than `min_blobs` blobs form, up to `omega_max`.
+/// The loop ends for a config that passes [`BlobConfig::validate`].
 pub fn find_blobs(maps: &[ScaledMap], cfg: &BlobConfig) -> BlobResult {
     let mut omega = cfg.omega_start;
     loop {
         let (blobs, hits) = blobs_at(maps, cfg.curve_threshold_deg * omega);
-        let step = cfg.omega_step.max(f32::EPSILON);
+        let step = cfg.omega_step;
         if blobs.len() >= cfg.min_blobs || omega + step > cfg.omega_max + 1e-6 {
             return BlobResult { blobs, hits, omega };
         }
@@ -351,6 +382,76 @@ mod tests {
         let shoulders = blobs.iter().find(|b| b.region.y == 9.0).map(|b| b.region);
         assert_eq!(head, Some(Region::new(9.0, 2.0, 6.0, 3.0)));
         assert_eq!(shoulders, Some(Region::new(3.0, 9.0, 18.0, 3.0)));
+    }
+
+    /// The message of `cfg`'s validation error, or "" when it validates.
+    fn rejection(cfg: BlobConfig) -> String {
+        cfg.validate()
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn blob_config_rejects_what_would_stall_or_skip_the_retry() {
+        assert!(BlobConfig::default().validate().is_ok());
+        let d = BlobConfig::default;
+        let cases = [
+            (
+                BlobConfig {
+                    omega_step: 0.0,
+                    ..d()
+                },
+                "omega_step: must be > 0 and finite, got 0",
+            ),
+            (
+                BlobConfig {
+                    omega_step: 1e-3,
+                    ..d()
+                },
+                "omega_step: must be ≥ (omega_max − omega_start) / 32",
+            ),
+            (
+                BlobConfig {
+                    omega_start: 2.0,
+                    omega_step: 1e-9,
+                    ..d()
+                },
+                "omega_step: must be large enough to change ω at omega_max",
+            ),
+            (
+                BlobConfig {
+                    omega_max: 0.5,
+                    ..d()
+                },
+                "omega_max: must be ≥ omega_start, got 0.5 < omega_start 1",
+            ),
+            (
+                BlobConfig {
+                    curve_threshold_deg: f32::NAN,
+                    ..d()
+                },
+                "curve_threshold_deg: must be > 0 and finite, got NaN",
+            ),
+            (
+                BlobConfig {
+                    omega_start: f32::INFINITY,
+                    ..d()
+                },
+                "omega_start: must be > 0 and finite, got inf",
+            ),
+            (
+                BlobConfig {
+                    min_blobs: 0,
+                    ..d()
+                },
+                "min_blobs: must be ≥ 1, got 0",
+            ),
+        ];
+        for (cfg, message) in cases {
+            let e = rejection(cfg);
+            assert!(e.contains(message), "want {message:?}, got {e:?}");
+        }
     }
 
     #[test]

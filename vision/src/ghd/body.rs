@@ -8,9 +8,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::blobs::{match_template_in, Template};
+use super::blobs::{match_template_in, BlobConfig, Template};
+use super::check::{check, ordered, FINITE, POSITIVE};
 use super::geom::{Region, PHI};
 use super::gradients::ScaledMap;
+use super::GhdError;
 
 /// The gap template G = [[∅, −90, ∅], [∅, ∅, ∅], [−26.57, ∅, −153.43]] (§2.3),
 /// folded mod 180 like the curve templates.
@@ -23,9 +25,44 @@ pub struct BodyConfig {
     /// T_G at ω = 1, degrees (spec: 120°).
     pub gap_threshold_deg: f32,
     /// Decrease of T_G per unit of ω above 1 (spec: 60°: T_G = 120° − 60°(ω − 1)).
+    /// With `gap_threshold_deg`, T_G must stay above 0 at every ω the blob retry can
+    /// reach ([`BodyConfig::validate`]): ψ ≥ 0, so a T_G ≤ 0 finds no gap (at 0 only an
+    /// exact match).
     pub gap_threshold_per_omega: f32,
-    /// The gap map is the scaled map whose cell is closest to this share of W_h.
+    /// The gap map is the scaled map whose cell is closest to this share of W_h (above 0).
     pub gap_cell_per_head_width: f64,
+}
+
+impl BodyConfig {
+    /// T_G = `gap_threshold_deg` − `gap_threshold_per_omega` · (ω − 1), degrees (§2.3).
+    pub fn gap_threshold(&self, omega: f32) -> f32 {
+        self.gap_threshold_deg - self.gap_threshold_per_omega * (omega - 1.0)
+    }
+
+    /// Every field finite, the gap cell share above 0 and T_G above 0 over the ω range
+    /// of `blobs` (`omega_start` to `omega_max`; T_G is linear in ω, so its two ends),
+    /// or [`GhdError::Config`] naming the field.
+    pub fn validate(&self, blobs: &BlobConfig) -> Result<(), GhdError> {
+        check("gap_threshold_deg", self.gap_threshold_deg, FINITE)?;
+        check(
+            "gap_threshold_per_omega",
+            self.gap_threshold_per_omega,
+            FINITE,
+        )?;
+        check(
+            "gap_cell_per_head_width",
+            self.gap_cell_per_head_width,
+            POSITIVE,
+        )?;
+        for omega in [blobs.omega_start, blobs.omega_max] {
+            let t = self.gap_threshold(omega);
+            let got = format!("T_G = {t} at ω = {omega}");
+            let order = "such that T_G = gap_threshold_deg − gap_threshold_per_omega · (ω − 1) \
+                         > 0 for ω in [blobs.omega_start, blobs.omega_max]";
+            ordered("gap_threshold_deg", t > 0.0, order, got)?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for BodyConfig {
@@ -203,7 +240,7 @@ pub fn find_gaps(maps: &[ScaledMap], a: &Anchor, omega: f32, cfg: &BodyConfig) -
             ..GapResult::default()
         };
     };
-    let threshold = cfg.gap_threshold_deg - cfg.gap_threshold_per_omega * (omega - 1.0);
+    let threshold = cfg.gap_threshold(omega);
     let blocks = gap_and_neck_blocks(a);
     let s = map.step as f64;
     let search = blocks[0].union(&blocks[1]).union(&blocks[2]);
@@ -357,6 +394,45 @@ mod tests {
         assert!((b[0].x - (200.0 - s / 2.0)).abs() < 1e-9);
         assert!((b[1].right() - (200.0 + s / 2.0)).abs() < 1e-9);
         assert!((b[0].right() - b[1].x).abs() < 1e-9);
+    }
+
+    #[test]
+    fn body_config_wants_a_gap_threshold_above_zero_at_every_reachable_omega() {
+        let (body, blobs) = (BodyConfig::default(), BlobConfig::default());
+        assert!(body.validate(&blobs).is_ok());
+        assert_eq!(body.gap_threshold(2.0), 60.0, "§2.3: 120° − 60°(ω − 1)");
+        let reject = |c: &BodyConfig, b: &BlobConfig| {
+            c.validate(b)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default()
+        };
+        // With the spec's T_G, ω = 3 leaves no gap threshold.
+        let far = BlobConfig {
+            omega_max: 3.0,
+            ..BlobConfig::default()
+        };
+        let e = reject(&body, &far);
+        assert!(
+            e.contains("gap_threshold_deg: must be such that T_G")
+                && e.contains("T_G = 0 at ω = 3"),
+            "{e}"
+        );
+        let nan = BodyConfig {
+            gap_threshold_per_omega: f32::NAN,
+            ..BodyConfig::default()
+        };
+        let e = reject(&nan, &blobs);
+        assert!(
+            e.contains("gap_threshold_per_omega: must be finite, got NaN"),
+            "{e}"
+        );
+        let no_cell = BodyConfig {
+            gap_cell_per_head_width: 0.0,
+            ..BodyConfig::default()
+        };
+        let e = reject(&no_cell, &blobs);
+        assert!(e.contains("gap_cell_per_head_width: must be > 0"), "{e}");
     }
 
     #[test]

@@ -10,9 +10,11 @@
 use serde::{Deserialize, Serialize};
 
 use super::blobs::Blob;
+use super::check::{check, FINITE, POSITIVE};
 use super::confidence::confidence_curve;
 use super::face::Face;
 use super::geom::{Region, PHI};
+use super::GhdError;
 
 /// The explanation that won for a candidate (vision.md §2.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -31,17 +33,23 @@ pub enum Case {
 /// One Gaussian factor exp(−((η − δ)/σ)²) of the pair score.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Gauss {
-    /// Expected value δ.
+    /// Expected value δ (finite).
     pub delta: f64,
-    /// Spread σ (> 0).
+    /// Spread σ (> 0 and finite: at σ = 0 the factor is 0/0 = NaN at η = δ).
     pub sigma: f64,
 }
 
 impl Gauss {
     /// The factor for measure `eta`.
     pub fn score(&self, eta: f64) -> f64 {
-        let z = (eta - self.delta) / self.sigma.max(1e-9);
+        let z = (eta - self.delta) / self.sigma;
         (-z * z).exp()
+    }
+
+    /// δ finite and σ above 0, or [`GhdError::Config`] naming `delta` or `sigma`.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        check("delta", self.delta, FINITE)?;
+        check("sigma", self.sigma, POSITIVE)
     }
 }
 
@@ -60,6 +68,26 @@ pub struct PairTable {
     pub width_ratio: Gauss,
     /// E: area (a₁ + a₂)/H²; δ = 1/20, σ = 1/20. `None` drops the factor.
     pub area: Option<Gauss>,
+}
+
+impl PairTable {
+    /// Every factor's δ and σ in range ([`Gauss::validate`]), or [`GhdError::Config`]
+    /// naming the measure (`area.sigma: …`).
+    pub fn validate(&self) -> Result<(), GhdError> {
+        let all = [
+            ("horizontal", Some(&self.horizontal)),
+            ("vertical", Some(&self.vertical)),
+            ("head_ratio", Some(&self.head_ratio)),
+            ("width_ratio", Some(&self.width_ratio)),
+            ("area", self.area.as_ref()),
+        ];
+        for (name, g) in all {
+            if let Some(g) = g {
+                g.validate().map_err(|e| e.within(name))?;
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for PairTable {
@@ -269,6 +297,46 @@ mod tests {
             Part::from_region(Region::centred(120.0, 100.0 + PHI * w, w * PHI * PHI, 20.0));
         // A: η = 0.5 = σ → factor e^{-1}.
         assert!((pair_probability(&head, &shifted, 480.0, &t) - (-1.0f64).exp()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_pair_table_wants_finite_centres_and_positive_spreads() {
+        assert!(PairTable::default().validate().is_ok());
+        let reject = |t: PairTable| {
+            t.validate()
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default()
+        };
+        let flat_area = PairTable {
+            area: Some(Gauss {
+                delta: 0.05,
+                sigma: 0.0,
+            }),
+            ..PairTable::default()
+        };
+        let e = reject(flat_area);
+        assert!(
+            e.contains("area.sigma: must be > 0 and finite, got 0"),
+            "{e}"
+        );
+        let lost = PairTable {
+            vertical: Gauss {
+                delta: f64::NAN,
+                sigma: 1.0,
+            },
+            ..PairTable::default()
+        };
+        let e = reject(lost);
+        assert!(e.contains("vertical.delta: must be finite, got NaN"), "{e}");
+        let no_area = PairTable {
+            area: None,
+            ..PairTable::default()
+        };
+        assert!(
+            no_area.validate().is_ok(),
+            "a dropped factor is not checked"
+        );
     }
 
     #[test]

@@ -29,6 +29,8 @@ use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::check::{check, check_some, count, ordered, whole, Span, NON_NEGATIVE, POSITIVE};
+use super::check::{SHARE, UNIT};
 use super::geom::{Mask, Region, PHI};
 use super::skin::skin_in;
 use super::template::{template_in, Placement};
@@ -42,6 +44,12 @@ const GRABCUT_SEED: i32 = 0x6863;
 
 /// Tunables of the graph-cut upper body. Lengths are in head units `u`
 /// (the face box width, or 0.85 head-blob widths without a face).
+///
+/// [`CutConfig::validate`] checks the ranges the fields' comments give and the
+/// order of the seed zones: across the body axis the certain chest inside the probable
+/// torso inside the crop (`chest_half_width` ≤ `torso_half_width` ≤ `crop_half_width`),
+/// down from the chin the chest before the legs' band and the band inside the crop
+/// (0 ≤ `chest_rows.0` < `chest_rows.1` ≤ `legs_from` < `crop_below_chin`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct CutConfig {
@@ -50,7 +58,8 @@ pub struct CutConfig {
     /// Crop extent below the chin, head units (past `legs_from`, so the legs
     /// feed the background colour model).
     pub crop_below_chin: f64,
-    /// The crop is resized to this height for the cut (speed; ~128 is plenty).
+    /// The crop is resized to this height for the cut (speed; ~128 is plenty), at least
+    /// [`MIN_CUT_HEIGHT`].
     pub cut_height: i32,
     /// How the garment and background colour models are learnt ([`CutModels`]).
     pub models: CutModels,
@@ -69,17 +78,20 @@ pub struct CutConfig {
     /// still overlaps a median garment by ~0.7 and a knee-long coat keeps ~0.8.
     pub legs_from: f64,
     /// Rows/columns with less than this share of the fullest one's garment
-    /// pixels do not extend the box (thin leaks, a hand, a strap).
+    /// pixels do not extend the box (thin leaks, a hand, a strap); in [0, 1] (0: the
+    /// plain bounding box).
     pub coverage: f64,
-    /// The template shrinks until at least this share of it is garment.
+    /// The template shrinks until at least this share of it is garment; in (0, 1].
     pub template_fill: f64,
     /// Where the template goes in the garment.
     pub template_placement: Placement,
     /// With [`Placement::Largest`], the template's centre is at most this
     /// many head units below the chin (the chest; the labelled garment
-    /// ends 3.2 u below the chin on the median CCP photo, see `legs_from`).
+    /// ends 3.2 u below the chin on the median CCP photo, see `legs_from`); above 0,
+    /// the garment starts below the chin.
     pub template_max_below_chin: f64,
-    /// Only the most probable this many people get a cut (each costs a few ms).
+    /// Only the most probable this many people get a cut (each costs a few ms); at
+    /// least 1 (no cut at all is `cut: None` in [`super::GhdConfig`]).
     pub max_people: usize,
     /// The template avoids skin-coloured pixels (the fixed skin box of
     /// [`super::skin`]; not when the chest itself is skin-coloured): arms, a
@@ -94,8 +106,83 @@ pub struct CutConfig {
     /// so it never undoes it); None = as cut. Why: a garment is roughly
     /// symmetric about the body axis, while what the cut joins to one side
     /// of it is not — a handbag or a coat over the arm, a bent arm, a hand
-    /// on the hip. See [`within_side_ratio`] for the measurements.
+    /// on the hip. See [`within_side_ratio`] for the measurements. At least 1
+    /// (1 = a strict mirror of the narrower side).
     pub max_side_ratio: Option<f64>,
+}
+
+/// The least [`CutConfig::cut_height`]: the cut skips crops under 16 px (the seeds need
+/// rows for the head band, the chest and the legs' band, and GrabCut at least 10 pixels
+/// of each certain label), and a cut height under it would shrink every crop below that.
+pub const MIN_CUT_HEIGHT: i32 = 16;
+
+impl CutConfig {
+    /// Every field in the range its comment gives and the seed zones in order (see
+    /// [`CutConfig`]), or [`GhdError::Config`] naming the field.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        self.validate_sizes()?;
+        self.validate_zones()?;
+        self.validate_template()?;
+        if let Some(m) = &self.min_extent {
+            m.validate().map_err(|e| e.within("min_extent"))?;
+        }
+        check_some("max_side_ratio", self.max_side_ratio, Span::AtLeast(1.0))
+    }
+
+    /// The cut's size, models and head count.
+    fn validate_sizes(&self) -> Result<(), GhdError> {
+        whole(
+            "cut_height",
+            "",
+            self.cut_height,
+            (MIN_CUT_HEIGHT.into(), i64::MAX),
+        )?;
+        if let CutModels::Relearnt(n) = self.models {
+            whole("models", "Relearnt iterations", n, (1, i64::MAX))?;
+        }
+        count("max_people", self.max_people)
+    }
+
+    /// The seed zones: each size above 0, across the axis and down from the chin in order.
+    fn validate_zones(&self) -> Result<(), GhdError> {
+        let (chest, torso, crop) = (
+            self.chest_half_width,
+            self.torso_half_width,
+            self.crop_half_width,
+        );
+        check("chest_half_width", chest, POSITIVE)?;
+        check("torso_half_width", torso, POSITIVE)?;
+        check("crop_half_width", crop, POSITIVE)?;
+        let got = format!("chest {chest}, torso {torso}, crop {crop}");
+        let order = "chest_half_width ≤ torso_half_width ≤ crop_half_width";
+        ordered(
+            "torso_half_width",
+            chest <= torso && torso <= crop,
+            order,
+            got,
+        )?;
+        let ((top, bottom), legs, below) = (self.chest_rows, self.legs_from, self.crop_below_chin);
+        check("chest_rows.0", top, NON_NEGATIVE)?;
+        check("chest_rows.1", bottom, POSITIVE)?;
+        check("legs_from", legs, POSITIVE)?;
+        check("crop_below_chin", below, POSITIVE)?;
+        let got =
+            format!("chest_rows ({top}, {bottom}), legs_from {legs}, crop_below_chin {below}");
+        let order = "chest_rows.0 < chest_rows.1 ≤ legs_from < crop_below_chin";
+        let down = top < bottom && bottom <= legs && legs < below;
+        ordered("chest_rows", down, order, got)
+    }
+
+    /// The template's fill, placement limit and the box's coverage.
+    fn validate_template(&self) -> Result<(), GhdError> {
+        check("coverage", self.coverage, UNIT)?;
+        check("template_fill", self.template_fill, SHARE)?;
+        check(
+            "template_max_below_chin",
+            self.template_max_below_chin,
+            POSITIVE,
+        )
+    }
 }
 
 /// How the cut learns its two colour models, and over which pixels it cuts.
@@ -105,7 +192,8 @@ pub struct CutConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CutModels {
-    /// OpenCV's GrabCut over the whole crop for this many iterations (at least 1): before
+    /// OpenCV's GrabCut over the whole crop for this many iterations (at least 1, else
+    /// GrabCut returns the seeds uncut; [`CutConfig::validate`]): before
     /// every graph cut the models are re-learnt from the current labels, the first time
     /// from the seeds, then from the previous cut's own output. The photo's detector: 3.
     Relearnt(i32),
@@ -129,13 +217,19 @@ pub enum CutModels {
 /// this, so purity does not change.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MinExtent {
-    /// Half-width about the body axis, head units.
+    /// Half-width about the body axis, head units (above 0).
     pub half_width: f64,
-    /// Reach below the chin, head units.
+    /// Reach below the chin, head units (above 0).
     pub below_chin: f64,
 }
 
 impl MinExtent {
+    /// Both lengths above 0 and finite, or [`GhdError::Config`] naming the field.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        check("half_width", self.half_width, POSITIVE)?;
+        check("below_chin", self.below_chin, POSITIVE)
+    }
+
     /// The body model of vision.md §2.2–2.3: shoulders φ² head widths wide
     /// (table D, δ = φ²), the waist two head heights (head height = φ head
     /// widths, table C) below the chin.
@@ -333,7 +427,7 @@ pub fn robust_box(
     Some((x0, y0, x1, y1))
 }
 
-/// `upper` with its wider side about `axis` cut to `ratio` times the
+/// `upper` with its wider side about `axis` cut to `ratio` (≥ 1) times the
 /// narrower one ([`CutConfig::max_side_ratio`]); unchanged when the axis is
 /// not inside it.
 ///
@@ -350,7 +444,7 @@ pub fn within_side_ratio(upper: &Region, axis: f64, ratio: f64) -> Region {
     if left <= 0.0 || right <= 0.0 {
         return *upper;
     }
-    let most = left.min(right) * ratio.max(1.0);
+    let most = left.min(right) * ratio;
     let (left, right) = (left.min(most), right.min(most));
     Region::new(axis - left, upper.y, left + right, upper.h)
 }
@@ -428,7 +522,7 @@ pub fn cut_upper_body(
     }
     let crop_rect = Rect::new(x0 as i32, y0 as i32, (x1 - x0) as i32, (y1 - y0) as i32);
     let roi = Mat::roi(bgr, crop_rect)?;
-    let q = (cfg.cut_height.max(16) as f64 / (y1 - y0) as f64).min(1.0);
+    let q = (cfg.cut_height as f64 / (y1 - y0) as f64).min(1.0);
     let (cw, ch) = (
         (((x1 - x0) as f64 * q).round() as usize).max(8),
         (((y1 - y0) as f64 * q).round() as usize).max(8),
@@ -457,7 +551,7 @@ pub fn cut_upper_body(
     // Both start from k-means over the whole crop; `Relearnt` goes on over it, `Seeded`
     // stops there and cuts the garment rows with the models frozen.
     let iterations = match cfg.models {
-        CutModels::Relearnt(n) => n.max(1),
+        CutModels::Relearnt(n) => n,
         CutModels::Seeded => 0,
     };
     imgproc::grab_cut(
@@ -706,6 +800,107 @@ mod tests {
         assert!(top > 0 && bottom < h, "the head and the legs are left out");
         assert_eq!(garment_rows(h, -40.0, u, &cfg).0, 0);
         assert_eq!(garment_rows(h, 200.0, u, &cfg), (h - 1, h));
+    }
+
+    #[test]
+    fn cut_config_rejects_out_of_range_and_out_of_order_settings() {
+        assert!(CutConfig::default().validate().is_ok());
+        let d = CutConfig::default;
+        let cases = [
+            (
+                CutConfig {
+                    models: CutModels::Relearnt(0),
+                    ..d()
+                },
+                "models: Relearnt iterations must be ≥ 1, got 0",
+            ),
+            (
+                CutConfig {
+                    cut_height: 8,
+                    ..d()
+                },
+                "cut_height: must be ≥ 16, got 8",
+            ),
+            (
+                CutConfig {
+                    max_people: 0,
+                    ..d()
+                },
+                "max_people: must be ≥ 1, got 0",
+            ),
+            (
+                CutConfig {
+                    chest_rows: (1.8, 0.7),
+                    ..d()
+                },
+                "chest_rows: must be chest_rows.0 < chest_rows.1 ≤ legs_from < crop_below_chin",
+            ),
+            (
+                CutConfig {
+                    legs_from: 7.0,
+                    ..d()
+                },
+                "got chest_rows (0.7, 1.8), legs_from 7, crop_below_chin 6.2",
+            ),
+            (
+                CutConfig {
+                    torso_half_width: 3.5,
+                    ..d()
+                },
+                "torso_half_width: must be chest_half_width ≤ torso_half_width ≤ crop_half_width",
+            ),
+            (
+                CutConfig {
+                    chest_half_width: f64::NAN,
+                    ..d()
+                },
+                "chest_half_width: must be > 0 and finite, got NaN",
+            ),
+            (
+                CutConfig {
+                    coverage: 1.2,
+                    ..d()
+                },
+                "coverage: must be in [0, 1], got 1.2",
+            ),
+            (
+                CutConfig {
+                    template_fill: 0.0,
+                    ..d()
+                },
+                "template_fill: must be in (0, 1], got 0",
+            ),
+            (
+                CutConfig {
+                    max_side_ratio: Some(0.9),
+                    ..d()
+                },
+                "max_side_ratio: must be ≥ 1 and finite, got 0.9",
+            ),
+            (
+                CutConfig {
+                    min_extent: Some(MinExtent {
+                        half_width: 0.0,
+                        below_chin: 1.0,
+                    }),
+                    ..d()
+                },
+                "min_extent.half_width: must be > 0 and finite, got 0",
+            ),
+        ];
+        for (cfg, message) in cases {
+            let e = cfg
+                .validate()
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains(message), "want {message:?}, got {e:?}");
+        }
+        let seeded = CutConfig {
+            models: CutModels::Seeded,
+            ..d()
+        };
+        assert!(seeded.validate().is_ok(), "Seeded has no iteration count");
     }
 
     #[test]

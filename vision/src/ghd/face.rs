@@ -16,6 +16,7 @@ use opencv::objdetect::CascadeClassifier;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::check::{check, check_some, count, whole, Span, NON_NEGATIVE, POSITIVE, SHARE, UNIT};
 use super::confidence::confidence_for;
 use super::geom::Region;
 use super::model_file::load_model;
@@ -30,27 +31,32 @@ pub struct FaceConfig {
     pub cascade_dir: PathBuf,
     /// Cascade file name inside `cascade_dir`.
     pub cascade_file: String,
-    /// Pyramid scale step of `detectMultiScale2`.
+    /// Pyramid scale step of `detectMultiScale2`: above 1 (OpenCV's requirement; each
+    /// level is this much smaller than the last). A step near 1 is valid but costly: the
+    /// levels grow as 1 / ln(step).
     pub scale_factor: f64,
-    /// Neighbours a cluster needs (higher = more precise; "tuned for precision").
+    /// Neighbours a cluster needs (higher = more precise; "tuned for precision"), at
+    /// least 1: with 0 OpenCV groups nothing and every count is 1, so the confidence `f`
+    /// of vision.md §2.2 (raw detections at a cluster) tells nothing.
     pub min_neighbors: i32,
-    /// Smallest face searched, working pixels (the cascade's window is 24).
+    /// Smallest face searched, working pixels (the cascade's window is 24), at least 1.
     pub min_face: i32,
     /// Search only around head-blob candidates (fast) instead of the whole image.
     pub around_heads: bool,
-    /// At most this many head candidates get a face search.
+    /// At most this many head candidates get a face search (at least 1).
     pub max_head_regions: usize,
-    /// Size of the searched square around a head blob, in blob widths.
+    /// Size of the searched square around a head blob, in blob widths (above 0).
     pub head_region_scale: f64,
     /// Also search the whole image, on a copy scaled so that faces at least
     /// this share of the short side fill the cascade's 24-px window (None =
     /// faithful: heads only). Why: on CCP the faithful search found no face
     /// around any head blob on about half the photos, and the person was
     /// then explained by background blobs; a coarse whole-image pass costs
-    /// about a quarter of a full-resolution one.
+    /// about a quarter of a full-resolution one. In (0, 1]: a share of the short side.
     pub whole_image_min_share: Option<f64>,
     /// Pyramid scale step of the coarse whole-image pass (a coarser step than
-    /// `scale_factor` keeps it cheap; the head searches stay fine).
+    /// `scale_factor` keeps it cheap; the head searches stay fine); above 1, as
+    /// `scale_factor`.
     pub coarse_scale_factor: f64,
     /// Run the coarse whole-image pass only when the searches around the
     /// head candidates found no face (false = always, as `ghd-cut`). Why:
@@ -59,13 +65,13 @@ pub struct FaceConfig {
     pub coarse_only_without_faces: bool,
     /// Faces whose inner part holds less than this share of skin-coloured
     /// pixels are dropped ([`super::skin`]; None = faithful: every face
-    /// the cascade reports is kept).
+    /// the cascade reports is kept). In [0, 1].
     pub min_skin_share: Option<f64>,
     /// Faces whose chin has less than this many face widths of image below
     /// it are dropped (None = faithful). Why: a person whose chest is not
     /// in the image yields no template (the cut's chest seed lies 0.7–1.8
     /// face widths below the chin), while false faces on knees and shoes
-    /// sit at the bottom of a photo.
+    /// sit at the bottom of a photo. At least 0.
     pub min_room_below: Option<f64>,
     /// A second cascade (in `cascade_dir`) run over the whole image, as is
     /// and mirrored, when no plausible frontal face was found (None =
@@ -75,7 +81,7 @@ pub struct FaceConfig {
     pub fallback_cascade_file: Option<String>,
     /// Smallest face of the fallback pass as a share of the image's short
     /// side, as in `whole_image_min_share` (0.05: `ghd-cut-faces`' whole-image
-    /// pass, which found the faces the 8 % of `ghd-cut` missed).
+    /// pass, which found the faces the 8 % of `ghd-cut` missed); in (0, 1].
     pub fallback_min_share: f64,
     /// A face on the body of a higher face is dropped
     /// ([`super::plausible::on_the_body_of`]; false = faithful). Why: the
@@ -101,6 +107,27 @@ pub struct FaceConfig {
 }
 
 impl FaceConfig {
+    /// Every numeric field in the range its doc comment gives, and the MTCNN config
+    /// ([`MtcnnConfig::validate`], under `cnn`), or [`GhdError::Config`] naming the field.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        // OpenCV asserts a step above 1 in `detectMultiScale2`.
+        let step = Span::Above(1.0);
+        check("scale_factor", self.scale_factor, step)?;
+        check("coarse_scale_factor", self.coarse_scale_factor, step)?;
+        whole("min_neighbors", "", self.min_neighbors, (1, i64::MAX))?;
+        whole("min_face", "", self.min_face, (1, i64::MAX))?;
+        count("max_head_regions", self.max_head_regions)?;
+        check("head_region_scale", self.head_region_scale, POSITIVE)?;
+        check_some("whole_image_min_share", self.whole_image_min_share, SHARE)?;
+        check_some("min_skin_share", self.min_skin_share, UNIT)?;
+        check_some("min_room_below", self.min_room_below, NON_NEGATIVE)?;
+        check("fallback_min_share", self.fallback_min_share, SHARE)?;
+        match &self.cnn {
+            Some(c) => c.validate().map_err(|e| e.within("cnn")),
+            None => Ok(()),
+        }
+    }
+
     /// The search on a live frame: this one, or with
     /// [`FaceConfig::frames_around_heads`] the faithful search around the heads.
     pub fn for_frames(&self) -> FaceConfig {
@@ -183,8 +210,9 @@ pub fn load_cascade(path: &Path) -> Result<CascadeClassifier, GhdError> {
 }
 
 impl FaceDetector {
-    /// Load the cascade named by `cfg`.
+    /// Load the cascade named by `cfg`, after [`FaceConfig::validate`].
     pub fn new(cfg: &FaceConfig) -> Result<Self, GhdError> {
+        cfg.validate()?;
         let cascade = load_cascade(&cfg.cascade_dir.join(&cfg.cascade_file))?;
         Ok(Self {
             cascade,
@@ -217,7 +245,7 @@ impl FaceDetector {
             &view,
             &mut objects,
             &mut counts,
-            self.cfg.scale_factor.max(1.01),
+            self.cfg.scale_factor,
             self.cfg.min_neighbors,
             0,
             Size::new(min, min),
@@ -351,6 +379,94 @@ mod tests {
                 assert!(path.ends_with("haarcascade_frontalface_default.xml"))
             }
             other => panic!("expected CascadeMissing, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn face_config_rejects_out_of_range_settings_by_name() {
+        assert!(FaceConfig::default().validate().is_ok());
+        let d = FaceConfig::default;
+        let cases = [
+            (
+                FaceConfig {
+                    scale_factor: 1.0,
+                    ..d()
+                },
+                "scale_factor: must be > 1 and finite, got 1",
+            ),
+            (
+                FaceConfig {
+                    coarse_scale_factor: f64::NAN,
+                    ..d()
+                },
+                "coarse_scale_factor: must be > 1 and finite, got NaN",
+            ),
+            (
+                FaceConfig {
+                    min_neighbors: 0,
+                    ..d()
+                },
+                "min_neighbors: must be ≥ 1, got 0",
+            ),
+            (
+                FaceConfig {
+                    max_head_regions: 0,
+                    ..d()
+                },
+                "max_head_regions: must be ≥ 1, got 0",
+            ),
+            (
+                FaceConfig {
+                    whole_image_min_share: Some(0.0),
+                    ..d()
+                },
+                "whole_image_min_share: must be in (0, 1], got 0",
+            ),
+            (
+                FaceConfig {
+                    min_skin_share: Some(1.5),
+                    ..d()
+                },
+                "min_skin_share: must be in [0, 1], got 1.5",
+            ),
+            (
+                FaceConfig {
+                    min_room_below: Some(-1.0),
+                    ..d()
+                },
+                "min_room_below: must be ≥ 0 and finite, got -1",
+            ),
+            (
+                FaceConfig {
+                    cnn: Some(MtcnnConfig {
+                        scale_factor: 1.0,
+                        ..MtcnnConfig::default()
+                    }),
+                    ..d()
+                },
+                "cnn.scale_factor: must be in (0, 1), got 1",
+            ),
+        ];
+        for (cfg, message) in cases {
+            let e = cfg
+                .validate()
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains(message), "want {message:?}, got {e:?}");
+        }
+    }
+
+    #[test]
+    fn a_bad_face_config_fails_before_the_cascade_is_looked_for() {
+        let cfg = FaceConfig {
+            cascade_dir: PathBuf::from("/nonexistent/cascades"),
+            scale_factor: 0.9,
+            ..FaceConfig::default()
+        };
+        match FaceDetector::new(&cfg) {
+            Err(GhdError::Config(m)) => assert!(m.starts_with("scale_factor"), "{m}"),
+            other => panic!("expected Config, got {other:?}"),
         }
     }
 

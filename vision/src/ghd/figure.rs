@@ -8,7 +8,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::check::{check, SHARE};
 use super::geom::{Mask, Plane, Region, PHI};
+use super::GhdError;
 
 /// Segmentation label of the head (head blob + neck blocks 4, 5).
 pub const HEAD: u8 = 1;
@@ -21,8 +23,17 @@ pub const LOWER: u8 = 3;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct FigureConfig {
-    /// Share of each block's pixels kept as outline, by magnitude (spec: top 25 %).
+    /// Share of each block's pixels kept as outline, by magnitude (spec: top 25 %), in
+    /// (0, 1]: 0 would ask for no outline at all (each block's strongest pixels would
+    /// still be kept).
     pub outline_share: f64,
+}
+
+impl FigureConfig {
+    /// `outline_share` in (0, 1], or [`GhdError::Config`] naming it.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        check("outline_share", self.outline_share, SHARE)
+    }
 }
 
 impl Default for FigureConfig {
@@ -74,7 +85,8 @@ fn outline_block(mag: &Plane, r: &Region, share: f64, out: &mut Mask) {
     if values.is_empty() {
         return;
     }
-    let k = ((values.len() as f64) * (1.0 - share.clamp(0.0, 1.0))) as usize;
+    // `as usize` and `min` keep k inside the block for any share, even out of [0, 1].
+    let k = ((values.len() as f64) * (1.0 - share)) as usize;
     let k = k.min(values.len() - 1);
     let (_, cut, _) = values.select_nth_unstable_by(k, f32::total_cmp);
     let cut = cut.max(f32::MIN_POSITIVE);
@@ -182,6 +194,23 @@ mod tests {
         outline_block(&mag, &Region::new(0.0, 0.0, 10.0, 10.0), 0.25, &mut out);
         assert_eq!(out.data.iter().filter(|&&v| v != 0).count(), 25);
         assert!(out.data[75..].iter().all(|&v| v == 255));
+    }
+
+    #[test]
+    fn the_outline_share_is_a_share() {
+        assert!(FigureConfig::default().validate().is_ok());
+        assert!(FigureConfig { outline_share: 1.0 }.validate().is_ok());
+        for bad in [0.0, -0.25, 1.5, f64::NAN] {
+            let e = FigureConfig { outline_share: bad }
+                .validate()
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(
+                e.contains(&format!("outline_share: must be in (0, 1], got {bad}")),
+                "{e}"
+            );
+        }
     }
 
     #[test]

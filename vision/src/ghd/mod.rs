@@ -18,6 +18,7 @@
 pub mod blobs;
 pub mod body;
 pub mod cases;
+mod check;
 pub mod confidence;
 pub mod cut;
 pub mod face;
@@ -48,6 +49,7 @@ pub use person::Parts;
 use blobs::{BlobConfig, BlobResult};
 use body::BodyConfig;
 use cases::{face_cases, head_shoulder, Hypothesis, PairTable, Scene};
+use check::{check, check_some, count, ordered, whole, UNIT};
 use cut::{CutConfig, HeadAnchor};
 use face::{FaceConfig, FaceDetector};
 use figure::FigureConfig;
@@ -76,7 +78,32 @@ pub enum GhdError {
     /// OpenCV failed.
     #[error("OpenCV: {0}")]
     OpenCv(#[from] opencv::Error),
+    /// A setting out of its range ([`GhdConfig::validate`]): the message names the
+    /// field's path, the allowed range and the given value, e.g. `ghd.cut.models:
+    /// Relearnt iterations must be ≥ 1, got 0`.
+    #[error("GHD config: {0}")]
+    Config(String),
 }
+
+impl GhdError {
+    /// A [`GhdError::Config`] of a sub-config with `prefix` put before its field's path
+    /// (`omega_step: …` within `ghd.blobs` is `ghd.blobs.omega_step: …`); other errors
+    /// unchanged.
+    pub(crate) fn within(self, prefix: &str) -> GhdError {
+        match self {
+            GhdError::Config(m) => GhdError::Config(format!("{prefix}.{m}")),
+            other => other,
+        }
+    }
+}
+
+/// The shortest working long side [`GhdConfig::validate`] accepts: the coarsest scaled
+/// map (blocks of 24 px, vision.md §2.1) holds one 3×3 curve-template window (§2.2)
+/// only from three blocks.
+pub const MIN_WORKING_LONG_SIDE: u32 = 3 * gradients::STEPS[gradients::STEPS.len() - 1] as u32;
+
+/// The longest working long side: vision.md §2 works at a long side of at most 640 px.
+pub const MAX_WORKING_LONG_SIDE: u32 = 640;
 
 /// Every tunable of GHD (vision.md §2), one typed config. `Default` is the station's variant;
 /// [`GhdConfig::faithful`] is the pipeline exactly as specified. `pursuit eval detect` scores
@@ -86,13 +113,15 @@ pub enum GhdError {
 pub struct GhdConfig {
     /// Variant name shown by the evaluation (`ghd` = the faithful pipeline).
     pub name: String,
-    /// Long side of the working image in pixels (spec: ≤ 640).
+    /// Long side of the working image in pixels (spec: ≤ 640), from
+    /// [`MIN_WORKING_LONG_SIDE`] to [`MAX_WORKING_LONG_SIDE`].
     pub working_long_side: u32,
     /// Candidates at or above this probability are reported (spec default 0.3).
     pub min_probability: f64,
     /// At most this many candidates get a body and a figure.
     pub max_candidates: usize,
-    /// Pair hypotheses below this probability are dropped early (speed only).
+    /// Pair hypotheses below this probability are dropped early (speed only, so at
+    /// most `min_probability`: a higher floor would drop reported candidates).
     pub hypothesis_floor: f64,
     /// Blob filtering (§2.2).
     pub blobs: BlobConfig,
@@ -123,6 +152,43 @@ pub struct GhdConfig {
     /// frames this orders the candidates, all of which the acquisition
     /// still compares.
     pub largest_face_first: Option<f64>,
+}
+
+impl GhdConfig {
+    /// Every tunable in its meaningful range, or [`GhdError::Config`] naming the first
+    /// one that is not (`ghd.blobs.omega_step: must be > 0 and finite, got 0`). Each
+    /// sub-config checks its own fields ([`BlobConfig::validate`],
+    /// [`FaceConfig::validate`], [`PairTable::validate`], [`BodyConfig::validate`],
+    /// [`FigureConfig::validate`], [`CutConfig::validate`]); every check fails NaN.
+    /// [`Ghd::new`] runs it before it loads anything, so a bad config fails there
+    /// instead of being clamped, looping or failing in OpenCV later.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        self.validate_fields().map_err(|e| e.within("ghd"))
+    }
+
+    /// [`GhdConfig::validate`] with paths relative to the config.
+    fn validate_fields(&self) -> Result<(), GhdError> {
+        let long_side = (MIN_WORKING_LONG_SIDE.into(), MAX_WORKING_LONG_SIDE.into());
+        whole("working_long_side", "", self.working_long_side, long_side)?;
+        check("min_probability", self.min_probability, UNIT)?;
+        count("max_candidates", self.max_candidates)?;
+        check("hypothesis_floor", self.hypothesis_floor, UNIT)?;
+        let (floor, min) = (self.hypothesis_floor, self.min_probability);
+        let got = format!("{floor} > min_probability {min}");
+        ordered("hypothesis_floor", floor <= min, "≤ min_probability", got)?;
+        check_some("largest_face_first", self.largest_face_first, UNIT)?;
+        self.blobs.validate().map_err(|e| e.within("blobs"))?;
+        self.face.validate().map_err(|e| e.within("face"))?;
+        self.pairs.validate().map_err(|e| e.within("pairs"))?;
+        self.body
+            .validate(&self.blobs)
+            .map_err(|e| e.within("body"))?;
+        self.figure.validate().map_err(|e| e.within("figure"))?;
+        match &self.cut {
+            Some(c) => c.validate().map_err(|e| e.within("cut")),
+            None => Ok(()),
+        }
+    }
 }
 
 impl Default for GhdConfig {
@@ -284,7 +350,7 @@ fn prepare(image: &Mat, long_side: u32) -> Result<(Mat, Mat, f64), GhdError> {
         }
     }
     let long = w.max(h) as f64;
-    let target = long_side.max(16) as f64;
+    let target = long_side as f64;
     let scale = (long / target).max(1.0);
     if scale > 1.0 {
         let s = target / long;
@@ -391,9 +457,12 @@ fn find_cnn_faces(
 
 impl Ghd {
     /// A detector with `cfg`, loading only the face detector it asks for;
-    /// fails with [`GhdError::CascadeMissing`] or [`GhdError::ModelMissing`]
-    /// when that detector's file is absent.
+    /// fails with [`GhdError::Config`] when a setting is out of range
+    /// ([`GhdConfig::validate`], checked before any file is loaded), and with
+    /// [`GhdError::CascadeMissing`] or [`GhdError::ModelMissing`] when that
+    /// detector's file is absent.
     pub fn new(cfg: GhdConfig) -> Result<Self, GhdError> {
+        cfg.validate()?;
         Ok(Self {
             faces: FaceFinder::new(&cfg.face)?,
             frames_face: cfg.face.for_frames(),
@@ -466,12 +535,7 @@ impl Ghd {
         let mut all = pairs;
         all.extend(face_cases(&scene, &cfg.pairs, cfg.hypothesis_floor));
         let prefer = cfg.prefer_faces.then_some(cfg.min_probability);
-        let chosen = suppress(
-            all,
-            cfg.max_candidates.max(1),
-            prefer,
-            cfg.largest_face_first,
-        );
+        let chosen = suppress(all, cfg.max_candidates, prefer, cfg.largest_face_first);
         times.cases_ms = ms_since(t);
 
         let t = Instant::now();
@@ -540,7 +604,7 @@ impl Ghd {
         grey: &Mat,
         pairs: &[Hypothesis],
     ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
-        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions.max(1), None, None)
+        let heads: Vec<Region> = suppress(pairs.to_vec(), fc.max_head_regions, None, None)
             .iter()
             .map(|h| h.head.region)
             .collect();
@@ -773,6 +837,122 @@ mod tests {
         let share = |c: &GhdConfig| c.face.whole_image_min_share.unwrap_or(f64::MAX);
         assert!(share(&faces) < share(&cut));
         assert!(faces.face.max_head_regions >= 1 && faces.face.scale_factor > 1.0);
+    }
+
+    #[test]
+    fn every_named_variant_validates() {
+        let mut all = GhdConfig::named();
+        all.extend([
+            GhdConfig::default(),
+            GhdConfig::cut_cnn(),
+            GhdConfig::cut_cnn_frames(),
+        ]);
+        assert!(all.len() >= 10, "{}", all.len());
+        for cfg in all {
+            if let Err(e) = cfg.validate() {
+                panic!("{}: {e}", cfg.name);
+            }
+        }
+    }
+
+    /// The message of `cfg`'s validation error, or "" when it validates.
+    fn rejection(cfg: &GhdConfig) -> String {
+        cfg.validate()
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn the_message_names_the_field_path_the_range_and_the_value() {
+        let mut cfg = GhdConfig::cut_cnn();
+        if let Some(cut) = cfg.cut.as_mut() {
+            cut.models = CutModels::Relearnt(0);
+        }
+        assert_eq!(
+            rejection(&cfg),
+            "GHD config: ghd.cut.models: Relearnt iterations must be ≥ 1, got 0"
+        );
+        let mut cfg = GhdConfig::cut_cnn_frames();
+        if let Some(cnn) = cfg.face.cnn.as_mut() {
+            cnn.scale_factor = 1.0;
+        }
+        assert_eq!(
+            rejection(&cfg),
+            "GHD config: ghd.face.cnn.scale_factor: must be in (0, 1), got 1"
+        );
+        let mut cfg = GhdConfig::faithful();
+        cfg.blobs.omega_step = f32::NAN;
+        assert_eq!(
+            rejection(&cfg),
+            "GHD config: ghd.blobs.omega_step: must be > 0 and finite, got NaN"
+        );
+        cfg = GhdConfig::faithful();
+        cfg.blobs.omega_max = 3.5;
+        assert!(rejection(&cfg).starts_with("GHD config: ghd.body.gap_threshold_deg"));
+        cfg = GhdConfig::faithful();
+        cfg.pairs.head_ratio.sigma = -1.0;
+        assert!(rejection(&cfg).starts_with("GHD config: ghd.pairs.head_ratio.sigma"));
+        cfg = GhdConfig::faithful();
+        cfg.figure.outline_share = 0.0;
+        assert!(rejection(&cfg).starts_with("GHD config: ghd.figure.outline_share"));
+    }
+
+    #[test]
+    fn the_top_level_settings_are_checked() {
+        let with = |f: &dyn Fn(&mut GhdConfig)| {
+            let mut c = GhdConfig::faithful();
+            f(&mut c);
+            rejection(&c)
+        };
+        for side in [MIN_WORKING_LONG_SIDE, MAX_WORKING_LONG_SIDE] {
+            assert_eq!(with(&|c| c.working_long_side = side), "");
+        }
+        for side in [0, MIN_WORKING_LONG_SIDE - 1, MAX_WORKING_LONG_SIDE + 1] {
+            let e = with(&|c| c.working_long_side = side);
+            let want = format!("ghd.working_long_side: must be in [72, 640], got {side}");
+            assert!(e.ends_with(&want), "{e}");
+        }
+        let e = with(&|c| c.min_probability = f64::NAN);
+        assert!(
+            e.ends_with("ghd.min_probability: must be in [0, 1], got NaN"),
+            "{e}"
+        );
+        let e = with(&|c| c.max_candidates = 0);
+        assert!(e.ends_with("ghd.max_candidates: must be ≥ 1, got 0"), "{e}");
+        let e = with(&|c| c.hypothesis_floor = 0.5);
+        assert!(
+            e.ends_with(
+                "ghd.hypothesis_floor: must be ≤ min_probability, got 0.5 > min_probability 0.3"
+            ),
+            "{e}"
+        );
+        let e = with(&|c| c.largest_face_first = Some(1.5));
+        assert!(
+            e.ends_with("ghd.largest_face_first: must be in [0, 1], got 1.5"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_bad_config_fails_in_ghd_new_before_any_file_is_loaded() {
+        // Nothing to load at these paths: a Config error proves validate ran first.
+        let mut cnn = GhdConfig::cut_cnn();
+        if let Some(c) = cnn.face.cnn.as_mut() {
+            c.model_dir = "/nonexistent/mtcnn".into();
+        }
+        if let Some(cut) = cnn.cut.as_mut() {
+            cut.models = CutModels::Relearnt(0);
+        }
+        let mut haar = GhdConfig::cut_skin();
+        haar.face.cascade_dir = "/nonexistent/cascades".into();
+        haar.face.min_neighbors = 0;
+        for (cfg, field) in [(cnn, "ghd.cut.models"), (haar, "ghd.face.min_neighbors")] {
+            match Ghd::new(cfg) {
+                Err(GhdError::Config(m)) => assert!(m.starts_with(field), "{m}"),
+                other => panic!("expected Config naming {field}, got {other:?}"),
+            }
+        }
     }
 
     #[test]

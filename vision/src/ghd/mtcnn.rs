@@ -27,6 +27,7 @@ use opencv::imgproc;
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::check::{check, check_what, Span, SHARE, UNIT};
 use super::geom::Region;
 use super::model_file::load_model;
 use super::GhdError;
@@ -50,14 +51,18 @@ const SCALE: f32 = 0.0078125;
 pub struct MtcnnConfig {
     /// Directory holding `pnet.onnx`, `rnet.onnx` and `onet.onnx`.
     pub model_dir: PathBuf,
-    /// Smallest face searched, pixels of the searched image.
+    /// Smallest face searched, pixels of the searched image: at least P-Net's 12-px
+    /// window (the pyramid's first level maps this size onto it).
     pub min_face: f64,
-    /// Pyramid step (each level is this times the previous one).
+    /// Pyramid step (each level is this times the previous one), in (0, 1): at 1 or
+    /// above the levels never shrink below the window and the pyramid never ends. A step
+    /// near 1 is valid but costly: P-Net's pixels grow as 1 / (1 − step²).
     pub scale_factor: f64,
-    /// Score thresholds of P-Net, R-Net and O-Net.
+    /// Score thresholds of P-Net, R-Net and O-Net, each a probability in [0, 1].
     pub thresholds: [f32; 3],
     /// NMS overlap (IoU) of R-Net's windows before O-Net. O-Net costs ≈ 0.9 ms a window,
     /// ten times R-Net; see [`MtcnnConfig::frames`] for why the live frames take less.
+    /// In (0, 1]: at 0 only windows that do not touch survive, at 1 NMS keeps all.
     pub refined_overlap: f64,
 }
 
@@ -74,6 +79,23 @@ impl Default for MtcnnConfig {
 }
 
 impl MtcnnConfig {
+    /// Every numeric field in the range its doc comment gives, or [`GhdError::Config`]
+    /// naming the field.
+    pub fn validate(&self) -> Result<(), GhdError> {
+        check("min_face", self.min_face, Span::AtLeast(CELL))?;
+        check("scale_factor", self.scale_factor, Span::Open(0.0, 1.0))?;
+        let nets = ["P-Net's", "R-Net's", "O-Net's"];
+        for (i, (t, net)) in self.thresholds.iter().zip(nets).enumerate() {
+            check_what(
+                &format!("thresholds[{i}]"),
+                &format!("{net} threshold"),
+                *t,
+                UNIT,
+            )?;
+        }
+        check("refined_overlap", self.refined_overlap, SHARE)
+    }
+
     /// The live frames' MTCNN: R-Net's windows overlapping by more than the per-level 0.5
     /// count as one face before O-Net ([`MtcnnConfig::refined_overlap`]; published: 0.7).
     /// Why: on a frame the 0.7 overlap left 6–29 windows for 2–3 faces, the windows on one
@@ -133,8 +155,9 @@ fn load(path: &Path) -> Result<Net, GhdError> {
 }
 
 impl Mtcnn {
-    /// Load the three networks from `cfg.model_dir`.
+    /// Load the three networks from `cfg.model_dir`, after [`MtcnnConfig::validate`].
     pub fn new(cfg: &MtcnnConfig) -> Result<Self, GhdError> {
+        cfg.validate()?;
         let dir = &cfg.model_dir;
         Ok(Self {
             pnet: load(&dir.join("pnet.onnx"))?,
@@ -145,7 +168,7 @@ impl Mtcnn {
     }
 
     /// The faces in `bgr` (8-bit, 3 channels) inside `roi` (the whole image
-    /// when None) of at least `min_face` pixels (and the config's), most
+    /// when None) of at least `min_face` pixels (and the config's, ≥ 12), most
     /// confident first; boxes in `bgr`'s pixels.
     pub fn detect(
         &mut self,
@@ -156,7 +179,7 @@ impl Mtcnn {
         let (w, h) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
         let area = roi.unwrap_or(Region::new(0.0, 0.0, w as f64, h as f64));
         let (x0, y0, x1, y1) = area.pixel_bounds(w, h);
-        let min_face = min_face.max(self.cfg.min_face).max(12.0);
+        let min_face = min_face.max(self.cfg.min_face);
         if ((x1 - x0).min(y1 - y0) as f64) < min_face {
             return Ok(Vec::new());
         }
@@ -290,9 +313,9 @@ fn crops_blob(img: &Mat, ws: &[Window], side: i32) -> Result<Mat, GhdError> {
 }
 
 /// Pyramid scales: the first maps `min_face` to P-Net's 12-px window, each
-/// next one is `factor` times smaller, while the short side stays ≥ 12 px.
+/// next one is `factor` times smaller, while the short side stays ≥ 12 px. Ends for
+/// a `factor` in (0, 1) ([`MtcnnConfig::validate`]).
 fn pyramid(short: f64, min_face: f64, factor: f64) -> Vec<f64> {
-    let factor = factor.clamp(0.3, 0.95);
     let mut scales = Vec::new();
     let mut s = CELL / min_face;
     while short * s >= CELL {
@@ -500,6 +523,82 @@ mod tests {
         assert!(360.0 * s[s.len() - 1] >= 12.0);
         assert!(360.0 * s[s.len() - 1] * 0.709 < 12.0);
         assert!(pyramid(20.0, 24.0, 0.709).is_empty());
+        // Any validated step is taken as it is, also outside the published range.
+        let coarse = pyramid(360.0, 24.0, 0.2);
+        assert_eq!(coarse.len(), 2);
+        assert!((coarse[1] - 0.1).abs() < 1e-12, "{coarse:?}");
+    }
+
+    #[test]
+    fn mtcnn_config_rejects_a_pyramid_that_never_ends_and_other_out_of_range_settings() {
+        assert!(MtcnnConfig::default().validate().is_ok());
+        assert!(MtcnnConfig::frames().validate().is_ok());
+        let d = MtcnnConfig::default;
+        let cases = [
+            (
+                MtcnnConfig {
+                    scale_factor: 1.0,
+                    ..d()
+                },
+                "scale_factor: must be in (0, 1), got 1",
+            ),
+            (
+                MtcnnConfig {
+                    scale_factor: 0.0,
+                    ..d()
+                },
+                "scale_factor: must be in (0, 1), got 0",
+            ),
+            (
+                MtcnnConfig {
+                    scale_factor: f64::NAN,
+                    ..d()
+                },
+                "scale_factor: must be in (0, 1), got NaN",
+            ),
+            (
+                MtcnnConfig {
+                    min_face: 11.5,
+                    ..d()
+                },
+                "min_face: must be ≥ 12 and finite, got 11.5",
+            ),
+            (
+                MtcnnConfig {
+                    thresholds: [0.6, 0.7, 1.5],
+                    ..d()
+                },
+                "thresholds[2]: O-Net's threshold must be in [0, 1], got 1.5",
+            ),
+            (
+                MtcnnConfig {
+                    refined_overlap: 0.0,
+                    ..d()
+                },
+                "refined_overlap: must be in (0, 1], got 0",
+            ),
+        ];
+        for (cfg, message) in cases {
+            let e = cfg
+                .validate()
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(e.contains(message), "want {message:?}, got {e:?}");
+        }
+    }
+
+    #[test]
+    fn a_bad_mtcnn_config_fails_before_the_networks_are_looked_for() {
+        let cfg = MtcnnConfig {
+            model_dir: PathBuf::from("/nonexistent/mtcnn"),
+            scale_factor: 1.2,
+            ..MtcnnConfig::default()
+        };
+        match Mtcnn::new(&cfg) {
+            Err(GhdError::Config(m)) => assert!(m.starts_with("scale_factor"), "{m}"),
+            other => panic!("expected Config, got {other:?}"),
+        }
     }
 
     #[test]
