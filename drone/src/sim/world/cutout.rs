@@ -58,24 +58,42 @@ const SEED_GROW: f64 = 0.25;
 
 /// Person mask (255 = person) of `photo`, by GrabCut started from `seed` (non-zero = person,
 /// photo-sized, e.g. GHD's segmentation): the seed is "probably person", a band around it
-/// "probably background", the rest background, and the middle of `face` (photo pixels, e.g.
-/// the face GHD found) surely person: GrabCut's person colours are learned mostly from the
-/// clothes, and without it skin and hair can go to the background, leaving a headless
-/// figure no detector takes for a person. Without a usable seed: [`grabcut_mask`].
+/// "probably background", the rest background, and two parts the station found surely
+/// person:
+/// - the middle of `face` (photo pixels, e.g. the face GHD found): GrabCut's person colours
+///   are learned mostly from the clothes, and without it skin and hair can go to the
+///   background, leaving a headless figure no detector takes for a person;
+/// - the inside of `garment` (photo-sized, non-zero = the upper garment GHD's graph cut
+///   found, where the station's template comes from): GHD's person mask can be striped
+///   with holes across a dark garment, GrabCut then gives the garment to a dark background,
+///   and the figure walks the simulated world without the garment the station looks for
+///   (a black blouse before a street in `pursuit eval acquire`: C ≈ 0.005 in every view).
+///
+/// Without a usable seed: [`grabcut_mask`].
 pub fn refined_mask(
     photo: &Mat,
     seed: Option<&Mat>,
     face: Option<Rect>,
+    garment: Option<&Mat>,
 ) -> Result<Mat, WorldError> {
     // A seed GrabCut cannot start from (e.g. one covering the whole photo) is no seed.
-    seeded(photo, seed, face).or_else(|_| grabcut_mask(photo))
+    seeded(photo, seed, face, garment).or_else(|_| grabcut_mask(photo))
 }
 
 /// The share of the face box (centred) marked surely person: its inner half, which holds
 /// skin and features whatever background the box's corners catch.
 const SURE_FACE_SHARE: f64 = 0.5;
 
-fn seeded(photo: &Mat, seed: Option<&Mat>, face: Option<Rect>) -> Result<Mat, WorldError> {
+/// The garment mask's inside: eroded by this share of its bounding box's width, so a cut
+/// that leaked a little onto the background at its edge marks none of it surely person.
+const SURE_GARMENT_INSET: f64 = 0.15;
+
+fn seeded(
+    photo: &Mat,
+    seed: Option<&Mat>,
+    face: Option<Rect>,
+    garment: Option<&Mat>,
+) -> Result<Mat, WorldError> {
     let Some(seed) = seed.filter(|m| m.size().ok() == photo.size().ok()) else {
         return grabcut_mask(photo);
     };
@@ -124,19 +142,11 @@ fn seeded(photo: &Mat, seed: Option<&Mat>, face: Option<Rect>) -> Result<Mat, Wo
     gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_BGD)), &grown)?;
     gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_FGD)), &small_seed)?;
     if let Some(f) = face {
-        let (w, h) = (f64::from(f.width) * s, f64::from(f.height) * s);
-        let (cx, cy) = (f64::from(f.x) * s + w / 2.0, f64::from(f.y) * s + h / 2.0);
-        let (iw, ih) = (w * SURE_FACE_SHARE, h * SURE_FACE_SHARE);
-        let inner = Rect::new(
-            (cx - iw / 2.0).round() as i32,
-            (cy - ih / 2.0).round() as i32,
-            iw.round().max(1.0) as i32,
-            ih.round().max(1.0) as i32,
-        ) & Rect::new(0, 0, gc.cols(), gc.rows());
-        if inner.area() > 0 {
-            Mat::roi_mut(&mut gc, inner)?
-                .set_to(&Scalar::all(f64::from(imgproc::GC_FGD)), &core::no_array())?;
-        }
+        sure_face(&mut gc, f, s)?;
+    }
+    if let Some(g) = garment.filter(|m| m.size().ok() == photo.size().ok()) {
+        let inside = garment_inside(g, small.size()?)?;
+        gc.set_to(&Scalar::all(f64::from(imgproc::GC_FGD)), &inside)?;
     }
     let (mut bgd, mut fgd) = (Mat::default(), Mat::default());
     imgproc::grab_cut(
@@ -149,6 +159,56 @@ fn seeded(photo: &Mat, seed: Option<&Mat>, face: Option<Rect>) -> Result<Mat, Wo
         imgproc::GC_INIT_WITH_MASK,
     )?;
     at_photo_size(&seeded_blobs(&foreground(&gc)?, &small_seed)?, photo)
+}
+
+/// Marks the inner [`SURE_FACE_SHARE`] of `face` (photo pixels; `s` = working / photo
+/// scale) surely person in the GrabCut labels `gc`.
+fn sure_face(gc: &mut Mat, face: Rect, s: f64) -> Result<(), WorldError> {
+    let (w, h) = (f64::from(face.width) * s, f64::from(face.height) * s);
+    let (cx, cy) = (
+        f64::from(face.x) * s + w / 2.0,
+        f64::from(face.y) * s + h / 2.0,
+    );
+    let (iw, ih) = (w * SURE_FACE_SHARE, h * SURE_FACE_SHARE);
+    let inner = Rect::new(
+        (cx - iw / 2.0).round() as i32,
+        (cy - ih / 2.0).round() as i32,
+        iw.round().max(1.0) as i32,
+        ih.round().max(1.0) as i32,
+    ) & Rect::new(0, 0, gc.cols(), gc.rows());
+    if inner.area() > 0 {
+        Mat::roi_mut(gc, inner)?
+            .set_to(&Scalar::all(f64::from(imgproc::GC_FGD)), &core::no_array())?;
+    }
+    Ok(())
+}
+
+/// The inside of the photo-sized `garment` mask at the working `size`: eroded by
+/// [`SURE_GARMENT_INSET`] of its width (255 = inside). Not intersected with the seed: GHD's
+/// person mask can be striped with holes across a dark garment (the figure's gradients are
+/// weak there), and the eroded intersection is then empty.
+fn garment_inside(garment: &Mat, size: Size) -> Result<Mat, WorldError> {
+    let (mut small, mut bin) = (Mat::default(), Mat::default());
+    imgproc::resize(garment, &mut small, size, 0.0, 0.0, imgproc::INTER_NEAREST)?;
+    imgproc::threshold(&small, &mut bin, 0.0, 255.0, imgproc::THRESH_BINARY)?;
+    let width = f64::from(imgproc::bounding_rect(&bin)?.width);
+    let inset = ((width * SURE_GARMENT_INSET).round() as i32).max(1);
+    let kernel = imgproc::get_structuring_element(
+        imgproc::MORPH_ELLIPSE,
+        Size::new(2 * inset + 1, 2 * inset + 1),
+        core::Point::new(-1, -1),
+    )?;
+    let mut inside = Mat::default();
+    imgproc::erode(
+        &bin,
+        &mut inside,
+        &kernel,
+        core::Point::new(-1, -1),
+        1,
+        core::BORDER_CONSTANT,
+        imgproc::morphology_default_border_value()?,
+    )?;
+    Ok(inside)
 }
 
 /// The largest foreground blob of a GrabCut label image, at the photo's size.
@@ -344,7 +404,7 @@ mod tests {
             0,
         )
         .unwrap();
-        let m = refined_mask(&img, Some(&seed), None).unwrap();
+        let m = refined_mask(&img, Some(&seed), None, None).unwrap();
         let r = imgproc::bounding_rect(&m).unwrap();
         // Trimmed to the figure's width, grown beyond the seed's height, never past the figure.
         assert!(
@@ -358,7 +418,7 @@ mod tests {
         );
         // A seed of the wrong size falls back to the rectangle start.
         let small = Mat::new_rows_cols_with_default(10, 10, CV_8UC1, Scalar::all(255.0)).unwrap();
-        let m = refined_mask(&img, Some(&small), None).unwrap();
+        let m = refined_mask(&img, Some(&small), None, None).unwrap();
         assert!(core::count_non_zero(&m).unwrap() > 0);
     }
 
@@ -391,7 +451,7 @@ mod tests {
     #[test]
     fn a_head_cut_off_by_the_neck_stays_with_the_body() {
         let (img, seed) = figure_with_a_head(Scalar::new(90.0, 140.0, 200.0, 0.0));
-        let m = refined_mask(&img, Some(&seed), None).unwrap();
+        let m = refined_mask(&img, Some(&seed), None, None).unwrap();
         let head = Rect::new(85, 35, 30, 50);
         assert!(
             person_pixels_in(&m, head) > head.area() / 2,
@@ -413,15 +473,56 @@ mod tests {
         let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
         let (img, seed) = figure_with_a_head(backdrop);
         let inner = Rect::new(92, 47, 16, 26);
-        let without = refined_mask(&img, Some(&seed), None).unwrap();
+        let without = refined_mask(&img, Some(&seed), None, None).unwrap();
         assert_eq!(
             person_pixels_in(&without, inner),
             0,
             "GrabCut alone drops it"
         );
         let face = Some(Rect::new(80, 30, 40, 60));
-        let with = refined_mask(&img, Some(&seed), face).unwrap();
+        let with = refined_mask(&img, Some(&seed), face, None).unwrap();
         assert_eq!(person_pixels_in(&with, inner), inner.area());
+    }
+
+    #[test]
+    fn the_garment_the_station_found_is_surely_person_before_a_backdrop_of_its_colour() {
+        let (mut img, seed) = figure_with_a_head(Scalar::new(90.0, 140.0, 200.0, 0.0));
+        // The body's upper half in the backdrop's colour: a top before a wall of its colour.
+        let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
+        imgproc::rectangle(
+            &mut img,
+            Rect::new(60, 110, 80, 80),
+            backdrop,
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
+        let top = Rect::new(75, 125, 50, 50);
+        let without = refined_mask(&img, Some(&seed), None, None).unwrap();
+        assert!(
+            person_pixels_in(&without, top) < top.area() / 2,
+            "GrabCut alone gives most of the top to the backdrop: {}",
+            person_pixels_in(&without, top)
+        );
+        let mut garment =
+            Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
+        imgproc::rectangle(
+            &mut garment,
+            Rect::new(58, 108, 84, 84),
+            Scalar::all(255.0),
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
+        let with = refined_mask(&img, Some(&seed), None, Some(&garment)).unwrap();
+        assert_eq!(person_pixels_in(&with, top), top.area());
+        assert_eq!(
+            person_pixels_in(&with, Rect::new(0, 0, 40, 300)),
+            0,
+            "the backdrop beside the figure stays out"
+        );
     }
 
     #[test]

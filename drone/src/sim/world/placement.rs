@@ -68,7 +68,7 @@ pub fn place_photo(
     seg: &Segmentation,
     opts: &PlaceOptions,
 ) -> Result<Vec<PlacedPerson>, WorldError> {
-    let mask = refined_mask(photo, seg.person.as_ref(), seg.face)?;
+    let mask = refined_mask(photo, seg.person.as_ref(), seg.face, seg.garment.as_ref())?;
     if opencv::core::count_non_zero(&mask)? == 0 {
         return Err(WorldError::Photo {
             path: "<uploaded photo>".into(),
