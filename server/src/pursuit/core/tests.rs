@@ -363,6 +363,25 @@ fn k_is_clamped_to_its_range_and_a_bad_range_is_refused() {
 }
 
 #[test]
+fn a_bad_detector_setting_stops_the_station_before_it_starts() {
+    // Either detector: the photo's and the live frames'. The pyramid step must shrink.
+    let mut photo = PursuitConfig::default();
+    let mut frames = PursuitConfig::default();
+    for (cfg, which) in [(&mut photo.photo_ghd, "photo"), (&mut frames.ghd, "frames")] {
+        let cnn = cfg.face.cnn.as_mut().expect("the station's GHD uses MTCNN");
+        cnn.scale_factor = 1.0;
+        assert!(cfg.validate().is_err(), "{which}");
+    }
+    for cfg in [photo, frames] {
+        let err = PursuitCore::new(cfg).err();
+        assert!(
+            matches!(&err, Some(CoreError::Ghd(GhdError::Config(m))) if m.contains("scale_factor")),
+            "{err:?}"
+        );
+    }
+}
+
+#[test]
 fn a_vanished_target_is_lost_then_searched_for_again() {
     let target = texture(SIDE, 7);
     let mut c = core(vec![Rect::new(200, 150, SIDE, SIDE)], 1);
