@@ -384,14 +384,6 @@ mod tests {
         assert_eq!(shoulders, Some(Region::new(3.0, 9.0, 18.0, 3.0)));
     }
 
-    /// The message of `cfg`'s validation error, or "" when it validates.
-    fn rejection(cfg: BlobConfig) -> String {
-        cfg.validate()
-            .err()
-            .map(|e| e.to_string())
-            .unwrap_or_default()
-    }
-
     #[test]
     fn blob_config_rejects_what_would_stall_or_skip_the_retry() {
         assert!(BlobConfig::default().validate().is_ok());
@@ -448,10 +440,7 @@ mod tests {
                 "min_blobs: must be ≥ 1, got 0",
             ),
         ];
-        for (cfg, message) in cases {
-            let e = rejection(cfg);
-            assert!(e.contains(message), "want {message:?}, got {e:?}");
-        }
+        crate::ghd::check::assert_each_rejected(cases, BlobConfig::validate);
     }
 
     #[test]

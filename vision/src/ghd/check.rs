@@ -146,6 +146,34 @@ pub(crate) fn ordered(field: &str, ok: bool, order: &str, got: String) -> Result
     )))
 }
 
+/// Test helper: the message of a validation's error, or "" when it passed.
+#[cfg(test)]
+pub(crate) fn rejection(validated: Result<(), GhdError>) -> String {
+    validated.err().map(|e| e.to_string()).unwrap_or_default()
+}
+
+/// Test helper: each config of `cases` fails `validate` with a message containing its text.
+#[cfg(test)]
+pub(crate) fn assert_each_rejected<C>(
+    cases: impl IntoIterator<Item = (C, &'static str)>,
+    validate: impl Fn(&C) -> Result<(), GhdError>,
+) {
+    for (cfg, message) in cases {
+        let e = rejection(validate(&cfg));
+        assert!(e.contains(message), "want {message:?}, got {e:?}");
+    }
+}
+
+/// Test helper: `built` failed with [`GhdError::Config`] naming `field` first (a constructor
+/// that validates before it looks for any file).
+#[cfg(test)]
+pub(crate) fn assert_config_error<T: fmt::Debug>(built: Result<T, GhdError>, field: &str) {
+    match built {
+        Err(GhdError::Config(m)) => assert!(m.starts_with(field), "{m}"),
+        other => panic!("expected Config naming {field}, got {other:?}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

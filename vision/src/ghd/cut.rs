@@ -888,14 +888,7 @@ mod tests {
                 "min_extent.half_width: must be > 0 and finite, got 0",
             ),
         ];
-        for (cfg, message) in cases {
-            let e = cfg
-                .validate()
-                .err()
-                .map(|e| e.to_string())
-                .unwrap_or_default();
-            assert!(e.contains(message), "want {message:?}, got {e:?}");
-        }
+        crate::ghd::check::assert_each_rejected(cases, CutConfig::validate);
         let seeded = CutConfig {
             models: CutModels::Seeded,
             ..d()

@@ -447,14 +447,7 @@ mod tests {
                 "cnn.scale_factor: must be in (0, 1), got 1",
             ),
         ];
-        for (cfg, message) in cases {
-            let e = cfg
-                .validate()
-                .err()
-                .map(|e| e.to_string())
-                .unwrap_or_default();
-            assert!(e.contains(message), "want {message:?}, got {e:?}");
-        }
+        crate::ghd::check::assert_each_rejected(cases, FaceConfig::validate);
     }
 
     #[test]
@@ -464,10 +457,7 @@ mod tests {
             scale_factor: 0.9,
             ..FaceConfig::default()
         };
-        match FaceDetector::new(&cfg) {
-            Err(GhdError::Config(m)) => assert!(m.starts_with("scale_factor"), "{m}"),
-            other => panic!("expected Config, got {other:?}"),
-        }
+        crate::ghd::check::assert_config_error(FaceDetector::new(&cfg), "scale_factor");
     }
 
     #[test]

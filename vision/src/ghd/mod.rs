@@ -857,10 +857,7 @@ mod tests {
 
     /// The message of `cfg`'s validation error, or "" when it validates.
     fn rejection(cfg: &GhdConfig) -> String {
-        cfg.validate()
-            .err()
-            .map(|e| e.to_string())
-            .unwrap_or_default()
+        check::rejection(cfg.validate())
     }
 
     #[test]
@@ -948,10 +945,7 @@ mod tests {
         haar.face.cascade_dir = "/nonexistent/cascades".into();
         haar.face.min_neighbors = 0;
         for (cfg, field) in [(cnn, "ghd.cut.models"), (haar, "ghd.face.min_neighbors")] {
-            match Ghd::new(cfg) {
-                Err(GhdError::Config(m)) => assert!(m.starts_with(field), "{m}"),
-                other => panic!("expected Config naming {field}, got {other:?}"),
-            }
+            check::assert_config_error(Ghd::new(cfg), field);
         }
     }
 

@@ -578,14 +578,7 @@ mod tests {
                 "refined_overlap: must be in (0, 1], got 0",
             ),
         ];
-        for (cfg, message) in cases {
-            let e = cfg
-                .validate()
-                .err()
-                .map(|e| e.to_string())
-                .unwrap_or_default();
-            assert!(e.contains(message), "want {message:?}, got {e:?}");
-        }
+        crate::ghd::check::assert_each_rejected(cases, MtcnnConfig::validate);
     }
 
     #[test]
@@ -595,10 +588,7 @@ mod tests {
             scale_factor: 1.2,
             ..MtcnnConfig::default()
         };
-        match Mtcnn::new(&cfg) {
-            Err(GhdError::Config(m)) => assert!(m.starts_with("scale_factor"), "{m}"),
-            other => panic!("expected Config, got {other:?}"),
-        }
+        crate::ghd::check::assert_config_error(Mtcnn::new(&cfg), "scale_factor");
     }
 
     #[test]

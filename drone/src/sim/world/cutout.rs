@@ -122,21 +122,7 @@ fn seeded(
         imgproc::INTER_NEAREST,
     )?;
     let grow = ((f64::from(b.width) * s * SEED_GROW).round() as i32).max(3);
-    let kernel = imgproc::get_structuring_element(
-        imgproc::MORPH_ELLIPSE,
-        Size::new(2 * grow + 1, 2 * grow + 1),
-        core::Point::new(-1, -1),
-    )?;
-    let mut grown = Mat::default();
-    imgproc::dilate(
-        &small_seed,
-        &mut grown,
-        &kernel,
-        core::Point::new(-1, -1),
-        1,
-        core::BORDER_CONSTANT,
-        imgproc::morphology_default_border_value()?,
-    )?;
+    let grown = by_disc(&small_seed, imgproc::MORPH_DILATE, grow)?;
     let mut gc =
         Mat::new_rows_cols_with_default(small.rows(), small.cols(), CV_8UC1, Scalar::all(0.0))?;
     gc.set_to(&Scalar::all(f64::from(imgproc::GC_PR_BGD)), &grown)?;
@@ -193,22 +179,29 @@ fn garment_inside(garment: &Mat, size: Size) -> Result<Mat, WorldError> {
     imgproc::threshold(&small, &mut bin, 0.0, 255.0, imgproc::THRESH_BINARY)?;
     let width = f64::from(imgproc::bounding_rect(&bin)?.width);
     let inset = ((width * SURE_GARMENT_INSET).round() as i32).max(1);
+    by_disc(&bin, imgproc::MORPH_ERODE, inset)
+}
+
+/// `mask` dilated or eroded (`op`: `MORPH_DILATE` / `MORPH_ERODE`) by a disc of `radius`
+/// pixels, the image's outside counting as neither.
+fn by_disc(mask: &Mat, op: i32, radius: i32) -> Result<Mat, WorldError> {
     let kernel = imgproc::get_structuring_element(
         imgproc::MORPH_ELLIPSE,
-        Size::new(2 * inset + 1, 2 * inset + 1),
+        Size::new(2 * radius + 1, 2 * radius + 1),
         core::Point::new(-1, -1),
     )?;
-    let mut inside = Mat::default();
-    imgproc::erode(
-        &bin,
-        &mut inside,
+    let mut out = Mat::default();
+    imgproc::morphology_ex(
+        mask,
+        &mut out,
+        op,
         &kernel,
         core::Point::new(-1, -1),
         1,
         core::BORDER_CONSTANT,
         imgproc::morphology_default_border_value()?,
     )?;
-    Ok(inside)
+    Ok(out)
 }
 
 /// The largest foreground blob of a GrabCut label image, at the photo's size.
