@@ -70,6 +70,17 @@ pub struct ViewResult {
     pub false_acquisition: bool,
     /// The template test of the best candidate on the target (None: none proposed).
     pub target_test: Option<TestResult>,
+    /// The template test of the candidate acquired, whoever it is (None: nobody acquired):
+    /// with [`ViewResult::acquired_on`] it says why a false acquisition won.
+    #[serde(default)]
+    pub acquired_test: Option<TestResult>,
+    /// Whose silhouette box holds the centre of the acquired window (the renderer's name
+    /// of the person, the target's first; None: nobody's, or nobody acquired).
+    #[serde(default)]
+    pub acquired_on: Option<String>,
+    /// The acquired window, frame pixels `[x, y, w, h]` (what the tracker would start on).
+    #[serde(default)]
+    pub acquired_window: Option<[i32; 4]>,
 }
 
 /// The template test of one candidate: P, its parts and P₂ (vision.md §3.1: passes when
@@ -188,13 +199,16 @@ impl From<SquareScore> for TestResult {
 }
 
 /// What the template test chose in one view, judged against the renderer's truth.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 struct Verdict {
     proposed: bool,
     acquired: bool,
     /// Acquired someone else: a look-alike or another person.
     false_acquisition: bool,
     target_test: Option<TestResult>,
+    acquired_test: Option<TestResult>,
+    acquired_on: Option<String>,
+    acquired_window: Option<[i32; 4]>,
 }
 
 /// Judge one acquisition against the frame's truth. GHD proposed the target when a
@@ -218,12 +232,23 @@ fn judge(acq: &Acquisition, truth: &FrameTruth) -> Verdict {
         .filter(|c| on_target(c.person))
         .map(|c| c.score)
         .max_by(|a, b| a.p.total_cmp(&b.p));
-    let chosen = acq.acquired().map(|c| c.score.matched);
+    let acquired = acq.acquired();
+    let chosen = acquired.map(|c| c.score.matched);
+    let on_whom = |r: Rect| {
+        let mut present = truth.people.iter().filter(|p| p.present);
+        let whom = target
+            .filter(|t| centre_in(r, t.full_box))
+            .or_else(|| present.find(|p| centre_in(r, p.full_box)));
+        whom.map(|p| p.name.clone())
+    };
     Verdict {
         proposed: best.is_some(),
         acquired: chosen.is_some_and(on_target),
         false_acquisition: chosen.is_some_and(|r| !on_target(r) && on_other(r)),
         target_test: best.map(TestResult::from),
+        acquired_test: acquired.map(|c| TestResult::from(c.score)),
+        acquired_on: chosen.and_then(on_whom),
+        acquired_window: chosen.map(|r| [r.x, r.y, r.width, r.height]),
     }
 }
 
@@ -291,6 +316,9 @@ fn views_of(
                 acquired: v.acquired,
                 false_acquisition: v.false_acquisition,
                 target_test: v.target_test,
+                acquired_test: v.acquired_test,
+                acquired_on: v.acquired_on,
+                acquired_window: v.acquired_window,
             });
         }
     }
@@ -388,6 +416,8 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pursuit_drone::sim::world::PersonTruth;
+    use pursuit_vision::acquire::ScoredCandidate;
 
     fn view(visible: bool, proposed: bool, acquired: bool, other: bool) -> ViewResult {
         ViewResult {
@@ -399,7 +429,104 @@ mod tests {
             acquired,
             false_acquisition: other,
             target_test: None,
+            acquired_test: None,
+            acquired_on: None,
+            acquired_window: None,
         }
+    }
+
+    fn person(name: &str, role: Role, full_box: [f64; 4]) -> PersonTruth {
+        PersonTruth {
+            index: 0,
+            name: name.into(),
+            role,
+            present: true,
+            position_m: [0.0; 3],
+            heading_deg: 0.0,
+            speed_mps: 0.0,
+            height_m: 1.75,
+            distance_m: 3.0,
+            depth_m: None,
+            visible_px: 1,
+            visible_fraction: 1.0,
+            visible_box: Some(full_box),
+            full_box: Some(full_box),
+            upper_box: None,
+        }
+    }
+
+    fn candidate(id: usize, person: Rect, matched: Rect, p: f64) -> ScoredCandidate {
+        ScoredCandidate {
+            id,
+            person,
+            upper_body: person,
+            probability: 1.0,
+            score: SquareScore {
+                square: matched,
+                matched,
+                p,
+                i: p,
+                c: p,
+                p2: 0.0,
+                passes: true,
+            },
+        }
+    }
+
+    #[test]
+    fn a_window_on_a_look_alike_is_a_false_acquisition_named_after_them() {
+        // The target in front (x 240–380) half covers a look-alike behind (x 180–270).
+        let truth = FrameTruth {
+            t_s: 0.0,
+            width: 640,
+            height: 360,
+            drone: CameraPose {
+                x: 0.0,
+                y: 0.0,
+                z: 1.0,
+                yaw_deg: 0.0,
+                pitch_deg: 0.0,
+                roll_deg: 0.0,
+            },
+            people: vec![
+                person("photo 1", Role::Target, [240.0, 40.0, 140.0, 320.0]),
+                person(
+                    "photo 1 look-alike 1",
+                    Role::Distractor,
+                    [180.0, 60.0, 90.0, 240.0],
+                ),
+            ],
+        };
+        let on_target = candidate(
+            0,
+            Rect::new(250, 40, 120, 300),
+            Rect::new(280, 150, 60, 60),
+            0.86,
+        );
+        let behind = candidate(
+            1,
+            Rect::new(185, 60, 80, 230),
+            Rect::new(190, 130, 40, 40),
+            0.9,
+        );
+        let won_by = |target: usize| Acquisition {
+            candidates: vec![on_target, behind],
+            target: Some(target),
+        };
+        let v = judge(&won_by(1), &truth);
+        assert!(v.proposed && !v.acquired && v.false_acquisition);
+        assert_eq!(v.acquired_on.as_deref(), Some("photo 1 look-alike 1"));
+        assert_eq!(v.acquired_test.map(|t| t.p), Some(0.9));
+        assert_eq!(v.acquired_window, Some([190, 130, 40, 40]));
+        assert_eq!(v.target_test.map(|t| t.p), Some(0.86));
+        // A window in both boxes is the target's.
+        let mut both = won_by(1);
+        both.candidates[1].score.matched = Rect::new(245, 150, 20, 20);
+        let v = judge(&both, &truth);
+        assert!(v.acquired && !v.false_acquisition);
+        assert_eq!(v.acquired_on.as_deref(), Some("photo 1"));
+        let v = judge(&won_by(0), &truth);
+        assert!(v.acquired && v.acquired_on.as_deref() == Some("photo 1"));
     }
 
     #[test]
