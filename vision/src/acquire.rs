@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ghd::{Detection, Ghd, GhdError, Region};
 use crate::tracker::TrackError;
+use crate::ttt::template::colour_shares;
 use crate::ttt::{match_template, TttConfig};
 
 /// Why acquisition could not run. A frame without a matching person is not an
@@ -55,6 +56,9 @@ pub struct AcquireConfig {
     pub min_side: i32,
     /// The TTT thresholds used by the detection test (T₁, T₂, T₃, bins).
     pub ttt: TttConfig,
+    /// Least colour overlap of the matched window with the template for a pass
+    /// ([`SquareScore::colour_overlap`]; 0 = no such test, the spec's).
+    pub min_colour_overlap: f64,
 }
 
 impl Default for AcquireConfig {
@@ -64,12 +68,21 @@ impl Default for AcquireConfig {
             search_margin: 0.5,
             min_side: 16,
             ttt: TttConfig::faithful(),
+            min_colour_overlap: 0.0,
         }
     }
 }
 
 /// Template scales of the station's test ([`AcquireConfig::station`]).
 const STATION_SCALES: usize = 9;
+
+/// Least colour overlap of the station's test ([`AcquireConfig::station`], vision.md §4.1).
+/// Why 0.4: the overlap is the share of the window's colours that the template has too;
+/// the same garment under the simulator's light and compression kept at least 0.52 of
+/// them in every view acquired on the development photos, while a window of one of the
+/// template's colours keeps only that colour's share (0.25 for the black sleeve that
+/// photo 0092's template matched on a look-alike).
+const STATION_MIN_COLOUR_OVERLAP: f64 = 0.4;
 
 /// Bins per RGB channel of the station test's colour histogram ([`AcquireConfig::station`];
 /// the tracker's: 16).
@@ -92,6 +105,12 @@ impl AcquireConfig {
     /// another 16-level bin, and C, the colour term, falls to near 0. With 32-level bins
     /// `pursuit eval acquire` acquired the person in more views on both splits and the
     /// look-alikes in no more (vision.md §4.1).
+    ///
+    /// And the colour overlap test ([`STATION_MIN_COLOUR_OVERLAP`]). Why: C is one-sided (§3.1):
+    /// Σ_window f / Σ_template f reaches 1 for any window whose pixels fall in the template's
+    /// most frequent bins, so a small window on a uniform dark patch of another person can
+    /// pass with C = 1 when the template holds that dark colour; the overlap of the two
+    /// histograms counts only the share the two have in common.
     pub fn station() -> Self {
         let (lo, hi) = (0.8f64, 1.25f64);
         let step = (hi / lo).ln() / (STATION_SCALES - 1) as f64;
@@ -107,6 +126,7 @@ impl AcquireConfig {
                 rgb_bins: STATION_RGB_BINS,
                 ..TttConfig::faithful()
             },
+            min_colour_overlap: STATION_MIN_COLOUR_OVERLAP,
             ..Self::default()
         }
     }
@@ -123,6 +143,9 @@ impl AcquireConfig {
         }
         if self.min_side < 4 {
             return bad("acquire.min_side must be at least 4 pixels");
+        }
+        if !(0.0..=1.0).contains(&self.min_colour_overlap) {
+            return bad("acquire.min_colour_overlap must be in 0..=1");
         }
         self.ttt.validate()
     }
@@ -210,7 +233,12 @@ pub struct SquareScore {
     pub c: f64,
     /// P₂, the best P outside P₁'s neighbourhood (0 when none).
     pub p2: f64,
-    /// Whether it passes the TTT detection test (P ≥ T₂ and saliency).
+    /// The colour overlap Σ_b min(h_w(b), h_t(b)) of the matched window's and the
+    /// template's joint RGB histograms, each summing to 1: unlike C it is symmetric, so a
+    /// window of one of the template's colours only scores that colour's share.
+    pub colour_overlap: f64,
+    /// Whether it passes the TTT detection test (P ≥ T₂ and saliency) and the colour
+    /// overlap is at least [`AcquireConfig::min_colour_overlap`].
     pub passes: bool,
 }
 
@@ -316,6 +344,8 @@ fn score_square(
         hit.rect.width,
         hit.rect.height,
     );
+    let window = Mat::roi(frame, matched)?.try_clone()?;
+    let overlap = colour_overlap(&resized, &window, cfg.ttt.rgb_bins)?;
     Ok(SquareScore {
         square,
         matched,
@@ -323,8 +353,16 @@ fn score_square(
         i: hit.score.i,
         c: hit.score.c,
         p2: hit.p2,
-        passes: hit.found,
+        colour_overlap: overlap,
+        passes: hit.found && overlap >= cfg.min_colour_overlap,
     })
+}
+
+/// Σ_b min(a_b, b_b) over the joint RGB histograms of two BGR patches, each summing to 1
+/// ([`SquareScore::colour_overlap`]).
+fn colour_overlap(a: &Mat, b: &Mat, rgb_bins: u32) -> Result<f64, TrackError> {
+    let (ha, hb) = (colour_shares(a, rgb_bins)?, colour_shares(b, rgb_bins)?);
+    Ok(ha.iter().zip(&hb).map(|(x, y)| x.min(*y)).sum())
 }
 
 /// Pick the acquired target among scored candidates: the highest P that passes.
@@ -471,6 +509,76 @@ mod tests {
             },
             "the scales and the colour bins differ, nothing else"
         );
+        assert_eq!(
+            AcquireConfig::default().min_colour_overlap,
+            0.0,
+            "the spec's test"
+        );
+        assert_eq!(s.min_colour_overlap, STATION_MIN_COLOUR_OVERLAP);
+    }
+
+    /// `side × side` of one BGR colour.
+    fn plain(side: i32, bgr: [f64; 3]) -> Mat {
+        let colour = Scalar::new(bgr[0], bgr[1], bgr[2], 0.0);
+        Mat::new_rows_cols_with_default(side, side, CV_8UC3, colour).unwrap()
+    }
+
+    #[test]
+    fn the_colour_overlap_is_the_share_of_colours_both_patches_hold() {
+        // A template a quarter black and three quarters blue, like a blue top between black
+        // sleeves: a black window scores C = 1 if black is its largest bin, but overlaps it
+        // by the black quarter only.
+        const BLACK: [f64; 3] = [5.0, 5.0, 5.0];
+        const BLUE: [f64; 3] = [200.0, 40.0, 20.0];
+        let mut template = plain(40, BLUE);
+        paste(&mut template, &plain(20, BLACK), (0, 0));
+        let overlap = |a: &Mat, b: &Mat| colour_overlap(a, b, STATION_RGB_BINS).unwrap();
+        let (black, blue) = (plain(24, BLACK), plain(24, BLUE));
+        assert!((overlap(&template, &black) - 0.25).abs() < 1e-9);
+        assert!(
+            (overlap(&black, &template) - 0.25).abs() < 1e-9,
+            "symmetric"
+        );
+        assert!((overlap(&template, &blue) - 0.75).abs() < 1e-9);
+        assert!((overlap(&template, &template) - 1.0).abs() < 1e-9);
+        assert_eq!(overlap(&black, &blue), 0.0);
+    }
+
+    #[test]
+    fn a_window_that_shares_too_little_colour_is_refused_whatever_p_says() {
+        // The frame holds the target's pattern in grey: the same structure, none of its
+        // colours. With the thresholds of P at 0 only the colour overlap can refuse it.
+        let target = texture(48, 7);
+        let mut grey = Mat::default();
+        imgproc::cvt_color_def(&target, &mut grey, imgproc::COLOR_BGR2GRAY).unwrap();
+        let mut seen = Mat::default();
+        imgproc::cvt_color_def(&grey, &mut seen, imgproc::COLOR_GRAY2BGR).unwrap();
+        let mut frame = grey_frame();
+        paste(&mut frame, &seen, (300, 120));
+        let square = [Rect::new(300, 120, 48, 48)];
+        let open = AcquireConfig {
+            ttt: TttConfig {
+                probability: 0.0,
+                saliency: 0.0,
+                ..AcquireConfig::station().ttt
+            },
+            min_colour_overlap: 0.0,
+            ..AcquireConfig::station()
+        };
+        let gated = AcquireConfig {
+            min_colour_overlap: STATION_MIN_COLOUR_OVERLAP,
+            ..open.clone()
+        };
+        let a = score_squares(&frame, &square, &target, &open).unwrap()[0];
+        let b = score_squares(&frame, &square, &target, &gated).unwrap()[0];
+        assert!(a.passes && a.i > 0.99, "{a:?}");
+        assert!(a.colour_overlap < STATION_MIN_COLOUR_OVERLAP, "{a:?}");
+        assert!(!b.passes, "{b:?}");
+        assert_eq!((a.matched, a.colour_overlap), (b.matched, b.colour_overlap));
+        // The target itself keeps all of its colours.
+        paste(&mut frame, &target, (300, 120));
+        let c = score_squares(&frame, &square, &target, &gated).unwrap()[0];
+        assert!(c.passes && c.colour_overlap > 0.99, "{c:?}");
     }
 
     #[test]
@@ -572,6 +680,9 @@ mod tests {
         assert!(with(|c| c.scales = vec![1.0, 0.0]).is_err());
         assert!(with(|c| c.search_margin = 3.0).is_err());
         assert!(with(|c| c.min_side = 0).is_err());
+        assert!(with(|c| c.min_colour_overlap = 1.5).is_err());
+        assert!(with(|c| c.min_colour_overlap = f64::NAN).is_err());
+        assert!(with(|c| c.min_colour_overlap = 1.0).is_ok());
     }
 
     #[test]

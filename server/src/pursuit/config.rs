@@ -73,7 +73,7 @@ pub struct PursuitConfig {
     /// photo (see `StationGhd` for why the two are separate settings).
     pub photo_ghd: GhdConfig,
     /// Acquisition test (vision.md §4): [`AcquireConfig::station`], the spec's test at nine
-    /// scales.
+    /// scales, 8 colour bins a channel and a least colour overlap.
     pub acquire: AcquireConfig,
     /// The tracker, the adaptive TTT (vision.md §3.5): `ttt-adaptive-bgr` by default, the
     /// best benchmark variant (see `pursuit_vision::ttt::variants::closed_loop`).

@@ -25,6 +25,21 @@ fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackE
     Ok(())
 }
 
+/// The share of `bgr`'s pixels in each joint RGB bin (`rgb_bins`³ cells, summing to 1;
+/// all 0 for an empty patch). Unlike f it is not normalised to its maximum, so two
+/// patches' histograms can be compared bin by bin (the acquisition's colour overlap,
+/// vision.md §4.1).
+pub fn colour_shares(bgr: &Mat, rgb_bins: u32) -> Result<Vec<f64>, TrackError> {
+    let mut bins = Vec::with_capacity(bgr.total());
+    fill_bins(bgr, rgb_bins, &mut bins)?;
+    let mut shares = vec![0f64; (rgb_bins * rgb_bins * rgb_bins) as usize];
+    let each = 1.0 / bins.len().max(1) as f64;
+    for &b in &bins {
+        shares[usize::from(b)] += each;
+    }
+    Ok(shares)
+}
+
 /// One frame prepared for matching. The buffers are kept
 /// and reused from frame to frame (no per-frame allocation once sized).
 #[derive(Default)]

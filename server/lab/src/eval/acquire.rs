@@ -23,7 +23,7 @@ use pursuit_drone::sim::world::{
 use pursuit_server::pursuit::acquirer::{Acquirer, StationGhd};
 use pursuit_server::pursuit::PursuitConfig;
 use pursuit_server::sim_place::segmentation;
-use pursuit_vision::acquire::{Acquisition, PhotoTarget, SquareScore};
+use pursuit_vision::acquire::{to_rect, Acquisition, PhotoTarget, ScoredCandidate};
 use serde::{Deserialize, Serialize};
 
 use super::report::{progress, read_image};
@@ -95,8 +95,18 @@ pub struct TestResult {
     pub c: f64,
     /// P₂, the best P elsewhere in the searched region.
     pub p2: f64,
+    /// The colour overlap of the matched window with the template (vision.md §4.1).
+    #[serde(default)]
+    pub colour_overlap: f64,
     /// Whether the test passed.
     pub passes: bool,
+    /// The candidate's template square, frame pixels `[x, y, w, h]`: with
+    /// [`TestResult::upper_body`] it says how much of the garment the frame's cut kept.
+    #[serde(default)]
+    pub square: [i32; 4],
+    /// The candidate's upper-body box, frame pixels `[x, y, w, h]`.
+    #[serde(default)]
+    pub upper_body: [i32; 4],
 }
 
 /// One photo's views.
@@ -108,6 +118,12 @@ pub struct PhotoResult {
     pub refused: Option<String>,
     /// The views rendered.
     pub views: Vec<ViewResult>,
+    /// The photo's template square, photo pixels `[x, y, w, h]` (None: refused).
+    #[serde(default)]
+    pub square: Option<[i32; 4]>,
+    /// The photo's upper-body box, photo pixels `[x, y, w, h]` (None: refused).
+    #[serde(default)]
+    pub upper_body: Option<[i32; 4]>,
 }
 
 impl PhotoResult {
@@ -186,14 +202,22 @@ fn centre_in(r: Rect, b: Option<[f64; 4]>) -> bool {
     b.is_some_and(|[x, y, w, h]| cx >= x && cx <= x + w && cy >= y && cy <= y + h)
 }
 
-impl From<SquareScore> for TestResult {
-    fn from(s: SquareScore) -> Self {
+fn xywh(r: Rect) -> [i32; 4] {
+    [r.x, r.y, r.width, r.height]
+}
+
+impl From<&ScoredCandidate> for TestResult {
+    fn from(c: &ScoredCandidate) -> Self {
+        let s = c.score;
         Self {
             p: s.p,
             i: s.i,
             c: s.c,
             p2: s.p2,
+            colour_overlap: s.colour_overlap,
             passes: s.passes,
+            square: xywh(s.square),
+            upper_body: xywh(c.upper_body),
         }
     }
 }
@@ -230,8 +254,7 @@ fn judge(acq: &Acquisition, truth: &FrameTruth) -> Verdict {
         .candidates
         .iter()
         .filter(|c| on_target(c.person))
-        .map(|c| c.score)
-        .max_by(|a, b| a.p.total_cmp(&b.p));
+        .max_by(|a, b| a.score.p.total_cmp(&b.score.p));
     let acquired = acq.acquired();
     let chosen = acquired.map(|c| c.score.matched);
     let on_whom = |r: Rect| {
@@ -246,9 +269,9 @@ fn judge(acq: &Acquisition, truth: &FrameTruth) -> Verdict {
         acquired: chosen.is_some_and(on_target),
         false_acquisition: chosen.is_some_and(|r| !on_target(r) && on_other(r)),
         target_test: best.map(TestResult::from),
-        acquired_test: acquired.map(|c| TestResult::from(c.score)),
+        acquired_test: acquired.map(TestResult::from),
         acquired_on: chosen.and_then(on_whom),
-        acquired_window: chosen.map(|r| [r.x, r.y, r.width, r.height]),
+        acquired_window: chosen.map(xywh),
     }
 }
 
@@ -342,18 +365,22 @@ fn evaluate_photo(
     opts: &AcquireOptions,
 ) -> anyhow::Result<PhotoResult> {
     let photo = read_image(path, imgcodecs::IMREAD_COLOR)?;
-    let (refused, views) = match acquirer.photo_target(&photo, &opts.station.acquire) {
-        Ok(target) => (
-            None,
-            views_of(acquirer, &target, (&stem(path), &photo), opts)?,
-        ),
-        Err(e) => (Some(e.to_string()), Vec::new()),
-    };
-    Ok(PhotoResult {
+    let mut result = PhotoResult {
         photo: stem(path),
-        refused,
-        views,
-    })
+        refused: None,
+        views: Vec::new(),
+        square: None,
+        upper_body: None,
+    };
+    match acquirer.photo_target(&photo, &opts.station.acquire) {
+        Ok(target) => {
+            result.views = views_of(acquirer, &target, (&result.photo, &photo), opts)?;
+            result.square = Some(xywh(target.square));
+            result.upper_body = Some(xywh(to_rect(&target.parts.upper_body)));
+        }
+        Err(e) => result.refused = Some(e.to_string()),
+    }
+    Ok(result)
 }
 
 fn share(n: usize, of: usize) -> f64 {
@@ -417,7 +444,7 @@ pub fn evaluate(
 mod tests {
     use super::*;
     use pursuit_drone::sim::world::PersonTruth;
-    use pursuit_vision::acquire::ScoredCandidate;
+    use pursuit_vision::acquire::SquareScore;
 
     fn view(visible: bool, proposed: bool, acquired: bool, other: bool) -> ViewResult {
         ViewResult {
@@ -468,6 +495,7 @@ mod tests {
                 i: p,
                 c: p,
                 p2: 0.0,
+                colour_overlap: p,
                 passes: true,
             },
         }
@@ -518,6 +546,12 @@ mod tests {
         assert_eq!(v.acquired_on.as_deref(), Some("photo 1 look-alike 1"));
         assert_eq!(v.acquired_test.map(|t| t.p), Some(0.9));
         assert_eq!(v.acquired_window, Some([190, 130, 40, 40]));
+        let acquired = v.acquired_test.expect("an acquired test");
+        assert_eq!(
+            (acquired.square, acquired.upper_body),
+            ([190, 130, 40, 40], [185, 60, 80, 230]),
+            "the candidate's own square and upper body, not the target's"
+        );
         assert_eq!(v.target_test.map(|t| t.p), Some(0.86));
         // A window in both boxes is the target's.
         let mut both = won_by(1);
@@ -541,11 +575,15 @@ mod tests {
                     view(true, false, false, true),
                     view(false, false, false, true),
                 ],
+                square: Some([0, 0, 40, 40]),
+                upper_body: Some([0, 0, 50, 60]),
             },
             PhotoResult {
                 photo: "0002".into(),
                 refused: Some("no person found in the photo".into()),
                 views: Vec::new(),
+                square: None,
+                upper_body: None,
             },
         ];
         let s = summarise(&results);
