@@ -157,7 +157,8 @@ pub struct Candidate {
     pub bbox: [i32; 4],
     /// Template test probability P (vision.md §3.1).
     pub score: f64,
-    /// Whether it passes the acquisition test (P ≥ T₂ and saliency).
+    /// Whether it passes the acquisition test (vision.md §4: P ≥ T₂, saliency and, in the
+    /// station's test, the colour overlap).
     pub passes: bool,
 }
 

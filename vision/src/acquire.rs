@@ -3,7 +3,9 @@
 //!
 //! Both tests of drone.md §4.4 must hold: the human detector found a person, and
 //! that person's upper-body square matches the photo template under the TTT
-//! detection test (P ≥ T₂ and the saliency test) at scales 0.8, 1.0 and 1.25.
+//! detection test (P ≥ T₂ and the saliency test) at scales 0.8, 1.0 and 1.25;
+//! the station's test also asks the matched window to share colours with the
+//! template ([`AcquireConfig::station`], vision.md §4.1).
 //! The winning region is cut from the *live* frame (not the photo) to become the
 //! tracker's tier-1 template, and k = upper-body height / square side is kept for
 //! the distance estimate D = f · 0.276 H_T / (k · side) (drone.md §4.1).
@@ -57,7 +59,7 @@ pub struct AcquireConfig {
     /// The TTT thresholds used by the detection test (T₁, T₂, T₃, bins).
     pub ttt: TttConfig,
     /// Least colour overlap of the matched window with the template for a pass
-    /// ([`SquareScore::colour_overlap`]; 0 = no such test, the spec's).
+    /// ([`SquareScore::colour_overlap`], vision.md §4.1; 0 = no such test, the spec's).
     pub min_colour_overlap: f64,
 }
 
@@ -284,8 +286,10 @@ impl Acquisition {
 }
 
 /// Score each candidate `square` of `frame` against `template` with the TTT
-/// detection test at the configured scales (vision.md §4). The template is first
-/// resampled to the square's side, then searched in a region around the square.
+/// detection test at the configured scales (vision.md §4) and the colour-overlap
+/// condition ([`AcquireConfig::min_colour_overlap`]). The template is first
+/// resampled to the square's side, then searched in a region around the square;
+/// the overlap is asked of the best window found there only.
 pub fn score_squares(
     frame: &Mat,
     squares: &[Rect],
@@ -442,6 +446,11 @@ pub fn acquire_in(
     score_detection(frame, &detection, target, cfg)
 }
 
+/// A rectangle as `[x, y, w, h]`, the form the station's JSON (API, reports) gives boxes in.
+pub fn xywh(r: Rect) -> [i32; 4] {
+    [r.x, r.y, r.width, r.height]
+}
+
 /// A GHD region rounded to integer pixels.
 pub fn to_rect(r: &Region) -> Rect {
     let x = r.x.round() as i32;
@@ -526,8 +535,8 @@ mod tests {
     #[test]
     fn the_colour_overlap_is_the_share_of_colours_both_patches_hold() {
         // A template a quarter black and three quarters blue, like a blue top between black
-        // sleeves: a black window scores C = 1 if black is its largest bin, but overlaps it
-        // by the black quarter only.
+        // sleeves: a black window overlaps it by the black quarter only, whatever C gives
+        // it (C reaches 1 where black is the template's most frequent bin).
         const BLACK: [f64; 3] = [5.0, 5.0, 5.0];
         const BLUE: [f64; 3] = [200.0, 40.0, 20.0];
         let mut template = plain(40, BLUE);
@@ -555,7 +564,8 @@ mod tests {
         imgproc::cvt_color_def(&grey, &mut seen, imgproc::COLOR_GRAY2BGR).unwrap();
         let mut frame = grey_frame();
         paste(&mut frame, &seen, (300, 120));
-        let square = [Rect::new(300, 120, 48, 48)];
+        // GHD's square a little off the pattern: the overlap is the matched window's.
+        let square = [Rect::new(306, 126, 48, 48)];
         let open = AcquireConfig {
             ttt: TttConfig {
                 probability: 0.0,
@@ -572,6 +582,7 @@ mod tests {
         let a = score_squares(&frame, &square, &target, &open).unwrap()[0];
         let b = score_squares(&frame, &square, &target, &gated).unwrap()[0];
         assert!(a.passes && a.i > 0.99, "{a:?}");
+        assert_eq!(a.matched, Rect::new(300, 120, 48, 48));
         assert!(a.colour_overlap < STATION_MIN_COLOUR_OVERLAP, "{a:?}");
         assert!(!b.passes, "{b:?}");
         assert_eq!((a.matched, a.colour_overlap), (b.matched, b.colour_overlap));
@@ -683,6 +694,9 @@ mod tests {
         assert!(with(|c| c.min_colour_overlap = 1.5).is_err());
         assert!(with(|c| c.min_colour_overlap = f64::NAN).is_err());
         assert!(with(|c| c.min_colour_overlap = 1.0).is_ok());
+        // A joint bin index is a u16: 40³ cells fit, 41³ would wrap.
+        assert!(with(|c| c.ttt.rgb_bins = 40).is_ok());
+        assert!(with(|c| c.ttt.rgb_bins = 41).is_err());
     }
 
     #[test]

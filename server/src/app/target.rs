@@ -14,10 +14,10 @@ use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use opencv::core::{Rect, Vector};
+use opencv::core::Vector;
 use opencv::imgcodecs;
 use opencv::prelude::*;
-use pursuit_vision::acquire::{to_rect, AcquireError};
+use pursuit_vision::acquire::{to_rect, xywh, AcquireError};
 use pursuit_vision::ghd::Region;
 use serde::{Deserialize, Serialize};
 
@@ -88,10 +88,6 @@ pub struct PartBoxes {
     pub person: [i32; 4],
     /// The face, when a face explained the person.
     pub face: Option<[i32; 4]>,
-}
-
-fn xywh(r: Rect) -> [i32; 4] {
-    [r.x, r.y, r.width, r.height]
 }
 
 fn region(r: &Region) -> [i32; 4] {

@@ -2,11 +2,10 @@
 //! gcs.md §1.1 (`mode`, `armed`, `target`, `candidates`, `motion`, `waypoints`, `pos`,
 //! `heading_deg`, `alerts`), plus the loop's frame counter.
 
-use opencv::core::Rect;
 use pursuit_drone::autopilot::{Order, TickOutput};
 use pursuit_drone::command::{AutopilotMode, Waypoint};
 use pursuit_drone::control::Motion;
-use pursuit_vision::acquire::ScoredCandidate;
+use pursuit_vision::acquire::{xywh, ScoredCandidate};
 use serde::{Deserialize, Serialize};
 
 use super::core::{Acquirer, PursuitCore, Tracked};
@@ -100,10 +99,6 @@ pub struct PursuitStatus {
     pub recording: Recording,
 }
 
-fn rect(r: Rect) -> [i32; 4] {
-    [r.x, r.y, r.width, r.height]
-}
-
 /// The telemetry name of an order.
 pub fn order_name(o: &Order) -> &'static str {
     match o {
@@ -141,7 +136,7 @@ impl PursuitStatus {
             armed: ap.phase != pursuit_drone::autopilot::Phase::Disarmed,
             has_target: core.target().is_some(),
             target: view.tracked.map(|t| TargetStatus {
-                bbox: rect(t.bbox),
+                bbox: xywh(t.bbox),
                 tier: t.tier.filter(|_| t.found),
                 p: t.p,
                 distance_m: view.tick.target.map(|e| e.distance_m),
@@ -153,7 +148,7 @@ impl PursuitStatus {
                 .iter()
                 .map(|c| CandidateStatus {
                     id: c.id,
-                    bbox: rect(c.person),
+                    bbox: xywh(c.person),
                     p: c.score.p,
                     passes: c.score.passes,
                 })

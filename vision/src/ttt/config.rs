@@ -70,8 +70,9 @@ impl TttConfig {
     /// Check the invariants the algorithm relies on.
     pub fn validate(&self) -> Result<(), TrackError> {
         let bad = |what: &str| Err(TrackError::Config(what.to_string()));
-        if !(1..=64).contains(&self.rgb_bins) || !(1..=360).contains(&self.hue_bins) {
-            return bad("rgb_bins must be 1..=64 and hue_bins 1..=360");
+        // A joint RGB bin is a u16 index (template.rs `rgb_bin`): 40³ = 64 000 cells fit, 41³ do not.
+        if !(1..=40).contains(&self.rgb_bins) || !(1..=360).contains(&self.hue_bins) {
+            return bad("rgb_bins must be 1..=40 and hue_bins 1..=360");
         }
         if self.capacities.contains(&0) {
             return bad("every tier needs a capacity of at least 1");

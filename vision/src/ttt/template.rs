@@ -32,12 +32,12 @@ fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackE
 pub fn colour_shares(bgr: &Mat, rgb_bins: u32) -> Result<Vec<f64>, TrackError> {
     let mut bins = Vec::with_capacity(bgr.total());
     fill_bins(bgr, rgb_bins, &mut bins)?;
-    let mut shares = vec![0f64; (rgb_bins * rgb_bins * rgb_bins) as usize];
-    let each = 1.0 / bins.len().max(1) as f64;
+    let mut counts = vec![0u32; (rgb_bins * rgb_bins * rgb_bins) as usize];
     for &b in &bins {
-        shares[usize::from(b)] += each;
+        counts[usize::from(b)] += 1;
     }
-    Ok(shares)
+    let n = bins.len().max(1) as f64;
+    Ok(counts.iter().map(|&c| f64::from(c) / n).collect())
 }
 
 /// One frame prepared for matching. The buffers are kept

@@ -23,7 +23,7 @@ use pursuit_drone::sim::world::{
 use pursuit_server::pursuit::acquirer::{Acquirer, StationGhd};
 use pursuit_server::pursuit::PursuitConfig;
 use pursuit_server::sim_place::segmentation;
-use pursuit_vision::acquire::{to_rect, Acquisition, PhotoTarget, ScoredCandidate};
+use pursuit_vision::acquire::{to_rect, xywh, Acquisition, PhotoTarget, ScoredCandidate};
 use serde::{Deserialize, Serialize};
 
 use super::report::{progress, read_image};
@@ -200,10 +200,6 @@ fn centre_in(r: Rect, b: Option<[f64; 4]>) -> bool {
         f64::from(r.y) + f64::from(r.height) / 2.0,
     );
     b.is_some_and(|[x, y, w, h]| cx >= x && cx <= x + w && cy >= y && cy <= y + h)
-}
-
-fn xywh(r: Rect) -> [i32; 4] {
-    [r.x, r.y, r.width, r.height]
 }
 
 impl From<&ScoredCandidate> for TestResult {
@@ -495,7 +491,7 @@ mod tests {
                 i: p,
                 c: p,
                 p2: 0.0,
-                colour_overlap: p,
+                colour_overlap: 0.61,
                 passes: true,
             },
         }
@@ -552,6 +548,7 @@ mod tests {
             ([190, 130, 40, 40], [185, 60, 80, 230]),
             "the candidate's own square and upper body, not the target's"
         );
+        assert_eq!(acquired.colour_overlap, 0.61);
         assert_eq!(v.target_test.map(|t| t.p), Some(0.86));
         // A window in both boxes is the target's.
         let mut both = won_by(1);

@@ -24,6 +24,7 @@ use pursuit_server::pursuit::record::FrameRecord;
 use pursuit_server::pursuit::task::{PursuitTask, TaskConfig};
 use pursuit_server::pursuit::{CoreError, PursuitConfig, PursuitCore};
 use pursuit_server::recorder::{Recorder, RecordingsConfig};
+use pursuit_vision::acquire::xywh;
 
 /// Wall time between progress reports while waiting for frames.
 const POLL: Duration = Duration::from_millis(200);
@@ -390,10 +391,6 @@ struct TraceLine<'a> {
     target: Option<&'a pursuit_drone::sim::world::PersonTruth>,
 }
 
-fn rect(r: opencv::core::Rect) -> [i32; 4] {
-    [r.x, r.y, r.width, r.height]
-}
-
 impl Collected {
     fn new(trace: Option<&std::path::Path>) -> Result<Self, MissionError> {
         let trace = match trace {
@@ -417,8 +414,8 @@ impl Collected {
             time_s: s.time_s,
             phase: r.phase,
             order: pursuit_server::pursuit::status::order_name(&r.order),
-            found: s.found.map(rect),
-            locked_on: s.locked_on.map(rect),
+            found: s.found.map(xywh),
+            locked_on: s.locked_on.map(xywh),
             distance_m: s.distance_m,
             drone: s.drone,
             target: s.target.as_ref(),
