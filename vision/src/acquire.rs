@@ -348,8 +348,7 @@ fn score_square(
         hit.rect.width,
         hit.rect.height,
     );
-    let window = Mat::roi(frame, matched)?.try_clone()?;
-    let overlap = colour_overlap(&resized, &window, cfg.ttt.rgb_bins)?;
+    let overlap = colour_overlap(&resized, &Mat::roi(frame, matched)?, cfg.ttt.rgb_bins)?;
     Ok(SquareScore {
         square,
         matched,
@@ -364,7 +363,11 @@ fn score_square(
 
 /// Σ_b min(a_b, b_b) over the joint RGB histograms of two BGR patches, each summing to 1
 /// ([`SquareScore::colour_overlap`]).
-fn colour_overlap(a: &Mat, b: &Mat, rgb_bins: u32) -> Result<f64, TrackError> {
+fn colour_overlap(
+    a: &impl MatTraitConst,
+    b: &impl MatTraitConst,
+    rgb_bins: u32,
+) -> Result<f64, TrackError> {
     let (ha, hb) = (colour_shares(a, rgb_bins)?, colour_shares(b, rgb_bins)?);
     Ok(ha.iter().zip(&hb).map(|(x, y)| x.min(*y)).sum())
 }

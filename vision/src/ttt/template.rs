@@ -16,7 +16,11 @@ pub fn rgb_bin(px: Vec3b, bins: u32) -> u16 {
 }
 
 /// Fill `bins` (resized to the image) with the joint RGB bin of every pixel of `bgr`.
-fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackError> {
+fn fill_bins(
+    bgr: &impl MatTraitConst,
+    rgb_bins: u32,
+    bins: &mut Vec<u16>,
+) -> Result<(), TrackError> {
     bins.clear();
     for y in 0..bgr.rows() {
         let row = bgr.at_row::<Vec3b>(y)?;
@@ -29,7 +33,7 @@ fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackE
 /// all 0 for an empty patch). Unlike f it is not normalised to its maximum, so two
 /// patches' histograms can be compared bin by bin (the acquisition's colour overlap,
 /// vision.md §4.1).
-pub fn colour_shares(bgr: &Mat, rgb_bins: u32) -> Result<Vec<f64>, TrackError> {
+pub fn colour_shares(bgr: &impl MatTraitConst, rgb_bins: u32) -> Result<Vec<f64>, TrackError> {
     let mut bins = Vec::with_capacity(bgr.total());
     fill_bins(bgr, rgb_bins, &mut bins)?;
     let mut counts = vec![0u32; (rgb_bins * rgb_bins * rgb_bins) as usize];

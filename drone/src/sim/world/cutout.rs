@@ -85,7 +85,8 @@ pub fn refined_mask(
 const SURE_FACE_SHARE: f64 = 0.5;
 
 /// The garment mask's inside: eroded by this share of its bounding box's width, so a cut
-/// that leaked a little onto the background at its edge marks none of it surely person.
+/// that leaked a little onto the background at its edge marks none of it surely person
+/// (docs/simulator.md, "Cut-out").
 const SURE_GARMENT_INSET: f64 = 0.15;
 
 fn seeded(
