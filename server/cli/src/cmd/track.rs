@@ -1,8 +1,11 @@
 //! `pursuit track SEQ_DIR --out video.avi`: run one tracker over a sequence and
 //! write an MJPG video with the ground truth (white) and the tracked box in its
-//! tier's colour (the station's one table, `pursuit::annotate::tier_colour`).
+//! tier's colour (the station's one table, `pursuit::annotate::tier_colour`), and with
+//! `--boxes` a CSV of every frame's box beside the truth's, for plotting or diffing runs.
 
-use std::path::PathBuf;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 use opencv::core::{Mat, Point, Rect, Scalar};
 use opencv::prelude::*;
@@ -28,6 +31,50 @@ pub struct Args {
     /// Frame rate written into the video.
     #[arg(long, default_value_t = 15.0)]
     fps: f64,
+    /// Also write every frame's box here as CSV: `frame,x,y,w,h,found,confidence,tier`,
+    /// then the truth's `gt_x,gt_y,gt_w,gt_h` and their `iou` (empty where the target is
+    /// not visible). Frames count from the first visible one, where the tracker starts;
+    /// boxes are 0-based pixels of the scaled frame.
+    #[arg(long)]
+    boxes: Option<PathBuf>,
+}
+
+/// The `--boxes` CSV: its header, then one row a frame.
+struct BoxesCsv(BufWriter<File>);
+
+impl BoxesCsv {
+    fn create(path: &Path) -> anyhow::Result<Self> {
+        let file = File::create(path)
+            .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", path.display()))?;
+        let mut out = BufWriter::new(file);
+        writeln!(
+            out,
+            "frame,x,y,w,h,found,confidence,tier,gt_x,gt_y,gt_w,gt_h,iou"
+        )?;
+        Ok(Self(out))
+    }
+
+    fn row(&mut self, k: usize, o: &TrackOutput, gt: Option<track::BoxF>) -> anyhow::Result<()> {
+        let b = o.bbox;
+        let tier = o.tier.map(|t| t.to_string()).unwrap_or_default();
+        write!(
+            self.0,
+            "{k},{},{},{},{},{},{:.4},{tier}",
+            b.x, b.y, b.width, b.height, o.found, o.confidence
+        )?;
+        match gt {
+            Some(g) => {
+                let iou = track::iou(track::BoxF::from_rect(b), g);
+                writeln!(
+                    self.0,
+                    ",{:.2},{:.2},{:.2},{:.2},{iou:.4}",
+                    g.x, g.y, g.w, g.h
+                )?;
+            }
+            None => writeln!(self.0, ",,,,,")?,
+        }
+        Ok(())
+    }
 }
 
 fn draw(frame: &mut Mat, rect: Rect, colour: Scalar) -> opencv::Result<()> {
@@ -47,6 +94,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .ok_or_else(|| anyhow::anyhow!("no visible ground truth in {}", seq.name))?;
     let loaded = track::load_frames(&seq, start, Some(args.width))?;
     let mut tracker = track::make_tracker(&args.tracker)?;
+    // Before the video: a CSV that cannot be written leaves no video behind.
+    let mut csv = args.boxes.as_deref().map(BoxesCsv::create).transpose()?;
     let size = loaded.frames[0].size()?;
     let fourcc = videoio::VideoWriter::fourcc('M', 'J', 'P', 'G')?;
     let out = args.out.to_string_lossy();
@@ -69,6 +118,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             tracker.update(frame)?
         };
         lost += usize::from(!output.found);
+        if let Some(csv) = csv.as_mut() {
+            csv.row(k, &output, truth(k))?;
+        }
         let mut canvas = frame.try_clone()?;
         if let Some(gt) = truth(k) {
             draw(&mut canvas, gt.to_rect(), white)?;
@@ -100,6 +152,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     bar.finish_and_clear();
     writer.release()?;
+    if let Some(mut csv) = csv {
+        csv.0.flush()?;
+    }
     eprintln!(
         "wrote {out}: {} frames, lost in {lost}",
         loaded.frames.len()
