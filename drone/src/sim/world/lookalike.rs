@@ -9,6 +9,12 @@
 //! brightness is shifted too, because the template test weighs intensity (NCC on grey) far
 //! more than colour (T₁ = 0.25, vision.md §3.1), so a pure colour change of a grey garment
 //! would leave its grey image, and so the test, nearly unchanged.
+//!
+//! A pixel counts as achromatic when its saturation is low *or* its chroma (max − min of
+//! its channels) is: a hue rotation moves no channel by more than the chroma, so a dark
+//! garment of a faint hue, a navy or a charcoal coat, would come out of it within a few
+//! levels of itself. HSV's saturation alone misses those, since it is the chroma relative
+//! to the brightness: a navy of RGB (35, 38, 48) has saturation 70 but chroma 13.
 
 use super::body;
 use super::error::WorldError;
@@ -18,6 +24,11 @@ use opencv::prelude::*;
 
 /// Saturation (0–255) below which a garment pixel counts as achromatic.
 const GREY_SATURATION: u8 = 60;
+/// Chroma (max − min of the channels, 0–255) below which a garment pixel counts as
+/// achromatic whatever its saturation (module doc): 32, an eighth of the range, is the
+/// width of one bin of the station's colour test (8 a channel, vision.md §4.1), so a
+/// rotation of a pixel below it could not move it out of its bin.
+const GREY_CHROMA: u16 = 32;
 /// Saturation given to achromatic garment pixels.
 const TINT_SATURATION: u8 = 150;
 
@@ -76,7 +87,8 @@ pub fn rotate_hue(photo: &Mat, garment: &Mat, degrees: f64) -> Result<Mat, World
             }
             let px = hsv.at_2d_mut::<Vec3b>(y, x)?;
             let [h, s, v] = px.0;
-            *px = if s < GREY_SATURATION {
+            let chroma = u16::from(s) * u16::from(v) / 255;
+            *px = if s < GREY_SATURATION || chroma < GREY_CHROMA {
                 let v2 = if v > 128 { v / 2 + 10 } else { v / 2 + 120 };
                 Vec3b::from([tint, TINT_SATURATION, v2])
             } else {
@@ -182,6 +194,54 @@ mod tests {
         let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
         assert!(mx - mn > 60, "not tinted: {p:?}");
         assert!(mx > 120, "dark grey not brightened: {p:?}");
+    }
+
+    #[test]
+    fn a_dark_garment_of_faint_hue_is_tinted_and_brightened_like_a_grey_one() {
+        // A navy coat (BGR; val photo 0090's): saturation 70, so chromatic by saturation
+        // alone, but chroma 13: a plain rotation would move no channel by more than 13.
+        let (mut img, mask) = figure();
+        let navy = Scalar::new(48.0, 38.0, 35.0, 0.0);
+        imgproc::rectangle(
+            &mut img,
+            Rect::new(30, 50, 40, 40),
+            navy,
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
+        let g = garment_mask(&mask, Some(Rect::new(0, 50, 100, 40)), None).unwrap();
+        for deg in ROTATIONS_DEG {
+            let p = rotate_hue(&img, &g, deg)
+                .unwrap()
+                .at_2d::<Vec3b>(60, 50)
+                .unwrap()
+                .0;
+            let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
+            assert!(mx > 120 && mx - mn > 60, "{deg}°: {p:?} stays a dark navy");
+        }
+        // A dark garment of a strong hue keeps its brightness: only its hue turns.
+        let maroon = Scalar::new(20.0, 20.0, 90.0, 0.0);
+        imgproc::rectangle(
+            &mut img,
+            Rect::new(30, 50, 40, 40),
+            maroon,
+            -1,
+            imgproc::LINE_8,
+            0,
+        )
+        .unwrap();
+        let p = rotate_hue(&img, &g, 180.0)
+            .unwrap()
+            .at_2d::<Vec3b>(60, 50)
+            .unwrap()
+            .0;
+        assert!(
+            p.iter().all(|&c| c <= 92),
+            "a dark red was brightened: {p:?}"
+        );
+        assert!(p[0] > 80 && p[2] < 30, "not turned to cyan-blue: {p:?}");
     }
 
     /// A textured garment patch: stripes of two shades of `base` (BGR) with pixel noise.
