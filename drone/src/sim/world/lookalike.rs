@@ -176,23 +176,33 @@ mod tests {
         }
     }
 
+    /// [`figure`] with its garment rows (50–90) painted `colour`, and the garment's mask.
+    fn painted(colour: Scalar) -> (Mat, Mat) {
+        let (mut img, mask) = figure();
+        let rows = Rect::new(30, 50, 40, 40);
+        imgproc::rectangle(&mut img, rows, colour, -1, imgproc::LINE_8, 0).unwrap();
+        let g = garment_mask(&mask, Some(Rect::new(0, 50, 100, 40)), None).unwrap();
+        (img, g)
+    }
+
+    /// A garment pixel of `img` after rotating the garment `g` by `deg`.
+    fn rotated_pixel(img: &Mat, g: &Mat, deg: f64) -> [u8; 3] {
+        let out = rotate_hue(img, g, deg).unwrap();
+        out.at_2d::<Vec3b>(60, 50).unwrap().0
+    }
+
+    /// Its brightest channel and its chroma (brightest − dimmest).
+    fn max_and_chroma(p: [u8; 3]) -> (u8, u8) {
+        let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
+        (mx, mx - mn)
+    }
+
     #[test]
     fn a_grey_garment_is_tinted_and_its_brightness_moves() {
-        let (mut img, mask) = figure();
-        imgproc::rectangle(
-            &mut img,
-            Rect::new(30, 50, 40, 40),
-            Scalar::all(60.0),
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
-        let g = garment_mask(&mask, Some(Rect::new(0, 50, 100, 40)), None).unwrap();
-        let out = rotate_hue(&img, &g, 100.0).unwrap();
-        let p = out.at_2d::<Vec3b>(60, 50).unwrap().0;
-        let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
-        assert!(mx - mn > 60, "not tinted: {p:?}");
+        let (img, g) = painted(Scalar::all(60.0));
+        let p = rotated_pixel(&img, &g, 100.0);
+        let (mx, chroma) = max_and_chroma(p);
+        assert!(chroma > 60, "not tinted: {p:?}");
         assert!(mx > 120, "dark grey not brightened: {p:?}");
     }
 
@@ -200,43 +210,15 @@ mod tests {
     fn a_dark_garment_of_faint_hue_is_tinted_and_brightened_like_a_grey_one() {
         // A navy coat (BGR; val photo 0090's): saturation 70, so chromatic by saturation
         // alone, but chroma 13: a plain rotation would move no channel by more than 13.
-        let (mut img, mask) = figure();
-        let navy = Scalar::new(48.0, 38.0, 35.0, 0.0);
-        imgproc::rectangle(
-            &mut img,
-            Rect::new(30, 50, 40, 40),
-            navy,
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
-        let g = garment_mask(&mask, Some(Rect::new(0, 50, 100, 40)), None).unwrap();
+        let (img, g) = painted(Scalar::new(48.0, 38.0, 35.0, 0.0));
         for deg in ROTATIONS_DEG {
-            let p = rotate_hue(&img, &g, deg)
-                .unwrap()
-                .at_2d::<Vec3b>(60, 50)
-                .unwrap()
-                .0;
-            let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
-            assert!(mx > 120 && mx - mn > 60, "{deg}°: {p:?} stays a dark navy");
+            let p = rotated_pixel(&img, &g, deg);
+            let (mx, chroma) = max_and_chroma(p);
+            assert!(mx > 120 && chroma > 60, "{deg}°: {p:?} stays a dark navy");
         }
         // A dark garment of a strong hue keeps its brightness: only its hue turns.
-        let maroon = Scalar::new(20.0, 20.0, 90.0, 0.0);
-        imgproc::rectangle(
-            &mut img,
-            Rect::new(30, 50, 40, 40),
-            maroon,
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
-        let p = rotate_hue(&img, &g, 180.0)
-            .unwrap()
-            .at_2d::<Vec3b>(60, 50)
-            .unwrap()
-            .0;
+        let (img, g) = painted(Scalar::new(20.0, 20.0, 90.0, 0.0));
+        let p = rotated_pixel(&img, &g, 180.0);
         assert!(
             p.iter().all(|&c| c <= 92),
             "a dark red was brightened: {p:?}"
