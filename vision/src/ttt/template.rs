@@ -16,11 +16,7 @@ pub fn rgb_bin(px: Vec3b, bins: u32) -> u16 {
 }
 
 /// Fill `bins` (resized to the image) with the joint RGB bin of every pixel of `bgr`.
-fn fill_bins(
-    bgr: &impl MatTraitConst,
-    rgb_bins: u32,
-    bins: &mut Vec<u16>,
-) -> Result<(), TrackError> {
+fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackError> {
     bins.clear();
     for y in 0..bgr.rows() {
         let row = bgr.at_row::<Vec3b>(y)?;
@@ -34,13 +30,13 @@ fn fill_bins(
 /// patches' histograms can be compared bin by bin (the acquisition's colour overlap,
 /// vision.md §4.1).
 pub fn colour_shares(bgr: &impl MatTraitConst, rgb_bins: u32) -> Result<Vec<f64>, TrackError> {
-    let mut bins = Vec::with_capacity(bgr.total());
-    fill_bins(bgr, rgb_bins, &mut bins)?;
     let mut counts = vec![0u32; (rgb_bins * rgb_bins * rgb_bins) as usize];
-    for &b in &bins {
-        counts[usize::from(b)] += 1;
+    for y in 0..bgr.rows() {
+        for &px in bgr.at_row::<Vec3b>(y)? {
+            counts[usize::from(rgb_bin(px, rgb_bins))] += 1;
+        }
     }
-    let n = bins.len().max(1) as f64;
+    let n = bgr.total().max(1) as f64;
     Ok(counts.iter().map(|&c| f64::from(c) / n).collect())
 }
 

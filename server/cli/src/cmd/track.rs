@@ -118,11 +118,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             tracker.update(frame)?
         };
         lost += usize::from(!output.found);
+        let gt = truth(k);
         if let Some(csv) = csv.as_mut() {
-            csv.row(k, &output, truth(k))?;
+            csv.row(k, &output, gt)?;
         }
         let mut canvas = frame.try_clone()?;
-        if let Some(gt) = truth(k) {
+        if let Some(gt) = gt {
             draw(&mut canvas, gt.to_rect(), white)?;
         }
         draw(
