@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use opencv::core::{Mat, Point, Rect, Scalar};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
-use pursuit_lab::eval::{report, track};
+use pursuit_lab::eval::{playback, report, track};
 use pursuit_server::pursuit::annotate::tier_colour;
 use pursuit_vision::tracker::TrackOutput;
 
@@ -28,6 +28,10 @@ pub struct Args {
     /// Scale frames down to this width when wider.
     #[arg(long, default_value_t = 640)]
     width: i32,
+    /// Shrink or grow the scene over the sequence to ZOOM times its start size, as
+    /// `pursuit eval track --zoom` does.
+    #[arg(long)]
+    zoom: Option<f64>,
     /// Frame rate written into the video.
     #[arg(long, default_value_t = 15.0)]
     fps: f64,
@@ -92,7 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let start = seq
         .start()
         .ok_or_else(|| anyhow::anyhow!("no visible ground truth in {}", seq.name))?;
-    let loaded = track::load_frames(&seq, start, Some(args.width))?;
+    let loaded = playback::load_frames(&seq, start, Some(args.width), args.zoom)?;
     let mut tracker = track::make_tracker(&args.tracker)?;
     // Before the video: a CSV that cannot be written leaves no video behind.
     let mut csv = args.boxes.as_deref().map(BoxesCsv::create).transpose()?;
@@ -102,7 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut writer = videoio::VideoWriter::new(&args.out, fourcc, args.fps, size, true)?;
     anyhow::ensure!(writer.is_opened()?, "cannot open {out} for writing");
     let bar = report::progress(loaded.frames.len() as u64, &args.tracker);
-    let truth = |k: usize| seq.truth[start + k].map(|b| b.scaled(loaded.scale));
+    let truth = |k: usize| loaded.truth(&seq, start, k);
     let init = truth(0).ok_or_else(|| anyhow::anyhow!("no start box"))?;
     let (mut lost, white) = (0usize, Scalar::all(255.0));
     for (k, frame) in loaded.frames.iter().enumerate() {

@@ -5,6 +5,7 @@ pub mod acquire;
 pub mod colour;
 pub mod detect;
 pub mod frames;
+pub mod playback;
 pub mod report;
 pub mod split;
 pub mod track;

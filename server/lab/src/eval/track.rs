@@ -8,11 +8,11 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use super::playback::load_frames;
 use super::split::Split;
 use crate::stats::{mean, sample_std};
-use opencv::core::{Mat, Rect, Size};
+use opencv::core::{Mat, Rect};
 use opencv::prelude::*;
-use opencv::{imgcodecs, imgproc};
 use plotters::prelude::*;
 use pursuit_vision::tracker::{OpenCvKind, OpenCvTracker, Tracker};
 use pursuit_vision::ttt::variants;
@@ -371,40 +371,6 @@ pub fn make_tracker(name: &str) -> anyhow::Result<Box<dyn Tracker>> {
     }
 }
 
-/// Frames of a sequence decoded and scaled to at most `width` pixels wide, with the factor.
-pub struct LoadedFrames {
-    /// BGR frames from the start frame on.
-    pub frames: Vec<Mat>,
-    /// Scale applied to frames and boxes (≤ 1).
-    pub scale: f64,
-}
-
-/// Decode frames `start..` of `seq`, scaled down to `width` when wider.
-pub fn load_frames(
-    seq: &Sequence,
-    start: usize,
-    width: Option<i32>,
-) -> anyhow::Result<LoadedFrames> {
-    let mut frames = Vec::with_capacity(seq.frames.len() - start);
-    let mut scale = 1.0;
-    for path in &seq.frames[start..] {
-        let img = imgcodecs::imread(path, imgcodecs::IMREAD_COLOR)?;
-        anyhow::ensure!(!img.empty(), "cannot decode {}", path.display());
-        let frame = match width {
-            Some(w) if img.cols() > w => {
-                scale = f64::from(w) / f64::from(img.cols());
-                let size = Size::new(w, (f64::from(img.rows()) * scale).round() as i32);
-                let mut out = Mat::default();
-                imgproc::resize(&img, &mut out, size, 0.0, 0.0, imgproc::INTER_AREA)?;
-                out
-            }
-            _ => img,
-        };
-        frames.push(frame);
-    }
-    Ok(LoadedFrames { frames, scale })
-}
-
 /// Run `tracker` over `frames` from `init` (OPE). Returns the predicted boxes
 /// (the init box first) and the time spent inside `init` + `update`.
 pub fn run_ope(
@@ -668,6 +634,9 @@ pub struct Report {
     pub width: i32,
     /// `--starts`: runs per tracker and sequence, from [`start_box`] 0, 1, ….
     pub starts: usize,
+    /// `--zoom`, when given: the scene's size at a sequence's end over its start.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zoom: Option<f64>,
     /// `--split`, when given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub split: Option<Split>,
@@ -691,6 +660,9 @@ pub struct EvalOptions {
     pub attributes: bool,
     /// Runs per tracker and sequence (`--starts`, 1..=[`MAX_STARTS`]; 0 counts as 1).
     pub starts: usize,
+    /// Shrink or grow the scene over each sequence to this times its start size (`--zoom`,
+    /// [`super::playback`]).
+    pub zoom: Option<f64>,
 }
 
 /// Evaluate `trackers` on `dirs` (OpenCV single-threaded).
@@ -724,11 +696,13 @@ pub fn evaluate(
             bar.println(format!("{}: no visible ground truth, skipped", seq.name));
             continue;
         };
-        let loaded = load_frames(seq, start, width)?;
-        let truth: Vec<Option<BoxF>> = seq
-            .truth
-            .iter()
-            .map(|b| b.map(|b| b.scaled(loaded.scale)))
+        let loaded = load_frames(seq, start, width, opts.zoom)?;
+        // Indexed like `seq.truth`: the frames before the start stay unplayed.
+        let truth: Vec<Option<BoxF>> = (0..seq.truth.len())
+            .map(|i| {
+                i.checked_sub(start)
+                    .and_then(|k| loaded.truth(seq, start, k))
+            })
             .collect();
         let frame_width = loaded.frames.first().map_or(0, |f| f.cols());
         let tags = frame_attributes(&truth, start, f64::from(frame_width));
@@ -767,6 +741,7 @@ pub fn evaluate(
     Ok(Report {
         width: width.unwrap_or(0),
         starts,
+        zoom: opts.zoom,
         split: opts.split,
         results,
         summary,

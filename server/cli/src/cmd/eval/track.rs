@@ -36,6 +36,13 @@ pub struct Args {
     /// Scale frames (and boxes) down to this width when wider.
     #[arg(long, default_value_t = 640)]
     width: i32,
+    /// Shrink or grow the scene about the frame's centre over each sequence, to ZOOM times
+    /// its size at the start (0.1 to 10), so every target's size changes that much on real
+    /// footage: 0.33 ends with each target a third of its side (a drone pulling away); 3
+    /// starts at a third and ends at full size (closing in). Frames are never enlarged; the
+    /// border is filled with the frame's mean colour.
+    #[arg(long)]
+    zoom: Option<f64>,
     /// Also write the JSON report here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -69,6 +76,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         split: args.split,
         attributes: args.attributes,
         starts: usize::from(args.starts),
+        zoom: args.zoom,
     };
     let report = track::evaluate(&dirs, &trackers, opts)?;
     if let Some(plot) = &args.plot {
