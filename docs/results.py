@@ -142,6 +142,11 @@ def per_sequence(results: list) -> list[list]:
 def track(data: dict) -> list[str]:
     starts = data.get("starts", 1)
     out = [f"Frames at {data.get('width')} px wide."]
+    if data.get("zoom"):
+        z = data["zoom"]
+        out[0] += (f" Zoomed (`--zoom {z}`): the scene {'shrinks' if z < 1 else 'grows'} about "
+                   f"the frame's centre to {z}× its start size over each sequence, so every "
+                   "target's size changes that much (server/lab/src/eval/playback.rs).")
     if starts > 1:
         out += [f"{starts} starts per tracker and sequence (the ground truth's box and "
                 "copies shifted by a twentieth of its side, evaluation.md §2.1): AUC is the "
