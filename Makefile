@@ -98,7 +98,9 @@ bench:
 # Tracking runs every start on val (9, evaluation.md §2.1) and 3 on dev: dev has 3.6× val's
 # frames, and CSRT and MIL at ≈ 35 fps would take half an hour for 9. The `-w320` runs are the
 # same sequences at half the width, every target half its side (a check on smaller people than
-# the ones tuned on; vision.md §3.5), with the best TTT variant and the three baselines.
+# the ones tuned on; vision.md §3.5), with the best TTT variant and the three baselines. The
+# `-zoom-out` and `-zoom-in` runs shrink the scene to a third over each sequence or grow it
+# threefold (`--zoom`): the scale change of a drone pulling away or closing in, on real footage.
 RESULTS := python3 docs/results.py
 # The simulator's views of the validation photos' people that acquire-val renders: the
 # station's live-frame GHD is timed on them (ghd-frames).
@@ -122,6 +124,18 @@ results-run: build
 	$(RESULTS) record track-dev-w320 -- $(PURSUIT_BIN) eval track \
 	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
 	  --attributes --starts 3 --width 320 --json docs/results/track-dev-w320.json
+	$(RESULTS) record track-val-zoom-out -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split val --trackers ttt-adaptive-bgr,kcf,csrt,mil \
+	  --attributes --starts 9 --width 640 --zoom 0.33 --json docs/results/track-val-zoom-out.json
+	$(RESULTS) record track-dev-zoom-out -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
+	  --attributes --starts 3 --width 640 --zoom 0.33 --json docs/results/track-dev-zoom-out.json
+	$(RESULTS) record track-val-zoom-in -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split val --trackers ttt-adaptive-bgr,kcf,csrt,mil \
+	  --attributes --starts 9 --width 640 --zoom 3 --json docs/results/track-val-zoom-in.json
+	$(RESULTS) record track-dev-zoom-in -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
+	  --attributes --starts 3 --width 640 --zoom 3 --json docs/results/track-dev-zoom-in.json
 	$(RESULTS) record detect-val -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json
 	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \
