@@ -1,5 +1,6 @@
 //! `pursuit track --boxes` writes one CSV row a frame, the tracked box beside the truth's,
-//! on a drawn sequence: a textured square gliding over a grey frame, hidden on one frame.
+//! on a drawn sequence: a textured square gliding over a grey frame, hidden on one frame;
+//! with `--zoom` the truth shrinks with the scene.
 
 use std::path::Path;
 use std::process::Command;
@@ -65,14 +66,50 @@ fn write_sequence(dir: &Path) {
 }
 
 fn track(seq: &Path, video: &Path, csv: &Path) -> std::process::Output {
+    track_with(seq, video, csv, &[])
+}
+
+fn track_with(seq: &Path, video: &Path, csv: &Path, extra: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_pursuit"))
         .args(["track", "--tracker", "ttt-adaptive-bgr", "--out"])
         .arg(video)
         .arg("--boxes")
         .arg(csv)
+        .args(extra)
         .arg(seq)
         .output()
         .expect("run pursuit track")
+}
+
+#[test]
+fn a_zoomed_run_shrinks_the_truth_with_the_scene_and_a_bad_zoom_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let seq = tmp.path().join("drawn");
+    write_sequence(&seq);
+    let (video, csv) = (tmp.path().join("out.avi"), tmp.path().join("boxes.csv"));
+    let out = track_with(&seq, &video, &csv, &["--zoom", "0.5"]);
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let side = |k: usize| -> f64 {
+        let row: Vec<&str> = text.lines().nth(1 + k).unwrap().split(',').collect();
+        row[10].parse().unwrap()
+    };
+    // Geometric steps from the full 40 px square to half of it on the last frame.
+    let last = FRAMES as usize - 1;
+    assert_eq!(side(0), 40.0);
+    assert!((side(last) - 20.0).abs() < 0.5, "{text}");
+    assert!(side(3) < side(2) && side(2) < side(1), "{text}");
+
+    let refused = tmp.path().join("refused.avi");
+    let out = track_with(&seq, &refused, &csv, &["--zoom", "20"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("zoom must be in [0.1, 10], got 20"), "{err}");
+    assert!(!refused.exists());
 }
 
 #[test]
