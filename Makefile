@@ -102,6 +102,12 @@ bench:
 # `-zoom-out` and `-zoom-in` runs shrink the scene to a third over each sequence or grow it
 # threefold (`--zoom`): the scale change of a drone pulling away or closing in, on real footage.
 RESULTS := python3 docs/results.py
+# $(call track_zoom,SPLIT,out|in,STARTS,ZOOM): record track-SPLIT-zoom-out|in.
+define track_zoom
+	$(RESULTS) record track-$(1)-zoom-$(2) -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split $(1) --trackers ttt-adaptive-bgr,kcf,csrt,mil \
+	  --attributes --starts $(3) --width 640 --zoom $(4) --json docs/results/track-$(1)-zoom-$(2).json
+endef
 # The simulator's views of the validation photos' people that acquire-val renders: the
 # station's live-frame GHD is timed on them (ghd-frames).
 GHD_VIEWS := target/ghd-views-val
@@ -124,18 +130,10 @@ results-run: build
 	$(RESULTS) record track-dev-w320 -- $(PURSUIT_BIN) eval track \
 	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
 	  --attributes --starts 3 --width 320 --json docs/results/track-dev-w320.json
-	$(RESULTS) record track-val-zoom-out -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split val --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts 9 --width 640 --zoom 0.33 --json docs/results/track-val-zoom-out.json
-	$(RESULTS) record track-dev-zoom-out -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts 3 --width 640 --zoom 0.33 --json docs/results/track-dev-zoom-out.json
-	$(RESULTS) record track-val-zoom-in -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split val --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts 9 --width 640 --zoom 3 --json docs/results/track-val-zoom-in.json
-	$(RESULTS) record track-dev-zoom-in -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts 3 --width 640 --zoom 3 --json docs/results/track-dev-zoom-in.json
+	$(call track_zoom,val,out,9,0.33)
+	$(call track_zoom,dev,out,3,0.33)
+	$(call track_zoom,val,in,9,3)
+	$(call track_zoom,dev,in,3,3)
 	$(RESULTS) record detect-val -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json
 	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \
