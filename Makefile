@@ -102,11 +102,12 @@ bench:
 # `-zoom-out` and `-zoom-in` runs shrink the scene to a third over each sequence or grow it
 # threefold (`--zoom`): the scale change of a drone pulling away or closing in, on real footage.
 RESULTS := python3 docs/results.py
-# $(call track_zoom,SPLIT,out|in,STARTS,ZOOM): record track-SPLIT-zoom-out|in.
-define track_zoom
-	$(RESULTS) record track-$(1)-zoom-$(2) -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split $(1) --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts $(3) --width 640 --zoom $(4) --json docs/results/track-$(1)-zoom-$(2).json
+# $(call track_baselines,NAME,SPLIT,STARTS,OPTIONS): record track-NAME, the best TTT variant
+# and the three baselines on SPLIT.
+define track_baselines
+	$(RESULTS) record track-$(1) -- $(PURSUIT_BIN) eval track \
+	  --data $(PURSUIT_SHARED)/data/tracking --split $(2) --trackers ttt-adaptive-bgr,kcf,csrt,mil \
+	  --attributes --starts $(3) $(4) --json docs/results/track-$(1).json
 endef
 # The simulator's views of the validation photos' people that acquire-val renders: the
 # station's live-frame GHD is timed on them (ghd-frames).
@@ -124,16 +125,12 @@ results-run: build
 	$(RESULTS) record track-dev -- $(PURSUIT_BIN) eval track \
 	  --data $(PURSUIT_SHARED)/data/tracking --split dev --attributes --starts 3 --width 640 \
 	  --json docs/results/track-dev.json
-	$(RESULTS) record track-val-w320 -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split val --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts 9 --width 320 --json docs/results/track-val-w320.json
-	$(RESULTS) record track-dev-w320 -- $(PURSUIT_BIN) eval track \
-	  --data $(PURSUIT_SHARED)/data/tracking --split dev --trackers ttt-adaptive-bgr,kcf,csrt,mil \
-	  --attributes --starts 3 --width 320 --json docs/results/track-dev-w320.json
-	$(call track_zoom,val,out,9,0.33)
-	$(call track_zoom,dev,out,3,0.33)
-	$(call track_zoom,val,in,9,3)
-	$(call track_zoom,dev,in,3,3)
+	$(call track_baselines,val-w320,val,9,--width 320)
+	$(call track_baselines,dev-w320,dev,3,--width 320)
+	$(call track_baselines,val-zoom-out,val,9,--width 640 --zoom 0.33)
+	$(call track_baselines,dev-zoom-out,dev,3,--width 640 --zoom 0.33)
+	$(call track_baselines,val-zoom-in,val,9,--width 640 --zoom 3)
+	$(call track_baselines,dev-zoom-in,dev,3,--width 640 --zoom 3)
 	$(RESULTS) record detect-val -- $(PURSUIT_BIN) eval detect \
 	  --data $(PURSUIT_SHARED)/data/persons/ccp --split val --json docs/results/detect-val.json
 	$(RESULTS) record detect-dev -- $(PURSUIT_BIN) eval detect \

@@ -2,7 +2,7 @@
 //! on a drawn sequence: a textured square gliding over a grey frame, hidden on one frame;
 //! with `--zoom` the truth shrinks with the scene.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use opencv::core::{Mat, Rect, Scalar, CV_8UC3};
@@ -81,18 +81,28 @@ fn track_with(seq: &Path, video: &Path, csv: &Path, extra: &[&str]) -> std::proc
         .expect("run pursuit track")
 }
 
-#[test]
-fn a_zoomed_run_shrinks_the_truth_with_the_scene_and_a_bad_zoom_is_refused() {
+/// A temporary folder holding the drawn sequence, and the sequence's folder.
+fn drawn_sequence() -> (tempfile::TempDir, PathBuf) {
     let tmp = tempfile::tempdir().unwrap();
     let seq = tmp.path().join("drawn");
     write_sequence(&seq);
-    let (video, csv) = (tmp.path().join("out.avi"), tmp.path().join("boxes.csv"));
-    let out = track_with(&seq, &video, &csv, &["--zoom", "0.5"]);
+    (tmp, seq)
+}
+
+fn assert_succeeded(out: &std::process::Output) {
     assert!(
         out.status.success(),
         "stderr: {}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn a_zoomed_run_shrinks_the_truth_with_the_scene_and_a_bad_zoom_is_refused() {
+    let (tmp, seq) = drawn_sequence();
+    let (video, csv) = (tmp.path().join("out.avi"), tmp.path().join("boxes.csv"));
+    let out = track_with(&seq, &video, &csv, &["--zoom", "0.5"]);
+    assert_succeeded(&out);
     let text = std::fs::read_to_string(&csv).unwrap();
     let side = |k: usize| -> f64 {
         let row: Vec<&str> = text.lines().nth(1 + k).unwrap().split(',').collect();
@@ -114,9 +124,7 @@ fn a_zoomed_run_shrinks_the_truth_with_the_scene_and_a_bad_zoom_is_refused() {
 
 #[test]
 fn a_boxes_file_that_cannot_be_created_is_an_error_and_writes_no_video() {
-    let tmp = tempfile::tempdir().unwrap();
-    let seq = tmp.path().join("drawn");
-    write_sequence(&seq);
+    let (tmp, seq) = drawn_sequence();
     let video = tmp.path().join("out.avi");
     let out = track(&seq, &video, &tmp.path().join("missing/boxes.csv"));
     assert!(!out.status.success());
@@ -130,16 +138,10 @@ fn a_boxes_file_that_cannot_be_created_is_an_error_and_writes_no_video() {
 
 #[test]
 fn boxes_csv_has_a_row_a_frame_with_the_truth_and_its_iou() {
-    let tmp = tempfile::tempdir().unwrap();
-    let seq = tmp.path().join("drawn");
-    write_sequence(&seq);
+    let (tmp, seq) = drawn_sequence();
     let (video, csv) = (tmp.path().join("out.avi"), tmp.path().join("boxes.csv"));
     let out = track(&seq, &video, &csv);
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     assert!(std::fs::metadata(&video).unwrap().len() > 0);
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();

@@ -106,7 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut writer = videoio::VideoWriter::new(&args.out, fourcc, args.fps, size, true)?;
     anyhow::ensure!(writer.is_opened()?, "cannot open {out} for writing");
     let bar = report::progress(loaded.frames.len() as u64, &args.tracker);
-    let truth = |k: usize| loaded.truth(&seq, start, k);
+    let truth = |k: usize| loaded.truth[k];
     let init = truth(0).ok_or_else(|| anyhow::anyhow!("no start box"))?;
     let (mut lost, white) = (0usize, Scalar::all(255.0));
     for (k, frame) in loaded.frames.iter().enumerate() {

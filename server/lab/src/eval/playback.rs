@@ -21,20 +21,20 @@ pub const ZOOM_RANGE: std::ops::RangeInclusive<f64> = 0.1..=10.0;
 
 /// Where a decoded frame's pixels went in the played frame: x' = sx·x + ox, y' = sy·y + oy.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Placement {
+struct Placement {
     /// Horizontal scale.
-    pub sx: f64,
+    sx: f64,
     /// Vertical scale.
-    pub sy: f64,
+    sy: f64,
     /// Horizontal offset, played pixels.
-    pub ox: f64,
+    ox: f64,
     /// Vertical offset, played pixels.
-    pub oy: f64,
+    oy: f64,
 }
 
 impl Placement {
     /// A box of the decoded frame in the played frame's pixels.
-    pub fn place(&self, b: BoxF) -> BoxF {
+    fn place(&self, b: BoxF) -> BoxF {
         BoxF {
             x: self.sx * b.x + self.ox,
             y: self.sy * b.y + self.oy,
@@ -44,24 +44,13 @@ impl Placement {
     }
 }
 
-/// Frames of a sequence as played, with where each decoded frame went.
+/// Frames of a sequence as played, with their ground truth placed alike.
 pub struct LoadedFrames {
     /// BGR frames from the start frame on.
     pub frames: Vec<Mat>,
-    /// One placement per frame (same index).
-    pub placements: Vec<Placement>,
-}
-
-impl LoadedFrames {
-    /// The ground truth of played frame `k` (0 = the start frame), in its pixels.
-    pub fn truth(&self, seq: &Sequence, start: usize, k: usize) -> Option<BoxF> {
-        let placement = self.placements.get(k)?;
-        seq.truth
-            .get(start + k)
-            .copied()
-            .flatten()
-            .map(|b| placement.place(b))
-    }
+    /// The ground truth of each played frame (same index), in its pixels; `None` where the
+    /// target is not visible.
+    pub truth: Vec<Option<BoxF>>,
 }
 
 /// The scale of each of `n` frames under `zoom` (the last frame's size over the first's):
@@ -92,8 +81,8 @@ pub fn load_frames(
     let paths = &seq.frames[start..];
     let scales = zoom_scales(paths.len(), zoom.unwrap_or(1.0));
     let mut frames = Vec::with_capacity(paths.len());
-    let mut placements = Vec::with_capacity(paths.len());
-    for (path, &s) in paths.iter().zip(&scales) {
+    let mut truth = Vec::with_capacity(paths.len());
+    for ((path, &s), gt) in paths.iter().zip(&scales).zip(&seq.truth[start..]) {
         let img = imgcodecs::imread(path, imgcodecs::IMREAD_COLOR)?;
         anyhow::ensure!(!img.empty(), "cannot decode {}", path.display());
         let fit = match width {
@@ -104,28 +93,30 @@ pub fn load_frames(
             (f64::from(img.cols()) * fit).round() as i32,
             (f64::from(img.rows()) * fit).round() as i32,
         );
-        let (frame, placement) = played(&img, full, s)?;
+        let (frame, placement) = played(img, full, s)?;
         frames.push(frame);
-        placements.push(placement);
+        truth.push(gt.map(|b| placement.place(b)));
     }
-    Ok(LoadedFrames { frames, placements })
+    Ok(LoadedFrames { frames, truth })
 }
 
 /// `img` resized to `full` times `s`, centred on a `full`-sized canvas of its mean colour.
-fn played(img: &Mat, full: Size, s: f64) -> anyhow::Result<(Mat, Placement)> {
+fn played(img: Mat, full: Size, s: f64) -> anyhow::Result<(Mat, Placement)> {
     let inner = Size::new(
         ((f64::from(full.width) * s).round() as i32).max(1),
         ((f64::from(full.height) * s).round() as i32).max(1),
     );
-    let mut small = Mat::default();
-    if inner == img.size()? {
-        small = img.try_clone()?;
+    let (cols, rows) = (f64::from(img.cols()), f64::from(img.rows()));
+    let small = if inner == img.size()? {
+        img
     } else {
-        imgproc::resize(img, &mut small, inner, 0.0, 0.0, imgproc::INTER_AREA)?;
-    }
+        let mut out = Mat::default();
+        imgproc::resize(&img, &mut out, inner, 0.0, 0.0, imgproc::INTER_AREA)?;
+        out
+    };
     let placement = Placement {
-        sx: f64::from(inner.width) / f64::from(img.cols()),
-        sy: f64::from(inner.height) / f64::from(img.rows()),
+        sx: f64::from(inner.width) / cols,
+        sy: f64::from(inner.height) / rows,
         ox: f64::from((full.width - inner.width) / 2),
         oy: f64::from((full.height - inner.height) / 2),
     };
@@ -193,8 +184,8 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("pursuit-zoom-{}", std::process::id()));
         let seq = red_box_sequence(&dir, 5);
         let played = load_frames(&seq, 0, Some(100), Some(0.5)).unwrap();
-        let first = played.truth(&seq, 0, 0).unwrap();
-        let last = played.truth(&seq, 0, 4).unwrap();
+        let first = played.truth[0].unwrap();
+        let last = played.truth[4].unwrap();
         assert_eq!(played.frames[4].size().unwrap(), Size::new(100, 50));
         // Width 100 halves the frames; the zoom halves the last one again, about the centre.
         assert!((first.w - 20.0).abs() < 1e-9 && (last.w - 10.0).abs() < 1e-9);

@@ -698,11 +698,8 @@ pub fn evaluate(
         };
         let loaded = load_frames(seq, start, width, opts.zoom)?;
         // Indexed like `seq.truth`: the frames before the start stay unplayed.
-        let truth: Vec<Option<BoxF>> = (0..seq.truth.len())
-            .map(|i| {
-                i.checked_sub(start)
-                    .and_then(|k| loaded.truth(seq, start, k))
-            })
+        let truth: Vec<Option<BoxF>> = std::iter::repeat_n(None, start)
+            .chain(loaded.truth.iter().copied())
             .collect();
         let frame_width = loaded.frames.first().map_or(0, |f| f.cols());
         let tags = frame_attributes(&truth, start, f64::from(frame_width));
