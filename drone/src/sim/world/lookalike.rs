@@ -27,7 +27,7 @@ const GREY_SATURATION: u8 = 60;
 /// Chroma (max − min of the channels, 0–255) below which a garment pixel counts as
 /// achromatic whatever its saturation (module doc): 32, an eighth of the range, is the
 /// width of one bin of the station's colour test (8 a channel, vision.md §4.1), so a
-/// rotation of a pixel below it could not move it out of its bin.
+/// rotation of a pixel below it would move no channel by a bin's width.
 const GREY_CHROMA: u16 = 32;
 /// Saturation given to achromatic garment pixels.
 const TINT_SATURATION: u8 = 150;
