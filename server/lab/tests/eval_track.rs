@@ -1,10 +1,12 @@
 //! The harness reproduces published OTB numbers: the mean IoU of the stored
 //! STRUCK boxes against the ground truth is within 0.002 of the stored
-//! `overlapScores` for Crossing, Couple and Girl (data read at run time).
+//! `overlapScores` for Crossing, Couple and Girl; and the best TTT variant's box follows
+//! real footage that grows threefold (data read at run time).
 
 use std::path::PathBuf;
 
-use pursuit_lab::eval::track::{score, BoxF, Sequence};
+use pursuit_lab::eval::playback::load_frames;
+use pursuit_lab::eval::track::{make_tracker, run_ope, score, BoxF, Sequence};
 
 fn shared() -> PathBuf {
     std::env::var_os("PURSUIT_SHARED")
@@ -58,4 +60,26 @@ fn struck_mean_iou_matches_the_published_scores() {
             "{seq}: harness {mine:.4} vs stored {stored:.4}"
         );
     }
+}
+
+/// OTB Couple at 640 px, the scene grown threefold over the sequence (`--zoom 3`): the two
+/// walkers go from 8 × 21 px to about 31 × 85. Without the flow's scale the box stayed at
+/// its first size (size_log_ratio −0.71 from the truth's start, where a box that never
+/// changes scores about −0.55; AUC 0.30); with it −0.08 and 0.71 (vision.md §3.5).
+#[test]
+fn the_best_ttt_variant_follows_a_scene_that_grows_threefold() {
+    let dir = shared().join("data/tracking/OTB_Couple");
+    let seq = Sequence::load(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let start = seq.start().unwrap();
+    let played = load_frames(&seq, start, Some(640), Some(3.0)).unwrap();
+    let init = played.truth[0].unwrap();
+    let mut tracker = make_tracker("ttt-adaptive-bgr").unwrap();
+    let (pred, _) = run_ope(tracker.as_mut(), &played.frames, init, || ()).unwrap();
+    let scored = score(&played.truth, 0, &pred);
+    assert!(
+        scored.size_log_ratio.abs() < 0.25,
+        "the box's side over the truth's, ln: {:.3} (AUC {:.3})",
+        scored.size_log_ratio,
+        scored.auc
+    );
 }

@@ -34,6 +34,7 @@
 pub mod colour;
 pub mod config;
 pub mod fft2;
+pub mod flow;
 pub mod ncc;
 pub mod response;
 pub mod window;
@@ -43,6 +44,7 @@ use opencv::prelude::*;
 
 use self::colour::{box_mean, ColourModel};
 use self::config::AdaptiveConfig;
+use self::flow::ScaleFlow;
 use self::ncc::{Correlator, Template};
 use self::response::{intensity, Peak, Prior, Response};
 use self::window::{features, Centre, Sampler};
@@ -177,6 +179,8 @@ struct State {
     /// Tier 2: the blended template.
     adaptive: Template,
     colour: ColourModel,
+    /// The scale measured by point motion (median flow) since the last frame.
+    flow: ScaleFlow,
     buf: Buffers,
 }
 
@@ -209,9 +213,11 @@ impl State {
             stable: Template::new(buf.features.try_clone()?)?,
             adaptive: Template::new(buf.features.try_clone()?)?,
             colour: ColourModel::new(cfg.colour_bins),
+            flow: ScaleFlow::default(),
             buf,
         };
         me.learn_colour(frame, 1.0)?;
+        me.remember_flow(frame)?;
         Ok(me)
     }
 
@@ -314,14 +320,21 @@ impl State {
         let Some(mut best) =
             self.search(frame, predicted, UNIT, margin, self.cfg.motion_penalty)?
         else {
+            self.flow.forget();
             return Ok(self.output(None));
         };
+        let size_before = self.box_size;
+        if let Some(s) = self.flow_scale(frame, best.centre)? {
+            self.box_size = (self.box_size.0 * s, self.box_size.1 * s);
+        }
         if let Some(found) = self.search_scale(frame, best.centre)? {
             best = found;
         }
         if best.peak.p < self.cfg.lost_below {
             self.lost = true;
             self.velocity = (0.0, 0.0);
+            self.box_size = size_before;
+            self.flow.forget();
             return Ok(self.output(None));
         }
         self.lost = false;
@@ -335,7 +348,43 @@ impl State {
         if best.peak.p >= self.cfg.update_min && resembles {
             self.learn(frame)?;
         }
+        self.remember_flow(frame)?;
         Ok(self.output(Some(best)))
+    }
+
+    /// The working window the flow measures in: the template and half a template side
+    /// all round (room for the points' Lucas–Kanade windows at the box's rim).
+    fn flow_window(&self) -> Size {
+        let side = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt();
+        let m = (side / 2.0).round() as i32;
+        Size::new(self.tsize.width + 2 * m, self.tsize.height + 2 * m)
+    }
+
+    /// Keep the window around the current box for the next frame's flow.
+    fn remember_flow(&mut self, frame: &Mat) -> Result<(), TrackError> {
+        if self.cfg.flow_max_step == 0.0 {
+            return Ok(());
+        }
+        let (f, size) = (self.factor(UNIT), self.flow_window());
+        let b = &mut self.buf;
+        b.sampler.sample(frame, self.centre, f, size, &mut b.bgr)?;
+        self.flow.remember(&b.bgr, self.tsize)
+    }
+
+    /// The target's scale since the last frame by median flow ([`flow`]), clipped to
+    /// 1 ± `flow_max_step`: the window around the localised `centre` at the last frame's
+    /// working factor against the one remembered then. Why a scale from points and not
+    /// from the templates: vision.md §3.5 (the box lagged a several-fold change).
+    fn flow_scale(&mut self, frame: &Mat, centre: Centre) -> Result<Option<f64>, TrackError> {
+        let max = self.cfg.flow_max_step;
+        if max == 0.0 {
+            return Ok(None);
+        }
+        let (f, size) = (self.factor(UNIT), self.flow_window());
+        let b = &mut self.buf;
+        b.sampler.sample(frame, centre, f, size, &mut b.bgr)?;
+        let scale = self.flow.scale(&b.bgr)?;
+        Ok(scale.map(|s| s.clamp(1.0 / (1.0 + max), 1.0 + max)))
     }
 
     /// The scale change around the localised `centre`, if one wins: the box
@@ -433,10 +482,11 @@ mod tests {
         (frame(&obj), frame(&changed))
     }
 
-    /// One scale (no scale search: the drift guard alone decides).
+    /// One scale (no scale search and no flow: the drift guard alone decides).
     fn cfg(guard: Option<f64>) -> AdaptiveConfig {
         AdaptiveConfig {
             scale_step: 0.0,
+            flow_max_step: 0.0,
             learn_min_stable: guard,
             ..AdaptiveConfig::default()
         }

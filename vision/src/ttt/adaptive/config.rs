@@ -44,6 +44,12 @@ pub struct AdaptiveConfig {
     /// P is multiplied by this for a changed scale: a scale change must win
     /// clearly (scale-consistency prior).
     pub scale_prior: f64,
+    /// The scale measured by median flow each frame ([`super::flow`], vision.md §3.5) is
+    /// clipped to 1 ± this before the ±`scale_step` search refines it; 0 turns the flow
+    /// off. Why 0.1: a person's size changes by a few per cent a frame at most at 10 fps
+    /// (a several-fold change over a sequence is ≈ 1 % a frame), so a larger step is a
+    /// failed measurement, and one step can then cost at most a tenth of the box's side.
+    pub flow_max_step: f64,
     /// Weight of the colour contrast (mean fg/bg likelihood inside the box
     /// minus around it) in the choice of scale: P's colour part C favours boxes
     /// that shrink onto the object's interior (vision.md §3.5), the contrast
@@ -81,6 +87,7 @@ impl Default for AdaptiveConfig {
             velocity_damping: 0.6,
             scale_step: 0.05,
             scale_prior: 0.98,
+            flow_max_step: 0.1,
             scale_colour: 0.3,
             learning_rate: 0.1,
             update_min: 0.7,
@@ -115,10 +122,13 @@ impl AdaptiveConfig {
             return bad("weights, damping, rates and probabilities must be in [0, 1]");
         }
         if !(0.0..0.5).contains(&self.scale_step)
+            || !(0.0..0.5).contains(&self.flow_max_step)
             || self.motion_penalty < 0.0
             || self.scale_colour < 0.0
         {
-            return bad("scale_step must be in [0, 0.5) and motion_penalty >= 0");
+            return bad(
+                "scale_step and flow_max_step must be in [0, 0.5), motion_penalty and scale_colour >= 0",
+            );
         }
         if self.lost_widen < 1.0 {
             return bad("lost_widen must be >= 1");
