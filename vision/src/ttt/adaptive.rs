@@ -17,8 +17,11 @@
 //!   further away loses).
 //! - The colour probability is a foreground/background likelihood
 //!   ([`colour`]), not the object histogram alone.
-//! - Scale: after localisation, the template is matched at ±`scale_step`
-//!   around the found position (tier-2 size re-adjustment of §3.2, every
+//! - Scale: after localisation, the box takes the scale that median flow
+//!   measures ([`flow`]: points followed from the last frame, not a template,
+//!   which agrees with itself at the box's own size and so let the box lag a
+//!   several-fold change). Then the template is matched at ±`scale_step`
+//!   around it (tier-2 size re-adjustment of §3.2, every
 //!   frame), scored by P plus the box's colour contrast (P's colour part alone
 //!   pulls the box onto the target's interior, vision.md §3.5); a changed scale must beat the
 //!   current one by the scale prior, and its I must be higher too: the colour

@@ -8,7 +8,7 @@ use crate::tracker::TrackError;
 /// Settings of the adaptive variant (the defaults are `ttt-adaptive-bgr`'s, the pursuit
 /// loop's tracker): a resampled working window, NCC on the BGR channels, a stable
 /// tier-1 template plus a blended tier-2 template, a foreground/background
-/// colour model, a motion prior and a ±`scale_step` scale search.
+/// colour model, a motion prior, the scale by median flow and a ±`scale_step` scale search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct AdaptiveConfig {
