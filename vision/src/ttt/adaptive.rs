@@ -182,7 +182,7 @@ struct State {
     /// Tier 2: the blended template.
     adaptive: Template,
     colour: ColourModel,
-    /// The scale measured by point motion (median flow) since the last frame.
+    /// The last frame's window and point grid, for the scale by median flow ([`flow`]).
     flow: ScaleFlow,
     buf: Buffers,
 }
