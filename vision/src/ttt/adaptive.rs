@@ -233,9 +233,14 @@ impl State {
         )
     }
 
+    /// The template's geometric-mean side in working pixels.
+    fn side(&self) -> f64 {
+        (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
+    }
+
     /// The margin (working pixels) around the template in a search window.
     fn margin(&self) -> i32 {
-        let side = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt();
+        let side = self.side();
         let widen = if self.lost { self.cfg.lost_widen } else { 1.0 };
         (side * self.cfg.search_margin * widen).round() as i32
     }
@@ -267,6 +272,7 @@ impl State {
             self.tsize.width + 2 * margin,
             self.tsize.height + 2 * margin,
         );
+        let radius = self.side() * self.cfg.search_margin;
         let b = &mut self.buf;
         b.sample_features(frame, centre, f, size)?;
         b.correlator.load(&b.features, self.tsize)?;
@@ -274,8 +280,6 @@ impl State {
         b.correlator.ncc(&mut self.adaptive, &mut b.ncc_adaptive)?;
         core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
         self.colour.integral(&b.bgr, &mut b.integral)?;
-        let radius = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
-            * self.cfg.search_margin;
         let prior = Prior {
             x: f64::from(margin),
             y: f64::from(margin),
@@ -358,8 +362,7 @@ impl State {
     /// The working window the flow measures in: the template and half a template side
     /// all round (room for the points' Lucas–Kanade windows at the box's rim).
     fn flow_window(&self) -> Size {
-        let side = (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt();
-        let m = (side / 2.0).round() as i32;
+        let m = (self.side() / 2.0).round() as i32;
         Size::new(self.tsize.width + 2 * m, self.tsize.height + 2 * m)
     }
 

@@ -130,6 +130,11 @@ pub struct ScaleFlow {
     status_forward: Vector<u8>,
     status_backward: Vector<u8>,
     err: Vector<f32>,
+    /// Per-frame working lists, kept so a frame allocates nothing once they are sized:
+    /// the points that passed (before, after, forward–backward error), and the values a
+    /// median is taken of.
+    kept: Vec<(Point2f, Point2f, f64)>,
+    values: Vec<f64>,
 }
 
 impl ScaleFlow {
@@ -188,8 +193,9 @@ impl ScaleFlow {
 
     /// The median pairwise distance ratio over the points followed both ways whose
     /// forward–backward error is at most the median.
-    fn median_scale(&self) -> Option<f64> {
-        let mut kept: Vec<(Point2f, Point2f, f64)> = Vec::with_capacity(self.grid.len());
+    fn median_scale(&mut self) -> Option<f64> {
+        let (kept, values) = (&mut self.kept, &mut self.values);
+        kept.clear();
         for k in 0..self.grid.len() {
             let ok =
                 self.status_forward.get(k).ok()? == 1 && self.status_backward.get(k).ok()? == 1;
@@ -201,22 +207,23 @@ impl ScaleFlow {
         if kept.len() < MIN_POINTS {
             return None;
         }
-        let mut errors: Vec<f64> = kept.iter().map(|k| k.2).collect();
-        let median_error = median(&mut errors, f64::total_cmp)?;
+        values.clear();
+        values.extend(kept.iter().map(|k| k.2));
+        let median_error = median(values, f64::total_cmp)?;
         kept.retain(|k| k.2 <= median_error);
         if kept.len() < MIN_POINTS {
             return None;
         }
-        let mut ratios = Vec::with_capacity(kept.len() * kept.len() / 2);
+        values.clear();
         for (a, first) in kept.iter().enumerate() {
             for second in &kept[a + 1..] {
                 let before = (first.0 - second.0).norm();
                 if before >= MIN_PAIR_DISTANCE {
-                    ratios.push((first.1 - second.1).norm() / before);
+                    values.push((first.1 - second.1).norm() / before);
                 }
             }
         }
-        median(&mut ratios, f64::total_cmp)
+        median(values, f64::total_cmp)
     }
 }
 
