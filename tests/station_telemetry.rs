@@ -34,7 +34,9 @@ const FIELDS: [&str; 15] = [
 
 /// Reads messages until one satisfies `pred` (gives up after a generous
 /// deadline so a broken station fails instead of hanging; no rate is asserted).
+/// A timeout names the last message seen: its state and alerts say why.
 async fn until(ws: &mut Ws, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
+    let mut last = Value::Null;
     let wait = async {
         loop {
             let msg = ws.next().await.expect("socket open").expect("ws ok");
@@ -48,11 +50,11 @@ async fn until(ws: &mut Ws, what: &str, pred: impl Fn(&Value) -> bool) -> Value 
             if pred(&v) {
                 return v;
             }
+            last = v;
         }
     };
-    tokio::time::timeout(Duration::from_secs(60), wait)
-        .await
-        .unwrap_or_else(|_| panic!("never saw: {what}"))
+    let seen = tokio::time::timeout(Duration::from_secs(60), wait).await;
+    seen.unwrap_or_else(|_| panic!("never saw: {what}; the last message: {last}"))
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -142,6 +142,8 @@ pub struct Pilot {
     dr: DeadReckoning,
     trajectory: Trajectory,
     pending: Option<FlightAction>,
+    /// Since when (drone ms) the pending take-off has waited for fresh navdata.
+    takeoff_wait: Option<u64>,
     last: FlightInputs,
     seen: Perception,
     drawn: (Option<MapPoint>, Option<MapPoint>),
@@ -161,6 +163,7 @@ impl Pilot {
             dr: DeadReckoning::new(),
             trajectory: Trajectory::new(&cfg.map),
             pending: None,
+            takeoff_wait: None,
             last: FlightInputs::default(),
             seen: Perception::default(),
             drawn: (None, None),
@@ -294,6 +297,7 @@ impl Pilot {
     fn flight(&mut self, action: FlightAction) {
         if self.pending != Some(FlightAction::Emergency) {
             self.pending = Some(action);
+            self.takeoff_wait = None;
         }
         if action != FlightAction::Takeoff {
             self.goal = None;
@@ -352,8 +356,10 @@ impl Pilot {
             Some(FlightAction::Emergency) => Order::Emergency,
             Some(FlightAction::Land | FlightAction::LandNow) => Order::Land,
             Some(FlightAction::Hover) => Order::Hover,
-            Some(FlightAction::Takeoff) => self.take_off(&mut out.alerts),
-            None if actions.flight == Some(FlightAction::Takeoff) => self.take_off(&mut out.alerts),
+            Some(FlightAction::Takeoff) => self.take_off(true, &mut out.alerts),
+            None if actions.flight == Some(FlightAction::Takeoff) => {
+                self.take_off(false, &mut out.alerts)
+            }
             None => self.steer(actions.guidance, &pose, seen, &mut out),
         };
         if !matches!(out.order, Order::Emergency | Order::Land) {
@@ -394,14 +400,29 @@ impl Pilot {
         .clamped()
     }
 
-    fn take_off(&self, alerts: &mut Vec<Alert>) -> Order {
-        match failsafe::may_take_off(&self.cfg.failsafe, &self.last) {
-            Ok(()) => Order::Takeoff,
-            Err(alert) => {
-                alerts.push(alert);
-                Order::Hover
+    /// Takes off when the failsafes allow it. A take-off the user `asked` for while navdata is
+    /// merely stale stays pending until navdata is fresh again, for at most `navdata_lost_ms`
+    /// from the first refusal (drone.md §4.7): a Wi-Fi hiccup of a few hundred ms must not
+    /// swallow the command, and a link that stays bad refuses it rather than taking off late.
+    fn take_off(&mut self, asked: bool, alerts: &mut Vec<Alert>) -> Order {
+        let alert = match failsafe::may_take_off(&self.cfg.failsafe, &self.last) {
+            Ok(()) => {
+                self.takeoff_wait = None;
+                return Order::Takeoff;
             }
+            Err(alert) => alert,
+        };
+        alerts.push(alert);
+        let now = self.last.t_ms;
+        let since = *self.takeoff_wait.get_or_insert(now);
+        let waits = matches!(alert, Alert::NavdataStale { .. })
+            && now.saturating_sub(since) < self.cfg.failsafe.navdata_lost_ms;
+        if asked && waits {
+            self.pending = Some(FlightAction::Takeoff);
+        } else {
+            self.takeoff_wait = None;
         }
+        Order::Hover
     }
 
     fn steer(

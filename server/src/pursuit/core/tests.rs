@@ -7,6 +7,7 @@ use crate::pursuit::ghd_worker::{self, Purpose};
 use opencv::core::{Scalar, Vec3b, CV_8UC3};
 use pursuit_drone::autopilot::Phase;
 use pursuit_drone::command::{AutopilotMode, FlightAction};
+use pursuit_drone::failsafe::Alert;
 use pursuit_drone::manual::Key;
 use pursuit_vision::acquire::AcquireConfig;
 use pursuit_vision::acquire::{score_squares, SquareScore};
@@ -583,4 +584,71 @@ fn the_station_finds_the_photo_and_the_frames_with_their_own_detectors() {
             other => panic!("photo {photo}: expected ModelMissing, got {other:?}"),
         }
     }
+}
+
+/// A landed drone's inputs at `t_ms` with navdata `age_ms` old.
+fn landed(t_ms: u64, age_ms: u64) -> FlightInputs {
+    FlightInputs {
+        navdata_age_ms: Some(age_ms),
+        flying: false,
+        alt_m: 0.0,
+        ..flying(t_ms)
+    }
+}
+
+#[test]
+fn a_take_off_asked_on_stale_navdata_waits_for_fresh_navdata() {
+    let mut c = core(vec![], 1);
+    let f = frame_with(&[]);
+    let up = Command::flight(FlightAction::Takeoff);
+    c.on_commands(vec![up], 0);
+    for t in [10, 500, 1900] {
+        let s = c.on_frame(&f, &landed(t, 400));
+        assert_eq!(s.order, Order::Hover, "at {t} ms");
+        assert!(s
+            .tick
+            .alerts
+            .iter()
+            .any(|a| matches!(a, Alert::NavdataStale { .. })));
+    }
+    assert_eq!(c.on_frame(&f, &landed(1950, 5)).order, Order::Takeoff);
+    assert_eq!(c.on_frame(&f, &landed(2000, 5)).order, Order::Hover, "once");
+}
+
+#[test]
+fn a_take_off_is_refused_once_navdata_stays_stale_or_is_lost() {
+    let f = frame_with(&[]);
+    let up = || vec![Command::flight(FlightAction::Takeoff)];
+    let mut c = core(vec![], 1);
+    c.on_commands(up(), 0);
+    c.on_frame(&f, &landed(10, 400));
+    assert_eq!(c.on_frame(&f, &landed(2010, 400)).order, Order::Hover);
+    assert_eq!(
+        c.on_frame(&f, &landed(2050, 5)).order,
+        Order::Hover,
+        "given up"
+    );
+    c.on_commands(up(), 2060);
+    assert_eq!(
+        c.on_frame(&f, &landed(2070, 5)).order,
+        Order::Takeoff,
+        "asked again"
+    );
+
+    let mut lost = core(vec![], 1);
+    lost.on_commands(up(), 0);
+    let s = lost.on_frame(&f, &landed(10, 3_000));
+    assert!(s.tick.alerts.contains(&Alert::NavdataLost));
+    assert_eq!(lost.on_frame(&f, &landed(50, 5)).order, Order::Hover);
+}
+
+#[test]
+fn a_land_while_a_take_off_waits_cancels_it() {
+    let mut c = core(vec![], 1);
+    let f = frame_with(&[]);
+    c.on_commands(vec![Command::flight(FlightAction::Takeoff)], 0);
+    c.on_frame(&f, &landed(10, 400));
+    c.on_commands(vec![Command::flight(FlightAction::Land)], 20);
+    assert_eq!(c.on_frame(&f, &landed(30, 5)).order, Order::Land);
+    assert_eq!(c.on_frame(&f, &landed(60, 5)).order, Order::Hover);
 }
