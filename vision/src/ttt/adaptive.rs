@@ -389,8 +389,7 @@ impl State {
         let (f, size) = (self.factor(UNIT), self.flow_window());
         let b = &mut self.buf;
         b.sampler.sample(frame, centre, f, size, &mut b.bgr)?;
-        let scale = self.flow.scale(&b.bgr)?;
-        Ok(scale.map(|s| s.clamp(1.0 / (1.0 + max), 1.0 + max)))
+        self.flow.scale(&b.bgr, max)
     }
 
     /// The scale change around the localised `centre`, if one wins: the box

@@ -49,6 +49,8 @@ pub struct AdaptiveConfig {
     /// off. Why 0.1: a person's size changes by a few per cent a frame at most at 10 fps
     /// (a several-fold change over a sequence is ≈ 1 % a frame), so a larger step is a
     /// failed measurement, and one step can then cost at most a tenth of the box's side.
+    /// It also sets the flow's failure check: no measurement when the points' median
+    /// forward–backward error exceeds this many box sides ([`super::flow`]).
     pub flow_max_step: f64,
     /// Weight of the colour contrast (mean fg/bg likelihood inside the box
     /// minus around it) in the choice of scale: P's colour part C favours boxes

@@ -13,6 +13,14 @@
 //!
 //! Both windows are sampled at the same working factor, so the scale is the content's own
 //! change between the frames. Each window's pyramid is built once and serves both directions.
+//!
+//! MedianFlow's failure check is kept too, in the box's own units: when the points' median
+//! forward–backward error exceeds `max_step` box sides, twice the largest displacement the
+//! largest allowed step gives a point at the box's rim, the measurement's noise is larger than
+//! any scale it may report and nothing is measured (Kalal et al. use 10 px at full
+//! resolution). With the 0.1 step that is 3.2 working pixels, which 13 of the 2515 measurements
+//! on the development sequences exceed: 12 while skaters cross in OTB_Skating1, one on
+//! DTB70_Surfing06's spray (vision.md §3.5).
 
 use opencv::core::{self, Mat, Point2f, Size, TermCriteria, Vector};
 use opencv::imgproc;
@@ -123,6 +131,8 @@ fn median<T: Copy>(values: &mut [T], cmp: impl FnMut(&T, &T) -> std::cmp::Orderi
 #[derive(Default)]
 pub struct ScaleFlow {
     previous: Pyramid,
+    /// The box's geometric-mean side in the remembered window, working pixels.
+    side: f64,
     current: Pyramid,
     grid: Vector<Point2f>,
     forward: Vector<Point2f>,
@@ -150,6 +160,7 @@ impl ScaleFlow {
         self.previous.build(bgr)?;
         let (w, h) = (f64::from(bgr.cols()), f64::from(bgr.rows()));
         let (ow, oh) = (f64::from(object.width), f64::from(object.height));
+        self.side = (ow * oh).sqrt();
         self.grid.clear();
         for j in 0..GRID {
             for i in 0..GRID {
@@ -162,9 +173,10 @@ impl ScaleFlow {
     }
 
     /// The scale of the content of `bgr` relative to the remembered window (sampled at the
-    /// same working factor and size, centred on the target's new position); `None` when
-    /// nothing is remembered or too few points survive the forward–backward check.
-    pub fn scale(&mut self, bgr: &Mat) -> Result<Option<f64>, TrackError> {
+    /// same working factor and size, centred on the target's new position), clipped to
+    /// 1 ± `max_step`; `None` when nothing is remembered, too few points survive the
+    /// forward–backward check, or their median error fails the check of the module doc.
+    pub fn scale(&mut self, bgr: &Mat, max_step: f64) -> Result<Option<f64>, TrackError> {
         if self.grid.is_empty() {
             return Ok(None);
         }
@@ -188,12 +200,13 @@ impl ScaleFlow {
             &mut self.status_backward,
             &mut self.err,
         )?;
-        Ok(self.median_scale())
+        let scale = self.median_scale(max_step * self.side);
+        Ok(scale.map(|s| s.clamp(1.0 / (1.0 + max_step), 1.0 + max_step)))
     }
 
     /// The median pairwise distance ratio over the points followed both ways whose
-    /// forward–backward error is at most the median.
-    fn median_scale(&mut self) -> Option<f64> {
+    /// forward–backward error is at most the median, unless that median exceeds `max_error`.
+    fn median_scale(&mut self, max_error: f64) -> Option<f64> {
         let (kept, values) = (&mut self.kept, &mut self.values);
         kept.clear();
         for k in 0..self.grid.len() {
@@ -210,6 +223,9 @@ impl ScaleFlow {
         values.clear();
         values.extend(kept.iter().map(|k| k.2));
         let median_error = median(values, f64::total_cmp)?;
+        if median_error > max_error {
+            return None;
+        }
         kept.retain(|k| k.2 <= median_error);
         if kept.len() < MIN_POINTS {
             return None;
@@ -258,6 +274,9 @@ mod tests {
         out
     }
 
+    /// The tracker's default largest step.
+    const STEP: f64 = 0.1;
+
     fn texture() -> Mat {
         crate::ttt::synthetic::texture(64, 64, 9, 5, 1.5).unwrap()
     }
@@ -267,7 +286,7 @@ mod tests {
         let mut flow = ScaleFlow::default();
         flow.remember(&window(first, 1.0, (0.0, 0.0)), Size::new(32, 32))
             .unwrap();
-        flow.scale(&window(first, scale, shift)).unwrap()
+        flow.scale(&window(first, scale, shift), STEP).unwrap()
     }
 
     #[test]
@@ -287,9 +306,18 @@ mod tests {
         let flat = Mat::new_rows_cols_with_default(64, 64, CV_8UC3, Scalar::all(90.0)).unwrap();
         assert_eq!(measured(&flat, 1.05, (0.0, 0.0)), None);
         let mut flow = ScaleFlow::default();
-        assert_eq!(flow.scale(&texture()).unwrap(), None);
+        assert_eq!(flow.scale(&texture(), STEP).unwrap(), None);
         flow.remember(&texture(), Size::new(32, 32)).unwrap();
         flow.forget();
-        assert_eq!(flow.scale(&texture()).unwrap(), None);
+        assert_eq!(flow.scale(&texture(), STEP).unwrap(), None);
+    }
+
+    #[test]
+    fn a_window_of_other_content_fails_the_forward_backward_check() {
+        let other = crate::ttt::synthetic::texture(64, 64, 4, 11, 2.5).unwrap();
+        let mut flow = ScaleFlow::default();
+        flow.remember(&texture(), Size::new(32, 32)).unwrap();
+        assert_eq!(flow.scale(&other, STEP).unwrap(), None);
+        assert!(measured(&texture(), 1.0, (0.0, 0.0)).is_some());
     }
 }
