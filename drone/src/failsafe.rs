@@ -176,6 +176,13 @@ pub fn may_take_off(cfg: &FailsafeConfig, inputs: &FlightInputs) -> Result<(), A
     Ok(())
 }
 
+/// Whether a take-off the user asked for, refused with `alert` after it has waited `waited_ms`,
+/// stays pending (§4.7): stale navdata is a hiccup that passes, so it is waited out for up to
+/// `navdata_lost_ms`; lost navdata and a low battery are not.
+pub fn take_off_waits(cfg: &FailsafeConfig, alert: &Alert, waited_ms: u64) -> bool {
+    matches!(alert, Alert::NavdataStale { .. }) && waited_ms < cfg.navdata_lost_ms
+}
+
 /// How far `p` (at altitude `z`) is outside the fence, m (0 inside). Public so missions can
 /// count the true pose's excursions with the same fence the loop enforces.
 pub fn violation(cfg: &FailsafeConfig, p: MapPoint, z: f64) -> f64 {
@@ -329,6 +336,16 @@ mod tests {
             may_take_off(&cfg(), &flying(None, 90)),
             Err(Alert::NavdataLost)
         );
+    }
+
+    #[test]
+    fn only_stale_navdata_is_waited_out_and_only_until_it_would_be_lost() {
+        let stale = Alert::NavdataStale { age_ms: 400 };
+        assert!(take_off_waits(&cfg(), &stale, 0));
+        assert!(take_off_waits(&cfg(), &stale, 1999));
+        assert!(!take_off_waits(&cfg(), &stale, 2000));
+        assert!(!take_off_waits(&cfg(), &Alert::NavdataLost, 0));
+        assert!(!take_off_waits(&cfg(), &Alert::BatteryLow { pct: 15 }, 0));
     }
 
     fn pose(x: f64, y: f64, z: f64, psi: f64) -> Pose {

@@ -400,24 +400,19 @@ impl Pilot {
         .clamped()
     }
 
-    /// Takes off when the failsafes allow it. A take-off the user `asked` for while navdata is
-    /// merely stale stays pending until navdata is fresh again, for at most `navdata_lost_ms`
-    /// from the first refusal (drone.md §4.7): a Wi-Fi hiccup of a few hundred ms must not
-    /// swallow the command, and a link that stays bad refuses it rather than taking off late.
+    /// Takes off when the failsafes allow it. A refused take-off the user `asked` for stays
+    /// pending while [`failsafe::take_off_waits`] says so (drone.md §4.7): a Wi-Fi hiccup of a
+    /// few hundred ms must not swallow the command, and a link that stays bad refuses it rather
+    /// than taking off late. The autopilot's own take-off is asked again every tick anyway.
     fn take_off(&mut self, asked: bool, alerts: &mut Vec<Alert>) -> Order {
-        let alert = match failsafe::may_take_off(&self.cfg.failsafe, &self.last) {
-            Ok(()) => {
-                self.takeoff_wait = None;
-                return Order::Takeoff;
-            }
-            Err(alert) => alert,
+        let Err(alert) = failsafe::may_take_off(&self.cfg.failsafe, &self.last) else {
+            self.takeoff_wait = None;
+            return Order::Takeoff;
         };
         alerts.push(alert);
         let now = self.last.t_ms;
-        let since = *self.takeoff_wait.get_or_insert(now);
-        let waits = matches!(alert, Alert::NavdataStale { .. })
-            && now.saturating_sub(since) < self.cfg.failsafe.navdata_lost_ms;
-        if asked && waits {
+        let waited = now.saturating_sub(*self.takeoff_wait.get_or_insert(now));
+        if asked && failsafe::take_off_waits(&self.cfg.failsafe, &alert, waited) {
             self.pending = Some(FlightAction::Takeoff);
         } else {
             self.takeoff_wait = None;
