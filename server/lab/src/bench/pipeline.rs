@@ -11,7 +11,7 @@
 //!
 //! The encode happens before timing starts (it is the drone's work, not the station's). A
 //! sequence has no person finder's answer and no navdata, so two things stand in:
-//! - [`FirstBox`] for GHD: the photo is the first visible ground-truth box cut from the first
+//! - `FirstBox` for GHD: the photo is the first visible ground-truth box cut from the first
 //!   frame, and the first acquisition finds that box (run on the loop thread, so the lock lands
 //!   on frame 0 and the tracker's `init` counts as frame 0's `track` time); after it the
 //!   stand-in sees nobody, so refreshes never re-seed and a lost track stays the tracker's own.
