@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use super::score::{auc_and_success_50, success_curve};
 use super::sequence::{centre_error, iou, BoxF};
 use super::{ResultRow, PRECISION_PX, THRESHOLDS};
 
@@ -123,18 +124,16 @@ pub(super) fn attribute_row(
     }
     let sequences = sequences.len();
     let n = frames.len().max(1) as f64;
-    let mut curve = [0.0; THRESHOLDS];
-    for (j, c) in curve.iter_mut().enumerate() {
-        let t = j as f64 / (THRESHOLDS - 1) as f64;
-        *c = frames.iter().filter(|f| f.0 > t).count() as f64 / n;
-    }
+    let ious: Vec<f64> = frames.iter().map(|f| f.0).collect();
+    let curve = success_curve(&ious);
+    let (auc, success_50) = auc_and_success_50(&curve);
     AttributeRow {
         tracker: tracker.to_string(),
         attribute,
         sequences,
         frames: frames.len(),
-        auc: curve.iter().sum::<f64>() / THRESHOLDS as f64,
-        success_50: curve[(THRESHOLDS - 1) / 2],
+        auc,
+        success_50,
         precision_20: frames.iter().filter(|f| f.1 <= PRECISION_PX).count() as f64 / n,
         curve,
     }

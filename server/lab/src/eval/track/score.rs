@@ -62,20 +62,35 @@ pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
         close += usize::from(e <= PRECISION_PX);
     }
     let n = ious.len().max(1) as f64;
-    let mut curve = [0.0; THRESHOLDS];
-    for (j, c) in curve.iter_mut().enumerate() {
-        let t = j as f64 / (THRESHOLDS - 1) as f64;
-        *c = ious.iter().filter(|&&v| v > t).count() as f64 / n;
-    }
+    let curve = success_curve(&ious);
+    let (auc, success_50) = auc_and_success_50(&curve);
     SeqScore {
         frames: ious.len(),
         mean_iou: ious.iter().sum::<f64>() / n,
         curve,
-        auc: curve.iter().sum::<f64>() / THRESHOLDS as f64,
-        success_50: curve[(THRESHOLDS - 1) / 2],
+        auc,
+        success_50,
         precision_20: close as f64 / n,
         size_log_ratio: mean(&sizes).unwrap_or(0.0),
     }
+}
+
+/// The success curve of `ious`: at t = 0, 0.05, …, 1 the share of them above t (all 0 when
+/// there are none).
+pub(super) fn success_curve(ious: &[f64]) -> [f64; THRESHOLDS] {
+    let n = ious.len().max(1) as f64;
+    std::array::from_fn(|j| {
+        let t = j as f64 / (THRESHOLDS - 1) as f64;
+        ious.iter().filter(|&&v| v > t).count() as f64 / n
+    })
+}
+
+/// A success curve's AUC (its mean) and its value at t = ½.
+pub(super) fn auc_and_success_50(curve: &[f64; THRESHOLDS]) -> (f64, f64) {
+    (
+        curve.iter().sum::<f64>() / THRESHOLDS as f64,
+        curve[(THRESHOLDS - 1) / 2],
+    )
 }
 
 #[cfg(test)]
