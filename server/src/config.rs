@@ -281,6 +281,10 @@ pub enum ConfigError {
         .0.join(", ")
     )]
     UnknownKeys(Vec<String>),
+    /// A rate is NaN (TOML's `nan`, or `nan` in a `PURSUIT_*` variable): no range it is
+    /// clamped to has a place for it.
+    #[error("{0} must be a number, not NaN")]
+    NotANumber(&'static str),
 }
 
 impl Config {
@@ -297,7 +301,12 @@ impl Config {
         if !unknown.is_empty() {
             return Err(ConfigError::UnknownKeys(unknown));
         }
-        fig.extract().map_err(invalid)
+        let cfg: Config = fig.extract().map_err(invalid)?;
+        // The publisher clamps the rate to 1–100 Hz; a NaN would make its period a panic.
+        if cfg.station.telemetry_hz.is_nan() {
+            return Err(ConfigError::NotANumber("station.telemetry_hz"));
+        }
+        Ok(cfg)
     }
 
     /// The figment behind [`Config::load`], for tools that want provenance.
@@ -461,6 +470,12 @@ mod tests {
             assert!(matches!(err, Err(ConfigError::Invalid(_))), "{err:?}");
             let missing = Config::load(Some(Path::new("nope.toml")), &Overrides::default());
             assert!(matches!(missing, Err(ConfigError::MissingFile(_))));
+            jail.create_file("nan.toml", "[station]\ntelemetry_hz = nan\n")?;
+            let nan = Config::load(Some(Path::new("nan.toml")), &Overrides::default());
+            assert!(
+                matches!(nan, Err(ConfigError::NotANumber("station.telemetry_hz"))),
+                "{nan:?}"
+            );
             Ok(())
         });
     }
