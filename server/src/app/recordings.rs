@@ -118,7 +118,11 @@ pub async fn manifest(
 ) -> Result<Response, ApiError> {
     let Path(IdPath { id }) = path.map_err(|e| bad(&e.body_text()))?;
     let dir = folder(recorder(&state)?, &id)?;
-    let m = Manifest::load(&dir).map_err(|e| ApiError::not_found(e.to_string()))?;
+    // A file read, like the listing's: on a blocking thread, not the executor.
+    let m = tokio::task::spawn_blocking(move || Manifest::load(&dir))
+        .await
+        .map_err(|e| ApiError::unavailable(e.to_string()))?
+        .map_err(|e| ApiError::not_found(e.to_string()))?;
     Ok(Json(m).into_response())
 }
 

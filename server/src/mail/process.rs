@@ -59,10 +59,25 @@ impl Report {
 /// Handles one message.
 pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
     let limits = ctx.limits();
-    let parsed = if fetched.whole {
-        parse::parse(&fetched.raw, &limits)
-    } else {
-        parse::parse_headers(&fetched.raw).ok_or(ParseError::Malformed)
+    // Decoding up to `max_message_bytes` of MIME (base64 of every part) is CPU work: it runs
+    // on a blocking thread, not on the executor the HTTP server and the streams share.
+    let parsing = tokio::task::spawn_blocking(move || {
+        let parsed = if fetched.whole {
+            parse::parse(&fetched.raw, &limits)
+        } else {
+            parse::parse_headers(&fetched.raw).ok_or(ParseError::Malformed)
+        };
+        (fetched, parsed)
+    });
+    let (fetched, parsed) = match parsing.await {
+        Ok(done) => done,
+        Err(e) if e.is_panic() => {
+            tracing::warn!("mail: unreadable message dropped: the parser panicked");
+            ctx.count(|s| s.processed += 1);
+            return Disposition::Rejected;
+        }
+        // Cancelled: the runtime is stopping; the message stays for the next start.
+        Err(_) => return Disposition::Retry,
     };
     let msg = match parsed {
         Ok(m) => m,
