@@ -29,9 +29,10 @@ use tokio::sync::watch;
 pub const SESSION_COOKIE: &str = "pursuit_session";
 /// File name of the generated token inside the data directory.
 pub const TOKEN_FILE: &str = "token";
-/// Length of a generated token: 24 symbols of 32 = 120 bits, short enough to type on a phone.
+/// Length of a generated token: 24 symbols of [`TOKEN_ALPHABET`]'s 31 ≈ 119 bits, short enough
+/// to type on a phone.
 const TOKEN_LEN: usize = 24;
-/// Unambiguous symbols of generated tokens (no 0/O, 1/l/I).
+/// Unambiguous symbols of generated tokens: lower case, no i/l/o, no 0/1 (31 symbols).
 const TOKEN_ALPHABET: &[u8] = b"abcdefghjkmnpqrstuvwxyz23456789";
 /// Most sessions remembered at once; the oldest is forgotten first.
 const MAX_SESSIONS: usize = 256;

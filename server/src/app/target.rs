@@ -413,7 +413,6 @@ pub struct SelectBody {
     pub candidate: u32,
 }
 
-/// `POST /api/target/select`: track this candidate of the last acquisition; 404 when the last
 /// A `u32` written as an integer or as a float with no fraction (`3.0`).
 fn integral_u32<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     let v = f64::deserialize(d)?;
@@ -433,6 +432,7 @@ pub struct Tracking {
     pub tracking: u32,
 }
 
+/// `POST /api/target/select`: track this candidate of the last acquisition; 404 when the last
 /// acquisition did not report it.
 #[utoipa::path(post, path = "/api/target/select", tag = "target", request_body = SelectBody,
     responses(

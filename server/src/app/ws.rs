@@ -112,6 +112,8 @@ async fn session(state: AppState, client: Client, mut socket: WebSocket) {
     if socket.send(Message::Text(first.into())).await.is_err() {
         return;
     }
+    // Every tick asks the loop thread for the path: at least 50 ms apart, so a tiny
+    // `trajectory_period_ms` cannot make each socket ask it hundreds of times a second.
     let mut path =
         tokio::time::interval(Duration::from_millis(state.settings.trajectory_ms.max(50)));
     path.set_missed_tick_behavior(MissedTickBehavior::Skip);

@@ -56,7 +56,7 @@ pub struct Tls {
 }
 
 impl Tls {
-    /// The client trusting the system roots plus `ca_file` (empty path: none).
+    /// The client trusting the Mozilla roots (webpki-roots) plus `ca_file` (empty path: none).
     pub fn new(host: &str, ca_file: &Path) -> Result<Tls, ConnectError> {
         let mut roots = RootCertStore::empty();
         roots.extend(webpki_roots::TLS_SERVER_ROOTS.iter().cloned());

@@ -102,7 +102,8 @@ pub const CORE_REQUEST_QUEUE: usize = 16;
 
 /// The app's ends of the loop.
 pub struct PursuitChannels<A: Acquirer = StationGhd> {
-    /// Every input of the loop.
+    /// Commands into the loop, REST and `/ws` alike (land-now and emergency take `priority`
+    /// instead).
     pub commands: mpsc::Sender<Command>,
     /// Requests that need the mission (target, map, trajectory), run between ticks.
     pub core: mpsc::Sender<CoreRequest<A>>,
