@@ -12,7 +12,7 @@ use opencv::{imgcodecs, imgproc};
 
 use crate::telemetry::Telemetry;
 
-/// Height of each text strip, px (fits the 0.5-scale Hershey font at 640x360).
+/// Height of each text strip, px (fits `FONT_SCALE` Hershey text at 640x360).
 const STRIP_H: i32 = 22;
 /// Brightness kept under a strip (0 = black).
 const STRIP_DIM: f64 = 0.35;

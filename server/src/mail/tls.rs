@@ -14,7 +14,7 @@ use rustls_pki_types::pem::PemObject;
 use rustls_pki_types::{CertificateDer, ServerName};
 use tokio::io::{AsyncRead, AsyncWrite};
 use tokio::net::TcpStream;
-use tokio_rustls::rustls::{self, ClientConfig, RootCertStore};
+use tokio_rustls::rustls::{ClientConfig, RootCertStore};
 use tokio_rustls::TlsConnector;
 
 use super::config::{MailConfig, TlsMode};
@@ -63,10 +63,8 @@ impl Tls {
         if !ca_file.as_os_str().is_empty() {
             add_ca_file(&mut roots, ca_file)?;
         }
-        // ring (no aws-lc/cmake build) is the station's provider; rustls marks it deprecated
-        // only for its lack of post-quantum key exchange.
-        #[allow(deprecated)]
-        let provider = Arc::new(rustls::crypto::ring::default_provider());
+        // The station's provider, ring (see `crate::tls::ring_provider` for why).
+        let provider = Arc::new(crate::tls::ring_provider());
         let config = ClientConfig::builder_with_provider(provider)
             .with_safe_default_protocol_versions()
             .map_err(|e| std::io::Error::other(e.to_string()))?
