@@ -252,12 +252,15 @@ pub fn hue_filter(img: &Mat, desired_hue: f64, cfg: &ColourConfig) -> Result<Mat
 /// pixels (§1.2 input).
 pub fn roi_hue(img: &Mat, roi: Rect, cfg: &ColourConfig) -> Result<f64, ColourError> {
     check_type(img, opencv::core::CV_8UC3)?;
+    // Checked sums: a user's selection near i32::MAX must be refused, not overflow.
+    let right = roi.x.checked_add(roi.width);
+    let bottom = roi.y.checked_add(roi.height);
     let inside = roi.width > 0
         && roi.height > 0
         && roi.x >= 0
         && roi.y >= 0
-        && roi.x + roi.width <= img.cols()
-        && roi.y + roi.height <= img.rows();
+        && right.is_some_and(|r| r <= img.cols())
+        && bottom.is_some_and(|b| b <= img.rows());
     if !inside {
         return Err(ColourError::BadRoi {
             x: roi.x,

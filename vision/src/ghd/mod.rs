@@ -72,7 +72,9 @@ pub enum GhdError {
         /// The path that was tried.
         path: PathBuf,
     },
-    /// The input is not an 8-bit 1-, 3- or 4-channel image.
+    /// The input is not an 8-bit 1-, 3- or 4-channel image, or a face detector could not
+    /// run on it (an MTCNN model gave outputs of another shape than its stages read, or a
+    /// detector's lock was poisoned by a panic on another thread).
     #[error("unsupported image: {0}")]
     InvalidImage(String),
     /// OpenCV failed.

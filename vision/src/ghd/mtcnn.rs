@@ -169,13 +169,20 @@ impl Mtcnn {
 
     /// The faces in `bgr` (8-bit, 3 channels) inside `roi` (the whole image
     /// when None) of at least `min_face` pixels (and the config's, ≥ 12), most
-    /// confident first; boxes in `bgr`'s pixels.
+    /// confident first; boxes in `bgr`'s pixels. [`GhdError::InvalidImage`] for an
+    /// image of another type (the blobs read three bytes a pixel).
     pub fn detect(
         &mut self,
         bgr: &Mat,
         roi: Option<Region>,
         min_face: f64,
     ) -> Result<Vec<CnnFace>, GhdError> {
+        if bgr.typ() != CV_8UC3 {
+            return Err(GhdError::InvalidImage(format!(
+                "MTCNN needs an 8-bit 3-channel image, got OpenCV type {}",
+                bgr.typ()
+            )));
+        }
         let (w, h) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
         let area = roi.unwrap_or(Region::new(0.0, 0.0, w as f64, h as f64));
         let (x0, y0, x1, y1) = area.pixel_bounds(w, h);
@@ -224,6 +231,8 @@ impl Mtcnn {
         let blob = crops_blob(img, &ws, 24)?;
         let [reg, prob] = forward(&mut self.rnet, &blob, ["dense_2", "softmax_1"])?;
         let (reg, prob) = (reg.data_typed::<f32>()?, prob.data_typed::<f32>()?);
+        output_len("R-Net's scores", prob, 2 * ws.len())?;
+        output_len("R-Net's regression", reg, 4 * ws.len())?;
         let passed: Vec<Window> = ws
             .iter()
             .enumerate()
@@ -249,6 +258,9 @@ impl Mtcnn {
             pts.data_typed::<f32>()?,
             prob.data_typed::<f32>()?,
         );
+        output_len("O-Net's scores", prob, 2 * ws.len())?;
+        output_len("O-Net's regression", reg, 4 * ws.len())?;
+        output_len("O-Net's landmarks", pts, 10 * ws.len())?;
         let mut faces: Vec<(Window, [(f64, f64); 5])> = Vec::new();
         for (i, wd) in ws.iter().enumerate() {
             let score = prob[2 * i + 1];
@@ -391,6 +403,8 @@ fn pnet_windows(reg: &Mat, prob: &Mat, scale: f64, t: f32) -> Result<Vec<Window>
     }
     let (mw, mh) = (size[1] as usize, size[2] as usize);
     let (reg, prob) = (reg.data_typed::<f32>()?, prob.data_typed::<f32>()?);
+    output_len("P-Net's scores", prob, 2 * mw * mh)?;
+    output_len("P-Net's regression", reg, 4 * mw * mh)?;
     let mut out = Vec::new();
     for x in 0..mw {
         for y in 0..mh {
@@ -408,6 +422,19 @@ fn pnet_windows(reg: &Mat, prob: &Mat, scale: f64, t: f32) -> Result<Vec<Window>
         }
     }
     Ok(out)
+}
+
+/// Fail unless the network output `what` holds at least `need` values. Why: the stages
+/// index the outputs by window, and a model file of another shape than the published
+/// networks' must give an error, not an out-of-bounds panic.
+fn output_len(what: &str, values: &[f32], need: usize) -> Result<(), GhdError> {
+    if values.len() < need {
+        return Err(GhdError::InvalidImage(format!(
+            "MTCNN output {what}: {} values, need {need}",
+            values.len()
+        )));
+    }
+    Ok(())
 }
 
 /// Row `i` of an `[n, 4]` network output.

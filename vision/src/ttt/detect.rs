@@ -99,9 +99,15 @@ pub fn exclusion(size: Size, cfg: &TttConfig) -> (usize, usize) {
 
 /// The local search region (§3.1): `search_factor` × the template size,
 /// centred on `centre`, shifted inside and clipped to `frame`, never smaller
-/// than the template.
+/// than the template unless the frame is (then the whole frame, where the
+/// template is not searched).
 pub fn local_region(centre: (f64, f64), size: Size, cfg: &TttConfig, frame: Rect) -> Rect {
-    let side = |s: i32, f: i32| ((f64::from(s) * cfg.search_factor).ceil() as i32).clamp(s, f);
+    // `max` then `min`, not `clamp(s, f)`, which panics when the template is larger than a
+    // frame of another size than the first one.
+    let side = |s: i32, f: i32| {
+        let wanted = (f64::from(s) * cfg.search_factor).ceil() as i32;
+        wanted.max(s).min(f)
+    };
     let (w, h) = (
         side(size.width, frame.width),
         side(size.height, frame.height),
@@ -335,13 +341,15 @@ pub struct MatchResult {
 /// The TTT detection test of `template` (BGR) over the whole of `frame` (BGR) at
 /// each of `scales` (vision.md §4 uses 0.8, 1.0, 1.25): the best-scoring window
 /// over the scales, preferring one that passes the test. `None` when the
-/// template does not fit the frame at any scale.
+/// template does not fit the frame at any scale. A `cfg` that fails
+/// [`TttConfig::validate`] is an error (its bin counts size the histograms).
 pub fn match_template(
     frame: &Mat,
     template: &Mat,
     scales: &[f64],
     cfg: &TttConfig,
 ) -> Result<Option<MatchResult>, TrackError> {
+    cfg.validate()?;
     crate::tracker::check_frame(frame)?;
     crate::tracker::check_frame(template)?;
     let mut prep = Prepared::default();
@@ -531,5 +539,39 @@ mod tests {
             (r.rect.x - 40).abs() <= 1 && (r.rect.y - 30).abs() <= 1,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn a_template_larger_than_the_frame_is_not_searched_not_a_panic() {
+        let frame = Rect::new(0, 0, 20, 10);
+        let region = local_region((10.0, 5.0), Size::new(30, 8), &cfg(), frame);
+        assert_eq!(region, Rect::new(0, 0, 20, 10));
+        let mut prep = Prepared::default();
+        prep.load(&texture(20, 10, 3), 16).unwrap();
+        let big = texture(30, 8, 4);
+        let t = Template::from_patch(big, &cfg(), None).unwrap();
+        assert!(Searcher::default()
+            .search(&prep, &t, region, &cfg())
+            .unwrap()
+            .is_none());
+    }
+
+    #[test]
+    fn match_template_refuses_a_config_without_bins() {
+        let frame = texture(40, 30, 5);
+        let patch = texture(10, 10, 6);
+        for bad in [
+            TttConfig {
+                rgb_bins: 0,
+                ..cfg()
+            },
+            TttConfig {
+                hue_bins: 0,
+                ..cfg()
+            },
+        ] {
+            let r = match_template(&frame, &patch, &[1.0], &bad);
+            assert!(matches!(r, Err(TrackError::Config(_))), "{r:?}");
+        }
     }
 }

@@ -153,6 +153,11 @@ fn roi_hue_is_the_circular_mean_and_bad_rois_are_errors() {
         roi_hue(&img, Rect::new(0, 0, 0, 1), &cfg),
         Err(ColourError::BadRoi { .. })
     ));
+    // x + width past i32::MAX is outside the image, not an overflow.
+    assert!(matches!(
+        roi_hue(&img, Rect::new(1, 0, i32::MAX, 1), &cfg),
+        Err(ColourError::BadRoi { .. })
+    ));
 }
 
 #[test]
