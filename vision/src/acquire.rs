@@ -101,14 +101,14 @@ impl AcquireConfig {
     /// and val alike, false acquisitions unchanged (3 dev, 0 val).
     ///
     /// And a coarser colour histogram, 8 bins a channel instead of the tracker's 16
-    /// ([`STATION_RGB_BINS`]). Why: the tracker compares a frame with frames of the same
+    /// (`STATION_RGB_BINS`). Why: the tracker compares a frame with frames of the same
     /// camera, the acquisition a frame with a photo from another camera, under other light
     /// and before the drone's compression; a garment 16 levels of a channel darker is
     /// another 16-level bin, and C, the colour term, falls to near 0. With 32-level bins
     /// `pursuit eval acquire` acquired the person in more views on both splits and the
     /// look-alikes in no more (vision.md §4.1).
     ///
-    /// And the colour overlap test ([`STATION_MIN_COLOUR_OVERLAP`]). Why: C is one-sided (§3.1):
+    /// And the colour overlap test (`STATION_MIN_COLOUR_OVERLAP`). Why: C is one-sided (§3.1):
     /// Σ_window f / Σ_template f reaches 1 for any window whose pixels fall in the template's
     /// most frequent bins, so a small window on a uniform dark patch of another person can
     /// pass with C = 1 when the template holds that dark colour; the overlap of the two
@@ -228,8 +228,8 @@ pub struct SquareScore {
     pub matched: Rect,
     /// Combined probability P of that window (vision.md §3.1).
     pub p: f64,
-    /// Its intensity part I = (NCC + 1)/2 and colour part C, and P₂ (the best P of
-    /// another place): with P they say which condition of a failed test failed.
+    /// The intensity part I = (NCC + 1)/2 of P. With P, C and P₂ it says which condition
+    /// of a failed test failed.
     pub i: f64,
     /// The colour part C of P.
     pub c: f64,

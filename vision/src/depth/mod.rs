@@ -71,8 +71,8 @@ pub struct DepthConfig {
     pub square_mm: f64,
     /// Largest relative difference of the green and blue sizes for a sample to count: 2 %.
     pub parallel_tolerance: f64,
-    /// A calibration step whose size changes by no more than this (px) is skipped (§4.2:
-    /// "skipping steps where h did not change").
+    /// A calibration step whose size changes by no more than this (px) is skipped (drone.md
+    /// §4.2: "skipping steps where h did not change").
     pub min_size_change_px: f64,
     /// Hue of the red square, degrees.
     pub red_hue: f64,

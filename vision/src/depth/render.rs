@@ -22,7 +22,8 @@ struct Patch {
 }
 
 impl Patch {
-    /// A rectangle of `w_mm`×`h_mm` centred `(cx_mm, cy_mm)` from the optical axis at `d_mm`.
+    /// A rectangle of `size_mm` (width, height) centred `c_mm` from the optical axis, on a
+    /// plane `d_mm` from the camera, moved by `offset` px in the image.
     fn at(
         d_mm: f64,
         offset: (f64, f64),

@@ -45,7 +45,7 @@ pub struct TemplateSample {
 
 /// Find the template in a BGR 8-bit image and measure its squares. Fails when a square is
 /// missing, when red is not between green and blue, or when green and blue differ by more than
-/// `cfg.parallel_tolerance` (the planes are not parallel, §4.2).
+/// `cfg.parallel_tolerance` (the planes are not parallel, drone.md §4.2).
 pub fn detect_template(
     img: &Mat,
     cfg: &DepthConfig,
@@ -164,6 +164,8 @@ fn super_area(
     id: i32,
     bbox: opencv::core::Rect,
 ) -> Result<Option<f64>, DepthError> {
+    // The two one-pixel dilations below (`near`, then `far`) reach two pixels past the
+    // region's box: the window read must hold them, or the outside ring would be cut off.
     const PAD: i32 = 2;
     let x0 = (bbox.x - PAD).max(0);
     let y0 = (bbox.y - PAD).max(0);

@@ -99,10 +99,12 @@ pub struct FaceConfig {
     /// `around_heads`, `whole_image_min_share` and the fallback say for
     /// photos (false = the same search as on photos). Why: a photo is
     /// searched once and its subject must be found, so it is searched whole;
-    /// a frame must cost ≤ 25 ms (evaluation.md), and a person the drone can
-    /// acquire has a head blob (the head-and-shoulder case needs one). MTCNN
-    /// over the whole frame would exceed that budget, around the heads it
-    /// stays well inside it (`pursuit eval detect --frames DIR` times both).
+    /// a frame must cost ≤ 25 ms (evaluation.md), and the search around the
+    /// heads is the cheaper one. The station's live-frame detector turns it off
+    /// ([`super::GhdConfig::cut_cnn_frames`]): the head candidates can all lie on
+    /// background texture, and then the person's face is never searched.
+    /// `pursuit eval detect --frames DIR` times both (docs/results.md, `ghd-frames`:
+    /// neither is within the 25 ms).
     pub frames_around_heads: bool,
 }
 

@@ -233,7 +233,7 @@ pub struct StageTimes {
     pub gradients_ms: f64,
     /// Curve templates, filling, ω retry.
     pub blobs_ms: f64,
-    /// Face cascade.
+    /// The face search (Haar cascades or MTCNN, whichever the config asks for).
     pub faces_ms: f64,
     /// Four-case model and candidate selection.
     pub cases_ms: f64,
@@ -254,7 +254,7 @@ pub struct DebugLayers {
     pub maps: Vec<ScaledMap>,
     /// Blobs, curve hits and the final ω.
     pub blobs: BlobResult,
-    /// Regions the face cascade searched.
+    /// Regions the face detector (Haar cascades or MTCNN) searched.
     pub face_regions: Vec<Region>,
     /// Faces found.
     pub faces: Vec<face::Face>,

@@ -57,9 +57,9 @@ const BODY_TO_CHIN: f64 = 8.0;
 const MAX_SIZE_RATIO: f64 = 1.5;
 
 /// Whether face `b` lies on the body of the person whose face is `a`: its
-/// centre within [`BODY_HALF_WIDTH`] face widths of `a`'s axis, between
-/// [`BODY_FROM_CHIN`] and [`BODY_TO_CHIN`] face widths below `a`'s chin, and
-/// `b` at most [`MAX_SIZE_RATIO`] times as wide as `a`.
+/// centre within `BODY_HALF_WIDTH` face widths of `a`'s axis, between
+/// `BODY_FROM_CHIN` and `BODY_TO_CHIN` face widths below `a`'s chin, and
+/// `b` at most `MAX_SIZE_RATIO` times as wide as `a` (the constants of this module).
 pub fn on_the_body_of(b: &Region, a: &Region) -> bool {
     let (cx, cy) = (b.cx(), b.cy());
     (cx - a.cx()).abs() <= BODY_HALF_WIDTH * a.w

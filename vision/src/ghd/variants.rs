@@ -37,7 +37,7 @@ impl GhdConfig {
     }
 
     /// `ghd-cut`: the faithful person plus the upper body segmented by graph
-    /// cut from body-proportion seeds ([`cut`]), a coarse whole-image face
+    /// cut from body-proportion seeds ([`super::cut`]), a coarse whole-image face
     /// pass ([`FaceConfig::whole_image_min_share`]) and faces first
     /// ([`GhdConfig::prefer_faces`]).
     ///
@@ -84,7 +84,7 @@ impl GhdConfig {
     }
 
     /// `ghd-cut-skin`: [`GhdConfig::cut_faces`] with plausible faces only
-    /// ([`plausible`]: skin on the cheeks, [`FaceConfig::min_skin_share`];
+    /// ([`super::plausible`]: skin on the cheeks, [`FaceConfig::min_skin_share`];
     /// room for a chest below the chin, [`FaceConfig::min_room_below`]; no
     /// face on the body of a higher face, [`FaceConfig::one_face_per_body`]),
     /// and the profile cascade when no frontal face remains
@@ -156,7 +156,7 @@ impl GhdConfig {
     }
 
     /// `ghd-cut-cnn`: [`GhdConfig::cut_skin`] with MTCNN's faces over the
-    /// whole image ([`FaceConfig::cnn`], [`mtcnn`]) in place of the Haar
+    /// whole image ([`FaceConfig::cnn`], [`super::mtcnn`]) in place of the Haar
     /// cascades, and the largest sure face first
     /// ([`GhdConfig::largest_face_first`], 0.99). The skin, room and
     /// one-face-per-body checks are off: on CCP they changed nothing with

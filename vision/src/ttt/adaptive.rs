@@ -400,8 +400,8 @@ impl State {
     /// likelihood tapers over the target's rim, and on a drone-view target the
     /// rim is much of it); the template's I peaks at the size it was taken at.
     /// Without the veto the box shrank to ½–⅔ of a small person's side (val
-    /// size_log_ratio −0.49, now −0.19); scored without C it grew instead
-    /// (vision.md §3.5).
+    /// size_log_ratio −0.49, with the veto −0.19, both before the scale by median
+    /// flow); scored without C it grew instead (vision.md §3.5).
     fn search_scale(&mut self, frame: &Mat, centre: Centre) -> Result<Option<Found>, TrackError> {
         let (up, down) = (1.0 + self.cfg.scale_step, 1.0 / (1.0 + self.cfg.scale_step));
         let colour = self.cfg.scale_colour;

@@ -22,7 +22,8 @@ struct Found {
     hit: Hit,
 }
 
-/// The tiered-template tracker.
+/// The tiered-template tracker of vision.md §3.1–3.4, as specified (`ttt`, `ttt111`):
+/// the reference the adaptive tracker is measured against.
 pub struct Tiered {
     name: String,
     cfg: TttConfig,

@@ -9,9 +9,11 @@
 //! (docs/results.md), so they were removed rather than kept as options. So was the
 //! adaptive tracker on grey NCC (`ttt-adaptive`, with colour weight 0.35 and no drift
 //! guard): faster (≈ 1770 against ≈ 1270 fps), but behind on both splits (val AUC 0.250 ±
-//! 0.005 against 0.459 ± 0.040, dev 0.568 ± 0.003 against 0.582 ± 0.018, vision.md §3.5).
-//! Against KCF's fps on val the colour variant is a tie that flips between runs
-//! (docs/results.md).
+//! 0.005 against 0.459 ± 0.040, dev 0.568 ± 0.003 against 0.582 ± 0.018, in the last
+//! recording that had both, before the scale by median flow; vision.md §3.5).
+//! Against KCF's fps on val the colour variant was a tie before the median flow; with the
+//! flow's two Lucas–Kanade passes it runs slower than KCF there (docs/results.md,
+//! `track-val`).
 
 use super::adaptive::config::AdaptiveConfig;
 use super::adaptive::Adaptive;

@@ -35,7 +35,7 @@ impl Prior {
 pub struct Peak {
     /// Sub-pixel position of the best window's top-left, map coordinates.
     pub x: f64,
-    /// See `x`.
+    /// Sub-pixel position of the best window's top-left, y, map coordinates.
     pub y: f64,
     /// Its integer position.
     pub at: (usize, usize),
