@@ -1,14 +1,14 @@
 //! The axum app (gcs.md §1): routes, authentication layer, body limits.
 //!
-//! Every route is one row of [`route_table`]: method, path, [`Access`], [`BodyKind`], handler.
+//! Every route is one row of `route_table`: method, path, [`Access`], [`BodyKind`], handler.
 //! Public: `GET /api/health`, `POST /api/login` and the static UI. Everything
-//! else passes [`session::require_auth`] first (gcs.md §5). In order, a request meets:
-//! 1. [`origin::same_origin`] (every route): state changes and WebSocket upgrades only from
+//! else passes `session::require_auth` first (gcs.md §5). In order, a request meets:
+//! 1. `origin::same_origin` (every route): state changes and WebSocket upgrades only from
 //!    the station's own origin or a bearer-token client;
 //! 2. login only: a per-IP rate limit;
 //! 3. authentication, which names the [`Client`];
-//! 4. a JSON body where the route takes one ([`origin::require_json`]);
-//! 5. the per-client rate limit ([`limit`]): as a layer on [`Access::Command`] routes, at
+//! 4. a JSON body where the route takes one (`origin::require_json`);
+//! 5. the per-client rate limit (`limit`): as a layer on [`Access::Command`] routes, at
 //!    submission on [`Access::Control`] routes, so land-now and emergency (the priority path)
 //!    are never limited;
 //! 6. a request timeout on everything but the streams.
@@ -264,7 +264,7 @@ pub struct Route {
 }
 
 impl Route {
-    /// Whether [`origin::same_origin`] checks this route's requests: every non-GET, and the
+    /// Whether `origin::same_origin` checks this route's requests: every non-GET, and the
     /// WebSocket upgrade (a GET that opens a channel which changes state).
     pub fn changes_state(&self) -> bool {
         self.method != Method::GET || self.path == WS_PATH

@@ -10,7 +10,7 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 use tokio::sync::broadcast;
 
-/// Frames remembered for [`TruthLog::get`]: 20 s of video at 30 fps (brief: "~600").
+/// Frames remembered for `TruthLog::get`: 20 s of video at 30 fps (brief: "~600").
 pub const TRUTH_RING: usize = 600;
 /// Records a slow stream subscriber may fall behind before it skips (≈ 8 s of video).
 const STREAM_CAPACITY: usize = 256;

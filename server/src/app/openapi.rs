@@ -6,7 +6,7 @@
 //!   (a body type with `deny_unknown_fields` is `additionalProperties: false`);
 //! - the answers of the layers in front of the handlers (authentication, same-origin check,
 //!   JSON content type, body limit, rate limits, timeout) come from the route table itself
-//!   ([`super::routes`]: each route's [`Access`] and [`BodyKind`]), applied by [`Layers`].
+//!   ([`super::routes`]: each route's [`Access`] and [`BodyKind`]), applied by `Layers`.
 //!
 //! A test checks that the document lists every route and method of the router and nothing
 //! else; schemathesis (`tests/station_schemathesis.rs`) checks the station against it.

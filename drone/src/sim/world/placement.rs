@@ -2,7 +2,7 @@
 //! from any photo a user gives"): the photo's person cut out by the station's segmentation
 //! refined with GrabCut, walking a [`wander_path`] from a stand in view of the drone start,
 //! and look-alikes made from the same photo with the upper garment's hue rotated
-//! ([`super::lookalike`]), so acquisition has to tell them apart.
+//! (`super::lookalike`), so acquisition has to tell them apart.
 
 use super::cutout::refined_mask;
 use super::error::WorldError;

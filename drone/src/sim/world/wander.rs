@@ -53,7 +53,7 @@ const TRIES: usize = 24;
 
 /// The waypoints of a wander for `scenario` (looped by the caller's `loop_path`): the first
 /// waypoint is in view of the drone start and holds the stand; every waypoint is inside the
-/// map by [`EDGE_M`] and outside every occluder.
+/// map by `EDGE_M` and outside every occluder.
 pub fn wander_path(scenario: &Scenario, start: WanderStart, seed: u64) -> Vec<Waypoint> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x3A4D_E20F_7A11);
     let d = &scenario.drone;
@@ -194,7 +194,7 @@ fn leg_clear(s: &Scenario, a: (f64, f64), b: (f64, f64)) -> bool {
     })
 }
 
-/// Inside the map by [`EDGE_M`] (half the margin on worlds too small for it).
+/// Inside the map by `EDGE_M` (half the margin on worlds too small for it).
 pub fn inside(s: &Scenario, p: (f64, f64)) -> bool {
     let [n, e] = s.world.size_m;
     let (mx, my) = (margin(n), margin(e));

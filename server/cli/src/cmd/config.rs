@@ -10,7 +10,7 @@ use pursuit_server::config::{Config, Overrides};
 /// Show the configuration `pursuit serve` would run with.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Print the effective values (defaults < file < PURSUIT_<SECTION>__<KEY> < flags).
+    /// Print the effective values (defaults < file < `PURSUIT_<SECTION>__<KEY>` < flags).
     #[arg(long)]
     print: bool,
     /// TOML configuration file, as `pursuit serve --config`.

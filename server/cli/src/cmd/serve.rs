@@ -18,13 +18,13 @@ pub struct Args {
     /// Connect to a real AR.Drone 2.0 at this address (usually 192.168.1.1).
     #[arg(long, value_name = "IP")]
     drone: Option<IpAddr>,
-    /// HTTP listen address [default: 0.0.0.0:8080, or [server] listen in the config].
+    /// HTTP listen address (default: 0.0.0.0:8080, or `listen` in the config's `[server]` section).
     #[arg(long, value_name = "ADDR")]
     listen: Option<SocketAddr>,
     /// Access token (else PURSUIT_TOKEN, else the generated token file in the data directory).
     #[arg(long, env = "PURSUIT_TOKEN", hide_env_values = true)]
     token: Option<String>,
-    /// TOML configuration file (defaults < file < PURSUIT_<SECTION>__<KEY> < flags).
+    /// TOML configuration file (defaults < file < `PURSUIT_<SECTION>__<KEY>` < flags).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Serve the web UI from this directory instead of the embedded copy.

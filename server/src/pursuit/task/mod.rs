@@ -2,7 +2,7 @@
 //!
 //! All the work runs on ONE dedicated OS thread that owns the [`PursuitCore`] (vision never
 //! runs on the executor). A small async forwarder turns the link's frame `watch`, the one
-//! command `mpsc` and an idle timer into [`Job`]s on one std channel, so the thread sees every
+//! command `mpsc` and an idle timer into `Job`s on one std channel, so the thread sees every
 //! input in arrival order: commands are never dropped; frames are latest-wins (a frame that
 //! arrives while one is still queued is skipped, so a slow frame never delays the next order);
 //! and when no frame arrived for `idle_tick_ms` the pilot still ticks on the navdata, so a
