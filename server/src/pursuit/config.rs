@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 #[serde(default)]
 pub struct PursuitConfig {
     /// While no target is locked, GHD acquisition runs on one frame in this many (vision is
-    /// expensive: a GHD call costs ≈ 50 ms, one and a half frames of the ≈ 30 fps video,
+    /// expensive: a GHD call costs ≈ 45 ms, one and a half frames of the ≈ 30 fps video,
     /// while tracking runs on every frame).
     pub acquire_every_frames: u32,
     /// A locked target missing for this many consecutive frames is searched for again by
@@ -35,7 +35,7 @@ pub struct PursuitConfig {
     pub refresh_every_frames: Option<u32>,
     /// The refresh runs on a thread of its own (`pursuit::ghd_worker`): the loop hands it a
     /// copy of the frame and tracks on; the result is applied on a later tracked frame,
-    /// moved by the track's motion since its frame. Why: a GHD call (≈ 50 ms on a live
+    /// moved by the track's motion since its frame. Why: a GHD call (≈ 45 ms on a live
     /// frame with the whole-frame face search of [`GhdConfig::cut_cnn_frames`]) on the
     /// loop's thread would hold back that frame's PCMD; `pursuit bench latency` gives the frame→PCMD figures.
     /// false: the refresh runs on the frame it falls due on, before its PCMD.
@@ -50,7 +50,7 @@ pub struct PursuitConfig {
     /// on, then each refresh) stay in the frame's candidates for this many frames after the
     /// result lands, so the user can tap another person to track without clearing the
     /// target first (gcs.md §2, tap to track). Why a short time: the boxes are where the
-    /// people stood in GHD's frame (a frame or two older: a call takes ≈ 50 ms), and a
+    /// people stood in GHD's frame (a frame or two older: a call takes ≈ 45 ms), and a
     /// person walking at a typical 1.4 m/s moves 0.7 m, more than a body width, in half a
     /// second (15 frames of the drone's ≈ 30 fps video, drone.md §1.3); the page keeps a box
     /// greyed and tappable for 2.5 s

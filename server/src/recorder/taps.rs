@@ -42,8 +42,15 @@ pub async fn forward(mut taps: TapReceivers, rec: RecorderHandle, mut stop: watc
     }
 }
 
+/// Most frames kept since an IDR: 10 s of the drone's 30 fps video. The drone sends an IDR
+/// about every 15 frames (drone.md §1.3), so this bound is met only by a stream whose IDRs stopped coming;
+/// without it such a stream would grow the kept list for as long as it ran. Past it the list is
+/// dropped until the next IDR, as before the first one.
+const MAX_GOP_FRAMES: usize = 300;
+
 /// The frames since the last IDR (kept whether or not anything records, so that a recording
-/// started at any time, also right after another one stopped, begins on an IDR).
+/// started at any time, also right after another one stopped, begins on an IDR), at most
+/// [`MAX_GOP_FRAMES`].
 #[derive(Default)]
 struct Gop {
     kept: Vec<TappedFrame>,
@@ -55,7 +62,7 @@ impl Gop {
     /// when a recording starts, then each frame as it comes; nothing while none records.
     fn on_frame(&mut self, f: TappedFrame, recording: bool) -> Vec<TappedFrame> {
         let idr = f.frame.header.is_idr();
-        if idr {
+        if idr || self.kept.len() >= MAX_GOP_FRAMES {
             self.kept.clear();
         }
         if idr || !self.kept.is_empty() {
@@ -139,5 +146,28 @@ mod tests {
         assert!(gop.on_frame(frame(6, false), false).is_empty());
         assert_eq!(numbers(&gop.on_frame(frame(7, false), true)), [5, 6, 7]);
         assert_eq!(numbers(&gop.on_frame(frame(8, true), true)), [8]);
+    }
+
+    #[test]
+    fn a_stream_without_idrs_keeps_at_most_the_bound_then_waits_for_the_next_idr() {
+        let mut gop = Gop::default();
+        assert!(gop.on_frame(frame(0, true), false).is_empty());
+        for n in 1..MAX_GOP_FRAMES as u32 {
+            assert!(gop.on_frame(frame(n, false), false).is_empty());
+        }
+        assert_eq!(gop.kept.len(), MAX_GOP_FRAMES);
+        // The next P frame drops the list: nothing is kept until an IDR comes.
+        let next = MAX_GOP_FRAMES as u32;
+        assert!(gop.on_frame(frame(next, false), false).is_empty());
+        assert!(gop.kept.is_empty());
+        assert_eq!(
+            numbers(&gop.on_frame(frame(next + 1, false), true)),
+            [next + 1]
+        );
+        assert!(gop.on_frame(frame(next + 2, true), false).is_empty());
+        assert_eq!(
+            numbers(&gop.on_frame(frame(next + 3, false), true)),
+            [next + 2, next + 3]
+        );
     }
 }
