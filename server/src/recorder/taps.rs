@@ -43,9 +43,9 @@ pub async fn forward(mut taps: TapReceivers, rec: RecorderHandle, mut stop: watc
 }
 
 /// Most frames kept since an IDR: 10 s of the drone's 30 fps video. The drone sends an IDR
-/// about every 15 frames (drone.md §1.3), so this bound is met only by a stream whose IDRs stopped coming;
-/// without it such a stream would grow the kept list for as long as it ran. Past it the list is
-/// dropped until the next IDR, as before the first one.
+/// about every 15 frames (drone.md §1.3), so only a stream whose IDRs stopped coming reaches
+/// it; without it such a stream would grow the kept list for as long as it ran. Past it the
+/// list is dropped until the next IDR, as before the first one.
 const MAX_GOP_FRAMES: usize = 300;
 
 /// The frames since the last IDR (kept whether or not anything records, so that a recording
