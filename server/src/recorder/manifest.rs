@@ -81,11 +81,6 @@ impl Manifest {
         f.sync_all()?;
         std::fs::rename(&tmp, dir.join(MANIFEST))
     }
-
-    /// Total bytes of the files.
-    pub fn total_bytes(&self) -> u64 {
-        self.files.iter().map(|f| f.bytes).sum()
-    }
 }
 
 /// [`valid_id`] as a regular expression (the API document declares it; a test checks they agree).
@@ -226,7 +221,8 @@ mod tests {
         m.store(dir.path()).unwrap();
         let back = Manifest::load(dir.path()).unwrap();
         assert_eq!(back, m);
-        assert_eq!(back.total_bytes(), 6);
+        let bytes: Vec<_> = back.files.iter().map(|f| f.bytes).collect();
+        assert_eq!(bytes, [5, 1], "each file's size as scanned");
         let names: Vec<_> = back.files.iter().map(|f| f.name.as_str()).collect();
         assert_eq!(names, ["a.csv", "b.bin"]);
         assert!(!dir.path().join(".manifest.json.tmp").exists());
