@@ -59,33 +59,35 @@ impl Report {
 /// Handles one message.
 pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
     let limits = ctx.limits();
-    // Decoding up to `max_message_bytes` of MIME (base64 of every part) is CPU work: it runs
-    // on a blocking thread, not on the executor the HTTP server and the streams share.
+    let Fetched { raw, size, whole } = fetched;
+    // Decoding up to `max_message_bytes` of MIME (base64 of every part) and hashing it for
+    // its key are CPU work: they run on a blocking thread, not on the executor the HTTP
+    // server and the streams share.
     let parsing = tokio::task::spawn_blocking(move || {
-        let parsed = if fetched.whole {
-            parse::parse(&fetched.raw, &limits)
+        let parsed = if whole {
+            parse::parse(&raw, &limits)
         } else {
-            parse::parse_headers(&fetched.raw).ok_or(ParseError::Malformed)
+            parse::parse_headers(&raw).ok_or(ParseError::Malformed)
         };
-        (fetched, parsed)
+        parsed.map(|m| {
+            let key = message_key(m.message_id.as_deref(), &raw);
+            (m, key)
+        })
     });
-    let (fetched, parsed) = match parsing.await {
-        Ok(done) => done,
+    let parsed = match parsing.await {
+        Ok(parsed) => parsed,
+        // A parser panic on a hostile message is one more unreadable message.
         Err(e) if e.is_panic() => {
-            tracing::warn!("mail: unreadable message dropped: the parser panicked");
-            ctx.count(|s| s.processed += 1);
-            return Disposition::Rejected;
+            tracing::warn!("mail: the parser panicked");
+            Err(ParseError::Malformed)
         }
         // Cancelled: the runtime is stopping; the message stays for the next start.
         Err(_) => return Disposition::Retry,
     };
-    let msg = match parsed {
-        Ok(m) => m,
+    let (msg, key) = match parsed {
+        Ok(parsed) => parsed,
         Err(e) => {
-            tracing::warn!(
-                "mail: unreadable message ({} bytes) dropped: {e}",
-                fetched.size
-            );
+            tracing::warn!("mail: unreadable message ({size} bytes) dropped: {e}");
             ctx.count(|s| s.processed += 1);
             return Disposition::Rejected;
         }
@@ -109,7 +111,6 @@ pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
             return Disposition::Rejected;
         }
     };
-    let key = message_key(msg.message_id.as_deref(), &fetched.raw);
     if ctx.seen(&key) {
         tracing::info!("mail: {key} from {sender} already handled, not again");
         ctx.count(|s| {
@@ -118,12 +119,12 @@ pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
         });
         return Disposition::Done;
     }
-    let report = if fetched.whole {
+    let report = if whole {
         run(ctx, &msg, &sender).await
     } else {
         Report {
             problems: vec![ParseError::TooLarge {
-                bytes: fetched.size,
+                bytes: size,
                 max: limits.max_message_bytes,
             }
             .to_string()],
