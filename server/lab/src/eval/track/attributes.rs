@@ -3,9 +3,9 @@
 
 use serde::Serialize;
 
-use super::score::{auc_and_success_50, success_curve};
+use super::score::Pooled;
 use super::sequence::{centre_error, iou, BoxF};
-use super::{ResultRow, PRECISION_PX, THRESHOLDS};
+use super::{ResultRow, THRESHOLDS};
 
 /// Per-frame attributes from the ground truth (`--attributes`), so a failure mode shows as
 /// a number. Thresholds are relative to the target or the frame, never to a sequence:
@@ -122,20 +122,16 @@ pub(super) fn attribute_row(
             sequences.insert(row.sequence.as_str());
         }
     }
-    let sequences = sequences.len();
-    let n = frames.len().max(1) as f64;
-    let ious: Vec<f64> = frames.iter().map(|f| f.0).collect();
-    let curve = success_curve(&ious);
-    let (auc, success_50) = auc_and_success_50(&curve);
+    let p = Pooled::of(&frames);
     AttributeRow {
         tracker: tracker.to_string(),
         attribute,
-        sequences,
+        sequences: sequences.len(),
         frames: frames.len(),
-        auc,
-        success_50,
-        precision_20: frames.iter().filter(|f| f.1 <= PRECISION_PX).count() as f64 / n,
-        curve,
+        auc: p.auc,
+        success_50: p.success_50,
+        precision_20: p.precision_20,
+        curve: p.curve,
     }
 }
 

@@ -45,52 +45,65 @@ fn size_log_ratio(gt: BoxF, p: BoxF) -> f64 {
 /// rules: the start frame counts as IoU 1 and centre error 0; frames whose
 /// truth is `None` are not scored.
 pub fn score(truth: &[Option<BoxF>], start: usize, pred: &[BoxF]) -> SeqScore {
-    let mut ious = Vec::with_capacity(pred.len());
-    let mut close = 0usize;
+    let mut frames = Vec::with_capacity(pred.len());
     let mut sizes = Vec::with_capacity(pred.len());
     for (k, p) in pred.iter().enumerate() {
         let Some(Some(gt)) = truth.get(start + k) else {
             continue;
         };
-        let (v, e) = if k == 0 {
-            (1.0, 0.0)
+        if k == 0 {
+            frames.push((1.0, 0.0));
         } else {
             sizes.push(size_log_ratio(*gt, *p));
-            (iou(*gt, *p), centre_error(*gt, *p))
-        };
-        ious.push(v);
-        close += usize::from(e <= PRECISION_PX);
+            frames.push((iou(*gt, *p), centre_error(*gt, *p)));
+        }
     }
-    let n = ious.len().max(1) as f64;
-    let curve = success_curve(&ious);
-    let (auc, success_50) = auc_and_success_50(&curve);
+    let p = Pooled::of(&frames);
     SeqScore {
-        frames: ious.len(),
-        mean_iou: ious.iter().sum::<f64>() / n,
-        curve,
-        auc,
-        success_50,
-        precision_20: close as f64 / n,
+        frames: frames.len(),
+        mean_iou: p.mean_iou,
+        curve: p.curve,
+        auc: p.auc,
+        success_50: p.success_50,
+        precision_20: p.precision_20,
         size_log_ratio: mean(&sizes).unwrap_or(0.0),
     }
 }
 
-/// The success curve of `ious`: at t = 0, 0.05, …, 1 the share of them above t (all 0 when
-/// there are none).
-pub(super) fn success_curve(ious: &[f64]) -> [f64; THRESHOLDS] {
-    let n = ious.len().max(1) as f64;
-    std::array::from_fn(|j| {
-        let t = j as f64 / (THRESHOLDS - 1) as f64;
-        ious.iter().filter(|&&v| v > t).count() as f64 / n
-    })
+/// The OTB scores of a set of scored frames, each its (IoU, centre error px): of one run
+/// ([`score`]) or of one attribute's frames pooled over runs.
+pub(super) struct Pooled {
+    /// Mean IoU.
+    pub mean_iou: f64,
+    /// At t = 0, 0.05, …, 1 the share of frames with IoU above t.
+    pub curve: [f64; THRESHOLDS],
+    /// The curve's mean.
+    pub auc: f64,
+    /// The curve at t = ½.
+    pub success_50: f64,
+    /// Share of frames with centre error ≤ [`PRECISION_PX`].
+    pub precision_20: f64,
 }
 
-/// A success curve's AUC (its mean) and its value at t = ½.
-pub(super) fn auc_and_success_50(curve: &[f64; THRESHOLDS]) -> (f64, f64) {
-    (
-        curve.iter().sum::<f64>() / THRESHOLDS as f64,
-        curve[(THRESHOLDS - 1) / 2],
-    )
+impl Pooled {
+    /// The scores of `frames` (all 0 when there are none).
+    pub(super) fn of(frames: &[(f64, f64)]) -> Self {
+        let n = frames.len().max(1) as f64;
+        let share = |keep: &dyn Fn(&(f64, f64)) -> bool| {
+            frames.iter().filter(|f| keep(f)).count() as f64 / n
+        };
+        let curve: [f64; THRESHOLDS] = std::array::from_fn(|j| {
+            let t = j as f64 / (THRESHOLDS - 1) as f64;
+            share(&|f| f.0 > t)
+        });
+        Self {
+            mean_iou: frames.iter().map(|f| f.0).sum::<f64>() / n,
+            curve,
+            auc: curve.iter().sum::<f64>() / THRESHOLDS as f64,
+            success_50: curve[(THRESHOLDS - 1) / 2],
+            precision_20: share(&|f| f.1 <= PRECISION_PX),
+        }
+    }
 }
 
 #[cfg(test)]
