@@ -70,9 +70,9 @@ impl TttConfig {
     /// Check the invariants the algorithm relies on.
     pub fn validate(&self) -> Result<(), TrackError> {
         let bad = |what: &str| Err(TrackError::Config(what.to_string()));
-        // A joint RGB bin is a u16 index (template.rs `rgb_bin`): 40³ = 64 000 cells fit, 41³ do not.
-        if !(1..=40).contains(&self.rgb_bins) || !(1..=360).contains(&self.hue_bins) {
-            return bad("rgb_bins must be 1..=40 and hue_bins 1..=360");
+        check_rgb_bins(self.rgb_bins)?;
+        if !(1..=360).contains(&self.hue_bins) {
+            return bad("hue_bins must be 1..=360");
         }
         if self.capacities.contains(&0) {
             return bad("every tier needs a capacity of at least 1");
@@ -91,5 +91,17 @@ impl Default for TttConfig {
     /// The method as specified ([`TttConfig::faithful`]).
     fn default() -> Self {
         Self::faithful()
+    }
+}
+
+/// Bins per channel of a joint RGB histogram must be 1..=40: none gives no cells, and a joint
+/// bin is a u16 index (template.rs `rgb_bin`), where 40³ = 64 000 cells fit and 41³ do not.
+pub(crate) fn check_rgb_bins(bins: u32) -> Result<(), TrackError> {
+    if (1..=40).contains(&bins) {
+        Ok(())
+    } else {
+        Err(TrackError::Config(format!(
+            "rgb_bins must be 1..=40, got {bins}"
+        )))
     }
 }

@@ -30,12 +30,7 @@ fn fill_bins(bgr: &Mat, rgb_bins: u32, bins: &mut Vec<u16>) -> Result<(), TrackE
 /// patches' histograms can be compared bin by bin (the acquisition's colour overlap,
 /// vision.md §4.1). `rgb_bins` outside 1..=40 is a [`TrackError::Config`].
 pub fn colour_shares(bgr: &impl MatTraitConst, rgb_bins: u32) -> Result<Vec<f64>, TrackError> {
-    // The range of `TttConfig::validate`: no cells at 0, and a bin index past u16 above 40.
-    if !(1..=40).contains(&rgb_bins) {
-        return Err(TrackError::Config(format!(
-            "rgb_bins must be 1..=40, got {rgb_bins}"
-        )));
-    }
+    super::config::check_rgb_bins(rgb_bins)?;
     let mut counts = vec![0u32; (rgb_bins * rgb_bins * rgb_bins) as usize];
     for y in 0..bgr.rows() {
         for &px in bgr.at_row::<Vec3b>(y)? {
