@@ -72,11 +72,13 @@ pub enum GhdError {
         /// The path that was tried.
         path: PathBuf,
     },
-    /// The input is not an 8-bit 1-, 3- or 4-channel image, or a face detector could not
-    /// run on it (an MTCNN model gave outputs of another shape than its stages read, or a
-    /// detector's lock was poisoned by a panic on another thread).
+    /// The input is not an 8-bit 1-, 3- or 4-channel image.
     #[error("unsupported image: {0}")]
     InvalidImage(String),
+    /// A face detector could not run: an MTCNN model gave outputs of another shape than its
+    /// stages read, or a detector's lock was poisoned by a panic on another thread.
+    #[error("face detector failed: {0}")]
+    FaceDetector(String),
     /// OpenCV failed.
     #[error("OpenCV: {0}")]
     OpenCv(#[from] opencv::Error),
@@ -430,7 +432,7 @@ fn find_cnn_faces(
 ) -> Result<(Vec<Region>, Vec<face::Face>), GhdError> {
     let mut det = cnn
         .lock()
-        .map_err(|_| GhdError::InvalidImage("CNN face detector poisoned".into()))?;
+        .map_err(|_| GhdError::FaceDetector("CNN face detector poisoned".into()))?;
     let (w, h) = (bgr.cols().max(0) as usize, bgr.rows().max(0) as usize);
     let (_, f_h) = face::cutoffs(w, h);
     let whole = Region::new(0.0, 0.0, w as f64, h as f64);
@@ -616,7 +618,7 @@ impl Ghd {
         };
         let mut det = frontal
             .lock()
-            .map_err(|_| GhdError::InvalidImage("face detector poisoned".into()))?;
+            .map_err(|_| GhdError::FaceDetector("face detector poisoned".into()))?;
         let mut regions = Vec::new();
         let mut faces = Vec::new();
         let whole = Region::new(0.0, 0.0, grey.cols() as f64, grey.rows() as f64);
@@ -659,7 +661,7 @@ fn with_fallback(
     };
     let mut det = fallback
         .lock()
-        .map_err(|_| GhdError::InvalidImage("fallback face detector poisoned".into()))?;
+        .map_err(|_| GhdError::FaceDetector("fallback face detector poisoned".into()))?;
     let found = det.detect_coarse_both_sides(grey, fc.fallback_min_share)?;
     regions.push(whole);
     Ok((regions, plausible::plausible(bgr, face::dedupe(found), fc)?))

@@ -349,7 +349,7 @@ fn forward<const N: usize>(
     let mut got = outs.into_iter();
     let mut next = || {
         got.next()
-            .ok_or_else(|| GhdError::InvalidImage("MTCNN output".into()))
+            .ok_or_else(|| GhdError::FaceDetector("MTCNN output".into()))
     };
     let mut out: [Mat; N] = std::array::from_fn(|_| Mat::default());
     for o in &mut out {
@@ -362,7 +362,7 @@ fn forward<const N: usize>(
 fn transposed_blob(imgs: &[Mat]) -> Result<Mat, GhdError> {
     let (w, h) = match imgs.first() {
         Some(m) => (m.cols(), m.rows()),
-        None => return Err(GhdError::InvalidImage("no MTCNN input".into())),
+        None => return Err(GhdError::FaceDetector("no MTCNN input".into())),
     };
     let dims = [imgs.len() as i32, w, h, 3];
     let mut blob = Mat::new_nd_with_default(&dims, CV_32F, Scalar::all(0.0))?;
@@ -396,7 +396,7 @@ fn transposed_blob(imgs: &[Mat]) -> Result<Mat, GhdError> {
 fn pnet_windows(reg: &Mat, prob: &Mat, scale: f64, t: f32) -> Result<Vec<Window>, GhdError> {
     let size = prob.mat_size();
     if size.len() != 4 || size[3] != 2 {
-        return Err(GhdError::InvalidImage(format!(
+        return Err(GhdError::FaceDetector(format!(
             "P-Net output shape {:?}",
             size.iter().collect::<Vec<_>>()
         )));
@@ -429,7 +429,7 @@ fn pnet_windows(reg: &Mat, prob: &Mat, scale: f64, t: f32) -> Result<Vec<Window>
 /// networks' must give an error, not an out-of-bounds panic.
 fn output_len(what: &str, values: &[f32], need: usize) -> Result<(), GhdError> {
     if values.len() < need {
-        return Err(GhdError::InvalidImage(format!(
+        return Err(GhdError::FaceDetector(format!(
             "MTCNN output {what}: {} values, need {need}",
             values.len()
         )));
@@ -680,5 +680,14 @@ mod tests {
         assert_eq!((c.cols(), c.rows()), (4, 4));
         assert_eq!(px[0], 0, "top left is outside");
         assert_eq!(px[3 * 3], 200, "top right is inside");
+    }
+
+    #[test]
+    fn a_network_output_too_short_for_its_windows_is_a_face_detector_error() {
+        assert!(output_len("scores", &[0.0; 4], 4).is_ok());
+        assert!(matches!(
+            output_len("scores", &[0.0; 3], 4),
+            Err(GhdError::FaceDetector(m)) if m.contains("scores")
+        ));
     }
 }
