@@ -477,10 +477,10 @@ impl State {
     /// The box around the coarsely localised `centre` at working resolution, at the current
     /// scale or at ±`scale_step` if one wins: scored by P (times the scale prior when
     /// changed) plus the weighted colour contrast, a change only if its I beats the
-    /// current scale's. `None` only for an empty search map. Why the veto: P's colour part C, the mean object
-    /// likelihood inside the box, rises as the box shrinks at any size (the
-    /// likelihood tapers over the target's rim, and on a drone-view target the
-    /// rim is much of it); the template's I peaks at the size it was taken at.
+    /// current scale's. `None` only for an empty search map. Why the veto: P's colour part
+    /// C, the mean object likelihood inside the box, rises as the box shrinks at any size
+    /// (the likelihood tapers over the target's rim, and on a drone-view target the rim is
+    /// much of it); the template's I peaks at the size it was taken at.
     /// Without the veto the box shrank to ½–⅔ of a small person's side (val
     /// size_log_ratio −0.49, with the veto −0.19, both before the scale by median
     /// flow); scored without C it grew instead (vision.md §3.5).
