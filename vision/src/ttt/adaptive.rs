@@ -27,11 +27,6 @@
 //!   current one by the scale prior, and its I must be higher too: the colour
 //!   part favours a smaller box at any size, so a change needs the template's
 //!   agreement (vision.md §3.5).
-//! - Coarse to fine: the search window is searched at half the working resolution (both
-//!   tiers kept at that size too), and the scale search, which matches at working
-//!   resolution around the position found, refines it. Half the resolution is a quarter of
-//!   the pixels of the largest window; with the flow's 7 × 7 grid the tracker runs ≈ 1.45
-//!   times as fast, within the runs' spread in AUC (vision.md §3.5).
 //! - While P is below `lost_below` the target is reported lost, the box and
 //!   the models are kept, and the search widens (full-frame fallback of §3.1
 //!   bounded to a neighbourhood, since a person reappears near where they were lost).
@@ -172,45 +167,6 @@ impl Tracker for Adaptive {
     }
 }
 
-/// The two tiers' templates at half the working resolution, for the coarse search.
-///
-/// Invariant: sampled from the same frames and boxes as the working-resolution tiers, at
-/// `size` over the box instead of the template's size, and blended at the same rate.
-struct Coarse {
-    size: Size,
-    stable: Template,
-    adaptive: Template,
-}
-
-/// The resolution a search runs at.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Level {
-    /// Working resolution: the template is `template_side` px.
-    Fine,
-    /// Half of it ([`Coarse`]).
-    Coarse,
-}
-
-/// Blend `features` into `template` with weight `rate`, through the `scratch` buffer.
-fn blend_into(
-    template: &mut Template,
-    features: &Mat,
-    rate: f64,
-    scratch: &mut Mat,
-) -> Result<(), TrackError> {
-    core::add_weighted(
-        template.image(),
-        1.0 - rate,
-        features,
-        rate,
-        0.0,
-        scratch,
-        -1,
-    )?;
-    *scratch = template.replace(std::mem::take(scratch))?;
-    Ok(())
-}
-
 /// The tracker's state between frames.
 struct State {
     cfg: AdaptiveConfig,
@@ -225,7 +181,6 @@ struct State {
     stable: Template,
     /// Tier 2: the blended template.
     adaptive: Template,
-    coarse: Coarse,
     colour: ColourModel,
     /// The last frame's window and point grid, for the scale by median flow ([`flow`]).
     flow: ScaleFlow,
@@ -250,17 +205,6 @@ impl State {
         let mut buf = Buffers::default();
         buf.sampler.new_frame();
         let f = (f64::from(tsize.width) / bw, f64::from(tsize.height) / bh);
-        let csize = Size::new(
-            ((f64::from(tsize.width) / 2.0).round() as i32).max(4),
-            ((f64::from(tsize.height) / 2.0).round() as i32).max(4),
-        );
-        let cf = (f64::from(csize.width) / bw, f64::from(csize.height) / bh);
-        buf.sample_features(frame, centre, cf, csize)?;
-        let coarse = Coarse {
-            size: csize,
-            stable: Template::new(buf.features.try_clone()?)?,
-            adaptive: Template::new(buf.features.try_clone()?)?,
-        };
         buf.sample_features(frame, centre, f, tsize)?;
         let mut me = Self {
             cfg: cfg.clone(),
@@ -271,7 +215,6 @@ impl State {
             lost: false,
             stable: Template::new(buf.features.try_clone()?)?,
             adaptive: Template::new(buf.features.try_clone()?)?,
-            coarse,
             colour: ColourModel::new(cfg.colour_bins),
             flow: ScaleFlow::default(),
             buf,
@@ -281,49 +224,30 @@ impl State {
         Ok(me)
     }
 
-    /// The template size at `level`.
-    fn template_size(&self, level: Level) -> Size {
-        match level {
-            Level::Fine => self.tsize,
-            Level::Coarse => self.coarse.size,
-        }
-    }
-
-    /// Pixels of `level` per frame pixel (x, y) at relative scale `scale` of the current box.
-    fn factor_at(&self, level: Level, scale: Scale) -> (f64, f64) {
-        let t = self.template_size(level);
-        let (bw, bh) = self.box_size;
-        (
-            f64::from(t.width) / (bw * scale.0),
-            f64::from(t.height) / (bh * scale.1),
-        )
-    }
-
     /// Working pixels per frame pixel (x, y) at relative scale `scale` of the current box.
     fn factor(&self, scale: Scale) -> (f64, f64) {
-        self.factor_at(Level::Fine, scale)
-    }
-
-    /// The template's geometric-mean side in pixels of `level`.
-    fn side_at(&self, level: Level) -> f64 {
-        let t = self.template_size(level);
-        (f64::from(t.width) * f64::from(t.height)).sqrt()
+        let (bw, bh) = self.box_size;
+        (
+            f64::from(self.tsize.width) / (bw * scale.0),
+            f64::from(self.tsize.height) / (bh * scale.1),
+        )
     }
 
     /// The template's geometric-mean side in working pixels.
     fn side(&self) -> f64 {
-        self.side_at(Level::Fine)
+        (f64::from(self.tsize.width) * f64::from(self.tsize.height)).sqrt()
     }
 
-    /// The margin (pixels of `level`) around the template in a search window.
-    fn margin(&self, level: Level) -> i32 {
+    /// The margin (working pixels) around the template in a search window.
+    fn margin(&self) -> i32 {
+        let side = self.side();
         let widen = if self.lost { self.cfg.lost_widen } else { 1.0 };
-        (self.side_at(level) * self.cfg.search_margin * widen).round() as i32
+        (side * self.cfg.search_margin * widen).round() as i32
     }
 
     /// Learn the colour model from a window around the current box.
     fn learn_colour(&mut self, frame: &Mat, rate: f64) -> Result<(), TrackError> {
-        let m = self.margin(Level::Fine);
+        let m = self.margin();
         let size = Size::new(self.tsize.width + 2 * m, self.tsize.height + 2 * m);
         let f = self.factor(UNIT);
         let b = &mut self.buf;
@@ -332,9 +256,9 @@ impl State {
         self.colour.learn(&b.bgr, object, rate)
     }
 
-    /// Search a window with `margin` (pixels of `level`) around `centre` at `scale`,
-    /// penalising distance from the window's middle by `penalty`; a position scores the
-    /// better of both tiers.
+    /// Search a window with `margin` around `centre` at `scale`, penalising
+    /// distance from the window's middle by `penalty`; a position scores the better of
+    /// both tiers.
     fn search(
         &mut self,
         frame: &Mat,
@@ -342,21 +266,18 @@ impl State {
         scale: Scale,
         margin: i32,
         penalty: f64,
-        level: Level,
     ) -> Result<Option<Found>, TrackError> {
-        let f = self.factor_at(level, scale);
-        let tsize = self.template_size(level);
-        let size = Size::new(tsize.width + 2 * margin, tsize.height + 2 * margin);
-        let radius = self.side_at(level) * self.cfg.search_margin;
-        let (stable, adaptive) = match level {
-            Level::Fine => (&mut self.stable, &mut self.adaptive),
-            Level::Coarse => (&mut self.coarse.stable, &mut self.coarse.adaptive),
-        };
+        let f = self.factor(scale);
+        let size = Size::new(
+            self.tsize.width + 2 * margin,
+            self.tsize.height + 2 * margin,
+        );
+        let radius = self.side() * self.cfg.search_margin;
         let b = &mut self.buf;
         b.sample_features(frame, centre, f, size)?;
-        b.correlator.load(&b.features, tsize)?;
-        b.correlator.ncc(stable, &mut b.ncc_stable)?;
-        b.correlator.ncc(adaptive, &mut b.ncc_adaptive)?;
+        b.correlator.load(&b.features, self.tsize)?;
+        b.correlator.ncc(&mut self.stable, &mut b.ncc_stable)?;
+        b.correlator.ncc(&mut self.adaptive, &mut b.ncc_adaptive)?;
         core::max(&b.ncc_stable, &b.ncc_adaptive, &mut b.ncc)?;
         self.colour.integral(&b.bgr, &mut b.integral)?;
         let prior = Prior {
@@ -365,17 +286,17 @@ impl State {
             radius,
             penalty,
         };
-        let tsize_px = (tsize.width as usize, tsize.height as usize);
+        let tsize = (self.tsize.width as usize, self.tsize.height as usize);
         let stride = size.width as usize + 1;
         let weight = self.cfg.colour_weight;
         let Some(peak) = b
             .response
-            .peak(&b.ncc, &b.integral, stride, tsize_px, weight, &prior)?
+            .peak(&b.ncc, &b.integral, stride, tsize, weight, &prior)?
         else {
             return Ok(None);
         };
         let (x, y) = (peak.at.0 as i32, peak.at.1 as i32);
-        let contrast = contrast(&b.integral, size, tsize, peak.at);
+        let contrast = contrast(&b.integral, size, self.tsize, peak.at);
         let adaptive_here = *b.ncc_adaptive.at_2d::<f32>(y, x)?;
         let stable_here = *b.ncc_stable.at_2d::<f32>(y, x)?;
         let tier = if stable_here >= adaptive_here { 1 } else { 2 };
@@ -393,10 +314,7 @@ impl State {
         }))
     }
 
-    /// Locate the target in the next frame: the coarse search over the whole search window
-    /// (motion prior included), the scale by median flow at the position found, then the
-    /// scale search at working resolution around it, which also refines the position
-    /// (vision.md §3.5, coarse to fine).
+    /// Locate the target in the next frame.
     fn update(&mut self, frame: &Mat) -> Result<TrackOutput, TrackError> {
         check_frame(frame)?;
         self.buf.sampler.new_frame();
@@ -405,9 +323,9 @@ impl State {
             self.centre.0 + d * self.velocity.0,
             self.centre.1 + d * self.velocity.1,
         );
-        let margin = self.margin(Level::Coarse);
-        let penalty = self.cfg.motion_penalty;
-        let Some(mut best) = self.search(frame, predicted, UNIT, margin, penalty, Level::Coarse)?
+        let margin = self.margin();
+        let Some(mut best) =
+            self.search(frame, predicted, UNIT, margin, self.cfg.motion_penalty)?
         else {
             self.flow.forget();
             return Ok(self.output(None));
@@ -474,13 +392,13 @@ impl State {
         self.flow.scale(&b.bgr, max)
     }
 
-    /// The box around the coarsely localised `centre` at working resolution, at the current
-    /// scale or at ±`scale_step` if one wins: scored by P (times the scale prior when
-    /// changed) plus the weighted colour contrast, a change only if its I beats the
-    /// current scale's. `None` only for an empty search map. Why the veto: P's colour part
-    /// C, the mean object likelihood inside the box, rises as the box shrinks at any size
-    /// (the likelihood tapers over the target's rim, and on a drone-view target the rim is
-    /// much of it); the template's I peaks at the size it was taken at.
+    /// The scale change around the localised `centre`, if one wins: the box
+    /// at ±`scale_step` scored by P (times the scale prior when changed)
+    /// plus the weighted colour contrast, among the changes whose I beats the
+    /// current scale's. Why the veto: P's colour part C, the mean object
+    /// likelihood inside the box, rises as the box shrinks at any size (the
+    /// likelihood tapers over the target's rim, and on a drone-view target the
+    /// rim is much of it); the template's I peaks at the size it was taken at.
     /// Without the veto the box shrank to ½–⅔ of a small person's side (val
     /// size_log_ratio −0.49, with the veto −0.19, both before the scale by median
     /// flow); scored without C it grew instead (vision.md §3.5).
@@ -488,33 +406,38 @@ impl State {
         let (up, down) = (1.0 + self.cfg.scale_step, 1.0 / (1.0 + self.cfg.scale_step));
         let colour = self.cfg.scale_colour;
         let score = |f: &Found, prior: f64| f.peak.p * prior + colour * f.contrast;
-        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0, Level::Fine)? else {
+        let Some(here) = self.search(frame, centre, UNIT, SCALE_MARGIN, 0.0)? else {
             return Ok(None);
         };
-        let mut top = (score(&here, 1.0), here);
+        let mut top = (score(&here, 1.0), None);
         for scale in [(up, up), (down, down)] {
-            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0, Level::Fine)?
-            else {
+            let Some(found) = self.search(frame, centre, scale, SCALE_MARGIN, 0.0)? else {
                 continue;
             };
             let s = score(&found, self.cfg.scale_prior);
             if s > top.0 && found.peak.i > here.peak.i {
-                top = (s, found);
+                top = (s, Some(found));
             }
         }
-        Ok(Some(top.1))
+        Ok(top.1)
     }
 
     /// Blend the current patch into the tier-2 template and the colour model.
     fn learn(&mut self, frame: &Mat) -> Result<(), TrackError> {
         let rate = self.cfg.learning_rate;
         let f = self.factor(UNIT);
-        let (cf, csize) = (self.factor_at(Level::Coarse, UNIT), self.coarse.size);
         let b = &mut self.buf;
         b.sample_features(frame, self.centre, f, self.tsize)?;
-        blend_into(&mut self.adaptive, &b.features, rate, &mut b.blend)?;
-        b.sample_features(frame, self.centre, cf, csize)?;
-        blend_into(&mut self.coarse.adaptive, &b.features, rate, &mut b.blend)?;
+        core::add_weighted(
+            self.adaptive.image(),
+            1.0 - rate,
+            &b.features,
+            rate,
+            0.0,
+            &mut b.blend,
+            -1,
+        )?;
+        b.blend = self.adaptive.replace(std::mem::take(&mut b.blend))?;
         self.learn_colour(frame, rate)
     }
 
@@ -590,16 +513,9 @@ mod tests {
         let (first, second) = frames();
         let mut s = State::init(&cfg(None), &first, Rect::new(80, 60, 40, 40)).unwrap();
         s.buf.sampler.new_frame();
-        let margin = s.margin(Level::Fine);
+        let margin = s.margin();
         let found = s
-            .search(
-                &second,
-                s.centre,
-                UNIT,
-                margin,
-                s.cfg.motion_penalty,
-                Level::Fine,
-            )
+            .search(&second, s.centre, UNIT, margin, s.cfg.motion_penalty)
             .unwrap()
             .unwrap();
         let i = found.i_stable;

@@ -1,5 +1,5 @@
 //! The box's scale change between two frames measured from how points move, not from a
-//! template: median flow (Kalal, Mikolajczyk and Matas 2010; vision.md §3.5). A 7 × 7 grid
+//! template: median flow (Kalal, Mikolajczyk and Matas 2010; vision.md §3.5). A 10 × 10 grid
 //! of points over the box is followed by pyramidal Lucas–Kanade from the previous working
 //! window to the current one and back again. The points whose forward–backward error is above
 //! the median are dropped, and the scale is the median, over pairs of the points that are left,
@@ -19,8 +19,8 @@
 //! largest allowed step gives a point at the box's rim, the measurement's noise is larger than
 //! any scale it may report and nothing is measured (Kalal et al. use 10 px at full
 //! resolution). With the 0.1 step that is 3.2 working pixels, which 13 of the 2515 measurements
-//! on the development sequences exceeded with a 10 × 10 grid of 9 px windows: 12 while skaters
-//! cross in OTB_Skating1, one on DTB70_Surfing06's spray (vision.md §3.5).
+//! on the development sequences exceed: 12 while skaters cross in OTB_Skating1, one on
+//! DTB70_Surfing06's spray (vision.md §3.5).
 
 use opencv::core::{self, Mat, Point2f, Size, TermCriteria, Vector};
 use opencv::imgproc;
@@ -29,21 +29,16 @@ use opencv::video;
 
 use crate::tracker::TrackError;
 
-/// Points a side of the grid over the box. MedianFlow's 10 × 10 cost a third of the
-/// tracker's time (Lucas–Kanade ≈ 2 µs a point and direction here); 7 × 7 halves that, and
-/// the median still pairs the ≈ 25 points that pass the forward–backward check, ≈ 300 ratios.
-/// The 7 × 7 grid with 7 px windows scored within the runs' spread of 10 × 10 with 9 px
-/// (vision.md §3.5, coarse to fine).
-const GRID: usize = 7;
+/// Points a side of the grid over the box: MedianFlow's 10 × 10.
+const GRID: usize = 10;
 
-/// Side of the Lucas–Kanade window (working pixels): under a quarter of the 32 px template,
-/// so a window sees the texture around a point without spanning the box, and ≈ 0.6 of the
-/// cost of a 9 px one.
-const LK_WINDOW: i32 = 7;
+/// Side of the Lucas–Kanade window (working pixels): about a quarter of the 32 px template,
+/// so a window sees the texture around a point without spanning the box.
+const LK_WINDOW: i32 = 9;
 
 /// Pyramid levels above the base. The windows are registered on the localised box, so what
 /// is left to find is the scale's displacement at the rim plus the localisation's error:
-/// a few pixels, which two levels (×4) cover with a 7 px window.
+/// a few pixels, which two levels (×4) cover with a 9 px window.
 const LK_LEVELS: i32 = 2;
 
 /// Lucas–Kanade's iterations per level and the step (working pixels) that ends them
