@@ -281,15 +281,18 @@ pub enum ConfigError {
         .0.join(", ")
     )]
     UnknownKeys(Vec<String>),
-    /// A rate is NaN (TOML's `nan`, or `nan` in a `PURSUIT_*` variable): no range it is
-    /// clamped to has a place for it.
-    #[error("{0} must be a number, not NaN")]
-    NotANumber(&'static str),
+    /// Float settings are NaN or infinite (TOML's `nan` and `inf`; a `PURSUIT_*` variable's
+    /// `nan` is a string, refused as [`ConfigError::Invalid`]): no range a setting is checked
+    /// or clamped to has a place for them, and a NaN fails every comparison a range check
+    /// makes, so it would slip past one written as "refuse if out of range".
+    #[error("{} must be finite numbers, not NaN or infinity", .0.join(", "))]
+    NotFinite(Vec<String>),
 }
 
 impl Config {
     /// Assembles the layers (defaults < `file` < `PURSUIT_*` environment < `flags`); a key
-    /// that no setting has is an error ([`ConfigError::UnknownKeys`]).
+    /// that no setting has is an error ([`ConfigError::UnknownKeys`]), and so is a float
+    /// setting that is NaN or infinite ([`ConfigError::NotFinite`]).
     pub fn load(file: Option<&Path>, flags: &Overrides) -> Result<Config, ConfigError> {
         let fig = Self::figment(file, flags)?;
         let invalid = |e| ConfigError::Invalid(Box::new(e));
@@ -302,9 +305,14 @@ impl Config {
             return Err(ConfigError::UnknownKeys(unknown));
         }
         let cfg: Config = fig.extract().map_err(invalid)?;
-        // The publisher clamps the rate to 1–100 Hz; a NaN would make its period a panic.
-        if cfg.station.telemetry_hz.is_nan() {
-            return Err(ConfigError::NotANumber("station.telemetry_hz"));
+        // Checked on the typed values, once every layer is merged.
+        let typed: Dict = Figment::from(Serialized::defaults(&cfg))
+            .extract()
+            .map_err(invalid)?;
+        let mut bad = Vec::new();
+        non_finite(&typed, "", &mut bad);
+        if !bad.is_empty() {
+            return Err(ConfigError::NotFinite(bad));
         }
         Ok(cfg)
     }
@@ -339,6 +347,26 @@ fn unknown_keys(given: &Dict, known: &Dict, prefix: &str, out: &mut Vec<String>)
             (Some(Value::Dict(_, k)), Value::Dict(_, g)) => {
                 unknown_keys(g, k, &format!("{path}."), out)
             }
+            _ => {}
+        }
+    }
+}
+
+/// Appends to `out` the dotted path of every float in `given` that is NaN or infinite.
+fn non_finite(given: &Dict, prefix: &str, out: &mut Vec<String>) {
+    for (key, value) in given {
+        let path = format!("{prefix}{key}");
+        match value {
+            Value::Dict(_, d) => non_finite(d, &format!("{path}."), out),
+            Value::Array(_, items) => {
+                if items
+                    .iter()
+                    .any(|v| v.to_f64().is_some_and(|f| !f.is_finite()))
+                {
+                    out.push(path);
+                }
+            }
+            v if v.to_f64().is_some_and(|f| !f.is_finite()) => out.push(path),
             _ => {}
         }
     }
@@ -473,8 +501,24 @@ mod tests {
             jail.create_file("nan.toml", "[station]\ntelemetry_hz = nan\n")?;
             let nan = Config::load(Some(Path::new("nan.toml")), &Overrides::default());
             assert!(
-                matches!(nan, Err(ConfigError::NotANumber("station.telemetry_hz"))),
+                matches!(&nan, Err(ConfigError::NotFinite(k)) if k == &["station.telemetry_hz"]),
                 "{nan:?}"
+            );
+            // Every float is checked, and every bad one named (an environment variable's
+            // `nan` is a string, refused as `Invalid` before this check).
+            jail.create_file(
+                "inf.toml",
+                "[station]\ntelemetry_hz = inf\n[sim]\ntime_scale = -inf\n",
+            )?;
+            let both = Config::load(Some(Path::new("inf.toml")), &Overrides::default());
+            assert!(
+                matches!(&both, Err(ConfigError::NotFinite(k))
+                    if k == &["sim.time_scale", "station.telemetry_hz"]),
+                "{both:?}"
+            );
+            assert!(
+                Config::load(None, &Overrides::default()).is_ok(),
+                "the defaults are finite"
             );
             Ok(())
         });
