@@ -352,21 +352,16 @@ fn unknown_keys(given: &Dict, known: &Dict, prefix: &str, out: &mut Vec<String>)
     }
 }
 
-/// Appends to `out` the dotted path of every float in `given` that is NaN or infinite.
+/// Appends to `out` the dotted path of every float in `given` that is NaN or infinite (a
+/// list is named once, whichever of its items is).
 fn non_finite(given: &Dict, prefix: &str, out: &mut Vec<String>) {
+    let bad = |v: &Value| v.to_f64().is_some_and(|f| !f.is_finite());
     for (key, value) in given {
         let path = format!("{prefix}{key}");
         match value {
             Value::Dict(_, d) => non_finite(d, &format!("{path}."), out),
-            Value::Array(_, items) => {
-                if items
-                    .iter()
-                    .any(|v| v.to_f64().is_some_and(|f| !f.is_finite()))
-                {
-                    out.push(path);
-                }
-            }
-            v if v.to_f64().is_some_and(|f| !f.is_finite()) => out.push(path),
+            Value::Array(_, items) if items.iter().any(bad) => out.push(path),
+            v if bad(v) => out.push(path),
             _ => {}
         }
     }
