@@ -8,7 +8,7 @@
 //! frame: a person a few tens of pixels high needs a few per cent of a frame's levels, and
 //! reducing whole frames was an eighth of the tracker's time on the development sequences.
 //! The region keeps a guard band wide enough that every pixel a window reads is the one the
-//! whole frame's pyramid would give ([`GUARD`]), so the output is the same to the bit.
+//! whole frame's pyramid would give (`GUARD`), so the output is the same to the bit.
 
 use opencv::core::{self, Mat, Rect, Scalar, Size};
 use opencv::imgproc;
@@ -35,8 +35,8 @@ const GUARD: i32 = 6;
 /// Resampler with its pyramid and matrix buffers, reused from frame to frame.
 ///
 /// Invariant: `levels[..built]` are levels 1, 2, … of the frame's `region` (aligned to
-/// [`ALIGN`], clipped to the frame), and they equal the whole frame's levels at every pixel
-/// at least [`GUARD`] level pixels inside an edge of `region` that is not the frame's.
+/// `ALIGN`, clipped to the frame), and they equal the whole frame's levels at every pixel
+/// at least `GUARD` level pixels inside an edge of `region` that is not the frame's.
 #[derive(Default)]
 pub struct Sampler {
     levels: Vec<Mat>,
