@@ -5,9 +5,9 @@
 //! first so the bilinear resampling does not alias.
 //!
 //! The pyramid is built over a region around the windows asked for, not over the whole
-//! frame: a person a few tens of pixels high needs a few per cent of a frame's levels, and
-//! reducing whole frames was an eighth of the tracker's time on the development sequences.
-//! The region keeps a guard band wide enough that every pixel a window reads is the one the
+//! frame: a person a few tens of pixels high needs a few per cent of a frame's levels. (The
+//! tracker reduces frames only for targets above ≈ 64 px a side, so its measured speed-up
+//! was within the noise of alternating runs; vision.md §3.5.) The region keeps a guard band wide enough that every pixel a window reads is the one the
 //! whole frame's pyramid would give (`GUARD`), so the output is the same to the bit.
 
 use opencv::core::{self, Mat, Rect, Scalar, Size};
@@ -167,6 +167,8 @@ fn footprint(centre: Centre, factor: (f64, f64), size: Size) -> Rect {
         (centre.0 + half.0).ceil() + 1.0,
         (centre.1 + half.1).ceil() + 1.0,
     );
+    // A centre far off the frame (a lost target's prediction) must not overflow i32 when the
+    // region is grown and aligned; a million pixels is beyond any frame.
     let clamp = |v: f64| v.clamp(-1e6, 1e6) as i32;
     Rect::new(
         clamp(x0),
