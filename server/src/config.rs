@@ -299,18 +299,17 @@ impl Config {
         let known: Dict = Figment::from(Serialized::defaults(Config::default()))
             .extract()
             .map_err(invalid)?;
+        let given: Dict = fig.extract().map_err(invalid)?;
         let mut unknown = Vec::new();
-        unknown_keys(&fig.extract().map_err(invalid)?, &known, "", &mut unknown);
+        unknown_keys(&given, &known, "", &mut unknown);
         if !unknown.is_empty() {
             return Err(ConfigError::UnknownKeys(unknown));
         }
         let cfg: Config = fig.extract().map_err(invalid)?;
-        // Checked on the typed values, once every layer is merged.
-        let typed: Dict = Figment::from(Serialized::defaults(&cfg))
-            .extract()
-            .map_err(invalid)?;
+        // Checked once every layer is merged and typed: a float the merged tree holds is the
+        // one `cfg` has (a variable's `nan` stays a string, which typing refused above).
         let mut bad = Vec::new();
-        non_finite(&typed, "", &mut bad);
+        non_finite(&given, "", &mut bad);
         if !bad.is_empty() {
             return Err(ConfigError::NotFinite(bad));
         }
@@ -503,13 +502,14 @@ mod tests {
             // `nan` is a string, refused as `Invalid` before this check).
             jail.create_file(
                 "inf.toml",
-                "[station]\ntelemetry_hz = inf\n[sim]\ntime_scale = -inf\n",
+                "[station]\ntelemetry_hz = inf\n[sim]\ntime_scale = -inf\n\
+                 [pursuit]\nk_range = [1.0, nan]\n",
             )?;
-            let both = Config::load(Some(Path::new("inf.toml")), &Overrides::default());
+            let all = Config::load(Some(Path::new("inf.toml")), &Overrides::default());
             assert!(
-                matches!(&both, Err(ConfigError::NotFinite(k))
-                    if k == &["sim.time_scale", "station.telemetry_hz"]),
-                "{both:?}"
+                matches!(&all, Err(ConfigError::NotFinite(k))
+                    if k == &["pursuit.k_range", "sim.time_scale", "station.telemetry_hz"]),
+                "{all:?}"
             );
             assert!(
                 Config::load(None, &Overrides::default()).is_ok(),

@@ -65,9 +65,9 @@ impl Sampler {
 
     /// Level `k` (≥ 1) of the frame over a region that holds `footprint` (frame pixels)
     /// with its guard band, and the region's origin. The levels built for an earlier window
-    /// of this frame serve when their region holds this one too; otherwise they are rebuilt
-    /// over the union, widened by half the footprint each way for the windows still to come
-    /// (they lie around the same target).
+    /// of this frame serve when their region holds this one too (a deeper level is then
+    /// reduced from them); otherwise they are rebuilt over the union, widened by half the
+    /// footprint each way for the windows still to come (they lie around the same target).
     fn level<'a>(
         &'a mut self,
         frame: &'a Mat,
@@ -77,7 +77,7 @@ impl Sampler {
         let whole = Rect::new(0, 0, frame.cols(), frame.rows());
         let guard = GUARD << k;
         let needed = clamped(grown(footprint, guard, guard), whole);
-        if self.built < k as usize || (self.region & needed) != needed {
+        if self.built == 0 || (self.region & needed) != needed {
             let wide = grown(needed, footprint.width / 2, footprint.height / 2);
             let wanted = if self.built > 0 {
                 wide | self.region
@@ -311,6 +311,29 @@ mod tests {
             }
         }
         assert!(regions.len() > 20, "regions of part of the frame were used");
+    }
+
+    #[test]
+    fn a_deeper_level_inside_the_region_is_reduced_from_the_levels_built() {
+        let frame = crate::ttt::synthetic::texture(640, 360, 4, 3, 1.0).unwrap();
+        let mut s = Sampler::default();
+        s.new_frame();
+        let mut out = Mat::default();
+        let size = Size::new(20, 20);
+        s.sample(&frame, (300.0, 180.0), (0.26, 0.26), size, &mut out)
+            .unwrap();
+        assert_eq!(s.built, 1, "0.26 → level 1");
+        let region = s.region;
+        // Scale windows either side of the level boundary (a target near 64 · 2ᵏ px): the
+        // region holds the smaller one, so it stays, and level 1 with it.
+        s.sample(&frame, (300.0, 180.0), (0.24, 0.24), size, &mut out)
+            .unwrap();
+        assert_eq!(s.built, 2, "0.24 → level 2");
+        assert_eq!(s.region, region, "the region held the window");
+        let want = whole_frame_sample(&frame, (300.0, 180.0), (0.24, 0.24), size);
+        let mut diff = Mat::default();
+        core::absdiff(&out, &want, &mut diff).unwrap();
+        assert_eq!(core::norm_def(&diff).unwrap(), 0.0);
     }
 
     #[test]
