@@ -47,6 +47,24 @@ pub struct Manifest {
 }
 
 impl Manifest {
+    /// The manifest of a recording that has just started: nothing counted, no files, no stop
+    /// time yet (a reader then knows it is still running, or that the station died).
+    pub fn started(id: String, started_unix_ms: u64, drone: String) -> Manifest {
+        Manifest {
+            id,
+            started_unix_ms,
+            stopped_unix_ms: None,
+            drone,
+            duration_s: 0.0,
+            ticks: 0,
+            video_frames: 0,
+            raw_frames: 0,
+            dropped: 0,
+            error: None,
+            files: Vec::new(),
+        }
+    }
+
     /// Reads `dir/manifest.json`.
     pub fn load(dir: &Path) -> std::io::Result<Manifest> {
         let text = std::fs::read(dir.join(MANIFEST))?;
@@ -202,19 +220,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("a.csv"), b"12345").unwrap();
         std::fs::write(dir.path().join("b.bin"), b"1").unwrap();
-        let mut m = Manifest {
-            id: "x".into(),
-            started_unix_ms: 1,
-            stopped_unix_ms: None,
-            drone: "sim".into(),
-            duration_s: 0.0,
-            ticks: 0,
-            video_frames: 0,
-            raw_frames: 0,
-            dropped: 0,
-            error: None,
-            files: Vec::new(),
-        };
+        let mut m = Manifest::started("x".into(), 1, "sim".into());
         m.scan_files(dir.path()).unwrap();
         m.store(dir.path()).unwrap();
         m.stopped_unix_ms = Some(9);

@@ -75,19 +75,7 @@ impl Session {
     pub fn open(root: &Path, id: String, settings: SessionSettings) -> Result<Self, WriteError> {
         let dir = root.join(&id);
         std::fs::create_dir_all(&dir).map_err(io("recording folder"))?;
-        let manifest = Manifest {
-            id,
-            started_unix_ms: unix_ms_now(),
-            stopped_unix_ms: None,
-            drone: settings.drone.clone(),
-            duration_s: 0.0,
-            ticks: 0,
-            video_frames: 0,
-            raw_frames: 0,
-            dropped: 0,
-            error: None,
-            files: Vec::new(),
-        };
+        let manifest = Manifest::started(id, unix_ms_now(), settings.drone.clone());
         std::fs::write(dir.join(CONFIG), &settings.config_json).map_err(io("config"))?;
         let session = Self {
             dir,

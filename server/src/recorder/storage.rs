@@ -74,17 +74,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("data.bin"), vec![0u8; bytes]).unwrap();
         let m = Manifest {
-            id: id.into(),
-            started_unix_ms: started,
             stopped_unix_ms: Some(started + 1),
-            drone: "sim".into(),
-            duration_s: 0.0,
-            ticks: 0,
-            video_frames: 0,
-            raw_frames: 0,
-            dropped: 0,
-            error: None,
-            files: Vec::new(),
+            ..Manifest::started(id.into(), started, "sim".into())
         };
         m.store(&dir).unwrap();
     }
