@@ -18,6 +18,7 @@
 pub mod app;
 pub mod auth;
 pub mod channels;
+mod clock;
 pub mod command;
 pub mod config;
 pub mod http;

@@ -81,9 +81,7 @@ pub async fn after_target(sim: Option<&SimPlacer>, photo: Mat, seg: Segmentation
     let built = tokio::task::spawn_blocking(move || {
         let people = place_photo(control.scenario(), &photo, &seg, &opts)?;
         if let (Some(dir), Some(p)) = (keep, people.first()) {
-            let ms = std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_millis());
+            let ms = crate::clock::unix_now().as_millis();
             if let Err(e) = given::keep(&dir, &format!("{ms:015}"), &p.photo, &p.mask) {
                 tracing::warn!("the placed photo was not kept: {e}");
             }

@@ -52,7 +52,5 @@ pub type StatusTx = watch::Sender<MailTelemetry>;
 
 /// Unix time now, s.
 pub fn now_s() -> f64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64())
+    crate::clock::unix_now().as_secs_f64()
 }

@@ -70,9 +70,7 @@ impl SeenStore {
         if self.keys.contains(key) {
             return Ok(());
         }
-        let t = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
+        let t = crate::clock::unix_now().as_secs();
         let mut line = serde_json::to_string(&Line {
             key: key.to_owned(),
             t,

@@ -158,9 +158,7 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
 
 /// Now, ms since the Unix epoch.
 pub fn unix_ms_now() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis() as u64)
+    crate::clock::unix_now().as_millis() as u64
 }
 
 #[cfg(test)]
