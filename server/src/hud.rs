@@ -6,9 +6,9 @@
 //! overlays (boxes, motion values) are drawn before, by
 //! [`crate::pursuit::annotate`]; the loop task draws these strips on top.
 
-use opencv::core::{Mat, Point, Rect, Scalar, Vector};
+use opencv::core::{Mat, Point, Rect, Scalar};
+use opencv::imgproc;
 use opencv::prelude::*;
-use opencv::{imgcodecs, imgproc};
 
 use crate::telemetry::Telemetry;
 
@@ -27,9 +27,6 @@ pub enum HudError {
     /// OpenCV refused an operation.
     #[error("opencv: {0}")]
     OpenCv(#[from] opencv::Error),
-    /// The encoder produced no image.
-    #[error("JPEG encoder produced no output")]
-    Encode,
 }
 
 /// Top line: state, mode, altitude, battery, heading, horizontal speed.
@@ -108,21 +105,12 @@ fn strip(frame: &mut Mat, y: i32, text: &str, (b, g, r): (f64, f64, f64)) -> Res
     Ok(())
 }
 
-/// JPEG-encodes a BGR frame at `quality` (1–100, clamped).
-pub fn encode_jpeg(frame: &Mat, quality: i32) -> Result<Vec<u8>, HudError> {
-    let mut buf = Vector::<u8>::new();
-    let params = Vector::from_slice(&[imgcodecs::IMWRITE_JPEG_QUALITY, quality.clamp(1, 100)]);
-    if !imgcodecs::imencode(".jpg", frame, &mut buf, &params)? || buf.is_empty() {
-        return Err(HudError::Encode);
-    }
-    Ok(buf.to_vec())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::telemetry::{FlightState, LinkTelemetry, NavTelemetry};
-    use opencv::core::{Vec3b, CV_8UC3};
+    use opencv::core::{Vec3b, Vector, CV_8UC3};
+    use opencv::imgcodecs;
 
     fn grey_frame() -> Mat {
         Mat::new_rows_cols_with_default(360, 640, CV_8UC3, Scalar::all(200.0)).unwrap()
@@ -204,7 +192,7 @@ mod tests {
     fn tiny_frames_are_left_alone_and_jpeg_round_trips() {
         let mut tiny = Mat::new_rows_cols_with_default(10, 10, CV_8UC3, Scalar::all(9.0)).unwrap();
         draw(&mut tiny, &telemetry()).unwrap();
-        let jpeg = encode_jpeg(&grey_frame(), 80).unwrap();
+        let jpeg = crate::encode::jpeg(&grey_frame(), 80).unwrap();
         assert_eq!(&jpeg[..2], &[0xFF, 0xD8]);
         let back =
             imgcodecs::imdecode(&Vector::from_slice(&jpeg), imgcodecs::IMREAD_COLOR).unwrap();

@@ -21,6 +21,7 @@ pub mod channels;
 mod clock;
 pub mod command;
 pub mod config;
+pub mod encode;
 pub mod http;
 pub mod hud;
 pub mod launch;

@@ -14,8 +14,6 @@ use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use opencv::core::Vector;
-use opencv::imgcodecs;
 use opencv::prelude::*;
 use pursuit_vision::acquire::{to_rect, xywh, AcquireError};
 use pursuit_vision::ghd::Region;
@@ -212,8 +210,9 @@ impl AppState {
         let (target, photo, jpeg, for_sim) = tokio::task::spawn_blocking(move || {
             let photo = photo::decode(&bytes, &limits)?;
             let photo = photo::downscale(photo, limits.analysis_max_pixels)?;
-            // Re-encoded as analysed (orientation, size), so the part boxes fit it.
-            let jpeg = encode(".jpg", &photo).map_err(PhotoError::Cv)?;
+            // Re-encoded as analysed (orientation, size), so the part boxes fit it; at 95,
+            // OpenCV's default JPEG quality.
+            let jpeg = crate::encode::jpeg(&photo, 95).map_err(PhotoError::Cv)?;
             let target = finder
                 .photo_target(&photo, &cfg)
                 .map_err(CoreError::Acquire)?;
@@ -362,7 +361,7 @@ pub async fn template_png(State(state): State<AppState>) -> Result<Response, Api
         .ask(CoreRequest::Template)
         .await?
         .ok_or_else(no_target)?;
-    let png = encode(".png", &template)
+    let png = crate::encode::png(&template)
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
     Ok((
         [
@@ -394,12 +393,6 @@ pub async fn photo_jpg(State(state): State<AppState>) -> Result<Response, ApiErr
         jpeg,
     )
         .into_response())
-}
-
-fn encode(ext: &str, m: &opencv::core::Mat) -> opencv::Result<Vec<u8>> {
-    let mut buf = Vector::<u8>::new();
-    imgcodecs::imencode(ext, m, &mut buf, &Vector::new())?;
-    Ok(buf.to_vec())
 }
 
 /// Body of `POST /api/target/select`.

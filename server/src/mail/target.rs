@@ -82,7 +82,7 @@ fn pictures(
     mut photo: Mat,
     parts: &crate::app::PartBoxes,
 ) -> opencv::Result<(Vec<u8>, Vec<u8>)> {
-    let png = encode(".png", template, &[])?;
+    let png = crate::encode::png(template)?;
     let boxes = [
         (parts.person, Scalar::new(255.0, 255.0, 255.0, 0.0)),
         (parts.head, Scalar::new(0.0, 0.0, 255.0, 0.0)),
@@ -101,12 +101,6 @@ fn pictures(
             0,
         )?;
     }
-    let jpeg = encode(".jpg", &photo, &[imgcodecs::IMWRITE_JPEG_QUALITY, 85])?;
+    let jpeg = crate::encode::jpeg(&photo, 85)?;
     Ok((png, jpeg))
-}
-
-fn encode(ext: &str, m: &Mat, params: &[i32]) -> opencv::Result<Vec<u8>> {
-    let mut buf = Vector::<u8>::new();
-    imgcodecs::imencode(ext, m, &mut buf, &Vector::from_slice(params))?;
-    Ok(buf.to_vec())
 }

@@ -6,7 +6,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use opencv::core::{Mat, Vector};
+use opencv::core::Mat;
 use opencv::prelude::*;
 use pursuit_drone::video::{EncoderConfig, H264Encoder};
 
@@ -259,9 +259,7 @@ impl Session {
         if self.bb.is_none() {
             return Ok(());
         }
-        let mut png = Vector::<u8>::new();
-        opencv::imgcodecs::imencode(".png", bgr, &mut png, &Vector::new()).map_err(io("png"))?;
-        let png = png.to_vec();
+        let png = crate::encode::png(bgr).map_err(io("png"))?;
         std::fs::write(self.dir.join(file), &png).map_err(io(file))?;
         self.record(kind, at, &png)
     }

@@ -5,7 +5,7 @@
 //!
 //! The loop is the station's: every decoded frame goes through [`PursuitCore::on_frame`] (the
 //! station's tracker, flight logic and configuration), then through the task's presentation
-//! step ([`annotate::present`]: overlays and HUD strips) and [`hud::encode_jpeg`]. `track`,
+//! step ([`annotate::present`]: overlays and HUD strips) and [`encode::jpeg`]. `track`,
 //! `mapping` and `control` are the core's own [`StepTimes`] of that call; `total` is the whole
 //! frame, the status the loop publishes included.
 //!
@@ -28,7 +28,7 @@ use pursuit_drone::command::{AutopilotMode, Command};
 use pursuit_drone::control::{FlightInputs, Motion};
 use pursuit_drone::link::LinkHealth;
 use pursuit_drone::video::{EncodedFrame, EncoderConfig, H264Decoder, H264Encoder};
-use pursuit_server::hud;
+use pursuit_server::encode;
 use pursuit_server::pursuit::acquirer::whole_photo_target;
 use pursuit_server::pursuit::annotate;
 use pursuit_server::pursuit::status::{PursuitStatus, TickView};
@@ -278,7 +278,7 @@ impl LoopState {
             annotate::present(&frame, &step, strips.as_ref())
         });
         let shown = shown?;
-        let (jpeg, t_jpeg) = timed(|| hud::encode_jpeg(&shown, cfg.task.jpeg_quality));
+        let (jpeg, t_jpeg) = timed(|| encode::jpeg(&shown, cfg.task.jpeg_quality));
         std::hint::black_box(jpeg?);
         let StepTimes {
             track,

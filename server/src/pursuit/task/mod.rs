@@ -46,7 +46,6 @@ use super::priority::{PrioritySlot, Raised};
 use super::record::FrameRecord;
 use super::request::CoreRequest;
 use super::status::{PursuitStatus, TickView};
-use crate::hud;
 use crate::recorder::RecorderHandle;
 use crate::telemetry::Telemetry;
 use recording::LoopRecording;
@@ -551,7 +550,7 @@ impl<A: Acquirer> Worker<A> {
             Err(e) => return tracing::debug!("overlays not drawn: {e}"),
         };
         if viewers {
-            match hud::encode_jpeg(&m, self.cfg.jpeg_quality) {
+            match crate::encode::jpeg(&m, self.cfg.jpeg_quality) {
                 Ok(jpeg) => drop(self.video.send_replace(Some(Bytes::from(jpeg)))),
                 Err(e) => tracing::debug!("frame not encoded: {e}"),
             }
