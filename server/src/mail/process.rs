@@ -60,19 +60,15 @@ impl Report {
 pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
     let limits = ctx.limits();
     let Fetched { raw, size, whole } = fetched;
-    // Decoding up to `max_message_bytes` of MIME (base64 of every part) and hashing it for
-    // its key are CPU work: they run on a blocking thread, not on the executor the HTTP
-    // server and the streams share.
+    // Decoding up to `max_message_bytes` of MIME (base64 of every part) is CPU work: it runs
+    // on a blocking thread, not on the executor the HTTP server and the streams share.
     let parsing = tokio::task::spawn_blocking(move || {
         let parsed = if whole {
             parse::parse(&raw, &limits)
         } else {
             parse::parse_headers(&raw).ok_or(ParseError::Malformed)
         };
-        parsed.map(|m| {
-            let key = message_key(m.message_id.as_deref(), &raw);
-            (m, key)
-        })
+        parsed.map(|m| (m, raw))
     });
     let parsed = match parsing.await {
         Ok(parsed) => parsed,
@@ -84,7 +80,7 @@ pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
         // Cancelled: the runtime is stopping; the message stays for the next start.
         Err(_) => return Disposition::Retry,
     };
-    let (msg, key) = match parsed {
+    let (msg, raw) = match parsed {
         Ok(parsed) => parsed,
         Err(e) => {
             tracing::warn!("mail: unreadable message ({size} bytes) dropped: {e}");
@@ -110,6 +106,14 @@ pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
             });
             return Disposition::Rejected;
         }
+    };
+    // Keyed only once authorised: a refused message is never recorded, so a stranger's mail
+    // without a Message-ID is not hashed whole. Hashing is CPU work like the parse.
+    let id = msg.message_id.clone();
+    let key = match tokio::task::spawn_blocking(move || message_key(id.as_deref(), &raw)).await {
+        Ok(key) => key,
+        // Cancelled: the runtime is stopping; the message stays for the next start.
+        Err(_) => return Disposition::Retry,
     };
     if ctx.seen(&key) {
         tracing::info!("mail: {key} from {sender} already handled, not again");
