@@ -33,7 +33,7 @@ pub async fn forward(mut taps: TapReceivers, rec: RecorderHandle, mut stop: watc
                 Ok(f) => {
                     let recording = rec.blackbox_on() || rec.video_on();
                     for f in gop.on_frame(f, recording) {
-                        rec.offer(Data::Video(f));
+                        rec.offer(Data::Video(f.clone()));
                     }
                 }
                 Err(e) => if !lagged(&rec, e) { return },
@@ -55,12 +55,15 @@ const MAX_GOP_FRAMES: usize = 300;
 struct Gop {
     kept: Vec<TappedFrame>,
     recording: bool,
+    /// What [`Gop::on_frame`] hands over, refilled on each call: at 30 fps a fresh `Vec` per
+    /// frame would be an allocation per frame for as long as the stream runs.
+    out: Vec<TappedFrame>,
 }
 
 impl Gop {
     /// A PaVE frame in: the frames to hand the recorder now, in stream order — the kept GOP
     /// when a recording starts, then each frame as it comes; nothing while none records.
-    fn on_frame(&mut self, f: TappedFrame, recording: bool) -> Vec<TappedFrame> {
+    fn on_frame(&mut self, f: TappedFrame, recording: bool) -> &[TappedFrame] {
         let idr = f.frame.header.is_idr();
         if idr || self.kept.len() >= MAX_GOP_FRAMES {
             self.kept.clear();
@@ -70,13 +73,13 @@ impl Gop {
         }
         let starts = recording && !self.recording;
         self.recording = recording;
+        self.out.clear();
         if starts && !self.kept.is_empty() {
-            self.kept.clone()
+            self.out.extend_from_slice(&self.kept);
         } else if recording {
-            vec![f]
-        } else {
-            Vec::new()
+            self.out.push(f);
         }
+        &self.out
     }
 }
 
