@@ -5,51 +5,8 @@ use std::time::Instant;
 use opencv::core::Mat;
 use pursuit_drone::command::Command;
 use pursuit_drone::control::FlightInputs;
-use pursuit_drone::link::{Tapped, TappedFrame};
+use pursuit_drone::link::{LinkCommand, Tapped, TappedFrame};
 use serde::{Deserialize, Serialize};
-
-/// The order of a tick as recorded (drone.md §1.1: one order, one link command).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum OrderRecord {
-    /// REF take-off.
-    Takeoff,
-    /// REF land.
-    Land,
-    /// REF emergency toggle.
-    Emergency,
-    /// PCMD hover.
-    Hover,
-    /// PCMD with these values.
-    Move {
-        /// Roll, [-1, 1].
-        roll: f32,
-        /// Pitch, [-1, 1].
-        pitch: f32,
-        /// Vertical speed, [-1, 1].
-        gaz: f32,
-        /// Yaw rate, [-1, 1].
-        yaw: f32,
-    },
-}
-
-impl From<&pursuit_drone::autopilot::Order> for OrderRecord {
-    fn from(o: &pursuit_drone::autopilot::Order) -> Self {
-        use pursuit_drone::autopilot::Order;
-        match *o {
-            Order::Takeoff => Self::Takeoff,
-            Order::Land => Self::Land,
-            Order::Emergency => Self::Emergency,
-            Order::Hover => Self::Hover,
-            Order::Move(p) => Self::Move {
-                roll: p.roll,
-                pitch: p.pitch,
-                gaz: p.gaz,
-                yaw: p.yaw,
-            },
-        }
-    }
-}
 
 /// The tracked box of a tick.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -80,8 +37,9 @@ pub struct TickRecord {
     pub pose: [f64; 4],
     /// Autopilot mode (telemetry name).
     pub mode: String,
-    /// The order sent.
-    pub order: OrderRecord,
+    /// The order of the tick as the link command it maps to (drone.md §1.1: one order, one
+    /// link command), so the record and the link cannot disagree on how an order is written.
+    pub order: LinkCommand,
     /// The tracked target.
     pub tracked: Option<BoxRecord>,
     /// Estimated distance to the target, m.

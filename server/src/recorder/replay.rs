@@ -19,13 +19,15 @@ use std::collections::{BTreeMap, VecDeque};
 use std::path::Path;
 
 use opencv::core::{Mat, Rect, Vector};
+use pursuit_drone::link::LinkCommand;
 use pursuit_drone::video::H264Decoder;
 use serde::Serialize;
 
 use super::blackbox::{self, CommandsRecord, Kind};
-use super::events::{BoxRecord, OrderRecord, TickRecord};
+use super::events::{BoxRecord, TickRecord};
 use super::framing::{FramingError, Reader, Record};
 use crate::config::Config;
+use crate::pursuit::task::link_command;
 use crate::pursuit::{CoreError, PursuitCore, Step, Tracked};
 
 /// Why a replay could not run.
@@ -147,7 +149,7 @@ struct Tally {
 }
 
 impl Tally {
-    fn order(&mut self, tick: u64, recorded: &OrderRecord, replayed: &OrderRecord) {
+    fn order(&mut self, tick: u64, recorded: &LinkCommand, replayed: &LinkCommand) {
         if recorded == replayed {
             self.report.orders_equal += 1;
         } else if self.report.first_order_difference.is_none() {
@@ -327,7 +329,7 @@ fn tick(
     let Some(n) = d.frame else {
         let out = core.on_idle(&d.inputs);
         tally.report.idle_ticks += 1;
-        tally.order(d.tick, &d.order, &OrderRecord::from(&out.order));
+        tally.order(d.tick, &d.order, &link_command(&out.order));
         return;
     };
     // Frames older than this one were skipped by the live loop (latest wins).
@@ -339,7 +341,7 @@ fn tick(
     core.replay_landings(d.landed);
     let step = core.on_frame(&frame, &d.inputs);
     tally.report.frames += 1;
-    tally.order(d.tick, &d.order, &OrderRecord::from(&step.order));
+    tally.order(d.tick, &d.order, &link_command(&step.order));
     tally.boxes(d.tracked, box_of(step.tracked));
     each(ReplayedFrame {
         frame: &frame,
@@ -403,9 +405,9 @@ mod tests {
     fn the_tally_counts_orders_and_boxes() {
         let mut t = Tally::default();
         t.report.frames = 3;
-        t.order(1, &OrderRecord::Hover, &OrderRecord::Hover);
-        t.order(2, &OrderRecord::Hover, &OrderRecord::Land);
-        t.order(3, &OrderRecord::Land, &OrderRecord::Land);
+        t.order(1, &LinkCommand::Hover, &LinkCommand::Hover);
+        t.order(2, &LinkCommand::Hover, &LinkCommand::Land);
+        t.order(3, &LinkCommand::Land, &LinkCommand::Land);
         let b = BoxRecord {
             bbox: [0, 0, 10, 10],
             tier: Some(1),

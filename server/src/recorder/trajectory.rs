@@ -80,7 +80,8 @@ pub fn row(t: f64, k: &TickRecord) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::recorder::events::{BoxRecord, OrderRecord};
+    use crate::recorder::events::BoxRecord;
+    use pursuit_drone::link::LinkCommand;
 
     #[test]
     fn a_row_has_every_column_and_empty_cells_when_unseen() {
@@ -91,7 +92,7 @@ mod tests {
             vz_mps: 0.5,
             pose: [1.0, 2.0, 1.5, 90.0],
             mode: "standby".into(),
-            order: OrderRecord::Hover,
+            order: LinkCommand::Hover,
             tracked: None,
             distance_m: None,
             target_xy: None,

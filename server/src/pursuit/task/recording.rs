@@ -17,7 +17,7 @@ use super::{Acquirer, PursuitStatus, Worker};
 use crate::pursuit::core::Tracked;
 use crate::pursuit::request::MapSnapshot;
 use crate::pursuit::JournalEntry;
-use crate::recorder::events::{BoxRecord, OrderRecord};
+use crate::recorder::events::BoxRecord;
 use crate::recorder::{Data, JournalRecord, RecorderHandle, TickRecord};
 
 /// Side of the final map, px.
@@ -176,7 +176,7 @@ impl<A: Acquirer> Worker<A> {
             vz_mps: vz,
             pose: [pose.x, pose.y, pose.z, pose.psi_deg],
             mode,
-            order: OrderRecord::from(&tick.order),
+            order: super::link_command(&tick.order),
             tracked: tracked.map(|t| BoxRecord {
                 bbox: [t.bbox.x, t.bbox.y, t.bbox.width, t.bbox.height],
                 tier: t.tier,
