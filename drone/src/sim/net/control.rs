@@ -17,16 +17,10 @@ pub fn publish(shared: &Shared, dump: Vec<u8>) {
 
 /// Accept control clients until shutdown.
 pub async fn serve(listener: TcpListener, shared: Arc<Shared>) {
-    let stop = super::stopped(shared.shutdown.subscribe());
-    tokio::pin!(stop);
-    loop {
-        tokio::select! {
-            _ = &mut stop => return,
-            r = listener.accept() => if let Ok((stream, _)) = r {
-                tokio::spawn(client(stream, shared.clone()));
-            }
-        }
-    }
+    super::accept_until_shutdown(listener, &shared, |stream| {
+        tokio::spawn(client(stream, shared.clone()));
+    })
+    .await;
 }
 
 async fn client(stream: TcpStream, shared: Arc<Shared>) {

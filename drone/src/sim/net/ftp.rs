@@ -17,19 +17,13 @@ const DATA_WAIT: Duration = Duration::from_secs(10);
 
 /// Accept FTP clients until shutdown.
 pub async fn serve(listener: TcpListener, shared: Arc<Shared>) {
-    let stop = super::stopped(shared.shutdown.subscribe());
-    tokio::pin!(stop);
-    loop {
-        tokio::select! {
-            _ = &mut stop => return,
-            r = listener.accept() => if let Ok((stream, _)) = r {
-                let stop = super::stopped(shared.shutdown.subscribe());
-                tokio::spawn(async move {
-                    tokio::select! { _ = stop => {}, _ = session(stream) => {} }
-                });
-            }
-        }
-    }
+    super::accept_until_shutdown(listener, &shared, |stream| {
+        let stop = super::stopped(shared.shutdown.subscribe());
+        tokio::spawn(async move {
+            tokio::select! { _ = stop => {}, _ = session(stream) => {} }
+        });
+    })
+    .await;
 }
 
 /// The one file the drone serves.

@@ -7,8 +7,9 @@ pub mod navdata;
 pub mod video;
 
 use super::config::SimError;
+use super::shared::Shared;
 use std::net::{IpAddr, SocketAddr};
-use tokio::net::{TcpListener, UdpSocket};
+use tokio::net::{TcpListener, TcpStream, UdpSocket};
 use tokio::sync::watch;
 
 /// Bind a UDP port (0 = OS-assigned).
@@ -32,6 +33,25 @@ pub async fn stopped(mut rx: watch::Receiver<bool>) {
     while !*rx.borrow_and_update() {
         if rx.changed().await.is_err() {
             return;
+        }
+    }
+}
+
+/// Accepts TCP clients until shutdown, handing each connection to `client` (which spawns its
+/// session): the one accept loop of the simulator's TCP ports, so each stops the same way.
+pub async fn accept_until_shutdown(
+    listener: TcpListener,
+    shared: &Shared,
+    mut client: impl FnMut(TcpStream),
+) {
+    let stop = stopped(shared.shutdown.subscribe());
+    tokio::pin!(stop);
+    loop {
+        tokio::select! {
+            _ = &mut stop => return,
+            r = listener.accept() => if let Ok((stream, _)) = r {
+                client(stream);
+            }
         }
     }
 }

@@ -10,17 +10,11 @@ use tokio::sync::broadcast::error::RecvError;
 
 /// Accept video clients until shutdown.
 pub async fn serve(listener: TcpListener, shared: Arc<Shared>) {
-    let stop = super::stopped(shared.shutdown.subscribe());
-    tokio::pin!(stop);
-    loop {
-        tokio::select! {
-            _ = &mut stop => return,
-            r = listener.accept() => if let Ok((stream, _)) = r {
-                let _ = stream.set_nodelay(true);
-                tokio::spawn(client(stream, shared.clone()));
-            }
-        }
-    }
+    super::accept_until_shutdown(listener, &shared, |stream| {
+        let _ = stream.set_nodelay(true);
+        tokio::spawn(client(stream, shared.clone()));
+    })
+    .await;
 }
 
 async fn client(stream: TcpStream, shared: Arc<Shared>) {
