@@ -342,25 +342,36 @@ pub fn sprite_from_photo_file(
 mod tests {
     use super::*;
 
+    /// The light backdrop of the test pictures, against which a dark figure stands out.
+    fn backdrop() -> Scalar {
+        Scalar::new(200.0, 210.0, 220.0, 0.0)
+    }
+
+    /// The dark colour of the test figures' bodies.
+    fn dark() -> Scalar {
+        Scalar::new(40.0, 30.0, 140.0, 0.0)
+    }
+
+    /// A 300 × 200 test picture of the backdrop colour.
+    fn backdrop_image() -> Mat {
+        Mat::new_rows_cols_with_default(300, 200, core::CV_8UC3, backdrop()).unwrap()
+    }
+
+    /// A 300 × 200 mask of the test pictures' size, all background.
+    fn empty_mask() -> Mat {
+        Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap()
+    }
+
+    /// Fills `r` of `m` with `c`.
+    fn fill(m: &mut Mat, r: Rect, c: Scalar) {
+        imgproc::rectangle(m, r, c, -1, imgproc::LINE_8, 0).unwrap();
+    }
+
     #[test]
     fn grabcut_finds_a_figure_on_a_plain_background() {
         // A dark upright figure on a light, textured-free backdrop.
-        let mut img = Mat::new_rows_cols_with_default(
-            300,
-            200,
-            core::CV_8UC3,
-            Scalar::new(200.0, 210.0, 220.0, 0.0),
-        )
-        .unwrap();
-        imgproc::rectangle(
-            &mut img,
-            Rect::new(80, 30, 40, 240),
-            Scalar::new(40.0, 30.0, 140.0, 0.0),
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
+        let mut img = backdrop_image();
+        fill(&mut img, Rect::new(80, 30, 40, 240), dark());
         let m = grabcut_mask(&img).unwrap();
         let r = imgproc::bounding_rect(&m).unwrap();
         assert!((r.x - 80).abs() <= 4 && (r.width - 40).abs() <= 8, "{r:?}");
@@ -369,35 +380,12 @@ mod tests {
 
     #[test]
     fn a_seed_mask_is_refined_to_the_figure() {
-        let mut img = Mat::new_rows_cols_with_default(
-            300,
-            200,
-            core::CV_8UC3,
-            Scalar::new(200.0, 210.0, 220.0, 0.0),
-        )
-        .unwrap();
+        let mut img = backdrop_image();
         let fig = Rect::new(60, 30, 40, 240);
-        imgproc::rectangle(
-            &mut img,
-            fig,
-            Scalar::new(40.0, 30.0, 140.0, 0.0),
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
+        fill(&mut img, fig, dark());
         // A blocky seed like GHD's: too wide and too short.
-        let mut seed =
-            Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
-        imgproc::rectangle(
-            &mut seed,
-            Rect::new(50, 60, 60, 180),
-            Scalar::all(3.0),
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
+        let mut seed = empty_mask();
+        fill(&mut seed, Rect::new(50, 60, 60, 180), Scalar::all(3.0));
         let m = refined_mask(&img, Some(&seed), None, None).unwrap();
         let r = imgproc::bounding_rect(&m).unwrap();
         // Trimmed to the figure's width, grown beyond the seed's height, never past the figure.
@@ -420,19 +408,10 @@ mod tests {
     /// 40 × 60) of `head` colour, a backdrop-coloured neck gap of 20 rows between them, and
     /// a blocky seed over head, gap and body, as GHD gives one.
     fn figure_with_a_head(head: Scalar) -> (Mat, Mat) {
-        let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
-        let mut img = Mat::new_rows_cols_with_default(300, 200, core::CV_8UC3, backdrop).unwrap();
-        let fill = |m: &mut Mat, r: Rect, c: Scalar| {
-            imgproc::rectangle(m, r, c, -1, imgproc::LINE_8, 0).unwrap();
-        };
-        fill(
-            &mut img,
-            Rect::new(60, 110, 80, 170),
-            Scalar::new(40.0, 30.0, 140.0, 0.0),
-        );
+        let mut img = backdrop_image();
+        fill(&mut img, Rect::new(60, 110, 80, 170), dark());
         fill(&mut img, Rect::new(80, 30, 40, 60), head);
-        let mut seed =
-            Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
+        let mut seed = empty_mask();
         fill(&mut seed, Rect::new(75, 25, 50, 90), Scalar::all(255.0));
         fill(&mut seed, Rect::new(55, 105, 90, 180), Scalar::all(255.0));
         (img, seed)
@@ -464,8 +443,7 @@ mod tests {
 
     #[test]
     fn the_face_is_surely_person_even_in_the_backdrop_colour() {
-        let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
-        let (img, seed) = figure_with_a_head(backdrop);
+        let (img, seed) = figure_with_a_head(backdrop());
         let inner = Rect::new(92, 47, 16, 26);
         let without = refined_mask(&img, Some(&seed), None, None).unwrap();
         assert_eq!(
@@ -482,16 +460,7 @@ mod tests {
     fn the_garment_the_station_found_is_surely_person_before_a_backdrop_of_its_colour() {
         let (mut img, seed) = figure_with_a_head(Scalar::new(90.0, 140.0, 200.0, 0.0));
         // The body's upper half in the backdrop's colour: a top before a wall of its colour.
-        let backdrop = Scalar::new(200.0, 210.0, 220.0, 0.0);
-        imgproc::rectangle(
-            &mut img,
-            Rect::new(60, 110, 80, 80),
-            backdrop,
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
+        fill(&mut img, Rect::new(60, 110, 80, 80), backdrop());
         let top = Rect::new(75, 125, 50, 50);
         let without = refined_mask(&img, Some(&seed), None, None).unwrap();
         assert!(
@@ -499,17 +468,8 @@ mod tests {
             "GrabCut alone gives most of the top to the backdrop: {}",
             person_pixels_in(&without, top)
         );
-        let mut garment =
-            Mat::new_rows_cols_with_default(300, 200, CV_8UC1, Scalar::all(0.0)).unwrap();
-        imgproc::rectangle(
-            &mut garment,
-            Rect::new(58, 108, 84, 84),
-            Scalar::all(255.0),
-            -1,
-            imgproc::LINE_8,
-            0,
-        )
-        .unwrap();
+        let mut garment = empty_mask();
+        fill(&mut garment, Rect::new(58, 108, 84, 84), Scalar::all(255.0));
         let with = refined_mask(&img, Some(&seed), None, Some(&garment)).unwrap();
         assert_eq!(person_pixels_in(&with, top), top.area());
         assert_eq!(
