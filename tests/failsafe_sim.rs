@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use pursuit_drone::autopilot::Order;
 use pursuit_drone::command::{Command, FlightAction};
-use pursuit_drone::link::{Link, LinkConfig};
+use pursuit_drone::link::Link;
 use pursuit_drone::manual::Key;
 use pursuit_drone::sim::flight::Phase;
 use pursuit_drone::sim::world::scenario::Fault;
@@ -44,16 +44,7 @@ impl Rig {
         })
         .await
         .expect("simulator");
-        let p = sim.ports();
-        let link = Link::connect(LinkConfig::local(
-            sim.addr(),
-            p.at,
-            p.navdata,
-            p.video,
-            p.control,
-        ))
-        .await
-        .expect("link");
+        let link = Link::connect(sim.link_config()).await.expect("link");
         let core = PursuitCore::new(PursuitConfig::default()).expect("core");
         let cfg = TaskConfig {
             time_scale: SCALE,

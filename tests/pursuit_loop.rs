@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use pursuit_drone::command::{AutopilotMode, Command};
-use pursuit_drone::link::{Link, LinkConfig};
+use pursuit_drone::link::Link;
 use pursuit_drone::manual::Key;
 use pursuit_drone::sim::{self, SimConfig, SimPorts};
 use pursuit_server::pursuit::status::PursuitStatus;
@@ -34,16 +34,7 @@ async fn frames_flow_and_a_key_disarms_the_armed_autopilot() {
     })
     .await
     .expect("simulator");
-    let p = sim.ports();
-    let link = Link::connect(LinkConfig::local(
-        sim.addr(),
-        p.at,
-        p.navdata,
-        p.video,
-        p.control,
-    ))
-    .await
-    .expect("link");
+    let link = Link::connect(sim.link_config()).await.expect("link");
     let core = PursuitCore::new(PursuitConfig::default()).expect("core");
     let (task, mut ch) = PursuitTask::spawn(link, core, TaskConfig::default(), 64);
     let first = wait_status(&mut ch.status, "3 frames", |s| s.frames >= 3).await;

@@ -15,7 +15,7 @@ use pursuit_drone::sim::TruthRecord;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn takeoff_forward_hover_land() {
     let sim = start_sim().await;
-    let link = Link::connect(link_config(&sim)).await.unwrap();
+    let link = Link::connect(sim.link_config()).await.unwrap();
     let nav = wait_navdata(&sim, &link, 10.0, |n| {
         n.demo().is_some() && n.state.navdata_demo()
     })
@@ -57,7 +57,7 @@ async fn takeoff_forward_hover_land() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn emergency_toggles_on_and_off() {
     let sim = start_sim().await;
-    let link = Link::connect(link_config(&sim)).await.unwrap();
+    let link = Link::connect(sim.link_config()).await.unwrap();
     link.send(LinkCommand::Takeoff);
     wait_navdata(&sim, &link, 10.0, |n| major(n) == Some(4)).await;
     link.send(LinkCommand::Emergency);
@@ -76,7 +76,7 @@ async fn navdata_sequence_strictly_increases_across_link_reconnects() {
     let sim = start_sim().await;
     let mut all = Vec::new();
     for _ in 0..3 {
-        let link = Link::connect(link_config(&sim)).await.unwrap();
+        let link = Link::connect(sim.link_config()).await.unwrap();
         let mut rx = link.navdata();
         while all.len() % 10 != 0 || all.is_empty() || rx.borrow().is_none() {
             within(&sim, 10.0, rx.changed()).await.unwrap();
@@ -94,7 +94,7 @@ async fn navdata_sequence_strictly_increases_across_link_reconnects() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sixty_decoded_frames_of_the_scene() {
     let sim = start_sim().await;
-    let link = Link::connect(link_config(&sim)).await.unwrap();
+    let link = Link::connect(sim.link_config()).await.unwrap();
     let mut rx = link.frames();
     let mut frames = Vec::new();
     while frames.len() < 60 {

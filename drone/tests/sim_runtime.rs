@@ -142,7 +142,7 @@ async fn navdata_stall_sends_nothing_then_resumes_with_the_next_sequence() {
 #[tokio::test]
 async fn two_second_video_stall_is_reported_by_the_link_and_recovers() {
     let sim = start_sim().await;
-    let link = Link::connect(link_config(&sim)).await.unwrap();
+    let link = Link::connect(sim.link_config()).await.unwrap();
     let mut frames = link.frames();
     let before = within(&sim, 20.0, async {
         loop {

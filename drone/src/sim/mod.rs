@@ -203,6 +203,13 @@ impl SimHandle {
         self.addr
     }
 
+    /// A link configuration for this simulator: its address and bound ports, the rest the
+    /// link's defaults, so every client of a simulator reaches the ports it really bound.
+    pub fn link_config(&self) -> crate::link::LinkConfig {
+        let p = self.ports;
+        crate::link::LinkConfig::local(self.addr, p.at, p.navdata, p.video, p.control)
+    }
+
     /// The simulated clock.
     pub fn clock(&self) -> &SimClock {
         &self.shared.clock

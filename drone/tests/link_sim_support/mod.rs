@@ -6,7 +6,7 @@
 use opencv::core::{Mat, Vector};
 pub mod raw;
 
-use pursuit_drone::link::{Link, LinkConfig};
+use pursuit_drone::link::Link;
 use pursuit_drone::protocol::navdata::Navdata;
 use pursuit_drone::sim::{self, SimConfig, SimHandle};
 use std::future::Future;
@@ -21,12 +21,6 @@ pub async fn start_sim() -> SimHandle {
     sim::spawn(SimConfig::default())
         .await
         .expect("simulator starts")
-}
-
-/// A link configured for `sim`.
-pub fn link_config(sim: &SimHandle) -> LinkConfig {
-    let p = sim.ports();
-    LinkConfig::local(sim.addr(), p.at, p.navdata, p.video, p.control)
 }
 
 /// Run `fut` but give up after `sim_s` simulated seconds.

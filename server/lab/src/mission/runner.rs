@@ -229,13 +229,10 @@ async fn start(opts: &MissionOptions, scenario: &Scenario) -> Result<Rig, Missio
     core.set_target(sim.target_photo().ok_or(MissionError::NoTarget)?)?;
     let p = sim.ports();
     let relay = AtRelay::spawn(SocketAddr::new(sim.addr(), p.at)).await?;
-    let link = Link::connect(LinkConfig::local(
-        sim.addr(),
-        relay.port(),
-        p.navdata,
-        p.video,
-        p.control,
-    ))
+    let link = Link::connect(LinkConfig {
+        at_port: relay.port(),
+        ..sim.link_config()
+    })
     .await?;
     let task_cfg = TaskConfig {
         time_scale: opts.scale(),
