@@ -43,6 +43,25 @@ fn bad(msg: impl Into<String>) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidData, msg.into())
 }
 
+/// The request line and headers of a one-shot request (`Connection: close`, so the
+/// response ends at EOF) with a body of `body_len` bytes.
+fn request_head(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body_len: usize,
+) -> String {
+    let mut head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {body_len}\r\n"
+    );
+    for (name, value) in headers {
+        head.push_str(&format!("{name}: {value}\r\n"));
+    }
+    head.push_str("\r\n");
+    head
+}
+
 async fn send_head(
     addr: SocketAddr,
     method: &str,
@@ -52,14 +71,7 @@ async fn send_head(
 ) -> io::Result<BufReader<TcpStream>> {
     assert!(addr.ip().is_loopback(), "tests talk to loopback only");
     let mut stream = TcpStream::connect(addr).await?;
-    let mut head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
-        body.len()
-    );
-    for (name, value) in headers {
-        head.push_str(&format!("{name}: {value}\r\n"));
-    }
-    head.push_str("\r\n");
+    let head = request_head(addr, method, path, headers, body.len());
     stream.write_all(head.as_bytes()).await?;
     stream.write_all(body).await?;
     Ok(BufReader::new(stream))
@@ -255,14 +267,7 @@ pub async fn upload(
     assert!(addr.ip().is_loopback(), "tests talk to loopback only");
     let stream = TcpStream::connect(addr).await?;
     let (read, mut write) = stream.into_split();
-    let mut head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: {}\r\n",
-        body.len()
-    );
-    for (name, value) in headers {
-        head.push_str(&format!("{name}: {value}\r\n"));
-    }
-    head.push_str("\r\n");
+    let head = request_head(addr, method, path, headers, body.len());
     let body = body.to_vec();
     // The task returns the write half so it stays open (no FIN) until the response is in:
     // the server treats a half-closed connection as a client that went away. The server may
