@@ -8,23 +8,9 @@ use std::time::Duration;
 
 use futures::{SinkExt, StreamExt};
 use pursuit_gcs::http::request;
-use pursuit_gcs::station::{start, TestStation};
+use pursuit_gcs::station::{start, TestStation, Ws};
 use serde_json::Value;
-use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
-
-type Ws =
-    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
-
-async fn ws(st: &TestStation) -> Ws {
-    let (_, v) = TestStation::bearer();
-    let mut req = format!("ws://{}/ws", st.addr)
-        .into_client_request()
-        .expect("ws request");
-    req.headers_mut()
-        .insert("Authorization", v.parse().expect("header"));
-    tokio_tungstenite::connect_async(req).await.expect("ws").0
-}
 
 /// Reads messages until one satisfies `pred` (guarded by a generous timeout).
 async fn until(ws: &mut Ws, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
@@ -80,7 +66,7 @@ async fn a_key_disarms_the_autopilot_and_land_now_beats_everything() {
     );
 
     // Take off over /ws: the simulator's navdata says hovering.
-    let mut sock = ws(&st).await;
+    let mut sock = st.ws().await;
     send(&mut sock, r#"{"type":"flight","action":"takeoff"}"#).await;
     until(&mut sock, "hovering", |m| m["state"] == "hovering").await;
 
@@ -136,7 +122,7 @@ async fn bad_commands_get_400_and_change_nothing() {
         "the parser's message names the bad token"
     );
 
-    let mut sock = ws(&st).await;
+    let mut sock = st.ws().await;
     for msg in [
         "not json",
         r#"{"type":"warp"}"#,
@@ -180,7 +166,7 @@ async fn goto_flies_and_the_map_shows_the_path() {
     let st = start().await;
     st.wait_state("landed with navdata", |s| s["state"] == "landed")
         .await;
-    let mut sock = ws(&st).await;
+    let mut sock = st.ws().await;
     send(&mut sock, r#"{"type":"flight","action":"takeoff"}"#).await;
     until(&mut sock, "hovering", |m| m["state"] == "hovering").await;
     let goto = st

@@ -15,17 +15,6 @@ use pursuit_server::recorder::events::TickRecord;
 use pursuit_server::recorder::replay;
 use serde_json::Value;
 
-async fn text(st: &TestStation, cmd: &str) {
-    let r = st
-        .send_json(
-            "POST",
-            "/api/command",
-            &format!(r#"{{"text": "ACTD {cmd}"}}"#),
-        )
-        .await;
-    assert_eq!(r.status, 202, "{cmd}: {}", String::from_utf8_lossy(&r.body));
-}
-
 async fn get(st: &TestStation, path: &str, extra: &[(&str, &str)]) -> pursuit_gcs::http::Response {
     let (n, v) = TestStation::bearer();
     let mut headers = vec![(n, v.as_str())];
@@ -127,8 +116,8 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
         s["state"] == "landed" && s["loop"]["frames"].as_u64() > Some(5)
     })
     .await;
-    text(&st, "RECV").await;
-    text(&st, "RECB").await;
+    st.command("RECV").await;
+    st.command("RECB").await;
     let id = running_id(&st).await;
     let r = st.send_json("POST", "/api/flight/takeoff", "{}").await;
     assert_eq!(r.status, 202, "{}", String::from_utf8_lossy(&r.body));
@@ -146,8 +135,8 @@ async fn a_recorded_flight_has_playable_video_a_row_per_tick_and_safe_downloads(
         .await;
     assert_eq!(del.status, 409, "{}", String::from_utf8_lossy(&del.body));
 
-    text(&st, "RECV").await;
-    text(&st, "RECB").await;
+    st.command("RECV").await;
+    st.command("RECB").await;
     let manifest = stopped(&st, &id).await;
     let dir: PathBuf = st.data_dir().join("recordings").join(&id);
     let names: Vec<&str> = manifest["files"]
@@ -324,7 +313,7 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
     st.wait_state("landed", |s| s["state"] == "landed").await;
     // One message that starts the blackbox and arms standby: the arming, in the same batch
     // as the start, must be in the blackbox too, or the replayed pilot never arms.
-    text(&st, "RECB AUTO1").await;
+    st.command("RECB AUTO1").await;
     st.wait_state("blackbox on", |s| s["recording"]["trajectory"] == true)
         .await;
     let id = st.get_json("/api/recordings").await["running"]
@@ -345,7 +334,7 @@ async fn a_recorded_standby_mission_replays_to_the_same_orders_and_boxes() {
         s["loop"]["frames"].as_u64() > Some(f0 + 150) && s["target"]["found"] == true
     })
     .await;
-    text(&st, "RECB").await;
+    st.command("RECB").await;
     let manifest = stopped(&st, &id).await;
     assert_eq!(manifest["dropped"], 0, "{manifest}");
     // The station's data dir goes with the station: keep a copy of the recording.

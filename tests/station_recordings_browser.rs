@@ -6,18 +6,7 @@
 use std::time::Duration;
 
 use pursuit_gcs::browser::{browser_dir, run_script};
-use pursuit_gcs::station::{start, TestStation};
-
-async fn text(st: &TestStation, cmd: &str) {
-    let r = st
-        .send_json(
-            "POST",
-            "/api/command",
-            &format!(r#"{{"text": "ACTD {cmd}"}}"#),
-        )
-        .await;
-    assert_eq!(r.status, 202, "{cmd}");
-}
+use pursuit_gcs::station::start;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_recording_plays_and_seeks_in_chromium() {
@@ -25,8 +14,8 @@ async fn a_recording_plays_and_seeks_in_chromium() {
     let st = start().await;
     st.wait_state("frames", |s| s["loop"]["frames"].as_u64() > Some(5))
         .await;
-    text(&st, "RECV").await;
-    text(&st, "RECB").await;
+    st.command("RECV").await;
+    st.command("RECB").await;
     st.wait_state("recording", |s| s["recording"]["video"] == true)
         .await;
     let f0 = st.get_json("/api/state").await["loop"]["frames"]
@@ -36,8 +25,8 @@ async fn a_recording_plays_and_seeks_in_chromium() {
         s["loop"]["frames"].as_u64() > Some(f0 + 90)
     })
     .await;
-    text(&st, "RECV").await;
-    text(&st, "RECB").await;
+    st.command("RECV").await;
+    st.command("RECB").await;
     st.wait_state("stopped", |s| {
         s["recording"]["video"] == false && s["recording"]["trajectory"] == false
     })

@@ -8,7 +8,6 @@ use futures::{SinkExt, StreamExt};
 use pursuit_gcs::http::request;
 use pursuit_gcs::station::{start_with, TestStation};
 use tokio::io::AsyncWriteExt;
-use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
 
 /// A generous guard: a test never hangs, no rate is asserted.
@@ -87,19 +86,6 @@ async fn an_unauthenticated_flood_never_blocks_the_operators_land_now() {
     st.stop().await;
 }
 
-type Ws =
-    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
-
-async fn ws(st: &TestStation) -> Ws {
-    let (_, v) = TestStation::bearer();
-    let mut req = format!("ws://{}/ws", st.addr)
-        .into_client_request()
-        .expect("ws request");
-    req.headers_mut()
-        .insert("Authorization", v.parse().expect("header"));
-    tokio_tungstenite::connect_async(req).await.expect("ws").0
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_websocket_flood_is_closed_and_the_operators_emergency_is_carried_out() {
     let st = start_with(|cfg| cfg.server.ws_messages_per_s = 20).await;
@@ -109,7 +95,7 @@ async fn a_websocket_flood_is_closed_and_the_operators_emergency_is_carried_out(
     st.wait_state("hovering", |s| s["state"] == "hovering")
         .await;
 
-    let mut flood = ws(&st).await;
+    let mut flood = st.ws().await;
     let flooding = tokio::spawn(async move {
         let msg = r#"{"type": "key", "key": "W", "down": true}"#;
         let mut sent = 0u32;
@@ -130,7 +116,7 @@ async fn a_websocket_flood_is_closed_and_the_operators_emergency_is_carried_out(
         };
         (sent, closed_with)
     });
-    let mut operator = ws(&st).await;
+    let mut operator = st.ws().await;
     let mut accepted = 0;
     const TRIES: u32 = 20;
     for _ in 0..TRIES {

@@ -6,13 +6,9 @@ use std::time::Duration;
 
 use futures::{SinkExt, StreamExt};
 use pursuit_gcs::http::request;
-use pursuit_gcs::station::{start, TestStation};
+use pursuit_gcs::station::{start, TestStation, Ws};
 use serde_json::Value;
-use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
-
-type Ws =
-    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
 
 const FIELDS: [&str; 15] = [
     "t",
@@ -61,12 +57,7 @@ async fn until(ws: &mut Ws, what: &str, pred: impl Fn(&Value) -> bool) -> Value 
 async fn telemetry_follows_takeoff_and_landing() {
     let st = start().await;
     let (n, v) = TestStation::bearer();
-    let mut req = format!("ws://{}/ws", st.addr)
-        .into_client_request()
-        .unwrap();
-    req.headers_mut()
-        .insert("Authorization", v.parse().unwrap());
-    let (mut ws, _) = tokio_tungstenite::connect_async(req).await.unwrap();
+    let mut ws = st.ws().await;
 
     let landed = until(&mut ws, "landed with navdata", |m| {
         m["state"] == "landed" && m["link"]["navdata_age_ms"].is_u64()

@@ -8,6 +8,11 @@ use pursuit_server::config::Config;
 use pursuit_server::launch::{launch_recorded, Running};
 use pursuit_server::pursuit::record::FrameRecord;
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver};
+use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+
+/// A client's end of the station's `/ws`.
+pub type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
 
 /// The token every test station uses.
 pub const TOKEN: &str = "e2e-test-token-16chars";
@@ -99,6 +104,30 @@ impl TestStation {
         crate::http::request(self.addr, method, path, &headers, body.as_bytes())
             .await
             .expect("request")
+    }
+
+    /// Sends `ACTD <cmd>` as a text command (`POST /api/command`) and asserts that the station
+    /// accepted it (202), with its answer in the message when it did not.
+    pub async fn command(&self, cmd: &str) {
+        let r = self
+            .send_json(
+                "POST",
+                "/api/command",
+                &format!(r#"{{"text": "ACTD {cmd}"}}"#),
+            )
+            .await;
+        assert_eq!(r.status, 202, "{cmd}: {}", String::from_utf8_lossy(&r.body));
+    }
+
+    /// Opens `/ws` with the bearer token, as the operator's browser does.
+    pub async fn ws(&self) -> Ws {
+        let (_, v) = Self::bearer();
+        let mut req = format!("ws://{}/ws", self.addr)
+            .into_client_request()
+            .expect("ws request");
+        req.headers_mut()
+            .insert("Authorization", v.parse().expect("header"));
+        tokio_tungstenite::connect_async(req).await.expect("ws").0
     }
 
     /// Polls `GET /api/state` until `pred` holds (a generous guard against hanging; no rate
