@@ -120,6 +120,19 @@ pub struct MapScene<'a> {
     pub fov_deg: f64,
 }
 
+#[cfg(test)]
+impl MapScene<'static> {
+    /// Nothing flown and nothing known: the scene of the map's edge-case tests.
+    pub(crate) const EMPTY: Self = MapScene {
+        path: &[],
+        drone: None,
+        intended: None,
+        target: None,
+        waypoints: &[],
+        fov_deg: 60.0,
+    };
+}
+
 /// The primitives of the §4.3 map, painter's order: north line (white, from the centre up),
 /// waypoints (magenta circles of their radius), path (green), FOV lines (white), intended
 /// position (white circle), target (white disc), drone (red circle).
@@ -288,14 +301,7 @@ mod tests {
 
     #[test]
     fn empty_scene_is_just_the_north_line() {
-        let scene = MapScene {
-            path: &[],
-            drone: None,
-            intended: None,
-            target: None,
-            waypoints: &[],
-            fov_deg: 60.0,
-        };
+        let scene = MapScene::EMPTY;
         assert_eq!(map_primitives(&MapConfig::default(), &scene, 64).len(), 1);
     }
 }

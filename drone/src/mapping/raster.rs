@@ -154,14 +154,7 @@ mod tests {
 
     #[test]
     fn absurd_sizes_are_refused() {
-        let scene = MapScene {
-            path: &[],
-            drone: None,
-            intended: None,
-            target: None,
-            waypoints: &[],
-            fov_deg: 60.0,
-        };
+        let scene = MapScene::EMPTY;
         assert!(matches!(
             render_png(&MapConfig::default(), &scene, 0),
             Err(MapError::Size(0))
