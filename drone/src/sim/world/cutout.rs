@@ -18,8 +18,9 @@ const MARGINS: (f64, f64) = (0.12, 0.02);
 /// GrabCut iterations.
 const ITERATIONS: i32 = 5;
 
-/// Person mask (255 = person) of a full-body photo, the largest GrabCut foreground blob.
-pub fn grabcut_mask(photo: &Mat) -> Result<Mat, WorldError> {
+/// The photo as GrabCut works on it, at most [`WORK_SIDE_PX`] on its long side (GrabCut's
+/// cost grows with the pixels, and a cut-out needs no more), and the scale from photo to it.
+fn working_copy(photo: &Mat) -> Result<(Mat, f64), WorldError> {
     let s = (WORK_SIDE_PX / f64::from(photo.cols().max(photo.rows()))).min(1.0);
     let mut small = Mat::default();
     imgproc::resize(
@@ -30,6 +31,12 @@ pub fn grabcut_mask(photo: &Mat) -> Result<Mat, WorldError> {
         s,
         imgproc::INTER_AREA,
     )?;
+    Ok((small, s))
+}
+
+/// Person mask (255 = person) of a full-body photo, the largest GrabCut foreground blob.
+pub fn grabcut_mask(photo: &Mat) -> Result<Mat, WorldError> {
+    let (small, _) = working_copy(photo)?;
     let (w, h) = (small.cols(), small.rows());
     let (mx, my) = (
         (f64::from(w) * MARGINS.0) as i32,
@@ -104,16 +111,8 @@ fn seeded(
     if b.width < 4 || b.height < 8 {
         return grabcut_mask(photo);
     }
-    let s = (WORK_SIDE_PX / f64::from(photo.cols().max(photo.rows()))).min(1.0);
-    let (mut small, mut small_seed) = (Mat::default(), Mat::default());
-    imgproc::resize(
-        photo,
-        &mut small,
-        Size::new(0, 0),
-        s,
-        s,
-        imgproc::INTER_AREA,
-    )?;
+    let (small, s) = working_copy(photo)?;
+    let mut small_seed = Mat::default();
     imgproc::resize(
         &bin,
         &mut small_seed,
