@@ -152,10 +152,10 @@ results-run: build
 	$(RESULTS) render
 
 # The mission sweep (evaluation.md §2.5): every scenario flown with target photos it does not
-# name, the first five validation photos (ids divisible by 3) that no scenario uses. 60
-# simulated s each at half speed: about 2 min a run, 30 min in all, on an otherwise idle machine.
+# name, the first ten validation photos (ids divisible by 3) that no scenario uses. 60
+# simulated s each at half speed: about 2 min a run, an hour in all, on an otherwise idle machine.
 SWEEP_SCENARIOS ?= standby sentry search
-SWEEP_PHOTOS ?= 0003 0006 0009 0027 0036
+SWEEP_PHOTOS ?= 0003 0006 0009 0027 0036 0039 0042 0045 0048 0051
 results-sweep: build
 	for s in $(SWEEP_SCENARIOS); do for id in $(SWEEP_PHOTOS); do \
 	  $(RESULTS) record sweep-$$s-$$id -- $(PURSUIT_BIN) mission \
