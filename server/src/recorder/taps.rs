@@ -134,8 +134,8 @@ mod tests {
         assert!(gop.on_frame(frame(1, false), false).is_empty());
         assert!(gop.on_frame(frame(2, true), false).is_empty());
         assert!(gop.on_frame(frame(3, false), false).is_empty());
-        assert_eq!(numbers(&gop.on_frame(frame(4, false), true)), [2, 3, 4]);
-        assert_eq!(numbers(&gop.on_frame(frame(5, false), true)), [5]);
+        assert_eq!(numbers(gop.on_frame(frame(4, false), true)), [2, 3, 4]);
+        assert_eq!(numbers(gop.on_frame(frame(5, false), true)), [5]);
     }
 
     #[test]
@@ -144,11 +144,11 @@ mod tests {
         for (n, idr) in [(1, true), (2, false), (3, true), (4, false)] {
             assert!(gop.on_frame(frame(n, idr), false).is_empty());
         }
-        assert_eq!(numbers(&gop.on_frame(frame(5, true), true)), [5]);
+        assert_eq!(numbers(gop.on_frame(frame(5, true), true)), [5]);
         // Stopped and started again within that GOP: it is handed over from its IDR.
         assert!(gop.on_frame(frame(6, false), false).is_empty());
-        assert_eq!(numbers(&gop.on_frame(frame(7, false), true)), [5, 6, 7]);
-        assert_eq!(numbers(&gop.on_frame(frame(8, true), true)), [8]);
+        assert_eq!(numbers(gop.on_frame(frame(7, false), true)), [5, 6, 7]);
+        assert_eq!(numbers(gop.on_frame(frame(8, true), true)), [8]);
     }
 
     #[test]
@@ -164,12 +164,12 @@ mod tests {
         assert!(gop.on_frame(frame(next, false), false).is_empty());
         assert!(gop.kept.is_empty());
         assert_eq!(
-            numbers(&gop.on_frame(frame(next + 1, false), true)),
+            numbers(gop.on_frame(frame(next + 1, false), true)),
             [next + 1]
         );
         assert!(gop.on_frame(frame(next + 2, true), false).is_empty());
         assert_eq!(
-            numbers(&gop.on_frame(frame(next + 3, false), true)),
+            numbers(gop.on_frame(frame(next + 3, false), true)),
             [next + 2, next + 3]
         );
     }
