@@ -183,6 +183,18 @@ impl Sequence {
             );
             return Err(SequenceError::Layout(msg));
         }
+        if frames.len() > truth.len() {
+            // OTB's own ground truth stops before the images on a few sequences (Football1's
+            // 74 lines for 81 files): the frames after the last line are not scored, and a
+            // user's folder that lost lines by mistake should say so.
+            tracing::warn!(
+                "{}: {} frames but {} ground-truth lines: the last {} frames are not scored",
+                dir.display(),
+                frames.len(),
+                truth.len(),
+                frames.len() - truth.len()
+            );
+        }
         frames.truncate(truth.len());
         let name = dir.file_name().map_or_else(
             || dir.display().to_string(),
@@ -260,6 +272,34 @@ mod tests {
             "{err}"
         );
         assert!(parse_groundtruth("1,2,3\n", Path::new("gt")).is_err());
+    }
+
+    /// A sequence folder with `images` empty image files and `gt` as its ground truth.
+    fn folder(images: usize, gt: &str) -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("img")).unwrap();
+        for i in 0..images {
+            std::fs::write(dir.path().join(format!("img/{:04}.jpg", i + 1)), b"").unwrap();
+        }
+        std::fs::write(dir.path().join("img/notes.txt"), b"not a frame").unwrap();
+        std::fs::write(dir.path().join("groundtruth_rect.txt"), gt).unwrap();
+        dir
+    }
+
+    #[test]
+    fn frames_beyond_the_ground_truth_are_dropped_and_too_few_frames_refused() {
+        let gt = "NaN,NaN,NaN,NaN\n1,2,3,4\n";
+        let seq = Sequence::load(folder(3, gt).path()).unwrap();
+        assert_eq!(seq.truth.len(), 2);
+        let names: Vec<_> = seq.frames.iter().map(|f| f.file_name().unwrap()).collect();
+        assert_eq!(names, ["0001.jpg", "0002.jpg"]);
+        assert_eq!(
+            seq.start(),
+            Some(1),
+            "scoring starts at the first visible box"
+        );
+        let err = Sequence::load(folder(1, gt).path()).unwrap_err();
+        assert!(matches!(err, SequenceError::Layout(_)), "{err}");
     }
 
     #[test]
