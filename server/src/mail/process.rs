@@ -108,12 +108,15 @@ pub async fn handle(ctx: &Context, fetched: Fetched) -> Disposition {
         }
     };
     // Keyed only once authorised: a refused message is never recorded, so a stranger's mail
-    // without a Message-ID is not hashed whole. Hashing is CPU work like the parse.
-    let id = msg.message_id.clone();
-    let key = match tokio::task::spawn_blocking(move || message_key(id.as_deref(), &raw)).await {
-        Ok(key) => key,
-        // Cancelled: the runtime is stopping; the message stays for the next start.
-        Err(_) => return Disposition::Retry,
+    // without a Message-ID is not hashed whole. A Message-ID is the key as it is; hashing
+    // the whole message is CPU work like the parse, on a blocking thread.
+    let key = match msg.message_id.as_deref() {
+        Some(id) => message_key(Some(id), &raw),
+        None => match tokio::task::spawn_blocking(move || message_key(None, &raw)).await {
+            Ok(key) => key,
+            // Cancelled: the runtime is stopping; the message stays for the next start.
+            Err(_) => return Disposition::Retry,
+        },
     };
     if ctx.seen(&key) {
         tracing::info!("mail: {key} from {sender} already handled, not again");

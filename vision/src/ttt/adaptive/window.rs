@@ -7,8 +7,9 @@
 //! The pyramid is built over a region around the windows asked for, not over the whole
 //! frame: a person a few tens of pixels high needs a few per cent of a frame's levels. (The
 //! tracker reduces frames only for targets above ≈ 64 px a side, so its measured speed-up
-//! was within the noise of alternating runs; vision.md §3.5.) The region keeps a guard band wide enough that every pixel a window reads is the one the
-//! whole frame's pyramid would give (`GUARD`), so the output is the same to the bit.
+//! was within the noise of alternating runs; vision.md §3.5.) The region keeps a guard band
+//! wide enough that every pixel a window reads is the one the whole frame's pyramid would
+//! give (`GUARD`), so the output is the same to the bit.
 
 use opencv::core::{self, Mat, Rect, Scalar, Size};
 use opencv::imgproc;
